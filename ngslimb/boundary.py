@@ -1,0 +1,258 @@
+"""The tracked free boundary Γ1: the points A0…AM and the paper's cubic spline.
+
+Γ1(tⁿ) is the polygon A0 … AM (SPEC §3), walked counter-clockwise from its bottom
+end A0 to its top end AM, both on the axis x = 0. Γ2 is the segment AM → A0 of the
+axis. This module is numpy/scipy only, so everything in it can be tested without
+NGSolve.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from .errors import BoundaryError
+
+__all__ = ["Boundary", "BoundarySpline", "segment_intersections"]
+
+# Relative tolerance (of the boundary's length) for "on the axis" and "repeated point".
+_REL_TOL = 1e-10
+
+
+def segment_intersections(P: np.ndarray, closed: bool = True) -> list[tuple[int, int]]:
+    """Pairs of non-adjacent segments of a polyline that intersect or touch.
+
+    Parameters
+    ----------
+    P : ndarray, shape (n, 2)
+        Vertices. Segment k joins ``P[k]`` and ``P[k + 1]``; if `closed`, a last
+        segment joins ``P[-1]`` and ``P[0]``.
+    closed : bool
+        Whether the polyline is closed.
+
+    Returns
+    -------
+    list of (int, int)
+        Index pairs (k, l), k < l, of segments that share a point although they
+        are not neighbours. Empty for a simple polygon.
+    """
+    P = np.asarray(P, dtype=float)
+    Q = np.roll(P, -1, axis=0) if closed else P[1:]
+    A = P if closed else P[:-1]
+    n = len(A)
+    if n < 3:
+        return []
+    # Bounding-box prefilter keeps the exact orientation test to the few close pairs.
+    lo = np.minimum(A, Q)
+    hi = np.maximum(A, Q)
+    i, j = np.triu_indices(n, k=2)
+    if closed:
+        keep = ~((i == 0) & (j == n - 1))
+        i, j = i[keep], j[keep]
+    scale = np.abs(P).max() + 1.0
+    eps = 1e-13 * scale
+    box = np.all((lo[i] <= hi[j] + eps) & (lo[j] <= hi[i] + eps), axis=1)
+    i, j = i[box], j[box]
+    if len(i) == 0:
+        return []
+
+    def orient(a, b, c):
+        return (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+
+    a, b, c, d = A[i], Q[i], A[j], Q[j]
+    area_eps = eps * scale
+    o1, o2 = orient(a, b, c), orient(a, b, d)
+    o3, o4 = orient(c, d, a), orient(c, d, b)
+    # Sign products ≤ 0 (with a tolerance) include touching and collinear overlap,
+    # both invalid for a Jordan curve; the box test above already ensured overlap
+    # of the extents, which settles the collinear case.
+    hit = (o1 * o2 <= area_eps**2) & (o3 * o4 <= area_eps**2)
+    return [(int(k), int(l)) for k, l in zip(i[hit], j[hit])]
+
+
+@dataclass(frozen=True, eq=False)
+class Boundary:
+    """The tracked points A0 … AM of Γ1 (SPEC §3), validated on construction.
+
+    Parameters
+    ----------
+    points : array_like, shape (M + 1, 2)
+        A0 … AM, counter-clockwise (the domain on the left), A0 the bottom end
+        and AM the top end, both on x = 0 (within 1e-10 of the length; they are
+        then put exactly on the axis).
+    validate : bool
+        Check that the points make a valid Γ1 (default). Only internal code that
+        has just checked them passes False.
+
+    Raises
+    ------
+    BoundaryError
+        If the points are not finite, fewer than 4, not on the axis at the ends,
+        clockwise, repeated, cross the axis, or the closed polygon Γ1 ∪ Γ2
+        intersects itself. The message names the problem and the indices.
+    """
+
+    points: np.ndarray
+    validate: bool = True
+
+    def __post_init__(self):
+        P = np.array(self.points, dtype=float, copy=True)
+        if P.ndim != 2 or P.shape[1] != 2:
+            raise BoundaryError(f"boundary points must have shape (M + 1, 2), got {P.shape}")
+        if self.validate:
+            _check_points(P)
+        P[0, 0] = 0.0
+        P[-1, 0] = 0.0
+        P.setflags(write=False)
+        object.__setattr__(self, "points", P)
+
+    # -- basic geometry ---------------------------------------------------------
+    @property
+    def M(self) -> int:
+        """Number of chords of Γ1."""
+        return len(self.points) - 1
+
+    @property
+    def chords(self) -> np.ndarray:
+        """Chord lengths |A_{i+1} − A_i|, shape (M,)."""
+        return np.linalg.norm(np.diff(self.points, axis=0), axis=1)
+
+    @property
+    def length(self) -> float:
+        """Length of the polygon Γ1."""
+        return float(self.chords.sum())
+
+    @property
+    def area(self) -> float:
+        """Area |Ω_h| of the polygon bounded by Γ1 and the axis segment Γ2 (shoelace)."""
+        x, y = self.points[:, 0], self.points[:, 1]
+        return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+    @property
+    def axis_length(self) -> float:
+        """Length of Γ2, y_M − y_0."""
+        return float(self.points[-1, 1] - self.points[0, 1])
+
+    def moved(self, displacement: np.ndarray, validate: bool = True) -> "Boundary":
+        """A new boundary A_i + d_i, the ends put back exactly on x = 0.
+
+        Parameters
+        ----------
+        displacement : ndarray, shape (M + 1, 2)
+        validate : bool
+            Check the new boundary (default True).
+        """
+        return Boundary(self.points + np.asarray(displacement, dtype=float), validate=validate)
+
+    def self_intersections(self) -> list[tuple[int, int]]:
+        """Pairs of segments of Γ1 ∪ Γ2 that meet; segment M is Γ2 (see `segment_intersections`)."""
+        return segment_intersections(self.points, closed=True)
+
+    @cached_property
+    def spline(self) -> "BoundarySpline":
+        """The paper's cubic spline through A0…AM (SPEC §3), computed once."""
+        return BoundarySpline(self.points)
+
+    def __repr__(self) -> str:
+        return f"Boundary(M={self.M}, area={self.area:.6g}, ends=({self.points[0, 1]:.6g}, {self.points[-1, 1]:.6g}))"
+
+
+def _check_points(P: np.ndarray) -> None:
+    """Raise BoundaryError naming the first problem found in P, shape (n, 2)."""
+    if not np.all(np.isfinite(P)):
+        bad = np.flatnonzero(~np.all(np.isfinite(P), axis=1))
+        raise BoundaryError(f"boundary has non-finite coordinates (NaN or inf) at points {bad[:5].tolist()}")
+    if len(P) < 4:
+        raise BoundaryError(f"boundary needs at least 4 points (M >= 3), got {len(P)}")
+    chords = np.linalg.norm(np.diff(P, axis=0), axis=1)
+    length = chords.sum()
+    tol = _REL_TOL * max(length, 1e-300)
+    if length <= 0:
+        raise BoundaryError("boundary is degenerate: all points coincide")
+    for name, k in (("first", 0), ("last", -1)):
+        if abs(P[k, 0]) > tol:
+            raise BoundaryError(
+                f"boundary's {name} point ({P[k, 0]:.6g}, {P[k, 1]:.6g}) is off the axis x = 0: "
+                "both ends of Γ1 must lie on the axis"
+            )
+    short = np.flatnonzero(chords <= 1e-8 * length)
+    if len(short):
+        raise BoundaryError(
+            f"boundary is degenerate: repeated (or nearly repeated) points at A{short[0]} and A{short[0] + 1}"
+        )
+    inner = P[1:-1, 0]
+    if np.any(inner <= tol):
+        k = int(np.flatnonzero(inner <= tol)[0]) + 1
+        raise BoundaryError(f"boundary point A{k} = ({P[k, 0]:.6g}, {P[k, 1]:.6g}) is on or left of the axis x = 0")
+    Pc = P.copy()
+    Pc[0, 0] = Pc[-1, 0] = 0.0
+    if P[-1, 1] <= P[0, 1]:
+        raise BoundaryError(
+            "boundary is clockwise (or its ends coincide): A0 must be the bottom end and AM the top end "
+            f"(got y0 = {P[0, 1]:.6g}, yM = {P[-1, 1]:.6g})"
+        )
+    hits = segment_intersections(Pc, closed=True)
+    if hits:
+        k, l = hits[0]
+        M = len(P) - 1
+        name = lambda s: "Γ2 (the axis)" if s == M else f"chord A{s}A{s + 1}"
+        raise BoundaryError(f"boundary intersects itself: {name(k)} meets {name(l)} ({len(hits)} crossing pairs)")
+    # Adjacent chords folding back onto each other (a cusp) are not caught above.
+    d = np.diff(Pc, axis=0) / chords[:, None]
+    cosang = np.einsum("ij,ij->i", d[:-1], d[1:])
+    if np.any(cosang < -1 + 1e-12):
+        k = int(np.flatnonzero(cosang < -1 + 1e-12)[0]) + 1
+        raise BoundaryError(f"boundary is degenerate: it folds back on itself at A{k}")
+
+
+class BoundarySpline:
+    """The paper's interpolating cubic spline of Γ1 (SPEC §3, section 4.1 of the paper).
+
+    ξ ↦ (x(ξ), y(ξ)) with ξ_i = i/M on [0, 1], x natural (x'' = 0 at both ends),
+    y clamped (y' = 0 at both ends: the curve leaves the axis at a right angle, (13)).
+
+    Parameters
+    ----------
+    points : ndarray, shape (M + 1, 2)
+        A0 … AM.
+
+    Attributes
+    ----------
+    xi : ndarray, shape (M + 1,)
+        The parameter values ξ_i = i/M.
+    kappa : ndarray, shape (M + 1,)
+        Curvature κ_i = κ(ξ_i), positive where Ω is convex.
+    normal : ndarray, shape (M + 1, 2)
+        Unit outward normal ν_i = (y', −x') / |(x', y')| at ξ_i, used in (27).
+    tangent : ndarray, shape (M + 1, 2)
+        Unit tangent τ_i = (−ν2, ν1), pointing from A0 towards AM.
+    """
+
+    def __init__(self, points: np.ndarray):
+        P = np.asarray(points, dtype=float)
+        M = len(P) - 1
+        self.xi = np.arange(M + 1) / M
+        self._x = CubicSpline(self.xi, P[:, 0], bc_type="natural")
+        self._y = CubicSpline(self.xi, P[:, 1], bc_type=((1, 0.0), (1, 0.0)))
+        self.kappa = self.curvature(self.xi)
+        self.normal = self.normal_at(self.xi)
+        self.tangent = np.c_[-self.normal[:, 1], self.normal[:, 0]]
+
+    def __call__(self, xi, nu: int = 0) -> np.ndarray:
+        """Point (or derivative of order `nu`) of the spline at `xi`, shape (..., 2)."""
+        return np.stack([self._x(xi, nu), self._y(xi, nu)], axis=-1)
+
+    def curvature(self, xi) -> np.ndarray:
+        """κ(ξ) = (x'y'' − y'x'') / (x'² + y'²)^{3/2}."""
+        x1, y1 = self._x(xi, 1), self._y(xi, 1)
+        x2, y2 = self._x(xi, 2), self._y(xi, 2)
+        return (x1 * y2 - y1 * x2) / (x1**2 + y1**2) ** 1.5
+
+    def normal_at(self, xi) -> np.ndarray:
+        """Unit outward normal (y', −x') / |(x', y')| at `xi`, shape (..., 2)."""
+        x1, y1 = self._x(xi, 1), self._y(xi, 1)
+        n = np.stack([y1, -x1], axis=-1)
+        return n / np.linalg.norm(n, axis=-1, keepdims=True)

@@ -1,0 +1,47 @@
+"""Exact solutions and checks that need no finite elements (SPEC §1, §4).
+
+numpy only.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["semicircle_exact", "euler_semicircle_radius", "radial_error", "trapezoid_cumulative"]
+
+
+def semicircle_exact(t, R0: float = 1.0, S: float = 2.0, gamma: float = 1.0) -> dict:
+    """The expanding semicircle of SPEC §4.1 at time(s) `t`.
+
+    R(t) = R0 e^{S t/2}, v = (S x/2, S y/2), p = γ/R(t), ω = 0.
+
+    Returns
+    -------
+    dict
+        ``R`` (radius), ``p`` (pressure), ``vn`` (normal velocity S R / 2 on Γ1),
+        ``area`` (π R²/2), each shaped like `t`.
+    """
+    t = np.asarray(t, dtype=float)
+    R = R0 * np.exp(S * t / 2)
+    return {"R": R, "p": gamma / R, "vn": S * R / 2, "area": np.pi * R**2 / 2}
+
+
+def euler_semicircle_radius(R0: float, S: float, dt: float, N: int) -> float:
+    """The radius forward Euler (27) gives exactly on the semicircle: R0 (1 + SΔt/2)^N (SPEC §4.3)."""
+    return R0 * (1 + S * dt / 2) ** N
+
+
+def radial_error(points: np.ndarray, R: float) -> float:
+    """max_i | |A_i| − R | for points of shape (M + 1, 2)."""
+    return float(np.abs(np.linalg.norm(points, axis=1) - R).max())
+
+
+def trapezoid_cumulative(t: np.ndarray, rate: np.ndarray, y0: float) -> np.ndarray:
+    """y0 + ∫ rate dt along the samples (trapezoid rule), shape like `t`.
+
+    Used for the expected area, |Ω(0)| + ∫ (∫Ω S dx) dt (SPEC §1: d|Ω|/dt = ∫Ω S dx).
+    """
+    t = np.asarray(t, dtype=float)
+    rate = np.asarray(rate, dtype=float)
+    inc = 0.5 * np.diff(t) * (rate[1:] + rate[:-1])
+    return y0 + np.concatenate([[0.0], np.cumsum(inc)])

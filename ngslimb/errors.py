@@ -1,0 +1,34 @@
+"""Exceptions raised by ngslimb.
+
+Every error a user can cause is a subclass of :class:`NgslimbError`, so a script
+can catch them all at once, and the command line turns each into a one-line
+message.
+"""
+
+__all__ = [
+    "NgslimbError",
+    "ParameterError",
+    "BoundaryError",
+    "MeshingError",
+    "SolverError",
+]
+
+
+class NgslimbError(Exception):
+    """Base class of every error ngslimb raises on purpose."""
+
+
+class ParameterError(NgslimbError, ValueError):
+    """A parameter (μ, γ, Δt, a scene key, ...) has a value the model does not allow."""
+
+
+class BoundaryError(NgslimbError, ValueError):
+    """The tracked boundary A0…AM is not a valid Γ1 (checked before meshing)."""
+
+
+class MeshingError(NgslimbError, RuntimeError):
+    """Netgen did not produce a usable mesh of Ω."""
+
+
+class SolverError(NgslimbError, RuntimeError):
+    """The Stokes system could not be solved, or its solution is not finite."""

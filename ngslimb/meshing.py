@@ -1,0 +1,197 @@
+"""Mesh Ω_h from the tracked points alone: a Netgen spline geometry, a new mesh every step.
+
+This is the only module that talks to ``netgen.geom2d``. The geometry has one
+``line`` per chord of Γ1 (boundary name ``"gamma1"``) and `n_axis` equal lines on
+the axis (``"gamma2"``). By default the mesh size follows the boundary spacing, so
+Netgen keeps exactly one mesh edge per chord; a smaller `maxh` makes Netgen split
+chords, and :class:`MeshedDomain` then records every inserted vertex with its chord
+and position, so that boundary data stay right there (SPEC §3).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .boundary import Boundary
+from .errors import MeshingError, ParameterError
+
+__all__ = ["MeshedDomain", "mesh_domain"]
+
+log = logging.getLogger(__name__)
+
+# Netgen keeps a segment whole when its length does not exceed the local mesh size;
+# a hair of slack absorbs round-off in its length computation.
+_SLACK = 1.0 + 1e-9
+
+
+@dataclass(frozen=True, eq=False)
+class MeshedDomain:
+    """A mesh of Ω_h and how its vertices relate to the tracked points.
+
+    Attributes
+    ----------
+    mesh : ngsolve.Mesh
+        The triangulation, boundaries ``"gamma1"`` and ``"gamma2"``.
+    boundary : Boundary
+        The points it was built from.
+    vertex_of : ndarray of int, shape (M + 1,)
+        Mesh vertex number of A_i.
+    inserted : ndarray of int, shape (k,)
+        Mesh vertices on Γ1 that Netgen added inside chords (empty by default).
+    inserted_chord : ndarray of int, shape (k,)
+        Chord i (between A_i and A_{i+1}) that each inserted vertex lies on.
+    inserted_s : ndarray of float, shape (k,)
+        Position s ∈ (0, 1) of each inserted vertex along its chord.
+    """
+
+    mesh: object
+    boundary: Boundary
+    vertex_of: np.ndarray
+    inserted: np.ndarray
+    inserted_chord: np.ndarray
+    inserted_s: np.ndarray
+
+    @property
+    def nv(self) -> int:
+        """Number of mesh vertices."""
+        return self.mesh.nv
+
+    @property
+    def ntri(self) -> int:
+        """Number of triangles."""
+        return self.mesh.ne
+
+    def chord_interpolant(self, values: np.ndarray) -> np.ndarray:
+        """Vertex values on Γ1 of the function linear on each chord with values[i] at A_i.
+
+        Parameters
+        ----------
+        values : ndarray, shape (M + 1,) or (M + 1, d)
+
+        Returns
+        -------
+        ndarray, shape (nv,) or (nv, d)
+            Zero away from Γ1; at A_i the given value; at an inserted vertex the
+            linear interpolant along its chord (the P1-on-chords function of SPEC §3).
+        """
+        values = np.asarray(values, dtype=float)
+        out = np.zeros((self.nv,) + values.shape[1:])
+        out[self.vertex_of] = values
+        if len(self.inserted):
+            i, s = self.inserted_chord, self.inserted_s
+            if values.ndim > 1:
+                s = s[:, None]
+            out[self.inserted] = (1 - s) * values[i] + s * values[i + 1]
+        return out
+
+
+def _axis_points(b: Boundary, n_axis: int) -> np.ndarray:
+    """Interior points of Γ2, from the top end down, shape (n_axis − 1, 2)."""
+    yb, yt = b.points[0, 1], b.points[-1, 1]
+    y = yt + (yb - yt) * np.arange(1, n_axis) / n_axis
+    return np.c_[np.zeros_like(y), y]
+
+
+def mesh_domain(
+    boundary: Boundary,
+    n_axis: int = 20,
+    maxh: float | None = None,
+    grading: float = 0.3,
+    timings: dict | None = None,
+) -> MeshedDomain:
+    """Triangulate Ω_h bounded by the polygon Γ1 = A0…AM and the axis Γ2 (SPEC §3).
+
+    Parameters
+    ----------
+    boundary : Boundary
+        The tracked points; already validated (a self-intersecting polygon can make
+        Netgen spin forever, so nothing reaches it unchecked).
+    n_axis : int
+        Number of equal edges on Γ2 (the paper uses 20).
+    maxh : float or None
+        Interior mesh size. None (default) takes the longest boundary edge, so the mesh
+        size follows the boundary spacing and every chord stays one mesh edge. A smaller
+        value refines the interior; Netgen then splits the chords longer than `maxh`.
+    grading : float
+        Netgen's mesh grading (how fast the size may change), default 0.3.
+    timings : dict, optional
+        If given, seconds spent are added under "geometry" and "meshing".
+
+    Returns
+    -------
+    MeshedDomain
+    """
+    from netgen.geom2d import SplineGeometry
+    import ngsolve as ng
+
+    if isinstance(n_axis, bool) or not isinstance(n_axis, (int, np.integer)) or n_axis < 1:
+        raise ParameterError(f"numerics.n_axis must be an integer >= 1, got {n_axis!r}")
+    P = boundary.points
+    M = boundary.M
+    h_boundary = max(boundary.chords.max(), boundary.axis_length / n_axis)
+    if maxh is None:
+        h = h_boundary * _SLACK
+    else:
+        h = float(maxh)
+        if not np.isfinite(h) or h <= 0:
+            raise ParameterError(f"numerics.maxh must be positive, got {maxh!r}")
+
+    t0 = time.perf_counter()
+    geo = SplineGeometry()
+    pts = np.vstack([P, _axis_points(boundary, n_axis)])
+    ids = [geo.AppendPoint(float(x), float(y)) for x, y in pts]
+    for i in range(M):
+        geo.Append(["line", ids[i], ids[i + 1]], bc="gamma1", leftdomain=1, rightdomain=0)
+    axis = [ids[M]] + ids[M + 1 :] + [ids[0]]
+    for k in range(n_axis):
+        geo.Append(["line", axis[k], axis[k + 1]], bc="gamma2", leftdomain=1, rightdomain=0)
+    t1 = time.perf_counter()
+    try:
+        ngmesh = geo.GenerateMesh(maxh=h, grading=grading)
+    except Exception as exc:  # Netgen raises bare RuntimeErrors with its own text
+        raise MeshingError(f"Netgen failed to mesh the domain: {exc}") from None
+    if len(ngmesh.Elements2D()) == 0:
+        raise MeshingError("Netgen returned a mesh without triangles")
+    domain = _meshed_domain(ng.Mesh(ngmesh), ngmesh, boundary)
+    if timings is not None:
+        timings["geometry"] = timings.get("geometry", 0.0) + (t1 - t0)
+        timings["meshing"] = timings.get("meshing", 0.0) + (time.perf_counter() - t1)
+    return domain
+
+
+def _meshed_domain(mesh, ngmesh, boundary: Boundary) -> MeshedDomain:
+    P = boundary.points
+    M = boundary.M
+    coords = ngmesh.Coordinates()
+    # Netgen numbers the geometry points first, in the order they were appended.
+    if len(coords) > M and np.array_equal(coords[: M + 1], P):
+        vertex_of = np.arange(M + 1)
+    else:  # never seen, but cheap to handle: match by position
+        from scipy.spatial import cKDTree
+
+        dist, vertex_of = cKDTree(coords).query(P)
+        if dist.max() > 1e-12 * (1 + np.abs(P).max()):
+            raise MeshingError("mesh vertices do not contain the boundary points A_i")
+    seg = ngmesh.Elements1D().NumPy()
+    chord = seg["index"] - 1  # segment number: the first M are the chords of Γ1
+    on_g1 = chord < M
+    nodes = seg["nodes"][on_g1, :2] - 1
+    known = np.zeros(len(coords), dtype=bool)
+    known[vertex_of] = True
+    ins_mask = ~known[nodes]
+    inserted = nodes[ins_mask]
+    inserted_chord = np.broadcast_to(chord[on_g1][:, None], nodes.shape)[ins_mask]
+    inserted, first = np.unique(inserted, return_index=True)
+    inserted_chord = inserted_chord[first]
+    if len(inserted):
+        a, b = P[inserted_chord], P[inserted_chord + 1]
+        d = b - a
+        s = np.einsum("ij,ij->i", coords[inserted] - a, d) / np.einsum("ij,ij->i", d, d)
+        log.debug("Netgen split chords: %d vertices inserted on Γ1", len(inserted))
+    else:
+        s = np.zeros(0)
+    return MeshedDomain(mesh, boundary, vertex_of, inserted, inserted_chord, s)

@@ -1,0 +1,244 @@
+"""Scenes: everything a run needs, in four sections (shape, physics, numerics, output).
+
+A :class:`Scene` is a frozen record of plain values (numbers, strings), validated on
+construction, so that a bad value is reported before any mesh is built. Keys are
+addressed as ``SECTION.KEY`` (``numerics.dt``), which is what ``ngslimb run --set``
+takes. ``BUILTIN`` holds the paper's two cases (SPEC §4.1, §4.2).
+"""
+
+from __future__ import annotations
+
+import copy
+import inspect
+import math
+import tomllib
+from dataclasses import dataclass, field
+from types import MappingProxyType
+
+from .boundary import Boundary
+from .errors import ParameterError
+from .shapes import SHAPES
+
+__all__ = ["Scene", "BUILTIN", "load", "parse_value"]
+
+_AUTO = "auto"
+
+# Key -> (type, default). float keys accept ints; None means "not set" (see notes).
+PHYSICS = {"mu": (float, 1.0), "S": (float, 2.0), "gamma": (float, 1.0), "f": (list, [0.0, 0.0])}
+NUMERICS = {
+    "dt": (float, 5e-3),
+    "t_end": (float, 0.5),
+    "n_axis": (int, 20),
+    "maxh": (float, _AUTO),  # "auto": the longest boundary edge, one mesh edge per chord
+    "element": (str, "mini"),
+    "order": (int, 0),  # 0: the element's default order
+    "integrator": (str, "euler"),
+    "inverse": (str, "umfpack"),
+}
+OUTPUT = {
+    "save_every": (int, 0),  # boundaries.npz cadence in steps; 0: every step up to 2000 steps
+}
+SECTIONS = {"physics": PHYSICS, "numerics": NUMERICS, "output": OUTPUT}
+
+
+def _shape_schema(kind: str) -> dict:
+    try:
+        make = SHAPES[kind]
+    except KeyError:
+        raise ParameterError(f"shape.kind must be one of {sorted(SHAPES)}, got {kind!r}") from None
+    return {n: (type(p.default), p.default) for n, p in inspect.signature(make).parameters.items()}
+
+
+def _coerce(key: str, typ: type, value):
+    """Check `value` against `typ` (ints are accepted as floats); ParameterError if it does not fit."""
+    if typ is float:
+        if value == _AUTO and key == "numerics.maxh":
+            return value
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ParameterError(f"{key}: expected a number, got {value!r}")
+        if not math.isfinite(value):
+            raise ParameterError(f"{key}: must be finite, got {value!r}")
+        return float(value)
+    if typ is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ParameterError(f"{key}: expected an integer, got {value!r}")
+        return value
+    if typ is list:
+        if not isinstance(value, (list, tuple)) or not all(
+            isinstance(c, (int, float)) and not isinstance(c, bool) for c in value
+        ):
+            raise ParameterError(f"{key}: expected a list of numbers, got {value!r}")
+        return [float(c) for c in value]
+    if not isinstance(value, typ):
+        raise ParameterError(f"{key}: expected a {typ.__name__}, got {value!r}")
+    return value
+
+
+def parse_value(text: str):
+    """A ``--set`` value: a TOML literal (``1e-3``, ``64``, ``[0, 1]``, ``"mini"``) or a bare string."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+@dataclass(frozen=True, eq=False)
+class Scene:
+    """A complete, validated description of a run.
+
+    Parameters
+    ----------
+    name : str
+        Name (the built-in's name, or the scene file's).
+    shape : dict
+        ``kind`` (a key of ``shapes.SHAPES``) and that function's parameters.
+    physics : dict
+        mu, S, gamma (numbers), f (two numbers).
+    numerics : dict
+        dt, t_end, n_axis, maxh ("auto" or a number), element, order (0 = default),
+        integrator, inverse.
+    output : dict
+        save_every (0: every step, thinned to 2000 saved steps for longer runs).
+
+    Missing keys take their defaults; unknown keys and wrong types raise
+    ParameterError naming ``section.key``.
+    """
+
+    name: str
+    shape: dict
+    physics: dict = field(default_factory=dict)
+    numerics: dict = field(default_factory=dict)
+    output: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        shape = dict(self.shape)
+        kind = shape.pop("kind", None)
+        if kind is None:
+            raise ParameterError("shape.kind is required")
+        schema = _shape_schema(kind)
+        full = {"kind": kind}
+        for key, (typ, default) in schema.items():
+            full[key] = _coerce(f"shape.{key}", typ, shape.pop(key)) if key in shape else default
+        if shape:
+            raise ParameterError(f"unknown key shape.{next(iter(shape))} for shape.kind = {kind!r}")
+        object.__setattr__(self, "shape", MappingProxyType(full))
+        for section, schema in SECTIONS.items():
+            given = dict(getattr(self, section))
+            out = {}
+            for key, (typ, default) in schema.items():
+                out[key] = _coerce(f"{section}.{key}", typ, given.pop(key)) if key in given else copy.copy(default)
+            if given:
+                raise ParameterError(f"unknown key {section}.{next(iter(given))}")
+            object.__setattr__(self, section, MappingProxyType(out))
+        self._check_values()
+
+    def _check_values(self):
+        n = self.numerics
+        for key in ("dt", "t_end"):
+            if n[key] <= 0:
+                raise ParameterError(f"numerics.{key} must be positive, got {n[key]!r}")
+        if n["n_axis"] < 1:
+            raise ParameterError(f"numerics.n_axis must be >= 1, got {n['n_axis']!r}")
+        if n["maxh"] != _AUTO and n["maxh"] <= 0:
+            raise ParameterError(f"numerics.maxh must be positive or \"auto\", got {n['maxh']!r}")
+        if n["order"] < 0:
+            raise ParameterError(f"numerics.order must be >= 0, got {n['order']!r}")
+        if self.output["save_every"] < 0:
+            raise ParameterError(f"output.save_every must be >= 0, got {self.output['save_every']!r}")
+        if len(self.physics["f"]) != 2:
+            raise ParameterError(f"physics.f must have two components, got {self.physics['f']!r}")
+        self.make_physics()  # checks μ > 0, γ > 0, S ≥ 0
+        from .integrators import get_integrator
+        from .spaces import ELEMENTS
+        from .stokes import INVERSES
+
+        get_integrator(n["integrator"])
+        if n["element"] not in ELEMENTS:
+            raise ParameterError(f"numerics.element must be one of {sorted(ELEMENTS)}, got {n['element']!r}")
+        if n["inverse"] not in INVERSES:
+            raise ParameterError(f"numerics.inverse must be one of {list(INVERSES)}, got {n['inverse']!r}")
+
+    # -- derived objects -------------------------------------------------------------
+    def make_boundary(self) -> Boundary:
+        """Γ1(0) from the shape section."""
+        params = dict(self.shape)
+        return SHAPES[params.pop("kind")](**params)
+
+    def make_physics(self):
+        """The :class:`~ngslimb.physics.Physics` of the physics section."""
+        from .physics import Physics
+
+        p = self.physics
+        return Physics(mu=p["mu"], S=p["S"], gamma=p["gamma"], f=tuple(p["f"]))
+
+    @property
+    def maxh(self) -> float | None:
+        """Interior mesh size, None for "auto"."""
+        m = self.numerics["maxh"]
+        return None if m == _AUTO else m
+
+    @property
+    def order(self) -> int | None:
+        """Element order, None for the element's default."""
+        return self.numerics["order"] or None
+
+    # -- changes ----------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        """Plain nested dict of the scene (what a TOML file holds)."""
+        return {
+            "name": self.name,
+            "shape": dict(self.shape),
+            **{s: copy.deepcopy(dict(getattr(self, s))) for s in SECTIONS},
+        }
+
+    def with_values(self, values: dict) -> "Scene":
+        """A new scene with ``{"section.key": value}`` changed (validated)."""
+        d = self.to_dict()
+        for dotted, value in values.items():
+            section, _, key = dotted.partition(".")
+            if section not in ("shape",) + tuple(SECTIONS) or not key:
+                raise ParameterError(f"unknown key {dotted!r}: use SECTION.KEY with SECTION one of shape, physics, numerics, output")
+            if section == "shape" and key == "kind":
+                d["shape"] = {"kind": value}
+                continue
+            schema = _shape_schema(d["shape"]["kind"]) if section == "shape" else SECTIONS[section]
+            if key not in schema:
+                raise ParameterError(f"unknown key {dotted}")
+            d[section][key] = value
+        return Scene(**d)
+
+    def replace(self, **values) -> "Scene":
+        """A new scene with keys changed by name, each found in its section (``dt=1e-3``)."""
+        dotted = {}
+        shape_keys = _shape_schema(self.shape["kind"])
+        for key, value in values.items():
+            where = [s for s, schema in SECTIONS.items() if key in schema] + (["shape"] if key in shape_keys else [])
+            if len(where) != 1:
+                raise ParameterError(f"unknown scene key {key!r}" if not where else f"ambiguous key {key!r}")
+            dotted[f"{where[0]}.{key}"] = value
+        return self.with_values(dotted)
+
+
+BUILTIN = {
+    # SPEC §4.1: the expanding semicircle, the paper's run.
+    "semicircle": dict(
+        shape={"kind": "semicircle", "M": 32, "R0": 1.0},
+        physics={"mu": 1.0, "S": 2.0, "gamma": 1.0},
+        numerics={"dt": 5e-3, "t_end": 0.5, "n_axis": 20},
+    ),
+    # SPEC §4.2: the non-convex bud, 48 points, the documented reading.
+    "three-bumps": dict(
+        shape={"kind": "three-bumps", "M": 48, "reading": "out-in-out"},
+        physics={"mu": 1.0, "S": 2.0, "gamma": 0.5},
+        numerics={"dt": 1e-4, "t_end": 0.18, "n_axis": 20},
+    ),
+}
+
+
+def load(name: str) -> Scene:
+    """A built-in scene by name (see ``BUILTIN``)."""
+    try:
+        spec = BUILTIN[name]
+    except KeyError:
+        raise ParameterError(f"unknown scene {name!r}; built-in scenes: {', '.join(sorted(BUILTIN))}") from None
+    return Scene(name=name, **copy.deepcopy(spec))

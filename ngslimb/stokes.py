@@ -1,0 +1,272 @@
+"""The hybrid Stokes problem (18)–(25) on one mesh: assemble, solve, read off the velocity.
+
+All of the weak form lives in :meth:`StokesSolver._forms`. The multiplier ω of (20)
+imposes v·τ = 0 on Γ1 weakly; it lives on the M chords of the polygon (P1 hats on
+A0…AM), without dofs at the corners A0, AM (SPEC §3). If Netgen split chords, the
+multiplier's values at the inserted vertices are tied to the chord's end values
+(linear along the chord), so the constraint space does not change with the mesh.
+"""
+
+from __future__ import annotations
+
+import logging
+import time as _time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import ParameterError, SolverError
+from .meshing import MeshedDomain
+from .physics import Physics
+from .spaces import Spaces, make_spaces
+
+__all__ = ["StokesSolver", "StokesSolution"]
+
+log = logging.getLogger(__name__)
+
+# Direct solvers that factor the symmetric indefinite system (SPEC §3). NGSolve's
+# "sparsecholesky" breaks down on it (NaN) and pardiso is absent from the pip wheels.
+_NGSOLVE_INVERSES = ("umfpack",)
+INVERSES = _NGSOLVE_INVERSES + ("superlu",)
+
+
+@dataclass(eq=False)
+class StokesSolution:
+    """A solution (v_h, p_h, ω_h) on one mesh.
+
+    Attributes
+    ----------
+    domain : MeshedDomain
+    spaces : Spaces
+    gfu : ngsolve.GridFunction
+        The compound solution; ``velocity``, ``pressure``, ``omega`` are its parts.
+    timings : dict
+        Seconds spent in "spaces", "assembly" and "solve".
+    """
+
+    domain: MeshedDomain
+    spaces: Spaces
+    gfu: object
+    timings: dict = field(default_factory=dict)
+
+    @property
+    def velocity(self):
+        """v_h, a vector GridFunction."""
+        return self.gfu.components[0]
+
+    @property
+    def pressure(self):
+        """p_h."""
+        return self.gfu.components[1]
+
+    @property
+    def omega(self):
+        """ω_h on Γ1, the vorticity ∂v2/∂x − ∂v1/∂y of a strong solution."""
+        return self.gfu.components[2]
+
+    def vertex_velocity(self, vertices=None) -> np.ndarray:
+        """v_h at mesh vertices, shape (k, 2); default: at A0…AM, shape (M + 1, 2).
+
+        Vertex values are read from the dof vector (the P1 part; bubbles and higher
+        hierarchical shape functions vanish at vertices), with no point search.
+        """
+        if vertices is None:
+            vertices = self.domain.vertex_of
+        u = self.velocity.vec.FV().NumPy()
+        n = self.spaces.V.ndof // 2  # VectorH1 stacks its two scalar components
+        return np.c_[u[vertices], u[n + vertices]]
+
+    def normal_velocity(self, normal: np.ndarray | None = None) -> np.ndarray:
+        """v_h(A_i)·ν_i, shape (M + 1,); ν defaults to the spline normals (27)."""
+        if normal is None:
+            normal = self.domain.boundary.spline.normal
+        return np.einsum("ij,ij->i", self.vertex_velocity(), normal)
+
+
+class StokesSolver:
+    """Solver of (18)–(25) for given physics and element.
+
+    Parameters
+    ----------
+    physics : Physics
+    element : str
+        Key of ``spaces.ELEMENTS``: "mini" (default, the paper's) or "taylor-hood".
+    order : int or None
+        Velocity order for Taylor–Hood (2 or 3); None for the element's default.
+    inverse : str
+        Direct solver: "umfpack" (NGSolve's, default) or "superlu" (scipy's).
+
+    Examples
+    --------
+    >>> b = ngslimb.shapes.semicircle(M=32)
+    >>> sol = StokesSolver(Physics(mu=1, S=2, gamma=1)).solve(mesh_domain(b))
+    >>> sol.normal_velocity()                      # ≈ S R / 2 = 1 at every A_i
+    """
+
+    def __init__(self, physics: Physics, element: str = "mini", order: int | None = None, inverse: str = "umfpack"):
+        if not isinstance(physics, Physics):
+            raise ParameterError(f"physics must be a Physics, got {type(physics).__name__}")
+        if inverse not in INVERSES:
+            raise ParameterError(f"numerics.inverse must be one of {list(INVERSES)}, got {inverse!r}")
+        self.physics = physics
+        self.element = element
+        self.order = order
+        self.inverse = inverse
+
+    # -- the weak form -------------------------------------------------------------
+    def _forms(self, sp: Spaces, kappa_gf):
+        """Bilinear form of (18)–(20) and right-hand side (24)–(25)."""
+        import ngsolve as ng
+
+        ph = self.physics
+        mu = ph.mu
+        (v, p, om), (w, q, lam) = sp.X.TnT()
+        nu = ng.specialcf.normal(2)  # the chord normal of the polygon (SPEC §3)
+
+        def curl(u):
+            return ng.Grad(u)[1, 0] - ng.Grad(u)[0, 1]
+
+        def cross(u):  # u × ν = u1 ν2 − u2 ν1, so c(w, λ) = μ ∫ (w × ν) λ  (23)
+            return u[0] * nu[1] - u[1] * nu[0]
+
+        a = ng.BilinearForm(sp.X, symmetric=False)
+        # (21) in curl–div form, which makes p = γκ natural on Γ1; (22) twice for symmetry.
+        a += (mu * curl(v) * curl(w) + mu * ng.div(v) * ng.div(w) - ng.div(w) * p - ng.div(v) * q) * ng.dx
+        a += mu * (cross(w) * om + cross(v) * lam) * ng.ds("gamma1")
+
+        S = ph.S if ph.S_is_constant else ph.S_cf()
+        L = ng.LinearForm(sp.X)
+        body = ph.f_cf()
+        gradS = ph.grad_S()
+        if gradS is not None:
+            body = mu / 3 * gradS if body is None else body + mu / 3 * gradS
+        if body is not None:
+            L += body * w * ng.dx  # (24), volume part
+        L += (mu * S - ph.gamma * kappa_gf) * (w * nu) * ng.ds("gamma1")  # (24), Γ1 part
+        L += -S * q * ng.dx  # (25)
+        return a, L
+
+    # -- one solve -------------------------------------------------------------------
+    def solve(self, domain: MeshedDomain, t: float = 0.0, kappa: np.ndarray | None = None) -> StokesSolution:
+        """Assemble and solve (18)–(25) on `domain` at time `t`.
+
+        Parameters
+        ----------
+        domain : MeshedDomain
+        t : float
+            Time, for data that depend on it (sets ``physics.time``).
+        kappa : ndarray, shape (M + 1,), optional
+            Curvature at A0…AM; default the paper's spline curvature κ_i. Its P1
+            interpolant along the chords enters (24).
+
+        Returns
+        -------
+        StokesSolution
+
+        Raises
+        ------
+        SolverError
+            If the factorisation fails or the solution is not finite.
+        """
+        import ngsolve as ng
+
+        timings = {}
+        t0 = _time.perf_counter()
+        self.physics.time.Set(t)
+        mesh = domain.mesh
+        sp = make_spaces(mesh, self.element, self.order)
+        if len(domain.inserted) and sp.multiplier_order > 1:
+            raise ParameterError(
+                "numerics.maxh is smaller than the chords of Γ1, which splits them; this is supported "
+                "for the MINI element only (leave maxh unset, or raise it above the longest chord)"
+            )
+        K = ng.H1(mesh, order=1, definedon=mesh.Boundaries("gamma1"))
+        kappa_gf = ng.GridFunction(K)
+        if kappa is None:
+            kappa = domain.boundary.spline.kappa
+        kappa_gf.vec.FV().NumPy()[:] = domain.chord_interpolant(kappa)
+        t1 = _time.perf_counter()
+        timings["spaces"] = t1 - t0
+
+        a, L = self._forms(sp, kappa_gf)
+        a.Assemble()
+        L.Assemble()
+        t2 = _time.perf_counter()
+        timings["assembly"] = t2 - t1
+
+        gfu = ng.GridFunction(sp.X)
+        free, tied = self._free_dofs(sp, domain)
+        try:
+            if tied is None and self.inverse in _NGSOLVE_INVERSES:
+                inv = a.mat.Inverse(free, inverse=self.inverse)
+                gfu.vec.data = inv * L.vec
+            else:
+                gfu.vec.FV().NumPy()[:] = self._scipy_solve(a, L, free, tied)
+        except SolverError:
+            raise
+        except Exception as exc:
+            raise SolverError(f"the direct solver ({self.inverse}) failed: {exc}") from None
+        u = gfu.vec.FV().NumPy()
+        if not np.all(np.isfinite(u)):
+            raise SolverError("the Stokes solution is not finite (NaN or inf)")
+        timings["solve"] = _time.perf_counter() - t2
+        return StokesSolution(domain, sp, gfu, timings)
+
+    def _free_dofs(self, sp: Spaces, domain: MeshedDomain):
+        """Free dofs of X without the corner multipliers, and the tied multiplier dofs.
+
+        Returns
+        -------
+        free : ngsolve.BitArray
+        tied : tuple (dofs, left, right, s) or None
+            Multiplier dofs at vertices Netgen inserted inside a chord, with the
+            dofs at the chord's ends (−1 at a corner, where the multiplier is 0) and
+            the position s: λ = (1 − s) λ_left + s λ_right.
+        """
+        import ngsolve as ng
+
+        free = ng.BitArray(sp.X.FreeDofs())
+        off = sp.V.ndof + sp.Q.ndof
+        M = domain.boundary.M
+
+        def mult_dof(vertex):
+            return off + sp.L.GetDofNrs(ng.NodeId(ng.VERTEX, int(vertex)))[0]
+
+        corners = (domain.vertex_of[0], domain.vertex_of[M])
+        for vtx in corners:
+            free.Clear(mult_dof(vtx))
+        if not len(domain.inserted):
+            return free, None
+        dofs = np.array([mult_dof(v) for v in domain.inserted])
+        vtx = domain.vertex_of
+        ends = np.array([[mult_dof(vtx[i]), mult_dof(vtx[i + 1])] for i in domain.inserted_chord])
+        corner_dofs = [mult_dof(c) for c in corners]
+        ends[np.isin(ends, corner_dofs)] = -1
+        for d in dofs:
+            free.Clear(int(d))
+        return free, (dofs, ends[:, 0], ends[:, 1], domain.inserted_s)
+
+    def _scipy_solve(self, a, L, free, tied) -> np.ndarray:
+        """Solve Eᵀ K E y = Eᵀ F, u = E y, E mapping the kept dofs (and tied ones) into X."""
+        import scipy.sparse as sps
+        import scipy.sparse.linalg as spla
+
+        vals, cols, indptr = a.mat.CSR()
+        n = a.mat.height
+        K = sps.csr_matrix((np.array(vals), np.array(cols), np.array(indptr)), shape=(n, n))
+        F = L.vec.FV().NumPy()
+        keep = np.flatnonzero(np.array(list(free), dtype=bool))
+        col_of = np.full(n, -1)
+        col_of[keep] = np.arange(len(keep))
+        rows, cs, ws = [keep], [np.arange(len(keep))], [np.ones(len(keep))]
+        if tied is not None:
+            dofs, left, right, s = tied
+            for end, weight in ((left, 1 - s), (right, s)):
+                ok = end >= 0
+                rows.append(dofs[ok])
+                cs.append(col_of[end[ok]])
+                ws.append(weight[ok])
+        E = sps.csr_matrix((np.concatenate(ws), (np.concatenate(rows), np.concatenate(cs))), shape=(n, len(keep)))
+        Kr = (E.T @ K @ E).tocsc()
+        y = spla.splu(Kr).solve(E.T @ F)
+        return E @ y
