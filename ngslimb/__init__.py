@@ -18,7 +18,7 @@ from .integrators import INTEGRATORS, ForwardEuler, Integrator
 from .meshing import MeshedDomain, mesh_domain
 from .physics import Physics
 from .scenes import Scene
-from .simulate import Result, simulate
+from .simulate import Result, simulate, solve_state
 from .spaces import ELEMENTS
 from .stokes import StokesSolution, StokesSolver
 from . import diagnostics, scenes, shapes
@@ -26,6 +26,6 @@ from . import diagnostics, scenes, shapes
 __all__ = [
     "Boundary", "BoundarySpline", "BoundaryError", "MeshingError", "NgslimbError", "ParameterError",
     "SolverError", "INTEGRATORS", "ForwardEuler", "Integrator", "MeshedDomain", "mesh_domain", "Physics",
-    "Scene", "Result", "simulate", "ELEMENTS", "StokesSolution", "StokesSolver", "diagnostics", "scenes",
+    "Scene", "Result", "simulate", "solve_state", "ELEMENTS", "StokesSolution", "StokesSolver", "diagnostics", "scenes",
     "shapes", "__version__",
 ]

@@ -137,15 +137,18 @@ class Boundary:
         return float(self.points[-1, 1] - self.points[0, 1])
 
     def moved(self, displacement: np.ndarray, validate: bool = True) -> "Boundary":
-        """A new boundary A_i + d_i, the ends put back exactly on x = 0.
+        """A new boundary A_i + d_i; the ends move along the axis only (x0 = xM = 0).
 
         Parameters
         ----------
         displacement : ndarray, shape (M + 1, 2)
+            The x-components at A0 and AM are ignored: the ends slide on x = 0.
         validate : bool
             Check the new boundary (default True).
         """
-        return Boundary(self.points + np.asarray(displacement, dtype=float), validate=validate)
+        P = self.points + np.asarray(displacement, dtype=float)
+        P[[0, -1], 0] = 0.0
+        return Boundary(P, validate=validate)
 
     def self_intersections(self) -> list[tuple[int, int]]:
         """Pairs of segments of Γ1 ∪ Γ2 that meet; segment M is Γ2 (see `segment_intersections`)."""
@@ -194,18 +197,19 @@ def _check_points(P: np.ndarray) -> None:
             "boundary is clockwise (or its ends coincide): A0 must be the bottom end and AM the top end "
             f"(got y0 = {P[0, 1]:.6g}, yM = {P[-1, 1]:.6g})"
         )
+    # Adjacent chords folding back onto each other (a cusp): the intersection test
+    # skips neighbours, so this is checked on its own, first.
+    d = np.diff(Pc, axis=0) / chords[:, None]
+    cosang = np.einsum("ij,ij->i", d[:-1], d[1:])
+    if np.any(cosang < -1 + 1e-12):
+        k = int(np.flatnonzero(cosang < -1 + 1e-12)[0]) + 1
+        raise BoundaryError(f"boundary is degenerate: it folds back on itself at A{k}")
     hits = segment_intersections(Pc, closed=True)
     if hits:
         k, l = hits[0]
         M = len(P) - 1
         name = lambda s: "Γ2 (the axis)" if s == M else f"chord A{s}A{s + 1}"
         raise BoundaryError(f"boundary intersects itself: {name(k)} meets {name(l)} ({len(hits)} crossing pairs)")
-    # Adjacent chords folding back onto each other (a cusp) are not caught above.
-    d = np.diff(Pc, axis=0) / chords[:, None]
-    cosang = np.einsum("ij,ij->i", d[:-1], d[1:])
-    if np.any(cosang < -1 + 1e-12):
-        k = int(np.flatnonzero(cosang < -1 + 1e-12)[0]) + 1
-        raise BoundaryError(f"boundary is degenerate: it folds back on itself at A{k}")
 
 
 class BoundarySpline:

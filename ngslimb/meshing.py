@@ -23,9 +23,10 @@ __all__ = ["MeshedDomain", "mesh_domain"]
 
 log = logging.getLogger(__name__)
 
-# Netgen keeps a segment whole when its length does not exceed the local mesh size;
-# a hair of slack absorbs round-off in its length computation.
-_SLACK = 1.0 + 1e-9
+# Netgen rounds a segment's length over the local mesh size to a number of pieces:
+# measured, a chord stays whole up to 1.45 × maxh and splits from 1.5 × maxh on.
+# The automatic size keeps every chord below 1.4 × maxh.
+_WHOLE = 1.4
 
 
 @dataclass(frozen=True, eq=False)
@@ -113,9 +114,12 @@ def mesh_domain(
     n_axis : int
         Number of equal edges on Γ2 (the paper uses 20).
     maxh : float or None
-        Interior mesh size. None (default) takes the longest boundary edge, so the mesh
-        size follows the boundary spacing and every chord stays one mesh edge. A smaller
-        value refines the interior; Netgen then splits the chords longer than `maxh`.
+        Interior mesh size. None (default): the length of a Γ2 edge, |Γ2| / n_axis
+        (with the paper's 20 edges this gives its meshes: 200 vertices for the
+        semicircle), raised where needed so that no chord of Γ1 is split: the mesh
+        size follows the boundary spacing and every chord stays one mesh edge. A
+        smaller value refines the interior; Netgen then splits chords longer than
+        about 1.5 `maxh`.
     grading : float
         Netgen's mesh grading (how fast the size may change), default 0.3.
     timings : dict, optional
@@ -132,9 +136,8 @@ def mesh_domain(
         raise ParameterError(f"numerics.n_axis must be an integer >= 1, got {n_axis!r}")
     P = boundary.points
     M = boundary.M
-    h_boundary = max(boundary.chords.max(), boundary.axis_length / n_axis)
     if maxh is None:
-        h = h_boundary * _SLACK
+        h = max(boundary.axis_length / n_axis, boundary.chords.max() / _WHOLE)
     else:
         h = float(maxh)
         if not np.isfinite(h) or h <= 0:

@@ -24,7 +24,7 @@ from .meshing import mesh_domain
 from .scenes import Scene
 from .stokes import StokesSolver
 
-__all__ = ["simulate", "Result", "PHASES"]
+__all__ = ["simulate", "solve_state", "Result", "PHASES"]
 
 log = logging.getLogger(__name__)
 
@@ -189,7 +189,7 @@ def simulate(scene: Scene, *, integrator=None, callback=None, **numerics) -> Res
             rates.append(growth_integral(b_n, t_all[-1]))
             at_step.clear()
             if not ok:
-                status, message = "failed", f"step {n + 1} (t = {stepper.t:.6g}): {why}"
+                status, message = "failed", f"step {n + 1}, from t = {stepper.t:.6g}: {why}"
                 break
             t_all.append(stepper.t)
             areas.append(stepper.boundary.area)
@@ -203,7 +203,7 @@ def simulate(scene: Scene, *, integrator=None, callback=None, **numerics) -> Res
                 status, message = "stopped", f"stopped by the callback after step {n + 1} (t = {stepper.t:.6g})"
                 break
     except NgslimbError as exc:
-        status, message = "failed", f"step {stepper.nsteps + 1} (t = {stepper.t:.6g}): {exc}"
+        status, message = "failed", f"step {stepper.nsteps + 1}, from t = {stepper.t:.6g}: {exc}"
     except KeyboardInterrupt:
         status, message = "failed", f"interrupted at step {stepper.nsteps + 1} (t = {stepper.t:.6g})"
     res.loop_time = time.perf_counter() - loop0
@@ -237,3 +237,26 @@ def simulate(scene: Scene, *, integrator=None, callback=None, **numerics) -> Res
         "scene %s %s: %s; %d steps, %.3g ms/step", scene.name, status, message, res.nsteps, res.ms_per_step
     )
     return res
+
+
+def solve_state(scene: Scene, points, t: float = 0.0):
+    """Mesh and solve one state of a run, e.g. a saved boundary, for figures and files.
+
+    Parameters
+    ----------
+    scene : Scene
+        Supplies the physics and numerics (mesh size, element).
+    points : ndarray, shape (M + 1, 2), or Boundary
+        The boundary A0…AM.
+    t : float
+        The time, for data that depend on it.
+
+    Returns
+    -------
+    StokesSolution
+        With ``.domain`` the mesh it was solved on.
+    """
+    b = points if isinstance(points, Boundary) else Boundary(points)
+    num = scene.numerics
+    solver = StokesSolver(scene.make_physics(), element=num["element"], order=scene.order, inverse=num["inverse"])
+    return solver.solve(mesh_domain(b, n_axis=num["n_axis"], maxh=scene.maxh), t)

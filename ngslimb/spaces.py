@@ -3,8 +3,7 @@
 ``ELEMENTS`` maps a name to a function ``(mesh, order) -> Spaces``. MINI is the
 paper's choice (SPEC §3); Taylor–Hood Pk/Pk−1 with a Pk multiplier is ngslimb's own
 (SPEC §5). In every triple w1 = 0 on Γ2 is built into W_h (``dirichletx``), and the
-multiplier has no dofs at the corners A0, AM (the solver removes them, see
-:func:`corner_dofs`).
+multiplier has no dofs at the corners A0, AM (the solver removes them).
 """
 
 from __future__ import annotations
@@ -63,12 +62,20 @@ def mini(mesh, order: int | None = None) -> Spaces:
 
 
 def taylor_hood(mesh, order: int | None = None) -> Spaces:
-    """Taylor–Hood Pk / Pk−1 (k ≥ 2, default 2) with a Pk multiplier on Γ1 (SPEC §5)."""
+    """Taylor–Hood P2 / P1 with a P2 multiplier on Γ1 (SPEC §5).
+
+    Only k = 2 on the polygonal Γ1: a Pk multiplier with k ≥ 3 has edge functions odd
+    about the chord's midpoint, and ∫ (v·τ_h) λ ds = 0 against them forbids the exact
+    semicircle velocity, whose v·τ_h is odd on every chord (measured: 6e-2 velocity
+    error at M = 32). Higher orders need the curved boundary.
+    """
     import ngsolve as ng
 
     k = 2 if order is None else order
-    if isinstance(k, bool) or not isinstance(k, int) or k < 2:
-        raise ParameterError(f"numerics.order must be an integer >= 2 for Taylor-Hood, got {order!r}")
+    if isinstance(k, bool) or not isinstance(k, int) or k != 2:
+        raise ParameterError(
+            f"numerics.order must be 2 for Taylor-Hood on the polygonal boundary, got {order!r}"
+        )
     V = ng.VectorH1(mesh, order=k, dirichletx="gamma2")
     Q = ng.H1(mesh, order=k - 1)
     L = ng.H1(mesh, order=k, definedon=mesh.Boundaries("gamma1"))

@@ -177,8 +177,9 @@ class StokesSolver:
         sp = make_spaces(mesh, self.element, self.order)
         if len(domain.inserted) and sp.multiplier_order > 1:
             raise ParameterError(
-                "numerics.maxh is smaller than the chords of Γ1, which splits them; this is supported "
-                "for the MINI element only (leave maxh unset, or raise it above the longest chord)"
+                f"the mesh splits {len(set(domain.inserted_chord.tolist()))} chords of Γ1 (numerics.maxh, or "
+                "Γ2 edges much shorter than the chords); a multiplier on split chords is implemented for "
+                "the MINI element only: raise numerics.maxh, lower numerics.n_axis, or use MINI"
             )
         K = ng.H1(mesh, order=1, definedon=mesh.Boundaries("gamma1"))
         kappa_gf = ng.GridFunction(K)

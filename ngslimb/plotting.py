@@ -1,0 +1,211 @@
+"""Figures of a run, as in the paper (Murea & Hentschel 2007, Figs 3–8): matplotlib only.
+
+Every function draws into `ax` (a new figure when None) and returns the Axes; none
+calls ``plt.show()``. Shapes are drawn with equal aspect, x and y in the paper's
+units. Batch scripts should select the Agg backend themselves (``MPLBACKEND=Agg``).
+
+Examples
+--------
+>>> ax = plot_boundaries(result, steps=[0, 50, 100])       # Fig. 3
+>>> ax.figure.savefig("semicircle_boundary.png", dpi=150)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .boundary import BoundarySpline
+from .errors import ParameterError
+
+__all__ = ["plot_boundaries", "plot_mesh", "plot_velocity", "plot_area"]
+
+# Spline samples per chord of Γ1: smooth at any zoom a figure is looked at.
+_SAMPLES_PER_CHORD = 12
+
+
+def _axes(ax):
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots()
+    return ax
+
+
+def _shape_axes(ax):
+    ax.set_aspect("equal")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+
+
+def _history(data) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(t (K,), step (K,), points (K, M + 1, 2)) of a Result or a boundaries.npz dict."""
+    if isinstance(data, dict):
+        try:
+            t, points = np.asarray(data["t"], dtype=float), np.asarray(data["points"], dtype=float)
+        except KeyError as exc:
+            raise ParameterError(f"boundary history needs keys 't' and 'points', missing {exc}") from None
+        step = np.asarray(data.get("step", np.arange(len(t))))
+    else:
+        t, step, points = np.asarray(data.t, dtype=float), np.asarray(data.steps), np.asarray(data.boundaries)
+    if points.ndim != 3 or points.shape[2] != 2 or len(points) != len(t) or len(step) != len(t):
+        raise ParameterError(
+            f"boundary history has inconsistent shapes: t {t.shape}, step {step.shape}, points {points.shape}"
+        )
+    return t, step, points
+
+
+def _select(t, step, steps, times) -> list[int]:
+    """Indices of the saved boundaries to draw."""
+    if steps is not None and times is not None:
+        raise ParameterError("give steps or times, not both")
+    if steps is not None:
+        where = {int(s): k for k, s in enumerate(step)}
+        missing = [s for s in np.atleast_1d(steps) if int(s) not in where]
+        if missing:
+            raise ParameterError(
+                f"steps {missing} were not saved; saved steps are {step.tolist()[:10]}"
+                + (" …" if len(step) > 10 else "")
+            )
+        return [where[int(s)] for s in np.atleast_1d(steps)]
+    if times is not None:
+        return [int(np.argmin(np.abs(t - float(x)))) for x in np.atleast_1d(times)]
+    # The paper's Fig. 3: first, middle and last.
+    return sorted({0, (len(t) - 1) // 2, len(t) - 1})
+
+
+def plot_boundaries(result_or_arrays, steps=None, times=None, ax=None, spline: bool = True):
+    """Draw the boundary Γ1 ∪ Γ2 at several saved times (the paper's Figs 3 and 8).
+
+    Parameters
+    ----------
+    result_or_arrays : Result or dict
+        A :class:`~ngslimb.simulate.Result`, or a dict with ``"t"`` (K,) and
+        ``"points"`` (K, M + 1, 2) and optionally ``"step"`` (K,), as read from
+        ``boundaries.npz`` by :func:`ngslimb.io.read_boundaries`.
+    steps : sequence of int, optional
+        Step numbers to draw; each must be a saved step.
+    times : sequence of float, optional
+        Times to draw: the nearest saved boundary to each. Default (neither given):
+        the first, middle and last saved boundaries.
+    ax : matplotlib.axes.Axes, optional
+    spline : bool
+        Draw Γ1 as the paper's cubic spline through A0…AM (SPEC §3; default), or as
+        the polygon A0…AM when False. Γ2 is the axis segment from A_M to A0.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        With one legend entry ``t = …`` per boundary.
+    """
+    t, step, points = _history(result_or_arrays)
+    ax = _axes(ax)
+    for k in _select(t, step, steps, times):
+        P = points[k]
+        if spline:
+            M = len(P) - 1
+            curve = BoundarySpline(P)(np.linspace(0.0, 1.0, _SAMPLES_PER_CHORD * M + 1))
+        else:
+            curve = P
+        # Γ1 from A0 to A_M, then down Γ2 back to A0: one closed line, one colour per time.
+        closed = np.vstack([curve, curve[:1]])
+        ax.plot(closed[:, 0], closed[:, 1], lw=1.2, label=f"t = {t[k]:.4g}")
+    ax.legend(loc="best")
+    _shape_axes(ax)
+    return ax
+
+
+def plot_mesh(domain, ax=None):
+    """Draw the triangles of a mesh with Γ1 highlighted (the paper's Figs 4 and 6).
+
+    Parameters
+    ----------
+    domain : MeshedDomain
+        As made by :func:`ngslimb.meshing.mesh_domain`.
+    ax : matplotlib.axes.Axes, optional
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        Titled with the number of vertices and triangles, the figures the paper
+        reports for its meshes.
+    """
+    from .vtk import mesh_arrays
+
+    points, triangles = mesh_arrays(domain)
+    ax = _axes(ax)
+    ax.triplot(points[:, 0], points[:, 1], triangles, color="0.45", lw=0.5)
+    P = domain.boundary.points
+    ax.plot(P[:, 0], P[:, 1], "-", color="C3", lw=1.5, label="Γ1")
+    ax.set_title(f"{len(points)} vertices, {len(triangles)} triangles")
+    _shape_axes(ax)
+    return ax
+
+
+def _outline(ax, P):
+    """Γ1 as the polygon A0…AM and Γ2 on the axis, thin and black."""
+    closed = np.vstack([P, P[:1]])
+    ax.plot(closed[:, 0], closed[:, 1], "-", color="k", lw=0.8)
+
+
+def plot_velocity(solution, ax=None, scale: float = 0.2):
+    """Draw v_h as arrows at the mesh vertices over the boundary (the paper's Figs 5 and 7).
+
+    Parameters
+    ----------
+    solution : StokesSolution
+    ax : matplotlib.axes.Axes, optional
+    scale : float
+        Arrow length in data units per unit speed: an arrow is ``scale * |v|`` long,
+        as in the paper's "scale 0.2". Must be positive.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+    """
+    if not np.isfinite(scale) or scale <= 0:
+        raise ParameterError(f"scale must be positive, got {scale!r}")
+    from .vtk import mesh_arrays
+
+    points, _ = mesh_arrays(solution.domain)
+    v = solution.vertex_velocity(np.arange(len(points)))
+    ax = _axes(ax)
+    _outline(ax, solution.domain.boundary.points)
+    # matplotlib's quiver divides by its `scale` (data units per arrow length).
+    ax.quiver(
+        points[:, 0], points[:, 1], v[:, 0], v[:, 1],
+        angles="xy", scale_units="xy", scale=1.0 / scale, width=0.003, color="C0",
+    )
+    _shape_axes(ax)
+    # quiver does not enlarge the data limits for arrow tips that leave the domain.
+    tips = points + scale * v
+    lo = np.minimum(points.min(axis=0), tips.min(axis=0))
+    hi = np.maximum(points.max(axis=0), tips.max(axis=0))
+    pad = 0.03 * (hi - lo).max()
+    ax.set_xlim(lo[0] - pad, hi[0] + pad)
+    ax.set_ylim(lo[1] - pad, hi[1] + pad)
+    return ax
+
+
+def plot_area(result, ax=None):
+    """Draw the area |Ω_h| of each step and what mass balance predicts.
+
+    For d|Ω|/dt = ∫Ω S dx (SPEC §1) the two curves coincide up to the time
+    discretisation; for constant S both grow like |Ω(0)| e^{St}.
+
+    Parameters
+    ----------
+    result : Result
+        Uses ``t_all``, ``area`` and ``area_expected`` (all (nsteps + 1,)).
+    ax : matplotlib.axes.Axes, optional
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+    """
+    ax = _axes(ax)
+    ax.plot(result.t_all, result.area, "-", label="|Ω_h| (polygon)")
+    ax.plot(result.t_all, result.area_expected, "--", label="|Ω(0)| + ∫∫S dx dt")
+    ax.set_xlabel("t")
+    ax.set_ylabel("area")
+    ax.legend(loc="best")
+    return ax

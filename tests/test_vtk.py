@@ -1,0 +1,128 @@
+"""VTK output (ngslimb.vtk): .vtu files ParaView reads, a .pvd index, vertex fields of a solve."""
+
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+
+import ngslimb as nl
+from ngslimb.errors import ParameterError
+from ngslimb.vtk import mesh_arrays, solution_fields, write_pvd, write_vtu
+
+
+def read_vtu(path):
+    """(piece attributes, {name: array (n, ncomp) or (n,)}, field data) of an ASCII .vtu."""
+    root = ET.parse(path).getroot()
+    assert root.get("type") == "UnstructuredGrid"
+    grid = root.find("UnstructuredGrid")
+    piece = grid.find("Piece")
+
+    def arrays(parent):
+        out = {}
+        for da in parent.findall("DataArray"):
+            assert da.get("format") == "ascii"
+            a = np.array(da.text.split(), dtype=float)
+            k = int(da.get("NumberOfComponents", "1"))
+            out[da.get("Name")] = a.reshape(-1, k) if k > 1 else a
+        return out
+
+    fields = {"Points": arrays(piece.find("Points"))["Points"]}
+    fields.update(arrays(piece.find("Cells")))
+    fields.update(arrays(piece.find("PointData")))
+    fd = grid.find("FieldData")
+    return piece.attrib, fields, ({} if fd is None else arrays(fd))
+
+
+@pytest.fixture(scope="module")
+def solution():
+    domain = nl.mesh_domain(nl.shapes.semicircle(M=16))
+    return nl.StokesSolver(nl.Physics(mu=1, S=2, gamma=1)).solve(domain)
+
+
+def test_write_vtu_two_triangles(tmp_path):
+    P = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    T = np.array([[0, 1, 2], [0, 2, 3]])
+    v = np.array([[1.0, 2.0], [3.0, 4.0], [5.0, 6.0], [7.0, 8.0]])
+    p = np.array([0.1, 0.2, 0.3, 1 / 3])
+    write_vtu(tmp_path / "a.vtu", P, T, {"velocity": v, "pressure": p}, time=0.25)
+    attrs, f, fd = read_vtu(tmp_path / "a.vtu")
+    assert attrs == {"NumberOfPoints": "4", "NumberOfCells": "2"}
+    np.testing.assert_array_equal(f["Points"], np.c_[P, np.zeros(4)])
+    np.testing.assert_array_equal(f["connectivity"], T.ravel())
+    np.testing.assert_array_equal(f["offsets"], [3, 6])
+    np.testing.assert_array_equal(f["types"], [5, 5])  # VTK_TRIANGLE
+    assert f["velocity"].shape == (4, 3)
+    np.testing.assert_array_equal(f["velocity"], np.c_[v, np.zeros(4)])
+    np.testing.assert_array_equal(f["pressure"], p)  # %.17g round-trips exactly
+    np.testing.assert_array_equal(fd["time"], [0.25])
+    pd = ET.parse(tmp_path / "a.vtu").getroot().find("UnstructuredGrid/Piece/PointData")
+    assert pd.attrib == {"Scalars": "pressure", "Vectors": "velocity"}
+
+
+def test_write_vtu_without_data_or_time(tmp_path):
+    write_vtu(tmp_path / "b.vtu", np.zeros((3, 2)) + np.eye(3)[:, :2], [[0, 1, 2]])
+    attrs, f, fd = read_vtu(tmp_path / "b.vtu")
+    assert attrs["NumberOfPoints"] == "3" and attrs["NumberOfCells"] == "1" and fd == {}
+
+
+def test_write_vtu_rejects_bad_input(tmp_path):
+    P, T = np.zeros((3, 2)), np.array([[0, 1, 2]])
+    with pytest.raises(ParameterError, match="outside"):
+        write_vtu(tmp_path / "x.vtu", P, [[0, 1, 3]])
+    with pytest.raises(ParameterError, match="points"):
+        write_vtu(tmp_path / "x.vtu", np.zeros((3, 4)), T)
+    with pytest.raises(ParameterError, match="'pressure'"):
+        write_vtu(tmp_path / "x.vtu", P, T, {"pressure": np.zeros(4)})
+    with pytest.raises(ParameterError, match="triangles"):
+        write_vtu(tmp_path / "x.vtu", P, [[0.0, 1.0, 2.0]])
+
+
+def test_write_pvd_lists_files_and_times(tmp_path):
+    entries = [(0.0, "run_0000.vtu"), (0.005, "run_0001.vtu"), (0.5, tmp_path / "sub" / "run_0100.vtu")]
+    write_pvd(tmp_path / "run.pvd", entries)
+    root = ET.parse(tmp_path / "run.pvd").getroot()
+    assert root.get("type") == "Collection"
+    ds = root.findall("Collection/DataSet")
+    assert [float(d.get("timestep")) for d in ds] == [0.0, 0.005, 0.5]
+    # absolute paths are written relative to the .pvd's folder
+    assert [d.get("file") for d in ds] == ["run_0000.vtu", "run_0001.vtu", "sub/run_0100.vtu"]
+
+
+def test_semicircle_solution_fields_are_exact(solution, tmp_path):
+    # SPEC §4.1: v = (S x / 2, S y / 2) lies in the velocity space, S = 2.
+    P, T, fields = solution_fields(solution)
+    domain = solution.domain
+    assert P.shape == (domain.nv, 2) and T.shape == (domain.ntri, 3)
+    write_vtu(tmp_path / "s.vtu", P, T, fields, time=0.0)
+    attrs, f, fd = read_vtu(tmp_path / "s.vtu")
+    assert attrs == {"NumberOfPoints": str(domain.nv), "NumberOfCells": str(domain.ntri)}
+    x, y = f["Points"][:, 0], f["Points"][:, 1]
+    S = 2.0
+    np.testing.assert_allclose(f["velocity"], np.c_[S * x / 2, S * y / 2, 0 * x], rtol=0, atol=1e-10)
+    # p = γ/R = 1 up to the spline-curvature error
+    np.testing.assert_allclose(f["pressure"], 1.0, atol=1e-2)
+    np.testing.assert_array_equal(f["connectivity"].reshape(-1, 3), T)
+    np.testing.assert_array_equal(fd["time"], [0.0])
+
+
+@pytest.mark.parametrize("element, order", [("mini", None), ("taylor-hood", 2)])
+def test_vertex_values_equal_point_evaluation(element, order):
+    # The first nv dofs of NGSolve's H1 space are the vertex values for any order
+    # (P1 pressure for MINI and P2/P1, P2 pressure for P3/P2); n_axis = 8 keeps every
+    # chord one mesh edge, which Taylor-Hood needs.
+    domain = nl.mesh_domain(nl.shapes.semicircle(M=16), n_axis=8)
+    sol = nl.StokesSolver(nl.Physics(mu=1, S=2, gamma=1), element=element, order=order).solve(domain)
+    P, _, fields = solution_fields(sol)
+    mesh = domain.mesh
+    p_eval = np.array([sol.pressure(mesh(*pt)) for pt in P])
+    v_eval = np.array([sol.velocity(mesh(*pt)) for pt in P])
+    np.testing.assert_allclose(fields["pressure"], p_eval, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fields["velocity"], v_eval, rtol=0, atol=1e-12)
+
+
+def test_mesh_arrays_accepts_domain_or_mesh(solution):
+    P1, T1 = mesh_arrays(solution.domain)
+    P2, T2 = mesh_arrays(solution.domain.mesh)
+    np.testing.assert_array_equal(P1, P2)
+    np.testing.assert_array_equal(T1, T2)
+    assert T1.min() == 0 and T1.max() == len(P1) - 1
