@@ -246,6 +246,11 @@ def _to_cf(tree, ng, leaves: Mapping[str, object]):
         # which stays finite for negative x (the a**b log(a) term would not).
         right = b[1] if b[0] == "const" else _to_cf(b, ng, leaves)
         if symbol == "**":
+            if isinstance(right, float) and right.is_integer() and abs(right) <= 64:
+                # NGSolve's vectorised pow with a float exponent is NaN for a negative
+                # base ((y-1)**2.0 integrates to NaN); integer powers are exact products.
+                n = int(right)
+                return left**n if n >= 0 else 1 / left ** (-n)
             return left ** right
         return _ARITHMETIC[symbol](left, right)
     fname, args = tree[1:]

@@ -1,9 +1,16 @@
 """The data of the model (SPEC §1): viscosity μ, growth rate S, surface tension γ, force f.
 
 Numbers stay numbers: a constant S needs no quadrature of ∇S and no integral for
-∫Ω S dx (it is S |Ω|). S, γ and f may also be NGSolve CoefficientFunctions (of
-``ngsolve.x``, ``ngsolve.y`` and the time parameter :attr:`Physics.time`); the weak
-form (24) then takes ∇S by symbolic differentiation, exactly.
+∫Ω S dx (it is S |Ω|). Otherwise each of S, γ and the components of f may be
+
+- a formula (a string, compiled safely by :mod:`ngslimb.expressions`) in ``x, y, t``,
+  and for γ also ``s``, the normalised arc length along Γ1 (0 at A0, 1 at AM);
+- a callable ``S(x, y, t)``, ``gamma(x, y, t, s)``, ``f(x, y, t)`` that NGSolve
+  CoefficientFunctions are passed to (arithmetic and ``ngsolve`` functions work);
+- an NGSolve CoefficientFunction of ``ngsolve.x``, ``ngsolve.y`` and the time
+  parameter :attr:`Physics.time`.
+
+The (μ/3)∇S term of (24) is the exact derivative: symbolic differentiation of S.
 """
 
 from __future__ import annotations
@@ -24,7 +31,7 @@ def _is_number(value) -> bool:
 
 def _number(name: str, value, positive: bool = False, nonnegative: bool = False) -> float:
     if not _is_number(value):
-        raise ParameterError(f"{name} must be a number, got {value!r}")
+        raise ParameterError(f"{name} must be a number, a formula or a function, got {value!r}")
     value = float(value)
     if not np.isfinite(value):
         raise ParameterError(f"{name} must be finite, got {value!r}")
@@ -41,6 +48,26 @@ def _is_cf(value) -> bool:
     return isinstance(value, ngsolve.CoefficientFunction)
 
 
+def _datum(name: str, value, variables: tuple[str, ...], time, **checks):
+    """Normalise one datum: a float, a compiled Expression, a CF, or a callable (kept)."""
+    if isinstance(value, str):
+        from .expressions import compile_expression
+        import ngsolve
+
+        leaves = {"x": ngsolve.x, "y": ngsolve.y, "t": time}
+        if "s" in variables:
+            leaves["s"] = ngsolve.CoefficientFunction(0.0)  # stand-in; the real s is per mesh
+        expr = compile_expression(value, leaves, name=name)
+        return _number(name, expr.value, **checks) if expr.is_constant else expr
+    if _is_number(value):
+        return _number(name, value, **checks)
+    if callable(value) and not _is_cf(value):
+        return value
+    if _is_cf(value):
+        return value
+    raise ParameterError(f"{name} must be a number, a formula or a function, got {value!r}")
+
+
 @dataclass(frozen=True, eq=False)
 class Physics:
     """Model data of (6)–(9): μ, S, γ and f.
@@ -48,18 +75,23 @@ class Physics:
     Parameters
     ----------
     mu : float
-        Viscosity μ > 0.
-    S : float or ngsolve.CoefficientFunction
-        Growth rate (volume source of (7)); a number must be ≥ 0.
-    gamma : float or ngsolve.CoefficientFunction
-        Surface tension γ on Γ1 in (9); a number must be > 0.
-    f : tuple of two floats, or a vector CoefficientFunction
+        Viscosity μ > 0 (a constant).
+    S : float, str, callable or ngsolve.CoefficientFunction
+        Growth rate, the volume source of (7); a number must be ≥ 0.
+    gamma : float, str, callable or ngsolve.CoefficientFunction
+        Surface tension γ on Γ1 in (9); a number must be > 0. Formulas and callables
+        may use ``s`` (normalised arc length along Γ1).
+    f : pair of (float, str or callable), or a vector CoefficientFunction
         Body force of (6), default (0, 0).
+    time : ngsolve.Parameter, optional
+        The time t that formulas and CoefficientFunctions see; the solver sets it.
+        Pass your own when you build CoefficientFunctions of t yourself.
 
     Raises
     ------
     ParameterError
-        If a number is out of range or not finite, or a value is of the wrong type.
+        If a number is out of range or not finite, a formula does not compile, or
+        a value has the wrong type.
     """
 
     mu: float = 1.0
@@ -69,25 +101,26 @@ class Physics:
     time: object = field(default=None, compare=False)
 
     def __post_init__(self):
-        object.__setattr__(self, "mu", _number("physics.mu", self.mu, positive=True))
-        if _is_number(self.S) or not _is_cf(self.S):
-            object.__setattr__(self, "S", _number("physics.S", self.S, nonnegative=True))
-        if _is_number(self.gamma) or not _is_cf(self.gamma):
-            object.__setattr__(self, "gamma", _number("physics.gamma", self.gamma, positive=True))
-        if not _is_cf(self.f):
-            try:
-                f = tuple(float(c) for c in self.f)
-            except (TypeError, ValueError):
-                raise ParameterError(f"physics.f must be two numbers or a CoefficientFunction, got {self.f!r}") from None
-            if len(f) != 2 or not all(np.isfinite(f)):
-                raise ParameterError(f"physics.f must be two finite numbers, got {self.f!r}")
-            object.__setattr__(self, "f", f)
         if self.time is None:
             import ngsolve
 
-            # The time t as seen by CoefficientFunctions; the solver sets it.
             object.__setattr__(self, "time", ngsolve.Parameter(0.0))
+        object.__setattr__(self, "mu", _number("physics.mu", self.mu, positive=True))
+        object.__setattr__(self, "S", _datum("physics.S", self.S, ("x", "y", "t"), self.time, nonnegative=True))
+        object.__setattr__(
+            self, "gamma", _datum("physics.gamma", self.gamma, ("x", "y", "t", "s"), self.time, positive=True)
+        )
+        if not _is_cf(self.f):
+            try:
+                comps = list(self.f)
+            except TypeError:
+                raise ParameterError(f"physics.f must have two components, got {self.f!r}") from None
+            if len(comps) != 2:
+                raise ParameterError(f"physics.f must have two components, got {self.f!r}")
+            f = tuple(_datum(f"physics.f[{i}]", c, ("x", "y", "t"), self.time) for i, c in enumerate(comps))
+            object.__setattr__(self, "f", f)
 
+    # -- what kind of data ------------------------------------------------------------
     @property
     def S_is_constant(self) -> bool:
         """Whether S is a plain number."""
@@ -96,21 +129,54 @@ class Physics:
     @property
     def f_is_zero(self) -> bool:
         """Whether the body force is the constant (0, 0)."""
-        return not _is_cf(self.f) and self.f == (0.0, 0.0)
+        return isinstance(self.f, tuple) and all(_is_number(c) and c == 0 for c in self.f)
+
+    @property
+    def gamma_uses_s(self) -> bool:
+        """Whether γ depends on the arc length s (it then needs a per-mesh s)."""
+        from .expressions import Expression
+
+        g = self.gamma
+        return (isinstance(g, Expression) and "s" in g.names_used) or (callable(g) and not _is_cf(g))
+
+    # -- as CoefficientFunctions ----------------------------------------------------------
+    def _cf(self, value, s=None):
+        import ngsolve
+        from .expressions import Expression, compile_expression
+
+        if _is_number(value) or _is_cf(value):
+            return ngsolve.CoefficientFunction(value)
+        if isinstance(value, Expression):
+            if s is not None and "s" in value.names_used:
+                leaves = {"x": ngsolve.x, "y": ngsolve.y, "t": self.time, "s": s}
+                return compile_expression(value.text, leaves, name=value.name).cf
+            return value.cf
+        args = (ngsolve.x, ngsolve.y, self.time) + ((s,) if s is not None else ())
+        return ngsolve.CoefficientFunction(value(*args))
 
     def S_cf(self):
         """S as a CoefficientFunction."""
-        import ngsolve
+        return self._cf(self.S)
 
-        return ngsolve.CoefficientFunction(self.S)
+    def gamma_cf(self, s=None):
+        """γ as a CoefficientFunction (a number when constant); `s` is the arc-length CF on Γ1."""
+        if _is_number(self.gamma):
+            return self.gamma
+        if s is None and self.gamma_uses_s:
+            raise ParameterError("physics.gamma depends on s: pass the arc length on Γ1")
+        return self._cf(self.gamma, s)
 
     def grad_S(self):
-        """∇S as a vector CoefficientFunction, differentiated symbolically; None if S is a number."""
+        """∇S as a vector CoefficientFunction, exact (symbolic); None if S is a number."""
         if self.S_is_constant:
             return None
         import ngsolve
+        from .expressions import Expression
 
-        return ngsolve.CoefficientFunction((self.S.Diff(ngsolve.x), self.S.Diff(ngsolve.y)))
+        if isinstance(self.S, Expression):
+            return self.S.grad()
+        S = self.S_cf()
+        return ngsolve.CoefficientFunction((S.Diff(ngsolve.x), S.Diff(ngsolve.y)))
 
     def f_cf(self):
         """f as a vector CoefficientFunction, None if it is zero."""
@@ -118,4 +184,6 @@ class Physics:
             return None
         import ngsolve
 
-        return self.f if _is_cf(self.f) else ngsolve.CoefficientFunction(self.f)
+        if _is_cf(self.f):
+            return self.f
+        return ngsolve.CoefficientFunction(tuple(self._cf(c) for c in self.f))

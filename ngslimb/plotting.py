@@ -17,7 +17,7 @@ import numpy as np
 from .boundary import BoundarySpline
 from .errors import ParameterError
 
-__all__ = ["plot_boundaries", "plot_mesh", "plot_velocity", "plot_area"]
+__all__ = ["plot_boundaries", "plot_mesh", "plot_velocity", "plot_area", "animate_boundaries"]
 
 # Spline samples per chord of Γ1: smooth at any zoom a figure is looked at.
 _SAMPLES_PER_CHORD = 12
@@ -209,3 +209,71 @@ def plot_area(result, ax=None):
     ax.set_ylabel("area")
     ax.legend(loc="best")
     return ax
+
+
+def animate_boundaries(result_or_arrays, path, max_frames: int = 60, fps: float = 10.0, spline: bool = True,
+                       dpi: int = 80):
+    """Write a GIF of Γ1 ∪ Γ2 growing over the saved states.
+
+    The axes are the same in every frame (they cover all states) so that growth
+    is seen as growth, not as a rescaling; the first boundary stays in grey.
+
+    Parameters
+    ----------
+    result_or_arrays : Result or dict
+        As for :func:`plot_boundaries`.
+    path : str or Path
+        The ``.gif`` file (its folder must exist).
+    max_frames : int
+        At most this many frames, evenly subsampled from the saved states; the
+        first and the last are always shown.
+    fps : float
+        Frames per second.
+    spline : bool
+        Draw Γ1 as the cubic spline through A0…AM (default) or as the polygon.
+    dpi : int
+
+    Returns
+    -------
+    Path
+        `path`.
+    """
+    from pathlib import Path
+
+    from matplotlib.animation import PillowWriter
+    from matplotlib.figure import Figure
+
+    if max_frames < 1:
+        raise ParameterError(f"max_frames must be >= 1, got {max_frames!r}")
+    t, _, points = _history(result_or_arrays)
+    K = len(t)
+    if K == 0:
+        raise ParameterError("no saved boundary to animate")
+    idx = np.unique(np.round(np.linspace(0, K - 1, min(K, max_frames))).astype(int))
+    M = points.shape[1] - 1
+    xi = np.linspace(0.0, 1.0, _SAMPLES_PER_CHORD * M + 1)
+
+    def closed(P):
+        curve = BoundarySpline(P)(xi) if spline else P
+        return np.vstack([curve, curve[:1]])
+
+    curves = [closed(points[k]) for k in idx]
+    allxy = np.vstack(curves)
+    lo, hi = allxy.min(axis=0), allxy.max(axis=0)
+    pad = 0.05 * (hi - lo).max()
+    # No pyplot: the figure belongs to no GUI backend, so this works wherever it runs.
+    fig = Figure(figsize=(5, 5), layout="constrained")
+    ax = fig.add_subplot()
+    ax.plot(curves[0][:, 0], curves[0][:, 1], color="0.7", lw=1.0)
+    (line,) = ax.plot([], [], color="C0", lw=1.5)
+    ax.set_xlim(lo[0] - pad, hi[0] + pad)
+    ax.set_ylim(lo[1] - pad, hi[1] + pad)
+    _shape_axes(ax)
+    path = Path(path)
+    writer = PillowWriter(fps=fps)
+    with writer.saving(fig, str(path), dpi):
+        for k, curve in zip(idx, curves):
+            line.set_data(curve[:, 0], curve[:, 1])
+            ax.set_title(f"t = {t[k]:.4g}")
+            writer.grab_frame()
+    return path

@@ -23,20 +23,32 @@ __all__ = ["Scene", "BUILTIN", "load", "parse_value"]
 
 _AUTO = "auto"
 
-# Key -> (type, default). float keys accept ints; None means "not set" (see notes).
-PHYSICS = {"mu": (float, 1.0), "S": (float, 2.0), "gamma": (float, 1.0), "f": (list, [0.0, 0.0])}
+# Value kinds beyond plain Python types.
+EXPR = "number or formula"      # a number, or a formula in x, y, t (γ: also s)
+FLOATS = "list of numbers"
+WORDS = "list of words"
+VECTOR = "pair of numbers or formulas"
+
+# Key -> (kind, default). float keys accept ints.
+PHYSICS = {"mu": (float, 1.0), "S": (EXPR, 2.0), "gamma": (EXPR, 1.0), "f": (VECTOR, [0.0, 0.0])}
 NUMERICS = {
     "dt": (float, 5e-3),
     "t_end": (float, 0.5),
     "n_axis": (int, 20),
-    "maxh": (float, _AUTO),  # "auto": the longest boundary edge, one mesh edge per chord
+    "maxh": (float, _AUTO),  # "auto": the Γ2 edge length, one mesh edge per chord
     "element": (str, "mini"),
     "order": (int, 0),  # 0: the element's default order
     "integrator": (str, "euler"),
     "inverse": (str, "umfpack"),
 }
+FIGURES = ("boundary", "mesh", "velocity", "area")
 OUTPUT = {
     "save_every": (int, 0),  # boundaries.npz cadence in steps; 0: every step up to 2000 steps
+    "vtk": (bool, True),  # ParaView series (one .vtu per snapshot, a .pvd index)
+    "vtk_every": (int, 0),  # steps between .vtu snapshots; 0: about 20 over the run
+    "figures": (WORDS, list(FIGURES)),
+    "velocity_times": (FLOATS, []),  # times of the velocity figure; empty: first and last state
+    "animation": (bool, True),  # growth.gif
 }
 SECTIONS = {"physics": PHYSICS, "numerics": NUMERICS, "output": OUTPUT}
 
@@ -49,12 +61,16 @@ def _shape_schema(kind: str) -> dict:
     return {n: (type(p.default), p.default) for n, p in inspect.signature(make).parameters.items()}
 
 
-def _coerce(key: str, typ: type, value):
+def _is_num(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _coerce(key: str, typ, value):
     """Check `value` against `typ` (ints are accepted as floats); ParameterError if it does not fit."""
     if typ is float:
         if value == _AUTO and key == "numerics.maxh":
             return value
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
+        if not _is_num(value):
             raise ParameterError(f"{key}: expected a number, got {value!r}")
         if not math.isfinite(value):
             raise ParameterError(f"{key}: must be finite, got {value!r}")
@@ -63,13 +79,25 @@ def _coerce(key: str, typ: type, value):
         if isinstance(value, bool) or not isinstance(value, int):
             raise ParameterError(f"{key}: expected an integer, got {value!r}")
         return value
-    if typ is list:
-        if not isinstance(value, (list, tuple)) or not all(
-            isinstance(c, (int, float)) and not isinstance(c, bool) for c in value
-        ):
+    if typ == EXPR:
+        if _is_num(value):
+            return float(value)
+        if isinstance(value, str) and value.strip():
+            return value.strip()
+        raise ParameterError(f"{key}: expected a number or a formula, got {value!r}")
+    if typ == VECTOR:
+        if not isinstance(value, (list, tuple)) or len(value) != 2:
+            raise ParameterError(f"{key}: expected two components [fx, fy], got {value!r}")
+        return [_coerce(f"{key}[{i}]", EXPR, c) for i, c in enumerate(value)]
+    if typ == FLOATS:
+        if not isinstance(value, (list, tuple)) or not all(_is_num(c) for c in value):
             raise ParameterError(f"{key}: expected a list of numbers, got {value!r}")
         return [float(c) for c in value]
-    if not isinstance(value, typ):
+    if typ == WORDS:
+        if not isinstance(value, (list, tuple)) or not all(isinstance(c, str) for c in value):
+            raise ParameterError(f"{key}: expected a list of words, got {value!r}")
+        return list(value)
+    if not isinstance(value, typ) or (typ is not bool and isinstance(value, bool)):
         raise ParameterError(f"{key}: expected a {typ.__name__}, got {value!r}")
     return value
 
@@ -145,8 +173,11 @@ class Scene:
             raise ParameterError(f"numerics.order must be >= 0, got {n['order']!r}")
         if self.output["save_every"] < 0:
             raise ParameterError(f"output.save_every must be >= 0, got {self.output['save_every']!r}")
-        if len(self.physics["f"]) != 2:
-            raise ParameterError(f"physics.f must have two components, got {self.physics['f']!r}")
+        unknown = set(self.output["figures"]) - set(FIGURES)
+        if unknown:
+            raise ParameterError(f"output.figures: unknown figure {sorted(unknown)[0]!r} (known: {', '.join(FIGURES)})")
+        if self.output["vtk_every"] < 0:
+            raise ParameterError(f"output.vtk_every must be >= 0, got {self.output['vtk_every']!r}")
         self.make_physics()  # checks μ > 0, γ > 0, S ≥ 0
         from .integrators import get_integrator
         from .spaces import ELEMENTS

@@ -1,17 +1,33 @@
-"""Starting curves Γ1(0) for the built-in scenes (SPEC §4.1, §4.2).
+"""Starting curves Γ1(0): the built-in scenes (SPEC §4.1, §4.2) and user outlines.
 
 Each function returns a validated :class:`~ngslimb.boundary.Boundary`. ``SHAPES`` maps
-the names used in scenes (``[shape] kind = ...``) to these functions.
+the names used in scenes (``[shape] kind = ...``) to these functions; shapes built
+through it warn when Γ1 does not meet the axis at a right angle (SPEC (13)).
 """
 
 from __future__ import annotations
 
+import functools
+import logging
+import re
+import warnings
+from pathlib import Path
+
 import numpy as np
 
 from .boundary import Boundary
-from .errors import ParameterError
+from .errors import BoundaryError, ParameterError
 
-__all__ = ["semicircle", "three_bumps", "SHAPES"]
+__all__ = ["semicircle", "three_bumps", "half_ellipse", "points", "right_angle_defect", "SHAPES"]
+
+log = logging.getLogger(__name__)
+
+# Deviation (degrees) of an end chord from the horizontal above which we warn: the
+# clamped spline forces a right angle there, so a larger one bends Γ1 visibly.
+_RIGHT_ANGLE_TOL_DEG = 10.0
+# Ends within this fraction of the outline's length from x = 0 are put on the axis:
+# a traced outline rarely hits x = 0 to the last digit.
+_SNAP_REL_TOL = 1e-6
 
 
 def _check_M(M, minimum=3) -> int:
@@ -102,4 +118,260 @@ def three_bumps(M: int = 48, reading: str = "out-in-out") -> Boundary:
     return Boundary(P)
 
 
-SHAPES = {"semicircle": semicircle, "three-bumps": three_bumps}
+def half_ellipse(M: int = 32, a: float = 1.0, b: float = 1.0) -> Boundary:
+    """Half an ellipse, M equal-angle chords: A_i = (a cos θ_i, b sin θ_i), θ_i = −π/2 + iπ/M.
+
+    Parameters
+    ----------
+    M : int
+        Number of chords (≥ 3).
+    a : float
+        Semi-axis along x (how far the bud reaches out), > 0.
+    b : float
+        Semi-axis along y, > 0: Γ2 has length 2b. ``a == b`` gives `semicircle`.
+
+    Warns
+    -----
+    UserWarning
+        If an end chord is more than 10° off the horizontal (see `right_angle_defect`).
+    """
+    M = _check_M(M)
+    a = _check_positive("shape.a", a)
+    b = _check_positive("shape.b", b)
+    theta = -np.pi / 2 + np.pi * np.arange(M + 1) / M
+    P = np.c_[a * np.cos(theta), b * np.sin(theta)]
+    P[[0, -1], 0] = 0.0
+    return _warn_if_not_right_angle(Boundary(P))
+
+
+def points(file: str = "", M: int = 0, resample: bool = False, base_dir: str = "") -> Boundary:
+    """Γ1 from a file of outline points (``[shape] kind = "points"``).
+
+    Parameters
+    ----------
+    file : str
+        A text file (two columns x, y separated by commas or whitespace; ``#``
+        starts a comment; the first line may be a header) or a ``.npz`` file (key
+        ``points`` of shape (n, 2), or keys ``x`` and ``y`` of shape (n,)), or a
+        ``.npy`` array of shape (n, 2). At least 4 points.
+    M : int
+        Number of chords after resampling; 0 keeps the points as given.
+    resample : bool
+        Put M + 1 points equally spaced in arc length along the polygon through
+        the given points (both ends kept). Needs M ≥ 3.
+    base_dir : str
+        Folder a relative `file` is taken from (the scene file's); "" is the
+        current directory.
+
+    Returns
+    -------
+    Boundary
+        The points counter-clockwise from the bottom end: an outline given from
+        the top end is reversed. Ends within 1e-6 of the outline's length from
+        x = 0 are put on the axis.
+
+    Raises
+    ------
+    ParameterError
+        Missing, unreadable or malformed file, wrong array shape, fewer than 4
+        points, or M and resample inconsistent. The message names the file.
+    BoundaryError
+        The points are not a valid Γ1 (an end off the axis, a self-crossing, ...);
+        the message names the file.
+
+    Warns
+    -----
+    UserWarning
+        If an end chord is more than 10° off the horizontal (see `right_angle_defect`).
+    """
+    if not isinstance(file, (str, Path)) or not str(file):
+        raise ParameterError('shape.file is required for shape.kind = "points" (a CSV or NPZ file of x, y points)')
+    if isinstance(M, bool) or not isinstance(M, (int, np.integer)) or M < 0:
+        raise ParameterError(f"shape.M must be an integer >= 0, got {M!r}")
+    path = _resolve(file, base_dir)
+    if M > 0 and not resample:
+        raise ParameterError(
+            f"{path}: shape.M = {M} is only used when resampling; set shape.resample = true "
+            "(or M = 0 to keep the points as given)"
+        )
+    if resample and M < 3:
+        raise ParameterError(f"{path}: shape.resample = true needs shape.M >= 3 chords, got M = {M}")
+    P = _read_points(path)
+    if len(P) < 4:
+        raise ParameterError(f"{path}: needs at least 4 points (M >= 3), got {len(P)}")
+    P = _orient_and_snap(P, path)
+    if resample:
+        P = _resample(P, int(M))
+    try:
+        boundary = Boundary(P)
+    except BoundaryError as err:
+        raise BoundaryError(f"{path}: {err}") from None
+    return _warn_if_not_right_angle(boundary, source=f"{path}: ")
+
+
+def right_angle_defect(boundary) -> float:
+    """How far Γ1 is from meeting the axis at a right angle (SPEC (13)), in degrees.
+
+    Parameters
+    ----------
+    boundary : Boundary or array_like, shape (M + 1, 2)
+        The points A0 … AM.
+
+    Returns
+    -------
+    float
+        The larger, over the two ends, of the angle between the horizontal and Γ1's
+        end tangent (see `_end_deviations`), in [0, 90]. 0 for a curve leaving the
+        axis horizontally.
+    """
+    return max(_end_deviations(boundary))
+
+
+# -- helpers ----------------------------------------------------------------------------
+def _end_deviations(boundary) -> tuple[float, float]:
+    """Angles (degrees) from the horizontal of Γ1's tangent at its bottom and top ends.
+
+    Two estimates of the end tangent, the end chord itself and its second-order
+    extrapolation from the two end chords; the smaller deviation counts. The chord
+    alone flags a coarsely sampled curve that does meet the axis at a right angle (a
+    semicircle at M = 8: first chord 11° off, extrapolation 0°); the extrapolation
+    alone flags a flat first chord followed by a corner. Both large: a real defect.
+    """
+    P = np.asarray(getattr(boundary, "points", boundary), dtype=float)
+
+    def off_horizontal(theta):
+        d = abs(np.degrees(np.angle(np.exp(1j * theta))))  # wrapped to [0, 180]
+        return min(d, 180 - d)
+
+    out = []
+    for A0, A1, A2 in ((P[0], P[1], P[2]), (P[-1], P[-2], P[-3])):
+        th1 = np.arctan2(A1[1] - A0[1], A1[0] - A0[0])
+        th2 = np.arctan2(A2[1] - A1[1], A2[0] - A1[0])
+        turn = np.angle(np.exp(1j * (th2 - th1)))
+        out.append(float(min(off_horizontal(th1), off_horizontal(th1 - 0.5 * turn))))
+    return tuple(out)
+
+
+def _warn_if_not_right_angle(boundary: Boundary, source: str = "") -> Boundary:
+    """Warn for each end of `boundary` whose chord is far from horizontal; return `boundary`."""
+    for end, dev in zip(("bottom", "top"), _end_deviations(boundary)):
+        if dev > _RIGHT_ANGLE_TOL_DEG:
+            warnings.warn(
+                f"{source}Γ1 meets the axis at {90 - dev:.0f}° at its {end} end, not at a right angle "
+                f"(SPEC (13)); the clamped spline will bend it there",
+                UserWarning,
+                stacklevel=3,
+            )
+    return boundary
+
+
+def _checked(make):
+    """`make` with the right-angle warning added; the signature (the scene schema) is kept."""
+
+    @functools.wraps(make)
+    def wrapper(*args, **kwargs):
+        return _warn_if_not_right_angle(make(*args, **kwargs))
+
+    return wrapper
+
+
+def _resolve(file, base_dir) -> Path:
+    """`file` taken from `base_dir` unless absolute; ParameterError if it is not a file."""
+    path = Path(file).expanduser()
+    if not path.is_absolute():
+        path = Path(base_dir or ".") / path
+    if not path.is_file():
+        raise ParameterError(f"shape.file: no such file {path}")
+    return path
+
+
+def _read_points(path: Path) -> np.ndarray:
+    """The points in `path`, shape (n, 2), finite; ParameterError naming the file otherwise."""
+    suffix = path.suffix.lower()
+    try:
+        if suffix == ".npz":
+            P = _read_npz(path)
+        elif suffix == ".npy":
+            P = np.load(path, allow_pickle=False)
+        else:
+            P = _read_text(path)
+    except ParameterError:
+        raise
+    except (OSError, ValueError, UnicodeDecodeError) as err:
+        # np.load raises ValueError/OSError for files that are not what their name says.
+        reason = str(err).splitlines()[0] if str(err) else type(err).__name__
+        raise ParameterError(f"{path}: cannot read outline points: {reason}") from None
+    P = np.asarray(P, dtype=float)
+    if P.ndim != 2 or P.shape[1] != 2:
+        raise ParameterError(f"{path}: outline points must have shape (n, 2), got {P.shape}")
+    if not np.all(np.isfinite(P)):
+        k = int(np.flatnonzero(~np.all(np.isfinite(P), axis=1))[0])
+        raise ParameterError(f"{path}: point {k} is not finite: {P[k].tolist()}")
+    return P
+
+
+def _read_npz(path: Path) -> np.ndarray:
+    with np.load(path, allow_pickle=False) as data:
+        if "points" in data:
+            return np.asarray(data["points"], dtype=float)
+        if "x" in data and "y" in data:
+            x, y = np.asarray(data["x"], dtype=float), np.asarray(data["y"], dtype=float)
+            if x.ndim != 1 or x.shape != y.shape:
+                raise ParameterError(f"{path}: x and y must be 1-D of equal length, got {x.shape} and {y.shape}")
+            return np.c_[x, y]
+        raise ParameterError(f'{path}: expected key "points", or keys "x" and "y"; found {sorted(data.files)}')
+
+
+def _read_text(path: Path) -> np.ndarray:
+    rows = []
+    first = True
+    for lineno, line in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1):
+        line = line.split("#", 1)[0].strip()
+        if not line:
+            continue
+        fields = [f for f in re.split(r"[,\s]+", line) if f]
+        try:
+            values = [float(f) for f in fields]
+        except ValueError:
+            if first:  # a header such as "x, y"
+                first = False
+                continue
+            raise ParameterError(f"{path}, line {lineno}: expected two numbers x, y, got {line!r}") from None
+        first = False
+        if len(values) != 2:
+            raise ParameterError(f"{path}, line {lineno}: expected two columns x, y, got {len(values)}: {line!r}")
+        rows.append(values)
+    return np.array(rows, dtype=float).reshape(-1, 2)
+
+
+def _orient_and_snap(P: np.ndarray, path: Path) -> np.ndarray:
+    """P counter-clockwise (bottom end first) with near-axis ends put on x = 0."""
+    P = P.copy()
+    if P[-1, 1] < P[0, 1]:
+        # Traced from the top end: the same curve walked the other way is the Γ1 we want.
+        log.info("%s: outline starts at its top end; reversed to run from the bottom end", path)
+        P = P[::-1].copy()
+    length = float(np.linalg.norm(np.diff(P, axis=0), axis=1).sum())
+    tol = _SNAP_REL_TOL * length
+    for k in (0, -1):
+        # Larger offsets are left for Boundary to report as an end off the axis.
+        if abs(P[k, 0]) <= tol:
+            P[k, 0] = 0.0
+    return P
+
+
+def _resample(P: np.ndarray, M: int) -> np.ndarray:
+    """M + 1 points equally spaced in arc length along the polygon P, shape (n, 2); ends kept."""
+    s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(P, axis=0), axis=1))]
+    target = s[-1] * np.arange(M + 1) / M
+    Q = np.c_[np.interp(target, s, P[:, 0]), np.interp(target, s, P[:, 1])]
+    Q[0], Q[-1] = P[0], P[-1]
+    return Q
+
+
+SHAPES = {
+    "semicircle": _checked(semicircle),
+    "three-bumps": _checked(three_bumps),
+    "half-ellipse": half_ellipse,
+    "points": points,
+}

@@ -17,14 +17,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .boundary import Boundary
-from .diagnostics import trapezoid_cumulative
 from .errors import NgslimbError, ParameterError
 from .integrators import get_integrator
 from .meshing import mesh_domain
 from .scenes import Scene
 from .stokes import StokesSolver
 
-__all__ = ["simulate", "solve_state", "Result", "PHASES"]
+__all__ = ["simulate", "solve_state", "Result", "Frame", "Observer", "Checkpoint", "PHASES"]
 
 log = logging.getLogger(__name__)
 
@@ -66,6 +65,8 @@ class Result:
         Steps taken; Stokes solves (right-hand-side evaluations).
     wall_time : float
         Seconds for the whole call, set-up included.
+    checkpoint : Checkpoint
+        The last state reached, to go on from with ``simulate(..., resume=...)``.
     loop_time : float
         Seconds in the time loop.
     timings : dict
@@ -88,6 +89,7 @@ class Result:
     wall_time: float = 0.0
     loop_time: float = 0.0
     timings: dict = field(default_factory=dict)
+    checkpoint: "Checkpoint" = None
 
     @property
     def success(self) -> bool:
@@ -115,7 +117,67 @@ def _step_count(t_end: float, dt: float) -> tuple[int, float]:
     return N, t_end - (N - 1) * dt
 
 
-def simulate(scene: Scene, *, integrator=None, callback=None, **numerics) -> Result:
+@dataclass(frozen=True, eq=False)
+class Frame:
+    """One state of a run, handed to observers (output writers, progress bars).
+
+    Attributes
+    ----------
+    step : int
+        Step number n of this state (0 = the initial boundary).
+    t : float
+        Time tⁿ.
+    dt : float
+        Size of the step taken from this state (0 for the last state).
+    boundary : Boundary
+        Γ1(tⁿ).
+    domain : MeshedDomain or None
+        Its mesh (None if it could not be meshed).
+    solution : StokesSolution or None
+        The Stokes solution at this state (None if not computed).
+    area, area_expected : float
+        |Ω_h(tⁿ)| and the mass-balance prediction.
+    ms : float
+        Wall time of the step taken from this state, milliseconds (0 for the last state).
+    """
+
+    step: int
+    t: float
+    dt: float
+    boundary: Boundary
+    domain: object
+    solution: object
+    area: float
+    area_expected: float
+    ms: float
+
+
+@dataclass(frozen=True)
+class Checkpoint:
+    """Where a stopped run can go on from: step, time, points and the expected area then."""
+
+    step: int
+    t: float
+    points: np.ndarray
+    area_expected: float
+    area0: float
+
+
+class Observer:
+    """Receives the states of a run. Subclasses override what they need."""
+
+    def start(self, scene: Scene, checkpoint: Checkpoint | None) -> None:
+        """Called once before the first step."""
+
+    def frame(self, frame: Frame) -> None:
+        """Called for every state, the initial and the last included."""
+
+    def finish(self, result: "Result") -> None:
+        """Called once at the end, whatever the status."""
+
+
+def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resume: Checkpoint | None = None,
+             **numerics) -> Result:
     """Run a scene: a new mesh and a Stokes solve per stage, the boundary moved by (27).
 
     Parameters
@@ -125,6 +187,10 @@ def simulate(scene: Scene, *, integrator=None, callback=None, **numerics) -> Res
         Overrides ``numerics.integrator``; a class is used as it is.
     callback : callable ``callback(integrator) -> bool | None``, optional
         Called after every step; returning False stops the run (status "stopped").
+    observers : sequence of Observer
+        Receive every state (:class:`Frame`), e.g. file writers and progress bars.
+    resume : Checkpoint, optional
+        Go on from this state instead of Γ1(0); steps are numbered on from it.
     **numerics
         Overrides of the scene's keys by name (``dt=1e-3``, ``element="taylor-hood"``),
         as in :meth:`Scene.replace`.
@@ -132,6 +198,8 @@ def simulate(scene: Scene, *, integrator=None, callback=None, **numerics) -> Res
     Returns
     -------
     Result
+        ``t``, ``boundaries`` and the per-step arrays cover the states from the start
+        (or the checkpoint) on; ``nsteps`` counts from step 0.
     """
     wall0 = time.perf_counter()
     if numerics:
@@ -140,65 +208,87 @@ def simulate(scene: Scene, *, integrator=None, callback=None, **numerics) -> Res
     cls = get_integrator(integrator if integrator is not None else num["integrator"])
     physics = scene.make_physics()
     solver = StokesSolver(physics, element=num["element"], order=scene.order, inverse=num["inverse"])
-    b0 = scene.make_boundary()
     N, last_dt = _step_count(num["t_end"], num["dt"])
     every = scene.output["save_every"] or max(1, math.ceil(N / MAX_SAVED))
+    if resume is None:
+        b0 = scene.make_boundary()
+        n0, t0, area0, expected0 = 0, 0.0, b0.area, b0.area
+    else:
+        b0 = Boundary(resume.points)
+        n0, t0, area0, expected0 = resume.step, resume.t, resume.area0, resume.area_expected
+    observers = list(observers)
 
     res = Result(scene=scene, timings=dict.fromkeys(PHASES, 0.0))
     tm = res.timings
-    at_step = {}  # id of a step's boundary -> its MeshedDomain, for the growth integral
+    at_state = {}  # id of a step's boundary -> (MeshedDomain, StokesSolution) of its first solve
 
     def rhs(t: float, b: Boundary) -> np.ndarray:
-        t0 = time.perf_counter()
+        t_0 = time.perf_counter()
         sp = b.spline
-        tm["spline"] += time.perf_counter() - t0
+        tm["spline"] += time.perf_counter() - t_0
         dom = mesh_domain(b, n_axis=num["n_axis"], maxh=scene.maxh, timings=tm)
         sol = solver.solve(dom, t)
         for k, v in sol.timings.items():
             tm[k] += v
-        at_step.setdefault(id(b), dom)
+        at_state.setdefault(id(b), (dom, sol))
         return sol.normal_velocity(sp.normal)[:, None] * sp.normal
 
-    def growth_integral(b: Boundary, t: float) -> float:
+    def growth_integral(b: Boundary, dom, t: float) -> float:
         """∫Ω S dx on the polygon of b: S |Ω_h| for a constant S, else a quadrature on its mesh."""
         if physics.S_is_constant:
             return physics.S * b.area
         import ngsolve
 
-        dom = at_step.get(id(b)) or mesh_domain(b, n_axis=num["n_axis"], maxh=scene.maxh)
         physics.time.Set(t)
         return float(ngsolve.Integrate(physics.S_cf(), dom.mesh))
 
-    t_all, areas, rates, nv, ntri = [0.0], [b0.area], [], [], []
-    saved_t, saved_steps, saved_b = [0.0], [0], [b0.points]
-    stepper = cls(rhs, b0, t0=0.0, dt=num["dt"])
+    t_all, areas, expected, rates, steps_h = [t0], [b0.area], [expected0], [], []
+    nv, ntri = [], []
+    saved_t, saved_steps, saved_b = [t0], [n0], [b0.points]
+    stepper = cls(rhs, b0, t0=t0, dt=num["dt"])
+    stepper.nsteps = n0
     status, message = "finished", f"reached t_end = {num['t_end']:g} in {N} steps"
-    log.info("scene %s: %d steps of dt = %g, M = %d", scene.name, N, num["dt"], b0.M)
+    for ob in observers:
+        ob.start(scene, resume)
+    log.info("scene %s: steps %d..%d of dt = %g, M = %d", scene.name, n0, N, num["dt"], b0.M)
+
+    def arrive(b: Boundary, t: float, dom) -> None:
+        """Book the growth integral of a state; its expected area follows by the trapezoid rule."""
+        rates.append(growth_integral(b, dom, t))
+        if len(rates) > 1:
+            expected.append(expected[-1] + 0.5 * steps_h[-1] * (rates[-2] + rates[-1]))
+
     loop0 = time.perf_counter()
     try:
-        for n in range(N):
-            b_n = stepper.boundary
+        for n in range(n0, N):
+            b_n, t_n = stepper.boundary, stepper.t
+            h = last_dt if n == N - 1 else num["dt"]
             t_step = time.perf_counter()
             before = sum(tm.values())
-            ok, why = stepper.step(last_dt if n == N - 1 else num["dt"])
-            tm["move"] += (time.perf_counter() - t_step) - (sum(tm.values()) - before)
-            dom = at_step.get(id(b_n))
+            ok, why = stepper.step(h)
+            ms = 1e3 * (time.perf_counter() - t_step)
+            tm["move"] += ms / 1e3 - (sum(tm.values()) - before)
+            dom, sol = at_state.pop(id(b_n), (None, None))
+            at_state.clear()
             if dom is not None:
                 nv.append(dom.nv)
                 ntri.append(dom.ntri)
-            rates.append(growth_integral(b_n, t_all[-1]))
-            at_step.clear()
+            arrive(b_n, t_n, dom)
+            for ob in observers:
+                ob.frame(Frame(n, t_n, h, b_n, dom, sol, areas[-1], expected[-1], ms))
             if not ok:
-                status, message = "failed", f"step {n + 1}, from t = {stepper.t:.6g}: {why}"
+                status, message = "failed", f"step {n + 1}, from t = {t_n:.6g}: {why}"
                 break
+            b_new = stepper.boundary
             t_all.append(stepper.t)
-            areas.append(stepper.boundary.area)
+            areas.append(b_new.area)
+            steps_h.append(h)
             if (n + 1) % every == 0 or n == N - 1:
                 saved_t.append(stepper.t)
                 saved_steps.append(n + 1)
-                saved_b.append(stepper.boundary.points)
+                saved_b.append(b_new.points)
             if N >= 10 and (n + 1) % max(1, N // 10) == 0:
-                log.info("step %d/%d t = %.6g area = %.6g", n + 1, N, stepper.t, stepper.boundary.area)
+                log.info("step %d/%d t = %.6g area = %.6g", n + 1, N, stepper.t, b_new.area)
             if callback is not None and callback(stepper) is False:
                 status, message = "stopped", f"stopped by the callback after step {n + 1} (t = {stepper.t:.6g})"
                 break
@@ -208,19 +298,25 @@ def simulate(scene: Scene, *, integrator=None, callback=None, **numerics) -> Res
         status, message = "failed", f"interrupted at step {stepper.nsteps + 1} (t = {stepper.t:.6g})"
     res.loop_time = time.perf_counter() - loop0
 
-    # The mesh of the last boundary reached, and its growth integral.
+    # The last state reached: its mesh (and solution, for observers) and growth integral.
     b_end = stepper.boundary
     if len(rates) < len(t_all):
+        dom = sol = None
         try:
             dom = mesh_domain(b_end, n_axis=num["n_axis"], maxh=scene.maxh)
-            at_step[id(b_end)] = dom
             nv.append(dom.nv)
             ntri.append(dom.ntri)
-            rates.append(growth_integral(b_end, t_all[-1]))
+            if observers:
+                sol = solver.solve(dom, stepper.t)
         except NgslimbError as exc:
             if status == "finished":
-                status, message = "failed", f"the final boundary could not be meshed: {exc}"
-            rates.append(physics.S * b_end.area if physics.S_is_constant else np.nan)
+                status, message = "failed", f"the last state could not be meshed or solved: {exc}"
+        if dom is not None or physics.S_is_constant:
+            arrive(b_end, stepper.t, dom)
+        else:
+            expected.append(np.nan)
+        for ob in observers:
+            ob.frame(Frame(stepper.nsteps, stepper.t, 0.0, b_end, dom, sol, areas[-1], expected[-1], 0.0))
     if saved_steps[-1] != stepper.nsteps:
         saved_t.append(stepper.t)
         saved_steps.append(stepper.nsteps)
@@ -228,14 +324,16 @@ def simulate(scene: Scene, *, integrator=None, callback=None, **numerics) -> Res
 
     res.status, res.message = status, message
     res.t, res.steps, res.boundaries = np.array(saved_t), np.array(saved_steps), np.array(saved_b)
-    res.t_all, res.area = np.array(t_all), np.array(areas)
-    res.area_expected = trapezoid_cumulative(res.t_all, np.array(rates[: len(t_all)]), b0.area)
+    res.t_all, res.area, res.area_expected = np.array(t_all), np.array(areas), np.array(expected)
     res.mesh_vertices, res.mesh_triangles = np.array(nv, dtype=int), np.array(ntri, dtype=int)
     res.nsteps, res.nsolves = stepper.nsteps, stepper.nsolves
+    res.checkpoint = Checkpoint(stepper.nsteps, stepper.t, b_end.points, float(expected[-1]), float(area0))
     res.wall_time = time.perf_counter() - wall0
     (log.info if status == "finished" else log.warning)(
         "scene %s %s: %s; %d steps, %.3g ms/step", scene.name, status, message, res.nsteps, res.ms_per_step
     )
+    for ob in observers:
+        ob.finish(res)
     return res
 
 

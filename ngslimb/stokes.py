@@ -114,8 +114,8 @@ class StokesSolver:
         self.inverse = inverse
 
     # -- the weak form -------------------------------------------------------------
-    def _forms(self, sp: Spaces, kappa_gf):
-        """Bilinear form of (18)–(20) and right-hand side (24)–(25)."""
+    def _forms(self, sp: Spaces, kappa_gf, s_gf=None):
+        """Bilinear form of (18)–(20) and right-hand side (24)–(25); s_gf is the arc length on Γ1."""
         import ngsolve as ng
 
         ph = self.physics
@@ -142,7 +142,7 @@ class StokesSolver:
             body = mu / 3 * gradS if body is None else body + mu / 3 * gradS
         if body is not None:
             L += body * w * ng.dx  # (24), volume part
-        L += (mu * S - ph.gamma * kappa_gf) * (w * nu) * ng.ds("gamma1")  # (24), Γ1 part
+        L += (mu * S - ph.gamma_cf(s_gf) * kappa_gf) * (w * nu) * ng.ds("gamma1")  # (24), Γ1 part
         L += -S * q * ng.dx  # (25)
         return a, L
 
@@ -186,10 +186,16 @@ class StokesSolver:
         if kappa is None:
             kappa = domain.boundary.spline.kappa
         kappa_gf.vec.FV().NumPy()[:] = domain.chord_interpolant(kappa)
+        s_gf = None
+        if self.physics.gamma_uses_s:
+            # Normalised arc length along the polygon: exact as the chord interpolant.
+            arc = np.concatenate([[0.0], np.cumsum(domain.boundary.chords)])
+            s_gf = ng.GridFunction(K)
+            s_gf.vec.FV().NumPy()[:] = domain.chord_interpolant(arc / arc[-1])
         t1 = _time.perf_counter()
         timings["spaces"] = t1 - t0
 
-        a, L = self._forms(sp, kappa_gf)
+        a, L = self._forms(sp, kappa_gf, s_gf)
         a.Assemble()
         L.Assemble()
         t2 = _time.perf_counter()

@@ -285,3 +285,17 @@ def test_module_imports_no_ngsolve_at_top_level():
     imported |= {node.module.split(".")[0] for node in tree.body
                  if isinstance(node, ast_module.ImportFrom) and node.module}
     assert "ngsolve" not in imported and "netgen" not in imported
+
+
+def test_integer_powers_of_negative_bases_integrate_finitely():
+    # NGSolve's vectorised pow with a float exponent gives NaN for a negative base;
+    # quadrature (ngsolve.Integrate) uses that path, point evaluation does not.
+    import ngsolve as ng
+
+    mesh = ng.Mesh(ng.unit_square.GenerateMesh(maxh=0.3))
+    leaves = {"x": ng.x, "y": ng.y}
+    for text, exact in [("(y-1)**2", 1 / 3), ("(y-1)**2.0", 1 / 3), ("(x-2)**-2", 0.5), ("exp(-(y-1)**2)", 0.7468241328124271)]:
+        e = compile_expression(text, leaves, name="physics.S")
+        assert ng.Integrate(e.cf, mesh) == pytest.approx(exact, rel=1e-3), text
+        g = ng.Integrate(e.grad(), mesh)
+        assert np.all(np.isfinite(g)), text

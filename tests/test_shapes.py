@@ -1,0 +1,230 @@
+"""Starting curves: the half ellipse, outlines read from files, the right-angle check (numpy only)."""
+
+import inspect
+import logging
+import warnings
+
+import numpy as np
+import pytest
+
+from ngslimb import BoundaryError, ParameterError
+from ngslimb.shapes import SHAPES, half_ellipse, points, right_angle_defect, semicircle, three_bumps
+
+# A quarter-circle-ish outline, bottom end first, ends on the axis, chords leaving the axis flat.
+OUTLINE = np.array([[0.0, -1.0], [0.5, -1.0], [1.0, -0.5], [1.0, 0.5], [0.5, 1.0], [0.0, 1.0]])
+
+
+def _no_warnings(make, *args, **kwargs):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = make(*args, **kwargs)
+    assert not caught, [str(w.message) for w in caught]
+    return result
+
+
+def _write_csv(path, P, header="x, y", sep=", "):
+    lines = ["# traced outline", header] + [f"{float(x)!r}{sep}{float(y)!r}  # point" for x, y in P]
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return path
+
+
+# -- half ellipse -----------------------------------------------------------------------
+def test_half_ellipse_area_converges_to_pi_a_b_over_2():
+    a, b = 1.3, 0.7
+    errs = [abs(half_ellipse(M=M, a=a, b=b).area - np.pi * a * b / 2) for M in (16, 32, 64)]
+    assert errs[0] > errs[1] > errs[2]
+    assert errs[2] < 1e-3
+    rate = -np.polyfit(np.log([16, 32, 64]), np.log(errs), 1)[0]
+    assert abs(rate - 2) < 0.1, f"area error order {rate:.2f}, errors {errs}"
+
+
+def test_half_ellipse_with_equal_axes_is_the_semicircle():
+    assert np.array_equal(half_ellipse(M=20, a=1.5, b=1.5).points, semicircle(M=20, R0=1.5).points)
+
+
+@pytest.mark.parametrize("key", ["a", "b"])
+@pytest.mark.parametrize("value", [0.0, -1.0, float("nan")])
+def test_half_ellipse_rejects_bad_axes(key, value):
+    with pytest.raises(ParameterError, match=f"shape.{key}"):
+        half_ellipse(**{key: value})
+
+
+# -- outlines from files ----------------------------------------------------------------
+def test_csv_with_header_and_comments_reads_back(tmp_path):
+    b = _no_warnings(points, file=str(_write_csv(tmp_path / "bud.csv", OUTLINE)))
+    assert np.array_equal(b.points, OUTLINE)
+
+
+def test_whitespace_separated_file_reads_back(tmp_path):
+    path = _write_csv(tmp_path / "bud.txt", OUTLINE, header="", sep="\t ")
+    assert np.array_equal(points(file=str(path)).points, OUTLINE)
+
+
+def test_npz_points_and_xy_read_back(tmp_path):
+    np.savez(tmp_path / "p.npz", points=OUTLINE)
+    np.savez(tmp_path / "xy.npz", x=OUTLINE[:, 0], y=OUTLINE[:, 1])
+    for name in ("p.npz", "xy.npz"):
+        assert np.array_equal(points(file=str(tmp_path / name)).points, OUTLINE)
+
+
+def test_clockwise_outline_is_reversed(tmp_path, caplog):
+    path = _write_csv(tmp_path / "cw.csv", OUTLINE[::-1])
+    with caplog.at_level(logging.INFO, logger="ngslimb.shapes"):
+        b = points(file=str(path))
+    assert np.array_equal(b.points, OUTLINE)
+    assert "reversed" in caplog.text
+
+
+def test_relative_file_is_taken_from_base_dir(tmp_path, monkeypatch):
+    (tmp_path / "data").mkdir()
+    _write_csv(tmp_path / "data" / "bud.csv", OUTLINE)
+    monkeypatch.chdir(tmp_path)  # the current directory must not be what resolves it
+    b = points(file="bud.csv", base_dir=str(tmp_path / "data"))
+    assert np.array_equal(b.points, OUTLINE)
+    with pytest.raises(ParameterError, match="bud.csv"):
+        points(file="bud.csv")
+
+
+def test_ends_near_the_axis_are_snapped(tmp_path):
+    P = OUTLINE.copy()
+    P[0, 0], P[-1, 0] = 3e-7, -2e-7  # below 1e-6 of the length (≈ 4.8)
+    b = points(file=str(_write_csv(tmp_path / "near.csv", P)))
+    assert b.points[0, 0] == 0.0 and b.points[-1, 0] == 0.0
+
+
+def test_resampling_is_equally_spaced_along_the_given_polygon(tmp_path):
+    # A rectangle outline of length 4; 16 chords put a point every 0.25, corners included.
+    P = np.array([[0.0, -1.0], [1.0, -1.0], [1.0, 1.0], [0.0, 1.0]])
+    b = points(file=str(_write_csv(tmp_path / "box.csv", P)), M=16, resample=True)
+    assert b.M == 16
+    s = np.linspace(0.0, 4.0, 17)
+    expected = np.where(
+        (s <= 1)[:, None], np.c_[s, -np.ones(17)],
+        np.where((s <= 3)[:, None], np.c_[np.ones(17), s - 2], np.c_[4 - s, np.ones(17)]),
+    )
+    assert np.allclose(b.points, expected, rtol=0, atol=1e-12)
+    assert np.array_equal(b.points[[0, -1]], P[[0, -1]])
+    assert np.allclose(b.chords, 0.25, rtol=1e-12)
+
+
+def test_resampling_cuts_corners_but_keeps_arc_spacing(tmp_path):
+    # 7 chords on a length-4 outline: points fall off the corners, chords there are shorter.
+    P = np.array([[0.0, -1.0], [1.0, -1.0], [1.0, 1.0], [0.0, 1.0]])
+    b = points(file=str(_write_csv(tmp_path / "box.csv", P)), M=7, resample=True)
+    s = 4.0 * np.arange(8) / 7
+    # Arc position of each resampled point along the input polygon.
+    x, y = b.points.T
+    arc = np.where(y <= -1 + 1e-14, x, np.where(x >= 1 - 1e-14, 2 + y, 4 - x))
+    assert np.allclose(arc, s, rtol=0, atol=1e-12)
+    straight = np.isclose(b.chords, 4 / 7, rtol=1e-9)
+    assert straight.sum() == 5 and np.all(b.chords <= 4 / 7 + 1e-12)
+
+
+# -- error paths: one line, naming the file ---------------------------------------------
+def _raises(exc, path, **kwargs):
+    with pytest.raises(exc) as info:
+        points(file=str(path), **kwargs)
+    msg = str(info.value)
+    assert path.name in msg and "\n" not in msg, msg
+    return msg
+
+
+def test_missing_file(tmp_path):
+    assert "no such file" in _raises(ParameterError, tmp_path / "nope.csv")
+
+
+def test_malformed_text(tmp_path):
+    path = tmp_path / "bad.csv"
+    path.write_text("x, y\n0, -1\n1, oops\n0.5, 1\n0, 1\n")
+    assert "line 3" in _raises(ParameterError, path)
+
+
+def test_wrong_number_of_columns(tmp_path):
+    path = tmp_path / "three.csv"
+    path.write_text("0, -1, 0\n1, -1, 0\n1, 1, 0\n0, 1, 0\n")
+    assert "two columns" in _raises(ParameterError, path)
+
+
+def test_npz_wrong_shape_and_keys(tmp_path):
+    np.savez(tmp_path / "shape.npz", points=OUTLINE.T)
+    assert "(n, 2)" in _raises(ParameterError, tmp_path / "shape.npz")
+    np.savez(tmp_path / "keys.npz", xs=OUTLINE[:, 0])
+    assert '"points"' in _raises(ParameterError, tmp_path / "keys.npz")
+
+
+def test_not_really_an_npz(tmp_path):
+    path = tmp_path / "fake.npz"
+    path.write_bytes(b"this is not a zip file")
+    assert "cannot read" in _raises(ParameterError, path)
+
+
+def test_too_few_points(tmp_path):
+    path = _write_csv(tmp_path / "few.csv", OUTLINE[[0, 2, 5]])
+    assert "at least 4" in _raises(ParameterError, path)
+
+
+def test_M_without_resample(tmp_path):
+    path = _write_csv(tmp_path / "bud.csv", OUTLINE)
+    assert "resample = true" in _raises(ParameterError, path, M=32)
+    assert "M >= 3" in _raises(ParameterError, path, resample=True)
+
+
+def test_end_off_the_axis(tmp_path):
+    P = OUTLINE.copy()
+    P[-1, 0] = 0.05
+    assert "off the axis" in _raises(BoundaryError, _write_csv(tmp_path / "off.csv", P))
+
+
+def test_file_is_required():
+    with pytest.raises(ParameterError, match="shape.file"):
+        points()
+
+
+# -- right angle at the axis (SPEC (13)) --------------------------------------------------
+def test_right_angle_defect_values():
+    assert right_angle_defect(three_bumps()) == 0.0
+    # The end chord is π/64 off; the extrapolated tangent is exact for a circle.
+    assert right_angle_defect(semicircle(M=32)) < 1e-10
+    assert right_angle_defect(semicircle(M=3)) < 1e-10
+    assert right_angle_defect(OUTLINE) == 0.0
+
+
+def test_warns_for_a_45_degree_outline(tmp_path):
+    P = np.array([[0.0, -1.0], [1.0, 0.0], [1.0, 0.5], [0.5, 1.0], [0.0, 1.0]])
+    path = _write_csv(tmp_path / "diag.csv", P)
+    # End chord 45° off; extrapolated with the next chord, 22.5°: the smaller counts.
+    with pytest.warns(UserWarning, match=r"68° at its bottom end") as caught:
+        b = points(file=str(path))
+    assert right_angle_defect(b) == pytest.approx(22.5)
+    assert len(caught) == 1 and "diag.csv" in str(caught[0].message)
+
+
+def test_warns_for_a_tall_half_ellipse():
+    with pytest.warns(UserWarning) as caught:
+        half_ellipse(M=8, a=0.2, b=2.0)
+    assert ["bottom end" in str(w.message) for w in caught] == [True, False]
+    assert "top end" in str(caught[1].message)
+
+
+@pytest.mark.parametrize("kind", ["semicircle", "three-bumps", "half-ellipse"])
+def test_no_warning_for_the_defaults(kind):
+    _no_warnings(SHAPES[kind])
+
+
+def test_registry_does_not_warn_for_a_coarse_semicircle():
+    # Its first chord is 30° off the horizontal, but the curve meets the axis at 90°.
+    _no_warnings(SHAPES["semicircle"], M=3)
+    _no_warnings(semicircle, M=3)
+
+
+# -- registry / scene schema ------------------------------------------------------------
+@pytest.mark.parametrize("kind", sorted(SHAPES))
+def test_every_parameter_has_a_typed_default(kind):
+    for p in inspect.signature(SHAPES[kind]).parameters.values():
+        assert p.default is not inspect.Parameter.empty, (kind, p.name)
+        assert type(p.default) in (int, float, str, bool), (kind, p.name, p.default)
+
+
+def test_registry_names():
+    assert set(SHAPES) == {"semicircle", "three-bumps", "half-ellipse", "points"}
+    assert SHAPES["semicircle"](M=32).points.tolist() == semicircle(M=32).points.tolist()
