@@ -60,7 +60,8 @@ def summary(res: Result) -> dict:
         "timings_ms_per_step": {k: 1e3 * v / steps for k, v in res.timings.items()},
     }
     shape, phys = res.scene.shape, res.scene.physics
-    if shape["kind"] == "semicircle":
+    exact_case = all(isinstance(phys[k], float) for k in ("S", "gamma")) and phys["f"] == [0.0, 0.0]
+    if shape["kind"] == "semicircle" and exact_case:
         R = float(semicircle_exact(out["t_end"], shape["R0"], phys["S"], phys["gamma"])["R"])
         out["radius_exact"] = R
         out["max_radial_error"] = radial_error(P, R)

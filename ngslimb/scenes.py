@@ -12,6 +12,7 @@ import copy
 import inspect
 import math
 import tomllib
+from pathlib import Path
 from dataclasses import dataclass, field
 from types import MappingProxyType
 
@@ -100,6 +101,21 @@ def _coerce(key: str, typ, value):
     if not isinstance(value, typ) or (typ is not bool and isinstance(value, bool)):
         raise ParameterError(f"{key}: expected a {typ.__name__}, got {value!r}")
     return value
+
+
+def _toml_value(v) -> str:
+    """A TOML literal for the values scenes hold: bool, int, float, str, lists of them."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return repr(v) if math.isfinite(v) else ("inf" if v > 0 else "-inf") if not math.isnan(v) else "nan"
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(c) for c in v) + "]"
+    raise TypeError(f"cannot write {v!r} to TOML")
 
 
 def parse_value(text: str):
@@ -238,6 +254,66 @@ class Scene:
             d[section][key] = value
         return Scene(**d)
 
+    # -- files ------------------------------------------------------------------------
+    @classmethod
+    def from_toml(cls, path) -> "Scene":
+        """Read a scene file: ``name`` (optional, default the file's stem) and the sections
+        ``[shape]`` (required), ``[physics]``, ``[numerics]``, ``[output]``.
+
+        A relative ``shape.file`` (traced outline) is relative to the scene file.
+
+        Raises
+        ------
+        ParameterError
+            One line naming the file and the key: unreadable TOML, an unknown section
+            or key, a wrong type, a missing ``[shape]`` or ``shape.kind``.
+        """
+        path = Path(path)
+        try:
+            data = tomllib.loads(path.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            raise ParameterError(f"{path}: no such scene file") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ParameterError(f"{path}: cannot read: {exc}") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise ParameterError(f"{path}: not valid TOML: {exc}") from None
+        try:
+            name = data.pop("name", path.stem)
+            if not isinstance(name, str):
+                raise ParameterError(f"name: expected a string, got {name!r}")
+            unknown = set(data) - ({"shape"} | set(SECTIONS))
+            if unknown:
+                raise ParameterError(f"unknown section [{sorted(unknown)[0]}] (known: shape, physics, numerics, output)")
+            if "shape" not in data:
+                raise ParameterError("missing section [shape]")
+            for section, table in data.items():
+                if not isinstance(table, dict):
+                    raise ParameterError(f"{section}: expected a section [{section}], got a value")
+            shape = dict(data["shape"])
+            if shape.get("kind") == "points" and not shape.get("base_dir"):
+                shape["base_dir"] = str(path.parent.resolve())
+            scene = cls(name=name, shape=shape, **{k: v for k, v in data.items() if k != "shape"})
+            if scene.shape["kind"] == "points":
+                scene.make_boundary()  # report a bad outline file now, not at the first step
+            return scene
+        except ParameterError as exc:
+            raise ParameterError(f"{path}: {exc}") from None
+
+    def to_toml(self) -> str:
+        """The scene as TOML text; ``Scene.from_toml`` of it gives the same scene."""
+        d = self.to_dict()
+        lines = [f"name = {_toml_value(d.pop('name'))}"]
+        for section in ("shape",) + tuple(SECTIONS):
+            lines += ["", f"[{section}]"]
+            lines += [f"{k} = {_toml_value(v)}" for k, v in d[section].items()]
+        return "\n".join(lines) + "\n"
+
+    def write_toml(self, path) -> Path:
+        """Write :meth:`to_toml` to `path`."""
+        path = Path(path)
+        path.write_text(self.to_toml(), encoding="utf-8")
+        return path
+
     def replace(self, **values) -> "Scene":
         """A new scene with keys changed by name, each found in its section (``dt=1e-3``)."""
         dotted = {}
@@ -263,6 +339,25 @@ BUILTIN = {
         physics={"mu": 1.0, "S": 2.0, "gamma": 0.5},
         numerics={"dt": 1e-4, "t_end": 0.18, "n_axis": 20},
     ),
+    # Beyond the paper (its §2 biology): growth concentrated near the distal tip (1, 0)
+    # and a surface tension weaker there (the epithelium under the AER), so the bud
+    # elongates along x instead of swelling like the uniform semicircle.
+    "tip-growth": dict(
+        shape={"kind": "semicircle", "M": 48, "R0": 1.0},
+        physics={
+            "mu": 1.0,
+            "S": "0.4 + 4*exp(-((x-1)**2 + y**2)/0.15)",
+            "gamma": "1 - 0.6*exp(-((s-0.5)/0.15)**2)",
+        },
+        numerics={"dt": 2e-3, "t_end": 0.4, "n_axis": 20},
+    ),
+}
+
+
+DESCRIPTIONS = {
+    "semicircle": "the expanding semicircle with its exact solution (paper §4.1: M = 32, dt = 0.005, 100 steps)",
+    "three-bumps": "the paper's non-convex bud (48 points, S = 2, gamma = 0.5, 1800 steps of 1e-4)",
+    "tip-growth": "growth concentrated at the tip and a weaker skin there (the AER), from a half disc",
 }
 
 

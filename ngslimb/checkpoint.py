@@ -1,0 +1,54 @@
+"""Checkpoints: the state a stopped run goes on from (``ngslimb run --resume DIR``)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ParameterError
+from .simulate import Checkpoint, Frame, Observer
+
+__all__ = ["Checkpointer", "read_checkpoint", "write_checkpoint", "FILENAME"]
+
+FILENAME = "checkpoint.npz"
+
+
+def write_checkpoint(cp: Checkpoint, path) -> None:
+    """Write a Checkpoint to an .npz file (atomically: a crash never leaves half a file)."""
+    path = Path(path)
+    tmp = path.with_suffix(".tmp.npz")
+    np.savez(tmp, step=cp.step, t=cp.t, points=cp.points, area_expected=cp.area_expected, area0=cp.area0)
+    tmp.replace(path)
+
+
+def read_checkpoint(path) -> Checkpoint:
+    """Read a Checkpoint written by :func:`write_checkpoint`."""
+    try:
+        with np.load(path) as f:
+            return Checkpoint(int(f["step"]), float(f["t"]), np.array(f["points"]), float(f["area_expected"]),
+                              float(f["area0"]))
+    except (OSError, KeyError, ValueError) as exc:
+        raise ParameterError(f"{path}: not a checkpoint of ngslimb ({exc})") from None
+
+
+class Checkpointer(Observer):
+    """Keeps ``DIR/checkpoint.npz`` up to date: every `every` steps and at the end."""
+
+    def __init__(self, out_dir, every: int = 100):
+        self.path = Path(out_dir) / FILENAME
+        self.every = max(1, int(every))
+        self._area0 = None
+
+    def start(self, scene, checkpoint) -> None:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._area0 = checkpoint.area0 if checkpoint is not None else None
+
+    def frame(self, f: Frame) -> None:
+        if self._area0 is None:
+            self._area0 = f.area
+        if f.step % self.every == 0 and f.dt != 0:
+            write_checkpoint(Checkpoint(f.step, f.t, f.boundary.points, f.area_expected, self._area0), self.path)
+
+    def finish(self, result) -> None:
+        write_checkpoint(result.checkpoint, self.path)

@@ -1,0 +1,221 @@
+"""Run output (ngslimb.output): the CSV, the VTU series, the saved files and the figures of a run."""
+
+import json
+import logging
+import math
+import shutil
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+
+import ngslimb as nl
+from ngslimb import io, output, plotting
+from ngslimb.errors import ParameterError
+from ngslimb.output import COLUMNS, RunWriter, merge_boundaries, read_diagnostics, redraw
+
+PNGS = ("boundary.png", "mesh.png", "velocity.png", "area.png")
+
+
+def tiny_scene():
+    # Four Euler steps of a coarse semicircle: states 0..4, a few tens of ms each.
+    return nl.scenes.load("semicircle").with_values({"shape.M": 12, "numerics.t_end": 0.02, "numerics.dt": 0.005})
+
+
+def failing_scene():
+    # dt far too large for the neck between the bumps: Γ1 crosses itself at step 3.
+    return nl.scenes.load("three-bumps").with_values({"numerics.dt": 0.05, "numerics.t_end": 0.5})
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("tiny")
+    res = nl.simulate(tiny_scene(), observers=[RunWriter(out, vtk_every=2)])
+    return out, res
+
+
+@pytest.fixture(scope="module")
+def failed(tmp_path_factory):
+    out = tmp_path_factory.mktemp("failed")
+    res = nl.simulate(failing_scene(), observers=[RunWriter(out, vtk_every=2)])
+    return out, res
+
+
+def assert_files(out, names, magic):
+    for name in names:
+        data = (out / name).read_bytes()
+        assert data.startswith(magic) and len(data) > 1000, name
+
+
+def test_csv_has_a_row_per_state_with_finite_values(run):
+    out, res = run
+    assert res.status == "finished" and res.nsteps == 4
+    lines = (out / "diagnostics.csv").read_text().splitlines()
+    assert lines[0] == ",".join(COLUMNS)
+    d = read_diagnostics(out / "diagnostics.csv")
+    assert list(d) == list(COLUMNS)
+    np.testing.assert_array_equal(d["step"], np.arange(res.nsteps + 1))
+    for name, col in d.items():
+        assert np.all(np.isfinite(col)), name
+    np.testing.assert_allclose(d["t"], res.t_all, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(d["area"], res.area, rtol=1e-15)
+    np.testing.assert_allclose(d["area_expected"], res.area_expected, rtol=1e-15)
+    np.testing.assert_array_equal(d["vertices"], res.mesh_vertices)
+    assert d["dt"][-1] == 0 and np.all(d["dt"][:-1] == 0.005)
+    # a semicircle of radius ≈ 1 has |κ| ≈ 1 and 12 equal chords of ≈ π/12
+    assert np.all(np.abs(d["max_abs_kappa"] - 1) < 0.02)
+    np.testing.assert_allclose(d["min_chord"], d["max_chord"], rtol=1e-12)
+
+
+def test_vtu_series_and_pvd_index(run):
+    out, _ = run
+    names = sorted(p.name for p in (out / "vtk").iterdir())
+    assert names == ["step_000000.vtu", "step_000002.vtu", "step_000004.vtu"]
+    root = ET.parse(out / "solution.pvd").getroot()
+    entries = [(float(ds.get("timestep")), ds.get("file")) for ds in root.iter("DataSet")]
+    assert [f for _, f in entries] == [f"vtk/{n}" for n in names]
+    np.testing.assert_allclose([t for t, _ in entries], [0.0, 0.01, 0.02], atol=1e-15)
+    for t, f in entries:
+        grid = ET.parse(out / f).getroot()
+        arrays = {a.get("Name"): a for a in grid.iter("DataArray")}
+        assert {"velocity", "pressure", "time"} <= set(arrays)
+        assert float(arrays["time"].text) == pytest.approx(t, abs=1e-15)
+    assert not list(out.glob("*.tmp"))
+
+
+def test_summary_boundaries_and_figures(run):
+    out, res = run
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "finished" and s["steps"] == 4
+    b = io.read_boundaries(out / "boundaries.npz")
+    np.testing.assert_array_equal(b["step"], res.steps)
+    np.testing.assert_array_equal(b["points"], res.boundaries)
+    assert_files(out, PNGS, b"\x89PNG\r\n\x1a\n")
+    assert_files(out, ["growth.gif"], b"GIF89a")
+    from PIL import Image
+
+    with Image.open(out / "growth.gif") as gif:
+        assert gif.n_frames == len(res.t)
+
+
+def test_failed_run_keeps_everything_it_reached(failed):
+    out, res = failed
+    assert res.status == "failed" and "step 3" in res.message
+    d = read_diagnostics(out / "diagnostics.csv")
+    np.testing.assert_array_equal(d["step"], [0, 1, 2])
+    assert np.all(np.isfinite(np.array([d[c] for c in COLUMNS])))
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "failed" and s["message"] == res.message
+    np.testing.assert_array_equal(io.read_boundaries(out / "boundaries.npz")["step"], [0, 1, 2])
+    # the last state is due in the VTU series even though it is not a multiple of vtk_every
+    assert [f for _, f in output.read_pvd(out / "solution.pvd")] == ["vtk/step_000000.vtu", "vtk/step_000002.vtu"]
+    assert_files(out, PNGS, b"\x89PNG\r\n\x1a\n")
+    assert_files(out, ["growth.gif"], b"GIF89a")
+
+
+def test_redraw_rewrites_figures_from_files(run, tmp_path):
+    out = tmp_path / "copy"
+    shutil.copytree(run[0], out)
+    for name in PNGS + ("growth.gif",):
+        (out / name).unlink()
+    written = redraw(out, tiny_scene())
+    assert sorted(p.name for p in written) == sorted(PNGS + ("growth.gif",))
+    assert_files(out, PNGS, b"\x89PNG\r\n\x1a\n")
+
+
+def test_redraw_without_scene_skips_what_needs_solving(run, tmp_path, caplog):
+    out = tmp_path / "copy"
+    shutil.copytree(run[0], out)
+    with caplog.at_level(logging.INFO, logger="ngslimb.output"):
+        written = redraw(out, animation=False)
+    assert sorted(p.name for p in written) == ["area.png", "boundary.png"]
+    assert "scene.toml" in caplog.text and "mesh.png not drawn" in caplog.text
+
+
+def test_redraw_needs_boundaries(tmp_path):
+    with pytest.raises(ParameterError, match="boundaries.npz"):
+        redraw(tmp_path)
+
+
+def test_figure_errors_are_logged_not_raised(tmp_path, monkeypatch, caplog):
+    def broken(*args, **kwargs):
+        raise RuntimeError("no ink")
+
+    monkeypatch.setattr(plotting, "plot_boundaries", broken)
+    scene = tiny_scene().with_values({"numerics.t_end": 0.005})
+    with caplog.at_level(logging.WARNING, logger="ngslimb.output"):
+        nl.simulate(scene, observers=[RunWriter(tmp_path, figures=("boundary", "area"), animation=False)])
+    assert "boundary.png not written: RuntimeError: no ink" in caplog.text
+    assert (tmp_path / "summary.json").exists() and (tmp_path / "area.png").exists()
+    assert not (tmp_path / "boundary.png").exists()
+
+
+def test_merge_boundaries_drops_duplicate_steps():
+    P = np.zeros((6, 5, 2)) + np.arange(6)[:, None, None]
+    old = {"t": np.array([0.0, 0.1, 0.2]), "step": np.array([0, 1, 2]), "points": P[:3]}
+    Pn = P[2:].copy()
+    Pn[0] += 0.5  # the resumed run's copy of step 2, told apart from the earlier run's
+    new = {"t": np.array([0.2, 0.3, 0.4, 0.5]), "step": np.array([2, 3, 4, 5]), "points": Pn}
+    m = merge_boundaries(old, new)
+    np.testing.assert_array_equal(m["step"], [0, 1, 2, 3, 4, 5])
+    np.testing.assert_array_equal(m["t"], [0.0, 0.1, 0.2, 0.3, 0.4, 0.5])
+    # the checkpoint state is the earlier run's; the rest follow in order
+    np.testing.assert_array_equal(m["points"][:, 0, 0], [0, 1, 2.0, 3, 4, 5])
+    assert m["points"].shape == (6, 5, 2)
+    with pytest.raises(ParameterError):
+        merge_boundaries(old, {"t": [0.3], "step": [3], "points": np.zeros((1, 7, 2))})
+
+
+def test_resumed_run_appends(tmp_path):
+    scene = tiny_scene()
+    first = nl.simulate(scene, observers=[RunWriter(tmp_path, vtk_every=2, animation=False)],
+                        callback=lambda stepper: stepper.nsteps < 2)
+    assert first.status == "stopped" and first.nsteps == 2
+    initial_mesh = json.loads((tmp_path / "summary.json").read_text())["mesh"]["initial"]
+    res = nl.simulate(scene, resume=first.checkpoint,
+                      observers=[RunWriter(tmp_path, vtk_every=2, append=True, figures=("boundary", "mesh"),
+                                           animation=False)])
+    assert res.status == "finished" and res.nsteps == 4
+    lines = (tmp_path / "diagnostics.csv").read_text().splitlines()
+    assert lines.count(",".join(COLUMNS)) == 1 and lines[0] == ",".join(COLUMNS)
+    d = read_diagnostics(tmp_path / "diagnostics.csv")
+    np.testing.assert_array_equal(d["step"], [0, 1, 2, 3, 4])
+    b = io.read_boundaries(tmp_path / "boundaries.npz")
+    np.testing.assert_array_equal(b["step"], [0, 1, 2, 3, 4])
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["steps"] == 4 and s["mesh"]["initial"] == initial_mesh and s["resumed_from_step"] == 2
+    assert [f for _, f in output.read_pvd(tmp_path / "solution.pvd")] == [
+        "vtk/step_000000.vtu", "vtk/step_000002.vtu", "vtk/step_000004.vtu"]
+
+
+def test_append_drops_a_half_written_row(tmp_path):
+    path = tmp_path / "diagnostics.csv"
+    header = ",".join(COLUMNS)
+    row = "0," + ",".join(["1.0"] * (len(COLUMNS) - 1))
+    path.write_text(f"{header}\n{row}\n1,0.005,0.0")
+    assert len(read_diagnostics(path)["step"]) == 1  # a short row is ignored on reading
+    w = RunWriter(tmp_path, append=True)
+    w.start(tiny_scene(), None)
+    w._csv.close()
+    assert path.read_text() == f"{header}\n{row}\n"
+
+
+def test_append_refuses_other_columns(tmp_path):
+    (tmp_path / "diagnostics.csv").write_text("step,t\n0,0.0\n")
+    with pytest.raises(ParameterError, match="columns"):
+        RunWriter(tmp_path, append=True).start(tiny_scene(), None)
+
+
+def test_pvd_rebuilt_from_vtu_files_when_missing(run, tmp_path):
+    out = tmp_path / "copy"
+    shutil.copytree(run[0], out)
+    (out / "solution.pvd").unlink()
+    entries = output._pvd_from_files(out)
+    assert [f for _, f in entries] == ["vtk/step_000000.vtu", "vtk/step_000002.vtu", "vtk/step_000004.vtu"]
+    assert all(math.isclose(t, s, abs_tol=1e-15) for (t, _), s in zip(entries, [0.0, 0.01, 0.02]))
+
+
+@pytest.mark.parametrize("kwargs", [{"vtk_every": -1}, {"vtk_every": 1.5}, {"figures": ["boundary", "nope"]}])
+def test_bad_arguments(tmp_path, kwargs):
+    with pytest.raises(ParameterError):
+        RunWriter(tmp_path, **kwargs)
