@@ -31,6 +31,7 @@ import logging
 import os
 import re
 import xml.etree.ElementTree as ET
+from xml.sax.saxutils import quoteattr
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -188,13 +189,27 @@ def _pvd_from_files(out: Path) -> list[tuple[float, str]]:
     return [(_vtu_time(p), f"{VTK_DIR}/{p.name}") for p in files]
 
 
-def _replace_pvd(path: Path, entries) -> None:
-    """Write the .pvd beside itself and rename it over the old one, so it is never half written."""
-    from .vtk import write_pvd
+def _pvd_line(t: float, file: str) -> str:
+    return f'    <DataSet timestep="{float(t)!r}" group="" part="0" file={quoteattr(file)} />\n'
 
+
+def _replace_pvd(path: Path, lines: list[str]) -> None:
+    """Write the .pvd beside itself and rename it over the old one, so it is never half written.
+
+    The same XML as :func:`ngslimb.vtk.write_pvd`, but from lines kept by the caller:
+    rebuilding an ElementTree for every step would make a long run's index cost
+    O(steps²) (12 ms a write at 1800 entries).
+    """
     tmp = path.with_name(path.name + ".tmp")
-    write_pvd(tmp, entries)
+    tmp.write_text(_PVD_HEAD + "".join(lines) + _PVD_TAIL, encoding="utf-8")
     os.replace(tmp, path)
+
+
+_PVD_HEAD = (
+    "<?xml version='1.0' encoding='utf-8'?>\n"
+    '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">\n  <Collection>\n'
+)
+_PVD_TAIL = "  </Collection>\n</VTKFile>\n"
 
 
 # -- figures ----------------------------------------------------------------------
@@ -382,12 +397,9 @@ def _load_scene(out: Path):
     if not path.exists():
         log.info("no %s: meshes and velocities cannot be solved again", path)
         return None
-    if not hasattr(Scene, "from_toml"):
-        log.warning("this ngslimb cannot read %s (no Scene.from_toml)", path)
-        return None
     try:
         return Scene.from_toml(path)
-    except (NgslimbError, OSError) as exc:
+    except NgslimbError as exc:
         log.warning("%s not read: %s", path, exc)
         return None
 
@@ -479,7 +491,7 @@ class RunWriter(Observer):
         out.mkdir(parents=True, exist_ok=True)
         self._first = self._last = None
         self._csv_steps: set[int] = set()
-        self._pvd: list[tuple[float, str]] = []
+        pvd_entries = []
         path = out / CSV_NAME
         if self.append and path.exists():
             self._csv_steps = _prepare_append(path)
@@ -490,8 +502,12 @@ class RunWriter(Observer):
             self._write(",".join(COLUMNS) + "\n")
         if self.append and self.vtk_every:
             pvd = out / PVD_NAME
-            self._pvd = read_pvd(pvd) if pvd.exists() else _pvd_from_files(out) if (out / VTK_DIR).is_dir() else []
-        self._pvd_files = {f for _, f in self._pvd}
+            if pvd.exists():
+                pvd_entries = read_pvd(pvd)
+            elif (out / VTK_DIR).is_dir():
+                pvd_entries = _pvd_from_files(out)
+        self._pvd_lines = [_pvd_line(t, f) for t, f in pvd_entries]
+        self._pvd_files = {f for _, f in pvd_entries}
 
     def frame(self, frame) -> None:
         """Add the state's CSV row; write its .vtu when it is due."""
@@ -538,9 +554,9 @@ class RunWriter(Observer):
         (self.out_dir / VTK_DIR).mkdir(exist_ok=True)
         points, triangles, fields = vtk.solution_fields(frame.solution)
         vtk.write_vtu(self.out_dir / rel, points, triangles, fields, time=frame.t)
-        self._pvd.append((float(frame.t), rel))
+        self._pvd_lines.append(_pvd_line(frame.t, rel))
         self._pvd_files.add(rel)
-        _replace_pvd(self.out_dir / PVD_NAME, self._pvd)
+        _replace_pvd(self.out_dir / PVD_NAME, self._pvd_lines)
 
     def _save(self, result) -> dict:
         """summary.json and boundaries.npz; returns the whole boundary history."""

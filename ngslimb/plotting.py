@@ -269,6 +269,10 @@ def animate_boundaries(result_or_arrays, path, max_frames: int = 60, fps: float 
     ax.set_xlim(lo[0] - pad, hi[0] + pad)
     ax.set_ylim(lo[1] - pad, hi[1] + pad)
     _shape_axes(ax)
+    # Lay the figure out once: the frames differ only in one line and the title, and
+    # a layout engine re-run on every frame costs as much as drawing it.
+    fig.canvas.draw()
+    fig.set_layout_engine("none")
     path = Path(path)
     writer = PillowWriter(fps=fps)
     with writer.saving(fig, str(path), dpi):

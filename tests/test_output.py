@@ -13,6 +13,7 @@ import ngslimb as nl
 from ngslimb import io, output, plotting
 from ngslimb.errors import ParameterError
 from ngslimb.output import COLUMNS, RunWriter, merge_boundaries, read_diagnostics, redraw
+from ngslimb.simulate import Observer
 
 PNGS = ("boundary.png", "mesh.png", "velocity.png", "area.png")
 
@@ -27,11 +28,22 @@ def failing_scene():
     return nl.scenes.load("three-bumps").with_values({"numerics.dt": 0.05, "numerics.t_end": 0.5})
 
 
+class PvdProbe(Observer):
+    """Reads the index after the writer has seen each state: it must parse at any moment."""
+
+    def __init__(self, out):
+        self.out, self.counts = out, []
+
+    def frame(self, frame):
+        self.counts.append(len(output.read_pvd(self.out / "solution.pvd")))
+
+
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     out = tmp_path_factory.mktemp("tiny")
-    res = nl.simulate(tiny_scene(), observers=[RunWriter(out, vtk_every=2)])
-    return out, res
+    probe = PvdProbe(out)
+    res = nl.simulate(tiny_scene(), observers=[RunWriter(out, vtk_every=2), probe])
+    return out, res, probe
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +60,7 @@ def assert_files(out, names, magic):
 
 
 def test_csv_has_a_row_per_state_with_finite_values(run):
-    out, res = run
+    out, res, _ = run
     assert res.status == "finished" and res.nsteps == 4
     lines = (out / "diagnostics.csv").read_text().splitlines()
     assert lines[0] == ",".join(COLUMNS)
@@ -68,7 +80,7 @@ def test_csv_has_a_row_per_state_with_finite_values(run):
 
 
 def test_vtu_series_and_pvd_index(run):
-    out, _ = run
+    out, _, probe = run
     names = sorted(p.name for p in (out / "vtk").iterdir())
     assert names == ["step_000000.vtu", "step_000002.vtu", "step_000004.vtu"]
     root = ET.parse(out / "solution.pvd").getroot()
@@ -81,10 +93,21 @@ def test_vtu_series_and_pvd_index(run):
         assert {"velocity", "pressure", "time"} <= set(arrays)
         assert float(arrays["time"].text) == pytest.approx(t, abs=1e-15)
     assert not list(out.glob("*.tmp"))
+    assert probe.counts == [1, 1, 2, 2, 3]
+
+
+def test_pvd_is_what_vtk_write_pvd_writes(tmp_path):
+    from ngslimb.vtk import write_pvd
+
+    entries = [(0.0, "vtk/step_000000.vtu"), (0.015000000000000001, "vtk/a&b.vtu")]
+    output._replace_pvd(tmp_path / "fast.pvd", [output._pvd_line(t, f) for t, f in entries])
+    write_pvd(tmp_path / "ref.pvd", entries)
+    assert output.read_pvd(tmp_path / "fast.pvd") == output.read_pvd(tmp_path / "ref.pvd") == entries
+    assert ET.tostring(ET.parse(tmp_path / "fast.pvd").getroot()) == ET.tostring(ET.parse(tmp_path / "ref.pvd").getroot())
 
 
 def test_summary_boundaries_and_figures(run):
-    out, res = run
+    out, res, _ = run
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == "finished" and s["steps"] == 4
     b = io.read_boundaries(out / "boundaries.npz")
@@ -121,6 +144,16 @@ def test_redraw_rewrites_figures_from_files(run, tmp_path):
     written = redraw(out, tiny_scene())
     assert sorted(p.name for p in written) == sorted(PNGS + ("growth.gif",))
     assert_files(out, PNGS, b"\x89PNG\r\n\x1a\n")
+
+
+def test_redraw_reads_scene_toml(run, tmp_path):
+    out = tmp_path / "copy"
+    shutil.copytree(run[0], out)
+    tiny_scene().write_toml(out / "scene.toml")
+    (out / "mesh.png").unlink()
+    written = redraw(out, figures=("mesh",), animation=False)
+    assert [p.name for p in written] == ["mesh.png"]
+    assert_files(out, ["mesh.png"], b"\x89PNG\r\n\x1a\n")
 
 
 def test_redraw_without_scene_skips_what_needs_solving(run, tmp_path, caplog):
