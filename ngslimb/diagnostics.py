@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["semicircle_exact", "euler_semicircle_radius", "radial_error", "trapezoid_cumulative"]
+__all__ = ["semicircle_exact", "euler_semicircle_radius", "radial_error"]
 
 
 def semicircle_exact(t, R0: float = 1.0, S: float = 2.0, gamma: float = 1.0) -> dict:
@@ -34,14 +34,3 @@ def euler_semicircle_radius(R0: float, S: float, dt: float, N: int) -> float:
 def radial_error(points: np.ndarray, R: float) -> float:
     """max_i | |A_i| − R | for points of shape (M + 1, 2)."""
     return float(np.abs(np.linalg.norm(points, axis=1) - R).max())
-
-
-def trapezoid_cumulative(t: np.ndarray, rate: np.ndarray, y0: float) -> np.ndarray:
-    """y0 + ∫ rate dt along the samples (trapezoid rule), shape like `t`.
-
-    Used for the expected area, |Ω(0)| + ∫ (∫Ω S dx) dt (SPEC §1: d|Ω|/dt = ∫Ω S dx).
-    """
-    t = np.asarray(t, dtype=float)
-    rate = np.asarray(rate, dtype=float)
-    inc = 0.5 * np.diff(t) * (rate[1:] + rate[:-1])
-    return y0 + np.concatenate([[0.0], np.cumsum(inc)])

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .boundary import Boundary
-from .errors import NgslimbError, ParameterError
+from .errors import NgslimbError
 from .integrators import get_integrator
 from .meshing import mesh_domain
 from .scenes import Scene
@@ -207,7 +207,7 @@ def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resu
     num = scene.numerics
     cls = get_integrator(integrator if integrator is not None else num["integrator"])
     physics = scene.make_physics()
-    solver = StokesSolver(physics, element=num["element"], order=scene.order, inverse=num["inverse"])
+    solver = _solver(scene, physics)
     N, last_dt = _step_count(num["t_end"], num["dt"])
     every = scene.output["save_every"] or max(1, math.ceil(N / MAX_SAVED))
     if resume is None:
@@ -226,7 +226,7 @@ def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resu
         t_0 = time.perf_counter()
         sp = b.spline
         tm["spline"] += time.perf_counter() - t_0
-        dom = mesh_domain(b, n_axis=num["n_axis"], maxh=scene.maxh, timings=tm)
+        dom = _mesh(scene, b, timings=tm)
         sol = solver.solve(dom, t)
         for k, v in sol.timings.items():
             tm[k] += v
@@ -303,7 +303,7 @@ def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resu
     if len(rates) < len(t_all):
         dom = sol = None
         try:
-            dom = mesh_domain(b_end, n_axis=num["n_axis"], maxh=scene.maxh)
+            dom = _mesh(scene, b_end)
             nv.append(dom.nv)
             ntri.append(dom.ntri)
             if observers:
@@ -355,6 +355,15 @@ def solve_state(scene: Scene, points, t: float = 0.0):
         With ``.domain`` the mesh it was solved on.
     """
     b = points if isinstance(points, Boundary) else Boundary(points)
+    return _solver(scene, scene.make_physics()).solve(_mesh(scene, b), t)
+
+
+def _solver(scene: Scene, physics) -> StokesSolver:
+    """The Stokes solver a scene's numerics ask for."""
     num = scene.numerics
-    solver = StokesSolver(scene.make_physics(), element=num["element"], order=scene.order, inverse=num["inverse"])
-    return solver.solve(mesh_domain(b, n_axis=num["n_axis"], maxh=scene.maxh), t)
+    return StokesSolver(physics, element=num["element"], order=scene.order, inverse=num["inverse"])
+
+
+def _mesh(scene: Scene, b: Boundary, timings: dict | None = None):
+    """The mesh of b with the scene's mesh settings."""
+    return mesh_domain(b, n_axis=scene.numerics["n_axis"], maxh=scene.maxh, timings=timings)
