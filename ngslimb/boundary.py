@@ -159,6 +159,28 @@ class Boundary:
         """The paper's cubic spline through A0…AM (SPEC §3), computed once."""
         return BoundarySpline(self.points)
 
+    def curve(self, name="spline"):
+        """The curve representation `name` through A0…AM (see `ngslimb.curves`), computed once per name.
+
+        Parameters
+        ----------
+        name : str or ngslimb.curves.Curve subclass
+            A key of ``ngslimb.curves.CURVES`` ("spline": the paper's spline, κ and ν
+            as `spline`; "quintic": O(M⁻⁴) curvature), or a Curve subclass.
+
+        Raises
+        ------
+        ParameterError
+            For an unknown name.
+        """
+        from .curves import make_curve  # curves imports this module
+
+        # The dataclass is frozen; like cached_property, write the cache into __dict__.
+        cache = self.__dict__.setdefault("_curves", {})
+        if name not in cache:
+            cache[name] = make_curve(name, self.points)
+        return cache[name]
+
     def __repr__(self) -> str:
         return f"Boundary(M={self.M}, area={self.area:.6g}, ends=({self.points[0, 1]:.6g}, {self.points[-1, 1]:.6g}))"
 

@@ -2,24 +2,58 @@
 
 The state is the array of points A0…AM. A right-hand side ``rhs(t, boundary)``
 returns the point velocities, shape (M + 1, 2); each call is one remesh and one
-Stokes solve. An integrator is a subclass of :class:`Integrator` that writes only
-``_step_impl``; the base class keeps the time, the counters and the status, and
-puts A0 and AM back on the axis after every step. ``INTEGRATORS`` maps names to
-classes. This module does not import NGSolve.
+Stokes solve, so the number of calls (``nsolves``) is the cost of a run. An
+integrator is a subclass of :class:`Integrator` that writes only ``_step_impl``;
+the base class keeps the time and the counters. Every state an integrator builds,
+stages included, is made with :meth:`Boundary.moved`, which validates it and keeps
+A0 and AM on the axis x = 0.
+
+Fixed step: ``"euler"`` (27), ``"heun"``, ``"ssprk3"``, ``"rk4"``. Adaptive
+embedded pairs with error control on the positions A_i: ``"rk23"`` (Bogacki–Shampine
+3(2)) and ``"rk45"`` (Dormand–Prince 5(4)). ``INTEGRATORS`` maps names to classes.
+This module does not import NGSolve.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Callable
 
 import numpy as np
 
 from .boundary import Boundary
-from .errors import ParameterError
+from .errors import BoundaryError, ParameterError
 
-__all__ = ["Integrator", "ForwardEuler", "INTEGRATORS", "get_integrator"]
+__all__ = [
+    "Integrator",
+    "ForwardEuler",
+    "ExplicitRungeKutta",
+    "Heun",
+    "SSPRK3",
+    "RK4",
+    "EmbeddedRungeKutta",
+    "BogackiShampine23",
+    "DormandPrince45",
+    "INTEGRATORS",
+    "get_integrator",
+    "integrator_options",
+]
 
 RHS = Callable[[float, Boundary], np.ndarray]
+
+# Smallest step an adaptive integrator may take, relative to max(1, |t|): far below
+# any physical time scale, far above the spacing of floats near t.
+MIN_STEP_REL = 1e-12
+
+
+def _positive(name: str, value, *, allow_inf: bool = False) -> float:
+    """`value` as a float if it is a positive (finite) number, else ParameterError naming `name`."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ParameterError(f"{name} must be a positive number, got {value!r}")
+    value = float(value)
+    if math.isnan(value) or value <= 0 or (math.isinf(value) and not allow_inf):
+        raise ParameterError(f"{name} must be a positive {'' if allow_inf else 'finite '}number, got {value!r}")
+    return value
 
 
 class Integrator:
@@ -28,44 +62,83 @@ class Integrator:
     Parameters
     ----------
     rhs : callable ``rhs(t, boundary) -> ndarray (M + 1, 2)``
-        Velocity of each tracked point.
+        Velocity of each tracked point; one call is one remesh and one Stokes solve.
     boundary : Boundary
         Γ1 at `t0`.
     t0 : float
         Initial time.
     dt : float
-        Step size Δt > 0.
+        Step size Δt > 0; for an adaptive integrator, the size of the first try.
+    t_end : float, optional
+        Time not to step past. A step that reaches it sets ``t = t_end`` exactly;
+        without it ``t + (t_end − t)`` may miss `t_end` by one unit in the last place
+        (about 2 % of random cases).
 
     Attributes
     ----------
     t : float
         Current time.
     boundary : Boundary
-        Current Γ1.
-    nsteps, nsolves : int
-        Steps taken and right-hand-side evaluations (Stokes solves).
+        Current Γ1. A caller may replace it between steps (e.g. after
+        redistributing the points); the integrator then starts afresh from it.
+    dt : float
+        Fixed step: the step size. Adaptive: the next proposed step size.
+    last_dt : float or None
+        Size of the last accepted step (None before the first).
+    nsteps, nsolves, nrejected : int
+        Accepted steps, right-hand-side evaluations (Stokes solves) and rejected
+        tries (always 0 for fixed-step integrators).
     order : int
         Order of accuracy (class attribute).
+    adaptive : bool
+        Whether the integrator chooses its step sizes (class attribute).
+    stages : int
+        Right-hand-side evaluations per step without rejections (class attribute);
+        a first-same-as-last (FSAL) pair counts one less than its tableau.
+    error_order : int or None
+        Order q of the embedded lower-order solution of an adaptive pair, whose
+        local error O(h^(q+1)) the controller equalises (class attribute).
 
     Notes
     -----
-    Rules for a subclass: implement ``_step_impl(self) -> (success, message)`` that
-    advances ``self.boundary`` by ``self.dt`` using ``self.rhs``; do not touch
-    ``self.t`` or the counters; stage boundaries built with ``Boundary.moved`` are
-    validated, so an invalid stage raises BoundaryError.
+    :meth:`step` does the bookkeeping and calls ``_step_impl``. Rules for a subclass:
+
+    1. Implement ``_step_impl(self, h) -> (success, message, h_taken)``. A
+       fixed-step integrator advances by exactly `h`; an adaptive one by at most
+       `h` (it may retry smaller steps) and returns the size it took.
+    2. On success set ``self.boundary`` to the new state; an adaptive integrator
+       also sets ``self.dt`` to its next proposal. On failure leave
+       ``self.boundary`` as it was and return ``(False, message, 0.0)``.
+    3. Do not touch ``self.t``, ``self.last_dt``, ``self.nsteps``: :meth:`step`
+       sets them on success. Call the right-hand side through :meth:`rhs`, which
+       counts ``nsolves``; count rejected tries in ``self.nrejected``.
+    4. Build every stage with ``Boundary.moved``: the ends stay on the axis and an
+       invalid stage raises BoundaryError. A fixed-step integrator lets it
+       propagate (the run fails); an adaptive one treats it as a rejection.
+    5. Unknown keyword arguments raise (a simulator should not ignore them); the
+       keyword options a class takes are listed by :func:`integrator_options`.
     """
 
     order: int = 1
+    adaptive: bool = False
+    stages: int = 1
+    error_order: int | None = None
 
-    def __init__(self, rhs: RHS, boundary: Boundary, t0: float = 0.0, dt: float = 1e-3):
+    def __init__(self, rhs: RHS, boundary: Boundary, t0: float = 0.0, dt: float = 1e-3, *,
+                 t_end: float | None = None):
         if not isinstance(dt, (int, float)) or isinstance(dt, bool) or not np.isfinite(dt) or dt <= 0:
             raise ParameterError(f"numerics.dt must be a positive number, got {dt!r}")
+        if t_end is not None and not (np.isfinite(t_end) and t_end >= t0):
+            raise ParameterError(f"numerics.t_end must be a finite time >= t0 = {t0!r}, got {t_end!r}")
         self._rhs = rhs
         self.boundary = boundary
         self.t = float(t0)
+        self.t_end = None if t_end is None else float(t_end)
         self.dt = float(dt)
+        self.last_dt: float | None = None
         self.nsteps = 0
         self.nsolves = 0
+        self.nrejected = 0
 
     def rhs(self, t: float, boundary: Boundary) -> np.ndarray:
         """Evaluate the point velocities (counts one solve)."""
@@ -73,31 +146,404 @@ class Integrator:
         return self._rhs(t, boundary)
 
     def step(self, dt: float | None = None) -> tuple[bool, str | None]:
-        """Advance by one step of size `dt` (default ``self.dt``)."""
-        if dt is not None:
-            self.dt = float(dt)
-        success, message = self._step_impl()
+        """Advance by one step.
+
+        Parameters
+        ----------
+        dt : float, optional
+            Fixed step: the step size (default ``self.dt``; ``self.dt`` is not
+            changed). Adaptive: an upper bound for this step (default no bound
+            other than the proposal ``self.dt``), so ``step(min(stepper.dt,
+            t_end - stepper.t))`` lands on `t_end`.
+
+        Returns
+        -------
+        success : bool
+        message : str or None
+            Why the step failed (None on success). On failure t, boundary and
+            nsteps are unchanged.
+        """
+        h = self.dt if dt is None else _positive("the step size dt", dt)
+        landing = False
+        if self.t_end is not None:
+            left = self.t_end - self.t
+            if left <= 0:
+                return False, f"already at t_end = {self.t_end:.6g}"
+            if h >= left:
+                h, landing = left, True
+        success, message, h_taken = self._step_impl(h)
         if success:
-            self.t += self.dt
+            self.t = self.t_end if landing and h_taken == h else self.t + h_taken
+            self.last_dt = h_taken
             self.nsteps += 1
         return success, message
 
-    def _step_impl(self) -> tuple[bool, str | None]:
+    def _step_impl(self, h: float) -> tuple[bool, str | None, float]:
         raise NotImplementedError
 
 
 class ForwardEuler(Integrator):
-    """Forward Euler (27): A_iⁿ⁺¹ = A_iⁿ + Δt (v_hⁿ(A_iⁿ)·ν_i) ν_i."""
+    """Forward Euler (27): A_iⁿ⁺¹ = A_iⁿ + Δt (v_hⁿ(A_iⁿ)·ν_i) ν_i. Order 1, one solve a step."""
 
     order = 1
+    stages = 1
 
-    def _step_impl(self):
+    def _step_impl(self, h):
         F = self.rhs(self.t, self.boundary)
-        self.boundary = self.boundary.moved(self.dt * F)
-        return True, None
+        self.boundary = self.boundary.moved(h * F)
+        return True, None, h
 
 
-INTEGRATORS = {"euler": ForwardEuler}
+class ExplicitRungeKutta(Integrator):
+    """Fixed-step explicit Runge–Kutta method given by its Butcher tableau.
+
+    Stage i is evaluated on ``boundary.moved(h Σ_j A[i, j] k_j)`` at time
+    t + C[i] h, the new state is ``boundary.moved(h Σ_i B[i] k_i)``. Moving the
+    ends back onto the axis is a linear projection that leaves the states on the
+    axis unchanged, so applying it to every stage does not change the order.
+
+    A subclass sets the class attributes ``A`` (s × s, strictly lower
+    triangular), ``B`` (s,), ``C`` (s,), ``order`` and ``stages = s``.
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+
+    def _stages(self, h: float, k1: np.ndarray) -> tuple[np.ndarray, Boundary]:
+        """Stage derivatives K (s, M + 1, 2) from k1, and the boundary of the last stage.
+
+        Raises BoundaryError if a stage boundary is invalid, which includes a stage
+        built from non-finite derivatives (its points are not finite).
+        """
+        b, t = self.boundary, self.t
+        K = np.empty((len(self.B),) + b.points.shape)
+        K[0] = k1
+        bi = b
+        for i in range(1, len(self.B)):
+            bi = b.moved(h * np.tensordot(self.A[i, :i], K[:i], axes=1))
+            K[i] = self.rhs(t + self.C[i] * h, bi)
+        return K, bi
+
+    def _step_impl(self, h):
+        K, _ = self._stages(h, self.rhs(self.t, self.boundary))
+        # A non-finite stage derivative makes the new points non-finite, and
+        # Boundary.moved raises BoundaryError for them: fixed-step runs fail there.
+        self.boundary = self.boundary.moved(h * np.tensordot(self.B, K, axes=(0, 0)))
+        return True, None, h
+
+
+class Heun(ExplicitRungeKutta):
+    """Heun's method, the explicit trapezoidal rule: order 2, two solves a step.
+
+    k1 = F(tⁿ, Aⁿ), k2 = F(tⁿ + Δt, Aⁿ + Δt k1), Aⁿ⁺¹ = Aⁿ + Δt (k1 + k2)/2:
+    the Euler step (27) followed by a trapezoidal correction.
+
+    References
+    ----------
+    Hairer, Nørsett & Wanner, *Solving Ordinary Differential Equations I*, 2nd ed.,
+    Springer 1993, §II.1 (Heun 1900).
+    """
+
+    order = 2
+    stages = 2
+    A = np.array([[0.0, 0.0], [1.0, 0.0]])
+    B = np.array([0.5, 0.5])
+    C = np.array([0.0, 1.0])
+
+
+class SSPRK3(ExplicitRungeKutta):
+    """Shu–Osher third-order strong-stability-preserving Runge–Kutta: three solves a step.
+
+    In Shu–Osher form, with E(A) = A + Δt F(A) a forward Euler step (27),
+
+        A⁽¹⁾ = E(Aⁿ),  A⁽²⁾ = ¾ Aⁿ + ¼ E(A⁽¹⁾),  Aⁿ⁺¹ = ⅓ Aⁿ + ⅔ E(A⁽²⁾),
+
+    i.e. the Butcher tableau c = (0, 1, ½), a21 = 1, a31 = a32 = ¼, b = (⅙, ⅙, ⅔).
+    Each stage is a convex combination of Euler steps, so any property the Euler
+    step keeps under a step-size limit (here: a non-self-intersecting Γ1, to the
+    extent Euler keeps it) is kept under the same limit.
+
+    References
+    ----------
+    Shu & Osher, "Efficient implementation of essentially non-oscillatory
+    shock-capturing schemes", J. Comput. Phys. 77 (1988) 439–471.
+    """
+
+    order = 3
+    stages = 3
+    A = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.25, 0.25, 0.0]])
+    B = np.array([1 / 6, 1 / 6, 2 / 3])
+    C = np.array([0.0, 1.0, 0.5])
+
+
+class RK4(ExplicitRungeKutta):
+    """The classical fourth-order Runge–Kutta method: four solves a step.
+
+    c = (0, ½, ½, 1), a21 = a32 = ½, a43 = 1, b = (⅙, ⅓, ⅓, ⅙).
+
+    References
+    ----------
+    Hairer, Nørsett & Wanner, *Solving Ordinary Differential Equations I*, 2nd ed.,
+    Springer 1993, §II.1 (Kutta 1901).
+    """
+
+    order = 4
+    stages = 4
+    A = np.array([[0, 0, 0, 0], [0.5, 0, 0, 0], [0, 0.5, 0, 0], [0, 0, 1.0, 0]])
+    B = np.array([1 / 6, 1 / 3, 1 / 3, 1 / 6])
+    C = np.array([0.0, 0.5, 0.5, 1.0])
+
+
+class EmbeddedRungeKutta(ExplicitRungeKutta):
+    """Adaptive explicit Runge–Kutta pair with error control on the points A_i.
+
+    Parameters
+    ----------
+    rhs, boundary, t0, dt, t_end
+        As for :class:`Integrator`; `dt` is the size of the first try (the
+        scene's ``numerics.dt``).
+    rtol, atol : float, optional
+        Relative and absolute tolerances on the coordinates of A_i (defaults the
+        class attributes ``rtol = 1e-4``, ``atol = 1e-6``).
+    max_dt : float, optional
+        Upper bound for every step (default none).
+    controller : {"pi", "i"}, optional
+        Step-size controller (default the class attribute ``controller``).
+
+    Notes
+    -----
+    A try of size h is accepted when the scipy-style error norm
+
+        ‖e‖ = RMS_j ( e_j / (atol + rtol · max(|y_j|, |ŷ_j|)) ) ≤ 1
+
+    over all 2(M + 1) coordinates y_j of Aⁿ and ŷ_j of Aⁿ⁺¹, with e = h Σ E_i k_i
+    the difference of the embedded solutions (its x-components at A0 and AM are
+    zero: the ends slide on the axis). The higher-order solution is kept (local
+    extrapolation). With q = ``error_order`` and k = q + 1 the next step is
+    h · min(max_factor, max(min_factor, factor)) with
+
+    - ``"i"`` (HNW I §II.4, scipy): factor = safety · ‖e_n‖^(−1/k);
+    - ``"pi"`` (Gustafsson 1991; Hairer & Wanner II §IV.2):
+      factor = safety · ‖e_n‖^(−0.7/k) · ‖e_{n−1}‖^(0.4/k), ‖e_{n−1}‖ the norm of the
+      last accepted step (at least 1e-4). The memory term damps the step-size
+      oscillation of the "i" controller where the step is bounded by stability
+      rather than accuracy (fast boundary relaxation), which costs rejections,
+      i.e. wasted Stokes solves.
+
+    A rejected try is retried with h · max(min_factor, safety · ‖e‖^(−1/k)); a
+    try whose stage boundary is invalid (BoundaryError) or whose velocities are
+    not finite is retried with h/2. After a rejection the accepted step does not
+    propose a larger one. A step below ``1e-12 · max(1, |t|)`` fails.
+
+    A subclass sets ``A``, ``B``, ``C`` (the higher-order solution), ``E``,
+    ``order``, ``error_order``, ``stages`` and ``fsal``. The pairs here are FSAL
+    (``fsal = True``: A[-1] = B, C[-1] = 1): the last stage is evaluated on the new
+    state, and the new ``boundary`` is that very stage object, so a caller can match
+    it with the solve done on it. Its derivative starts the next step only if
+    ``boundary`` (and ``t``) are still those of the last stage (``is``); a caller
+    that replaces ``boundary`` pays one more solve.
+
+    References
+    ----------
+    Hairer, Nørsett & Wanner, *Solving Ordinary Differential Equations I*, 2nd ed.,
+    Springer 1993, §II.4 (error estimation and step size selection).
+    Hairer & Wanner, *Solving Ordinary Differential Equations II*, 2nd ed.,
+    Springer 1996, §IV.2 (PI step size control).
+    Gustafsson, "Control theoretic techniques for stepsize selection in explicit
+    Runge–Kutta methods", ACM Trans. Math. Softw. 17 (1991) 533–554.
+    """
+
+    adaptive = True
+    rtol: float = 1e-4
+    atol: float = 1e-6
+    max_dt: float = math.inf
+    controller: str = "pi"
+    fsal: bool = False
+    # scipy's (and HNW's) safety factor and bounds on the step ratio.
+    safety = 0.9
+    min_factor = 0.2
+    max_factor = 10.0
+    # Factor applied after an invalid stage or non-finite velocities: "halve or more".
+    invalid_factor = 0.5
+    E: np.ndarray  # error weights b − b̂ (length of B)
+
+    def __init__(self, rhs: RHS, boundary: Boundary, t0: float = 0.0, dt: float = 1e-3, *,
+                 t_end: float | None = None, rtol: float | None = None, atol: float | None = None,
+                 max_dt: float | None = None, controller: str | None = None):
+        super().__init__(rhs, boundary, t0, dt, t_end=t_end)
+        self.rtol = _positive("numerics.rtol", self.rtol if rtol is None else rtol)
+        self.atol = _positive("numerics.atol", self.atol if atol is None else atol)
+        self.max_dt = _positive("numerics.max_dt", self.max_dt if max_dt is None else max_dt, allow_inf=True)
+        controller = self.controller if controller is None else controller
+        if controller not in ("i", "pi"):
+            raise ParameterError(f"controller must be 'i' or 'pi', got {controller!r}")
+        self.controller = controller
+        self.dt = min(self.dt, self.max_dt)
+        self._cache: tuple[Boundary, float, np.ndarray] | None = None
+        self._err_prev = 1.0
+
+    def _error_norm(self, K: np.ndarray, h: float, y: np.ndarray, y_new: np.ndarray) -> float:
+        e = h * np.tensordot(self.E, K, axes=(0, 0))
+        e[[0, -1], 0] = 0.0
+        scale = self.atol + self.rtol * np.maximum(np.abs(y), np.abs(y_new))
+        return float(np.sqrt(np.mean((e / scale) ** 2)))
+
+    def _growth(self, err: float) -> float:
+        """Step ratio after an accepted try of error norm `err` ≤ 1."""
+        if err == 0.0:
+            return self.max_factor
+        k = self.error_order + 1
+        if self.controller == "pi":
+            factor = self.safety * err ** (-0.7 / k) * self._err_prev ** (0.4 / k)
+        else:
+            factor = self.safety * err ** (-1.0 / k)
+        return min(self.max_factor, max(self.min_factor, factor))
+
+    def _step_impl(self, h_max):
+        b, t = self.boundary, self.t
+        y = b.points
+        # The derivative at the current state is reused only for the very object it
+        # was computed on: a boundary replaced by the caller gets a fresh solve.
+        if self._cache is not None and self._cache[0] is b and self._cache[1] == t:
+            k1 = self._cache[2]
+        else:
+            k1 = self.rhs(t, b)
+            if not np.all(np.isfinite(k1)):
+                return False, f"non-finite velocities on the current boundary at t = {t:.6g}", 0.0
+            # Kept for a retry after a failed step, which leaves b and t as they are.
+            self._cache = (b, t, k1)
+        # A bound below the proposal (the caller landing on t_end) is used as it is.
+        capped = h_max < self.dt
+        h = min(self.dt, h_max)
+        # Below the minimum step, a request is the rounding remnant of t_end − t:
+        # one try of that size, not a failure.
+        h_min = min(MIN_STEP_REL * max(1.0, abs(t)), h_max)
+        rejected, reason = False, None
+        while True:
+            if h < h_min:
+                return False, f"step size fell below {h_min:.3g} at t = {t:.6g} (last rejection: {reason})", 0.0
+            try:
+                K, b_last = self._stages(h, k1)
+            except BoundaryError as exc:
+                reason = f"invalid stage boundary for h = {h:.3g}: {exc}"
+                self.nrejected += 1
+                rejected, h = True, h * self.invalid_factor
+                continue
+            if not np.all(np.isfinite(K[-1])):
+                # Earlier non-finite stages already failed in Boundary.moved.
+                reason = f"non-finite velocities at the last stage for h = {h:.3g}"
+                self.nrejected += 1
+                rejected, h = True, h * self.invalid_factor
+                continue
+            if self.fsal:
+                b_new = b_last
+            else:
+                try:
+                    b_new = b.moved(h * np.tensordot(self.B, K, axes=(0, 0)))
+                except BoundaryError as exc:
+                    reason = f"invalid new boundary for h = {h:.3g}: {exc}"
+                    self.nrejected += 1
+                    rejected, h = True, h * self.invalid_factor
+                    continue
+            err = self._error_norm(K, h, y, b_new.points)
+            if err <= 1.0:
+                break
+            reason = f"error norm {err:.3g} > 1 for h = {h:.3g}"
+            self.nrejected += 1
+            rejected = True
+            h *= max(self.min_factor, self.safety * err ** (-1.0 / (self.error_order + 1)))
+        factor = self._growth(err)
+        if rejected:
+            factor = min(1.0, factor)
+        proposal = h * factor
+        if capped and not rejected and factor >= 1.0:
+            # A step shortened by the caller that passed with margin says nothing
+            # against the earlier proposal: keep it rather than shrink towards h.
+            proposal = max(proposal, self.dt)
+        self.dt = min(proposal, self.max_dt)
+        self._err_prev = max(err, 1e-4)
+        self.boundary = b_new
+        self._cache = (b_new, t + h, K[-1]) if self.fsal else None
+        return True, None, h
+
+    def step(self, dt: float | None = None) -> tuple[bool, str | None]:
+        success, message = super().step(dt)
+        # The cache was keyed on t + h; Integrator.step may have set t = t_end exactly.
+        if success and self._cache is not None:
+            self._cache = (self._cache[0], self.t, self._cache[2])
+        return success, message
+
+
+class BogackiShampine23(EmbeddedRungeKutta):
+    """Bogacki–Shampine 3(2) pair, FSAL: three solves a step, order 3 with local extrapolation.
+
+    c = (0, ½, ¾, 1); a21 = ½, a32 = ¾, a4j = b = (2/9, 1/3, 4/9, 0);
+    b̂ = (7/24, 1/4, 1/3, 1/8) (order 2); E = b − b̂ = (5/72, −1/12, −1/9, 1/8).
+    Cheaper per step than "rk45"; the better choice for loose tolerances.
+
+    References
+    ----------
+    Bogacki & Shampine, "A 3(2) pair of Runge–Kutta formulas", Appl. Math. Lett. 2
+    (1989) 321–325. Coefficients as in scipy's ``RK23``.
+    """
+
+    order = 3
+    error_order = 2
+    stages = 3
+    fsal = True
+    A = np.array([
+        [0, 0, 0, 0],
+        [1 / 2, 0, 0, 0],
+        [0, 3 / 4, 0, 0],
+        [2 / 9, 1 / 3, 4 / 9, 0],
+    ])
+    B = np.array([2 / 9, 1 / 3, 4 / 9, 0])
+    C = np.array([0, 1 / 2, 3 / 4, 1])
+    E = np.array([5 / 72, -1 / 12, -1 / 9, 1 / 8])
+
+
+class DormandPrince45(EmbeddedRungeKutta):
+    """Dormand–Prince 5(4) pair (DOPRI5), FSAL: six solves a step, order 5 with local extrapolation.
+
+    c = (0, 1/5, 3/10, 4/5, 8/9, 1, 1); the seventh stage is the new state, so
+    its derivative starts the next step. E = b − b̂ with b̂ the fourth-order
+    weights (HNW I Table 5.2).
+
+    References
+    ----------
+    Dormand & Prince, "A family of embedded Runge–Kutta formulae", J. Comput.
+    Appl. Math. 6 (1980) 19–26. Hairer, Nørsett & Wanner, *Solving Ordinary
+    Differential Equations I*, 2nd ed., Springer 1993, §II.5, Table 5.2.
+    Coefficients as in scipy's ``RK45``.
+    """
+
+    order = 5
+    error_order = 4
+    stages = 6
+    fsal = True
+    A = np.array([
+        [0, 0, 0, 0, 0, 0, 0],
+        [1 / 5, 0, 0, 0, 0, 0, 0],
+        [3 / 40, 9 / 40, 0, 0, 0, 0, 0],
+        [44 / 45, -56 / 15, 32 / 9, 0, 0, 0, 0],
+        [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0, 0, 0],
+        [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656, 0, 0],
+        [35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84, 0],
+    ])
+    B = np.array([35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84, 0])
+    C = np.array([0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1, 1])
+    E = np.array([-71 / 57600, 0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40])
+
+
+INTEGRATORS = {
+    "euler": ForwardEuler,
+    "heun": Heun,
+    "ssprk3": SSPRK3,
+    "rk4": RK4,
+    "rk23": BogackiShampine23,
+    "rk45": DormandPrince45,
+}
 
 
 def get_integrator(integrator) -> type[Integrator]:
@@ -108,3 +554,41 @@ def get_integrator(integrator) -> type[Integrator]:
         return INTEGRATORS[integrator]
     except (KeyError, TypeError):
         raise ParameterError(f"numerics.integrator must be one of {sorted(INTEGRATORS)}, got {integrator!r}") from None
+
+
+def integrator_options(integrator, rtol=None, atol=None, max_dt=None) -> dict:
+    """The keyword options to pass to an integrator class, validated.
+
+    Parameters
+    ----------
+    integrator : str or Integrator subclass
+        As for :func:`get_integrator`.
+    rtol, atol, max_dt : float, optional
+        The scene's ``numerics.rtol``, ``numerics.atol``, ``numerics.max_dt``. Each
+        given value must be positive and finite (``max_dt`` may be inf), whatever
+        the integrator, so a bad scene fails early.
+
+    Returns
+    -------
+    dict
+        ``{}`` for a fixed-step integrator (tolerances do not apply); for an
+        adaptive one ``{"rtol": ..., "atol": ...}`` (the class defaults where not
+        given) plus ``"max_dt"`` if given. Use as ``cls(rhs, b, t0=..., dt=..., **options)``.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``numerics.rtol``, ``numerics.atol`` or ``numerics.max_dt``.
+    """
+    cls = get_integrator(integrator)
+    given = {}
+    if rtol is not None:
+        given["rtol"] = _positive("numerics.rtol", rtol)
+    if atol is not None:
+        given["atol"] = _positive("numerics.atol", atol)
+    if max_dt is not None:
+        given["max_dt"] = _positive("numerics.max_dt", max_dt, allow_inf=True)
+    if not cls.adaptive:
+        return {}
+    return {"rtol": given.get("rtol", cls.rtol), "atol": given.get("atol", cls.atol),
+            **({"max_dt": given["max_dt"]} if "max_dt" in given else {})}

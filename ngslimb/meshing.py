@@ -47,6 +47,18 @@ class MeshedDomain:
         Chord i (between A_i and A_{i+1}) that each inserted vertex lies on.
     inserted_s : ndarray of float, shape (k,)
         Position s ∈ (0, 1) of each inserted vertex along its chord.
+    element_chord : ndarray of int, shape (number of boundary elements,)
+        Chord i of Γ1 that each boundary element (NGSolve's BND numbering) lies
+        on; −1 on Γ2.
+    geometry_order : int
+        1 for the polygon (the paper's Ω_h); k ≥ 2 if Γ1 is curved (one rational
+        quadratic per chord, elements of order k along it).
+    curved_chords : ndarray of bool, shape (M,)
+        Which chords are curved (all False for the polygon; a chord at an
+        inflection point stays straight, see `mesh_domain`).
+    deformation : ngsolve.GridFunction or None
+        The mesh deformation that puts Γ1 onto the boundary representation
+        (set on the mesh; None if there is none).
     """
 
     mesh: object
@@ -55,6 +67,15 @@ class MeshedDomain:
     inserted: np.ndarray
     inserted_chord: np.ndarray
     inserted_s: np.ndarray
+    element_chord: np.ndarray = None
+    geometry_order: int = 1
+    curved_chords: np.ndarray = None
+    deformation: object = None
+
+    @property
+    def curved(self) -> bool:
+        """True if the mesh follows a curved Γ1."""
+        return self.geometry_order > 1
 
     @property
     def nv(self) -> int:
@@ -97,12 +118,51 @@ def _axis_points(b: Boundary, n_axis: int) -> np.ndarray:
     return np.c_[np.zeros_like(y), y]
 
 
+def control_points(points: np.ndarray, tangent: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Control points of one rational quadratic per chord, from the tangents at its ends.
+
+    The control point C_i of chord A_i A_{i+1} is where the tangent lines at A_i and
+    A_{i+1} meet; Netgen's ``spline3`` through A_i, C_i, A_{i+1} is then tangent to
+    the boundary representation at both ends (exact for circular arcs).
+
+    Parameters
+    ----------
+    points : ndarray, shape (M + 1, 2)
+    tangent : ndarray, shape (M + 1, 2)
+        Unit tangents at A0…AM, pointing from A0 towards AM.
+
+    Returns
+    -------
+    C : ndarray, shape (M, 2)
+    ok : ndarray of bool, shape (M,)
+        False where the chord should stay straight: at an inflection (the tangent
+        lines meet behind an end or not at all) or where C would lie so far out that
+        the arc is badly shaped (a leg shorter than 5 % or longer than the chord).
+    """
+    A, B = points[:-1], points[1:]
+    ta, tb = tangent[:-1], tangent[1:]
+    d = B - A
+    # A + α ta = B − β tb, solved by Cramer's rule.
+    det = ta[:, 0] * tb[:, 1] - ta[:, 1] * tb[:, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        alpha = (d[:, 0] * tb[:, 1] - d[:, 1] * tb[:, 0]) / det
+        beta = (ta[:, 0] * d[:, 1] - ta[:, 1] * d[:, 0]) / det
+    L = np.linalg.norm(d, axis=1)
+    ok = np.isfinite(alpha) & np.isfinite(beta)
+    ok &= (alpha > 0.05 * L) & (beta > 0.05 * L) & (alpha < L) & (beta < L)
+    C = A + np.where(ok, alpha, 0.5 * L)[:, None] * ta
+    return C, ok
+
+
 def mesh_domain(
     boundary: Boundary,
     n_axis: int = 20,
     maxh: float | None = None,
     grading: float = 0.3,
     timings: dict | None = None,
+    curve=None,
+    geometry_order: int = 1,
+    fit: bool = True,
 ) -> MeshedDomain:
     """Triangulate Ω_h bounded by the polygon Γ1 = A0…AM and the axis Γ2 (SPEC §3).
 
@@ -124,6 +184,18 @@ def mesh_domain(
         Netgen's mesh grading (how fast the size may change), default 0.3.
     timings : dict, optional
         If given, seconds spent are added under "geometry" and "meshing".
+    curve : Curve, optional
+        The boundary representation (``ngslimb.curves``); needed for a curved Γ1.
+    geometry_order : int
+        1 (default): Γ1 is the polygon A0…AM (the paper's). k ≥ 2: each chord becomes
+        a ``spline3`` segment tangent to the curve at its ends (see `control_points`),
+        and the mesh is curved with elements of order k (``mesh.Curve(k)``).
+    fit : bool
+        For a curved Γ1: also deform the mesh (``SetDeformation``, order k) so that
+        Γ1 follows `curve` itself rather than the rational quadratics, which only
+        match its tangents at the A_i: the normal of a tangent-matched quadratic is
+        O(h³) off, which caps the velocity error at O(h³) (measured), while the fitted
+        geometry is as accurate as the curve (O(h^{k+1}) in position).
 
     Returns
     -------
@@ -143,34 +215,59 @@ def mesh_domain(
         if not np.isfinite(h) or h <= 0:
             raise ParameterError(f"numerics.maxh must be positive, got {maxh!r}")
 
+    if isinstance(geometry_order, bool) or not isinstance(geometry_order, (int, np.integer)) or geometry_order < 1:
+        raise ParameterError(f"geometry order must be an integer >= 1, got {geometry_order!r}")
+    curved = geometry_order > 1
+    if curved:
+        if curve is None:
+            raise ParameterError("a curved boundary needs a boundary representation (curve)")
+        C, bent = control_points(P, curve.tangent)
+    else:
+        bent = np.zeros(M, dtype=bool)
+
     t0 = time.perf_counter()
     geo = SplineGeometry()
     pts = np.vstack([P, _axis_points(boundary, n_axis)])
     ids = [geo.AppendPoint(float(x), float(y)) for x, y in pts]
+    # Control points after all vertices, so that Netgen still numbers A0…AM first.
+    ctrl = {i: geo.AppendPoint(float(C[i, 0]), float(C[i, 1])) for i in np.flatnonzero(bent)}
     for i in range(M):
-        geo.Append(["line", ids[i], ids[i + 1]], bc="gamma1", leftdomain=1, rightdomain=0)
+        if bent[i]:
+            c = ctrl[i]
+            geo.Append(["spline3", ids[i], c, ids[i + 1]], bc="gamma1", leftdomain=1, rightdomain=0)
+        else:
+            geo.Append(["line", ids[i], ids[i + 1]], bc="gamma1", leftdomain=1, rightdomain=0)
     axis = [ids[M]] + ids[M + 1 :] + [ids[0]]
     for k in range(n_axis):
         geo.Append(["line", axis[k], axis[k + 1]], bc="gamma2", leftdomain=1, rightdomain=0)
     t1 = time.perf_counter()
     try:
-        ngmesh = geo.GenerateMesh(maxh=h, grading=grading)
+        # Curved chords: Netgen would refine by curvature (curvaturesafety) and split
+        # chords; the mesh size here follows the tracked points instead.
+        extra = {"curvaturesafety": 0.2} if curved else {}
+        ngmesh = geo.GenerateMesh(maxh=h, grading=grading, **extra)
     except Exception as exc:  # Netgen raises bare RuntimeErrors with its own text
         raise MeshingError(f"Netgen failed to mesh the domain: {exc}") from None
     if len(ngmesh.Elements2D()) == 0:
         raise MeshingError("Netgen returned a mesh without triangles")
-    domain = _meshed_domain(ng.Mesh(ngmesh), ngmesh, boundary)
+    mesh = ng.Mesh(ngmesh)
+    if curved:
+        mesh.Curve(int(geometry_order))
+    domain = _meshed_domain(mesh, ngmesh, boundary, int(geometry_order), bent)
+    if curved and fit:
+        object.__setattr__(domain, "deformation", _fit_to_curve(domain, curve))
     if timings is not None:
         timings["geometry"] = timings.get("geometry", 0.0) + (t1 - t0)
         timings["meshing"] = timings.get("meshing", 0.0) + (time.perf_counter() - t1)
     return domain
 
 
-def _meshed_domain(mesh, ngmesh, boundary: Boundary) -> MeshedDomain:
+def _meshed_domain(mesh, ngmesh, boundary: Boundary, geometry_order: int = 1, bent=None) -> MeshedDomain:
     P = boundary.points
     M = boundary.M
     coords = ngmesh.Coordinates()
-    # Netgen numbers the geometry points first, in the order they were appended.
+    # Netgen numbers the geometry points first, in the order they were appended
+    # (control points of curved chords are not mesh vertices).
     if len(coords) > M and np.array_equal(coords[: M + 1], P):
         vertex_of = np.arange(M + 1)
     else:  # never seen, but cheap to handle: match by position
@@ -182,6 +279,8 @@ def _meshed_domain(mesh, ngmesh, boundary: Boundary) -> MeshedDomain:
     seg = ngmesh.Elements1D().NumPy()
     chord = seg["index"] - 1  # segment number: the first M are the chords of Γ1
     on_g1 = chord < M
+    # NGSolve numbers its boundary elements as Netgen's segments (checked in the tests).
+    element_chord = np.where(on_g1, chord, -1)
     nodes = seg["nodes"][on_g1, :2] - 1
     known = np.zeros(len(coords), dtype=bool)
     known[vertex_of] = True
@@ -197,4 +296,27 @@ def _meshed_domain(mesh, ngmesh, boundary: Boundary) -> MeshedDomain:
         log.debug("Netgen split chords: %d vertices inserted on Γ1", len(inserted))
     else:
         s = np.zeros(0)
-    return MeshedDomain(mesh, boundary, vertex_of, inserted, inserted_chord, s)
+    if bent is None:
+        bent = np.zeros(M, dtype=bool)
+    return MeshedDomain(mesh, boundary, vertex_of, inserted, inserted_chord, s, element_chord, geometry_order, bent)
+
+
+def _fit_to_curve(domain: MeshedDomain, curve):
+    """Deform the curved mesh so that Γ1 follows `curve`: X ↦ X + (C(s(X)) − X) on Γ1.
+
+    C(s) is the curve point that projects to s on the chord (a per-chord polynomial,
+    ``boundary_cf``); the displacement is the order-k interpolant of C − X on Γ1 and
+    zero at all other dofs (it lives in the boundary elements' neighbours only).
+    """
+    import ngsolve as ng
+
+    from .boundary_cf import ChordData, chord_polynomials
+
+    mesh = domain.mesh
+    k = domain.geometry_order
+    cx, cy = ChordData(domain).cfs(chord_polynomials(domain.boundary.points, curve, values=curve.point))
+    D = ng.VectorH1(mesh, order=k)
+    gf = ng.GridFunction(D)
+    gf.Set(ng.CF((cx - ng.x, cy - ng.y)), definedon=mesh.Boundaries("gamma1"))
+    mesh.SetDeformation(gf)
+    return gf

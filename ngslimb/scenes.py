@@ -40,6 +40,11 @@ NUMERICS = {
     "element": (str, "mini"),
     "order": (int, 0),  # 0: the element's default order
     "integrator": (str, "euler"),
+    "rtol": (float, 1e-4),  # adaptive integrators: relative tolerance on the boundary positions
+    "atol": (float, 1e-6),  # adaptive integrators: absolute tolerance on the boundary positions
+    "curved": (bool, False),  # Γ1 curved (spline3 per chord, mesh.Curve(k), fitted to the curve)
+    "curvature": (str, "spline"),  # boundary representation: "spline" (the paper's) or "quintic"
+    "kappa_at": (str, "nodes"),  # κ in (24): "nodes" (P1 interpolant, the paper's) or "quadrature"
     "inverse": (str, "umfpack"),
 }
 FIGURES = ("boundary", "mesh", "velocity", "area")
@@ -140,7 +145,7 @@ class Scene:
         mu, S, gamma (numbers), f (two numbers).
     numerics : dict
         dt, t_end, n_axis, maxh ("auto" or a number), element, order (0 = default),
-        integrator, inverse.
+        integrator, rtol, atol, curved, curvature, kappa_at, inverse.
     output : dict
         save_every (0: every step, thinned to 2000 saved steps for longer runs).
 
@@ -204,6 +209,18 @@ class Scene:
             raise ParameterError(f"numerics.element must be one of {sorted(ELEMENTS)}, got {n['element']!r}")
         if n["inverse"] not in INVERSES:
             raise ParameterError(f"numerics.inverse must be one of {list(INVERSES)}, got {n['inverse']!r}")
+        from .curves import CURVES
+        from .stokes import KAPPA_AT
+
+        if n["curvature"] not in CURVES:
+            raise ParameterError(f"numerics.curvature must be one of {sorted(CURVES)}, got {n['curvature']!r}")
+        if n["kappa_at"] not in KAPPA_AT:
+            raise ParameterError(f"numerics.kappa_at must be one of {list(KAPPA_AT)}, got {n['kappa_at']!r}")
+        for key in ("rtol", "atol"):
+            if n[key] <= 0:
+                raise ParameterError(f"numerics.{key} must be positive, got {n[key]!r}")
+        if n["element"] == "taylor-hood" and n["order"] == 3 and not n["curved"]:
+            raise ParameterError("numerics.order = 3 for Taylor-Hood needs numerics.curved = true")
 
     # -- derived objects -------------------------------------------------------------
     def make_boundary(self) -> Boundary:

@@ -18,7 +18,7 @@ import numpy as np
 
 from .boundary import Boundary
 from .errors import NgslimbError
-from .integrators import get_integrator
+from .integrators import get_integrator, integrator_options
 from .meshing import mesh_domain
 from .scenes import Scene
 from .stokes import StokesSolver
@@ -206,10 +206,14 @@ def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resu
         scene = scene.replace(**numerics)
     num = scene.numerics
     cls = get_integrator(integrator if integrator is not None else num["integrator"])
+    options = integrator_options(cls, rtol=num["rtol"], atol=num["atol"])
     physics = scene.make_physics()
     solver = _solver(scene, physics)
+    curve_name = num["curvature"]
     N, last_dt = _step_count(num["t_end"], num["dt"])
-    every = scene.output["save_every"] or max(1, math.ceil(N / MAX_SAVED))
+    if cls.adaptive:  # the number of steps is not known in advance
+        N = None
+    every = scene.output["save_every"] or (1 if N is None else max(1, math.ceil(N / MAX_SAVED)))
     if resume is None:
         b0 = scene.make_boundary()
         n0, t0, area0, expected0 = 0, 0.0, b0.area, b0.area
@@ -220,18 +224,21 @@ def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resu
 
     res = Result(scene=scene, timings=dict.fromkeys(PHASES, 0.0))
     tm = res.timings
-    at_state = {}  # id of a step's boundary -> (MeshedDomain, StokesSolution) of its first solve
+    # id of a boundary -> (boundary, MeshedDomain, StokesSolution) of its first solve,
+    # for the observers and the mesh counts of the state a step starts from.
+    at_state = {}
 
     def rhs(t: float, b: Boundary) -> np.ndarray:
         t_0 = time.perf_counter()
-        sp = b.spline
+        cur = b.curve(curve_name)
         tm["spline"] += time.perf_counter() - t_0
         dom = _mesh(scene, b, timings=tm)
-        sol = solver.solve(dom, t)
+        sol = solver.solve(dom, t, curve=cur)
         for k, v in sol.timings.items():
             tm[k] += v
-        at_state.setdefault(id(b), (dom, sol))
-        return sol.normal_velocity(sp.normal)[:, None] * sp.normal
+        if id(b) not in at_state or at_state[id(b)][0] is not b:
+            at_state[id(b)] = (b, dom, sol)
+        return sol.normal_velocity(cur.normal)[:, None] * cur.normal
 
     def growth_integral(b: Boundary, dom, t: float) -> float:
         """∫Ω S dx on the polygon of b: S |Ω_h| for a constant S, else a quadrature on its mesh."""
@@ -245,12 +252,16 @@ def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resu
     t_all, areas, expected, rates, steps_h = [t0], [b0.area], [expected0], [], []
     nv, ntri = [], []
     saved_t, saved_steps, saved_b = [t0], [n0], [b0.points]
-    stepper = cls(rhs, b0, t0=t0, dt=num["dt"])
+    stepper = cls(rhs, b0, t0=t0, dt=num["dt"], t_end=num["t_end"], **options)
     stepper.nsteps = n0
     status, message = "finished", f"reached t_end = {num['t_end']:g} in {N} steps"
     for ob in observers:
         ob.start(scene, resume)
-    log.info("scene %s: steps %d..%d of dt = %g, M = %d", scene.name, n0, N, num["dt"], b0.M)
+    if N is None:
+        log.info("scene %s: adaptive %s from t = %g, rtol = %g, atol = %g, M = %d",
+                 scene.name, cls.__name__, t0, options["rtol"], options["atol"], b0.M)
+    else:
+        log.info("scene %s: steps %d..%d of dt = %g, M = %d", scene.name, n0, N, num["dt"], b0.M)
 
     def arrive(b: Boundary, t: float, dom) -> None:
         """Book the growth integral of a state; its expected area follows by the trapezoid rule."""
@@ -258,18 +269,27 @@ def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resu
         if len(rates) > 1:
             expected.append(expected[-1] + 0.5 * steps_h[-1] * (rates[-2] + rates[-1]))
 
+    def take_state(b: Boundary, b_next: Boundary):
+        """(domain, solution) of the first solve on b; keeps only b_next's (an FSAL pair's reuse)."""
+        entry, keep = at_state.get(id(b)), at_state.get(id(b_next))
+        at_state.clear()
+        if keep is not None and keep[0] is b_next:
+            at_state[id(b_next)] = keep
+        return (entry[1], entry[2]) if entry is not None and entry[0] is b else (None, None)
+
     loop0 = time.perf_counter()
+    n = n0
     try:
-        for n in range(n0, N):
+        while (n < N) if N is not None else (stepper.t < num["t_end"]):
             b_n, t_n = stepper.boundary, stepper.t
-            h = last_dt if n == N - 1 else num["dt"]
+            h_req = None if N is None else (last_dt if n == N - 1 else num["dt"])
             t_step = time.perf_counter()
             before = sum(tm.values())
-            ok, why = stepper.step(h)
+            ok, why = stepper.step(h_req)
+            h = stepper.last_dt if ok else (h_req if h_req is not None else stepper.dt)
             ms = 1e3 * (time.perf_counter() - t_step)
             tm["move"] += ms / 1e3 - (sum(tm.values()) - before)
-            dom, sol = at_state.pop(id(b_n), (None, None))
-            at_state.clear()
+            dom, sol = take_state(b_n, stepper.boundary)
             if dom is not None:
                 nv.append(dom.nv)
                 ntri.append(dom.ntri)
@@ -283,15 +303,19 @@ def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resu
             t_all.append(stepper.t)
             areas.append(b_new.area)
             steps_h.append(h)
-            if (n + 1) % every == 0 or n == N - 1:
+            n += 1
+            if n % every == 0 or n == N:
                 saved_t.append(stepper.t)
-                saved_steps.append(n + 1)
+                saved_steps.append(n)
                 saved_b.append(b_new.points)
-            if N >= 10 and (n + 1) % max(1, N // 10) == 0:
-                log.info("step %d/%d t = %.6g area = %.6g", n + 1, N, stepper.t, b_new.area)
+            if N is not None and N >= 10 and n % max(1, N // 10) == 0:
+                log.info("step %d/%d t = %.6g area = %.6g", n, N, stepper.t, b_new.area)
             if callback is not None and callback(stepper) is False:
-                status, message = "stopped", f"stopped by the callback after step {n + 1} (t = {stepper.t:.6g})"
+                status, message = "stopped", f"stopped by the callback after step {n} (t = {stepper.t:.6g})"
                 break
+        if N is None and status == "finished":
+            message = (f"reached t_end = {num['t_end']:g} in {stepper.nsteps - n0} steps "
+                       f"({stepper.nrejected} rejected, {stepper.nsolves} solves)")
     except NgslimbError as exc:
         status, message = "failed", f"step {stepper.nsteps + 1}, from t = {stepper.t:.6g}: {exc}"
     except KeyboardInterrupt:
@@ -301,13 +325,14 @@ def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resu
     # The last state reached: its mesh (and solution, for observers) and growth integral.
     b_end = stepper.boundary
     if len(rates) < len(t_all):
-        dom = sol = None
+        dom, sol = take_state(b_end, b_end)
         try:
-            dom = _mesh(scene, b_end)
+            if dom is None:
+                dom = _mesh(scene, b_end)
+                if observers:
+                    sol = solver.solve(dom, stepper.t, curve=b_end.curve(curve_name))
             nv.append(dom.nv)
             ntri.append(dom.ntri)
-            if observers:
-                sol = solver.solve(dom, stepper.t)
         except NgslimbError as exc:
             if status == "finished":
                 status, message = "failed", f"the last state could not be meshed or solved: {exc}"
@@ -355,15 +380,28 @@ def solve_state(scene: Scene, points, t: float = 0.0):
         With ``.domain`` the mesh it was solved on.
     """
     b = points if isinstance(points, Boundary) else Boundary(points)
-    return _solver(scene, scene.make_physics()).solve(_mesh(scene, b), t)
+    return _solver(scene, scene.make_physics()).solve(_mesh(scene, b), t, curve=b.curve(scene.numerics["curvature"]))
 
 
 def _solver(scene: Scene, physics) -> StokesSolver:
     """The Stokes solver a scene's numerics ask for."""
     num = scene.numerics
-    return StokesSolver(physics, element=num["element"], order=scene.order, inverse=num["inverse"])
+    return StokesSolver(physics, element=num["element"], order=scene.order, inverse=num["inverse"],
+                        kappa_at=num["kappa_at"])
+
+
+def geometry_order(scene: Scene) -> int:
+    """Order of the mesh geometry: 1 for the polygon, else max(velocity order, 2)."""
+    num = scene.numerics
+    if not num["curved"]:
+        return 1
+    k = scene.order or (2 if num["element"] == "taylor-hood" else 1)
+    return max(k, 2)
 
 
 def _mesh(scene: Scene, b: Boundary, timings: dict | None = None):
     """The mesh of b with the scene's mesh settings."""
-    return mesh_domain(b, n_axis=scene.numerics["n_axis"], maxh=scene.maxh, timings=timings)
+    num = scene.numerics
+    go = geometry_order(scene)
+    curve = b.curve(num["curvature"]) if go > 1 else None
+    return mesh_domain(b, n_axis=num["n_axis"], maxh=scene.maxh, timings=timings, curve=curve, geometry_order=go)

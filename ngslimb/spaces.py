@@ -1,6 +1,6 @@
 """Finite element triples (velocity W_h, pressure Q_h, multiplier Λ_h on Γ1) by name.
 
-``ELEMENTS`` maps a name to a function ``(mesh, order) -> Spaces``. MINI is the
+``ELEMENTS`` maps a name to a function ``(mesh, order, curved) -> Spaces``. MINI is the
 paper's choice (SPEC §3); Taylor–Hood Pk/Pk−1 with a Pk multiplier is ngslimb's own
 (SPEC §5). In every triple w1 = 0 on Γ2 is built into W_h (``dirichletx``), and the
 multiplier has no dofs at the corners A0, AM (the solver removes them).
@@ -47,7 +47,7 @@ class Spaces:
         return self.L.globalorder
 
 
-def mini(mesh, order: int | None = None) -> Spaces:
+def mini(mesh, order: int | None = None, curved: bool = False) -> Spaces:
     """MINI: P1 + cubic bubble velocity, P1 pressure, P1 multiplier (SPEC §3)."""
     import ngsolve as ng
 
@@ -61,20 +61,23 @@ def mini(mesh, order: int | None = None) -> Spaces:
     return Spaces(V, Q, L, V * Q * L, 1, "mini")
 
 
-def taylor_hood(mesh, order: int | None = None) -> Spaces:
-    """Taylor–Hood P2 / P1 with a P2 multiplier on Γ1 (SPEC §5).
+def taylor_hood(mesh, order: int | None = None, curved: bool = False) -> Spaces:
+    """Taylor–Hood Pk / Pk−1 with a Pk multiplier on Γ1, k = 2 (default) or 3 (SPEC §5).
 
-    Only k = 2 on the polygonal Γ1: a Pk multiplier with k ≥ 3 has edge functions odd
-    about the chord's midpoint, and ∫ (v·τ_h) λ ds = 0 against them forbids the exact
-    semicircle velocity, whose v·τ_h is odd on every chord (measured: 6e-2 velocity
-    error at M = 32). Higher orders need the curved boundary.
+    k = 3 needs the curved boundary (``curved``): on the polygon a P3 multiplier has
+    edge functions odd about the chord's midpoint, and ∫ (v·τ_h) λ ds = 0 against them
+    forbids the exact semicircle velocity, whose v·τ_h is odd on every chord
+    (measured: 6e-2 velocity error at M = 32).
     """
     import ngsolve as ng
 
     k = 2 if order is None else order
-    if isinstance(k, bool) or not isinstance(k, int) or k != 2:
+    if isinstance(k, bool) or not isinstance(k, int) or k not in (2, 3):
+        raise ParameterError(f"numerics.order must be 2 or 3 for Taylor-Hood, got {order!r}")
+    if k == 3 and not curved:
         raise ParameterError(
-            f"numerics.order must be 2 for Taylor-Hood on the polygonal boundary, got {order!r}"
+            "Taylor-Hood of order 3 needs a curved boundary: set numerics.curved = true "
+            "(on the polygon a P3 multiplier excludes even the exact semicircle velocity)"
         )
     V = ng.VectorH1(mesh, order=k, dirichletx="gamma2")
     Q = ng.H1(mesh, order=k - 1)
@@ -85,10 +88,10 @@ def taylor_hood(mesh, order: int | None = None) -> Spaces:
 ELEMENTS = {"mini": mini, "taylor-hood": taylor_hood}
 
 
-def make_spaces(mesh, element: str = "mini", order: int | None = None) -> Spaces:
-    """Look `element` up in ``ELEMENTS`` and build its spaces on `mesh`."""
+def make_spaces(mesh, element: str = "mini", order: int | None = None, curved: bool = False) -> Spaces:
+    """Look `element` up in ``ELEMENTS`` and build its spaces on `mesh` (curved: Γ1 is curved)."""
     try:
         make = ELEMENTS[element]
     except KeyError:
         raise ParameterError(f"numerics.element must be one of {sorted(ELEMENTS)}, got {element!r}") from None
-    return make(mesh, order)
+    return make(mesh, order, curved)

@@ -17,6 +17,7 @@ import numpy as np
 
 from .errors import ParameterError, SolverError
 from .meshing import MeshedDomain
+from .boundary_cf import chord_polynomial_cf, chord_polynomials
 from .physics import Physics
 from .spaces import Spaces, make_spaces
 
@@ -28,6 +29,8 @@ log = logging.getLogger(__name__)
 # "sparsecholesky" breaks down on it (NaN) and pardiso is absent from the pip wheels.
 _NGSOLVE_INVERSES = ("umfpack",)
 INVERSES = _NGSOLVE_INVERSES + ("superlu",)
+#: Where the curvature of (24) is taken: the paper's nodal values, or at quadrature points.
+KAPPA_AT = ("nodes", "quadrature")
 
 
 @dataclass(eq=False)
@@ -95,6 +98,10 @@ class StokesSolver:
         Velocity order for Taylor–Hood (2 or 3); None for the element's default.
     inverse : str
         Direct solver: "umfpack" (NGSolve's, default) or "superlu" (scipy's).
+    kappa_at : str
+        Where the curvature in (24) comes from: "nodes" (default, the paper's: the
+        P1 interpolant of κ_i along the chords) or "quadrature" (the boundary
+        representation's κ at every quadrature point, see ``boundary_cf``).
 
     Examples
     --------
@@ -103,18 +110,22 @@ class StokesSolver:
     >>> sol.normal_velocity()                      # ≈ S R / 2 = 1 at every A_i
     """
 
-    def __init__(self, physics: Physics, element: str = "mini", order: int | None = None, inverse: str = "umfpack"):
+    def __init__(self, physics: Physics, element: str = "mini", order: int | None = None, inverse: str = "umfpack",
+                 kappa_at: str = "nodes"):
         if not isinstance(physics, Physics):
             raise ParameterError(f"physics must be a Physics, got {type(physics).__name__}")
         if inverse not in INVERSES:
             raise ParameterError(f"numerics.inverse must be one of {list(INVERSES)}, got {inverse!r}")
+        if kappa_at not in KAPPA_AT:
+            raise ParameterError(f"numerics.kappa_at must be one of {list(KAPPA_AT)}, got {kappa_at!r}")
         self.physics = physics
         self.element = element
         self.order = order
         self.inverse = inverse
+        self.kappa_at = kappa_at
 
     # -- the weak form -------------------------------------------------------------
-    def _forms(self, sp: Spaces, kappa_gf, s_gf=None):
+    def _forms(self, sp: Spaces, kappa_cf, s_gf=None):
         """Bilinear form of (18)–(20) and right-hand side (24)–(25); s_gf is the arc length on Γ1."""
         import ngsolve as ng
 
@@ -142,12 +153,12 @@ class StokesSolver:
             body = mu / 3 * gradS if body is None else body + mu / 3 * gradS
         if body is not None:
             L += body * w * ng.dx  # (24), volume part
-        L += (mu * S - ph.gamma_cf(s_gf) * kappa_gf) * (w * nu) * ng.ds("gamma1")  # (24), Γ1 part
+        L += (mu * S - ph.gamma_cf(s_gf) * kappa_cf) * (w * nu) * ng.ds("gamma1")  # (24), Γ1 part
         L += -S * q * ng.dx  # (25)
         return a, L
 
     # -- one solve -------------------------------------------------------------------
-    def solve(self, domain: MeshedDomain, t: float = 0.0, kappa: np.ndarray | None = None) -> StokesSolution:
+    def solve(self, domain: MeshedDomain, t: float = 0.0, kappa: np.ndarray | None = None, curve=None) -> StokesSolution:
         """Assemble and solve (18)–(25) on `domain` at time `t`.
 
         Parameters
@@ -156,8 +167,12 @@ class StokesSolver:
         t : float
             Time, for data that depend on it (sets ``physics.time``).
         kappa : ndarray, shape (M + 1,), optional
-            Curvature at A0…AM; default the paper's spline curvature κ_i. Its P1
-            interpolant along the chords enters (24).
+            Curvature at A0…AM for ``kappa_at = "nodes"``; default the nodal curvature
+            of `curve`. Its P1 interpolant along the chords enters (24).
+        curve : Curve, optional
+            The boundary representation (``ngslimb.curves``); default the paper's
+            spline. With ``kappa_at = "quadrature"`` its curvature is taken at the
+            quadrature points of (24).
 
         Returns
         -------
@@ -174,18 +189,21 @@ class StokesSolver:
         t0 = _time.perf_counter()
         self.physics.time.Set(t)
         mesh = domain.mesh
-        sp = make_spaces(mesh, self.element, self.order)
+        sp = make_spaces(mesh, self.element, self.order, curved=domain.curved)
         if len(domain.inserted) and sp.multiplier_order > 1:
             raise ParameterError(
                 f"the mesh splits {len(set(domain.inserted_chord.tolist()))} chords of Γ1 (numerics.maxh, or "
-                "Γ2 edges much shorter than the chords); a multiplier on split chords is implemented for "
-                "the MINI element only: raise numerics.maxh, lower numerics.n_axis, or use MINI"
+                "Γ2 edges much shorter than the chords: lower numerics.n_axis); a multiplier on split chords is "
+                "implemented for the MINI element only"
             )
+        if curve is None:
+            curve = domain.boundary.spline
         K = ng.H1(mesh, order=1, definedon=mesh.Boundaries("gamma1"))
-        kappa_gf = ng.GridFunction(K)
-        if kappa is None:
-            kappa = domain.boundary.spline.kappa
-        kappa_gf.vec.FV().NumPy()[:] = domain.chord_interpolant(kappa)
+        if self.kappa_at == "quadrature" and kappa is None:
+            kappa_cf = chord_polynomial_cf(domain, chord_polynomials(domain.boundary.points, curve))
+        else:
+            kappa_cf = ng.GridFunction(K)
+            kappa_cf.vec.FV().NumPy()[:] = domain.chord_interpolant(curve.kappa if kappa is None else kappa)
         s_gf = None
         if self.physics.gamma_uses_s:
             # Normalised arc length along the polygon: exact as the chord interpolant.
@@ -195,7 +213,7 @@ class StokesSolver:
         t1 = _time.perf_counter()
         timings["spaces"] = t1 - t0
 
-        a, L = self._forms(sp, kappa_gf, s_gf)
+        a, L = self._forms(sp, kappa_cf, s_gf)
         a.Assemble()
         L.Assemble()
         t2 = _time.perf_counter()

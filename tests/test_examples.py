@@ -32,5 +32,6 @@ def test_three_bumps_example(tmp_path):
 
 
 def test_every_example_is_tested():
-    tested = {"semicircle", "three_bumps"}
+    # Examples with their own test module: curvature_order (test_curves).
+    tested = {"semicircle", "three_bumps", "curvature_order"}
     assert {p.stem for p in EXAMPLES.glob("*.py")} <= tested
