@@ -1,0 +1,141 @@
+"""Curved boundaries and higher-order elements: geometry, exactness, fitted orders."""
+
+import numpy as np
+import pytest
+
+ng = pytest.importorskip("ngsolve")
+
+from ngslimb import shapes
+from ngslimb.boundary_cf import chord_polynomial_cf, chord_polynomials
+from ngslimb.curves import Curve
+from ngslimb.errors import ParameterError
+from ngslimb.meshing import control_points, mesh_domain
+from ngslimb.physics import Physics
+from ngslimb.spaces import ELEMENTS
+from ngslimb.stokes import StokesSolver
+
+
+def test_control_points_of_a_circle_are_the_tangent_intersections():
+    b = shapes.semicircle(M=8)
+    C, ok = control_points(b.points, b.curve("quintic").tangent)
+    assert ok.all()
+    half = np.pi / 16  # half the angle of a chord
+    assert np.allclose(np.linalg.norm(C, axis=1), 1 / np.cos(half), atol=1e-6)
+
+
+def test_control_points_skip_an_inflection():
+    P = np.array([[0, -1], [0.5, -0.5], [0.6, 0.0], [0.5, 0.5], [0, 1.0]])
+    T = np.array([[1, 0], [0.2, 1], [-0.2, 1], [0.2, 1], [-1, 0]], dtype=float)
+    T /= np.linalg.norm(T, axis=1)[:, None]
+    _, ok = control_points(P, T)
+    assert not ok[1] and not ok[2]  # tangent lines meet behind an end
+    assert ok[0] and ok[3]
+
+
+def test_boundary_elements_are_numbered_as_netgen_segments():
+    b = shapes.three_bumps(M=48)
+    dom = mesh_domain(b, curve=b.curve("quintic"), geometry_order=2)
+    nodes = dom.mesh.ngmesh.Elements1D().NumPy()["nodes"][:, :2] - 1
+    for el in dom.mesh.Elements(ng.BND):
+        assert tuple(v.nr for v in el.vertices) == tuple(nodes[el.nr])
+    chords = dom.element_chord[dom.element_chord >= 0]
+    assert sorted(chords.tolist()) == list(range(b.M))  # one element per chord: none split
+    assert len(dom.inserted) == 0
+
+
+@pytest.mark.parametrize("fit", [False, True])
+def test_curved_semicircle_area(fit):
+    b = shapes.semicircle(M=16)
+    dom = mesh_domain(b, n_axis=10, curve=b.curve("quintic"), geometry_order=3, fit=fit)
+    err = abs(ng.Integrate(1, dom.mesh) - np.pi / 2)
+    # spline3 is exact for circular arcs; Curve(3) interpolates it (O(h^4)); the fit
+    # onto the quintic (which is O(h^6) in position here) keeps that accuracy.
+    assert err < (2e-6 if not fit else 2e-6), err
+
+
+def test_curvature_at_quadrature_points_integrates_the_turning_angle():
+    b = shapes.half_ellipse(M=32, a=1.5, b=1.0)
+    c = b.curve("quintic")
+    dom = mesh_domain(b, n_axis=16, curve=c, geometry_order=3)
+    kappa = chord_polynomial_cf(dom, chord_polynomials(b.points, c))
+    # ∫ κ ds over Γ1 is the turning angle of the tangent from A0 to AM: π.
+    assert abs(ng.Integrate(kappa * ng.ds("gamma1"), dom.mesh) - np.pi) < 1e-7
+
+
+def test_taylor_hood_three_needs_a_curved_boundary():
+    b = shapes.semicircle(M=8)
+    with pytest.raises(ParameterError, match="curved"):
+        StokesSolver(Physics(1, 2, 1), "taylor-hood", 3).solve(mesh_domain(b, n_axis=6))
+
+
+def test_taylor_hood_three_on_the_curved_semicircle_is_nearly_exact():
+    b = shapes.semicircle(M=32)
+    c = b.curve("quintic")
+    dom = mesh_domain(b, curve=c, geometry_order=3)
+    sol = StokesSolver(Physics(1.0, 2.0, 1.0), "taylor-hood", 3, kappa_at="quadrature").solve(dom, curve=c)
+    vn = sol.normal_velocity(c.normal)
+    # S R / 2 = 1; what is left is the quintic's curvature error (κ = 1 ± 1e-7 at M = 32),
+    # against 2e-3 for MINI's normal velocity with the paper's spline normals.
+    kerr = np.abs(c.curvature(np.arange(32)[:, None], np.linspace(0, 1, 7)[None, :]) - 1).max()
+    assert np.abs(vn - 1.0).max() < 5 * kerr + 1e-10, (np.abs(vn - 1.0).max(), kerr)
+
+
+class _Ellipse(Curve):
+    """The exact half-ellipse a cos θ, b sin θ with the points of shapes.half_ellipse."""
+
+    name = "exact-ellipse"
+    a, b = 1.5, 1.0
+
+    def __init__(self, M):
+        self.M_ = M
+        super().__init__(shapes.half_ellipse(M, a=self.a, b=self.b).points)
+
+    def _fit(self):
+        pass
+
+    def _derivative(self, i, u, nu):
+        th = -np.pi / 2 + np.pi * (np.asarray(i) + np.asarray(u)) / self.M_
+        w = np.pi / self.M_  # dθ/du
+        a, b = self.a, self.b
+        c, s = np.cos(th), np.sin(th)
+        x = [a * c, -a * s * w, -a * c * w**2][nu]
+        y = [b * s, b * c * w, -b * s * w**2][nu]
+        return np.stack(np.broadcast_arrays(x, y), axis=-1)
+
+
+# Expected fitted order of the nodal normal velocity on the half-ellipse, per element
+# and order, with the geometry and curvature that order needs (measured: 1.9, 3.0, 4.1).
+EXPECTED = {("mini", 1): 1.6, ("taylor-hood", 2): 2.6, ("taylor-hood", 3): 3.4}
+SETTINGS = {("mini", 1): dict(go=1, kappa_at="nodes"), ("taylor-hood", 2): dict(go=2, kappa_at="quadrature"),
+            ("taylor-hood", 3): dict(go=3, kappa_at="quadrature")}
+
+
+def _normal_velocity(M, element, order, go, kappa_at, curve_of):
+    b = shapes.half_ellipse(M, a=1.5, b=1.0)
+    c = curve_of(M, b)
+    dom = mesh_domain(b, n_axis=max(2, round(M * b.axis_length / b.length)), curve=c, geometry_order=go)
+    sol = StokesSolver(Physics(1.0, 2.0, 1.0), element, order, kappa_at=kappa_at).solve(dom, curve=c)
+    return sol.normal_velocity(c.normal)
+
+
+@pytest.fixture(scope="module")
+def ellipse_reference():
+    return _normal_velocity(96, "taylor-hood", 3, 3, "quadrature", lambda M, b: _Ellipse(M))
+
+
+def test_every_element_order_has_an_expected_order():
+    for name in ELEMENTS:
+        assert any(k[0] == name for k in EXPECTED), f"element {name!r} has no convergence test"
+
+
+@pytest.mark.parametrize("key", sorted(EXPECTED))
+def test_spatial_order_of_the_normal_velocity(key, ellipse_reference):
+    element, order = key
+    st = SETTINGS[key]
+    Ms = (12, 24, 48)
+    errs = []
+    for M in Ms:
+        vn = _normal_velocity(M, element, order, st["go"], st["kappa_at"], lambda M, b: b.curve("quintic"))
+        errs.append(np.abs(vn - ellipse_reference[:: 96 // M]).max())
+    p = -np.polyfit(np.log(Ms), np.log(errs), 1)[0]
+    assert p >= EXPECTED[key], f"{element} order {order}: observed order {p:.2f} < {EXPECTED[key]} (errors {errs})"
