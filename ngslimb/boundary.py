@@ -16,10 +16,39 @@ from scipy.interpolate import CubicSpline
 
 from .errors import BoundaryError
 
-__all__ = ["Boundary", "BoundarySpline", "segment_intersections"]
+__all__ = ["Boundary", "BoundarySpline", "Gap", "segment_intersections"]
 
 # Relative tolerance (of the boundary's length) for "on the axis" and "repeated point".
 _REL_TOL = 1e-10
+
+
+def _close_pairs(A: np.ndarray, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Index pairs (k, l), l ≥ k + 2, of segments A→Q whose bounding circles may overlap.
+
+    Small polylines take all pairs; long ones a KD-tree on the midpoints with the
+    radius of the longest segment, so the cost stays near O(n log n) for the
+    boundaries a run produces (the few long segments, e.g. the axis, are paired
+    with everything).
+    """
+    n = len(A)
+    if n <= 128:
+        return np.triu_indices(n, k=2)
+    from scipy.spatial import cKDTree
+
+    mid = 0.5 * (A + Q)
+    half = 0.5 * np.linalg.norm(Q - A, axis=1)
+    # Segments far longer than the typical one would blow up the search radius.
+    big = half > 8 * np.median(half)
+    small = np.flatnonzero(~big)
+    pairs = cKDTree(mid[small]).query_pairs(r=2 * half[small].max() * (1 + 1e-9), output_type="ndarray")
+    i, j = small[pairs[:, 0]], small[pairs[:, 1]]
+    for b in np.flatnonzero(big):
+        others = np.arange(n)
+        i, j = np.concatenate([i, np.full(n, b)]), np.concatenate([j, others])
+    i, j = np.minimum(i, j), np.maximum(i, j)
+    keep = j >= i + 2
+    ij = np.unique(np.c_[i[keep], j[keep]], axis=0)
+    return ij[:, 0], ij[:, 1]
 
 
 def segment_intersections(P: np.ndarray, closed: bool = True) -> list[tuple[int, int]]:
@@ -45,15 +74,15 @@ def segment_intersections(P: np.ndarray, closed: bool = True) -> list[tuple[int,
     n = len(A)
     if n < 3:
         return []
-    # Bounding-box prefilter keeps the exact orientation test to the few close pairs.
     lo = np.minimum(A, Q)
     hi = np.maximum(A, Q)
-    i, j = np.triu_indices(n, k=2)
+    scale = np.abs(P).max() + 1.0
+    eps = 1e-13 * scale
+    i, j = _close_pairs(A, Q)
     if closed:
         keep = ~((i == 0) & (j == n - 1))
         i, j = i[keep], j[keep]
-    scale = np.abs(P).max() + 1.0
-    eps = 1e-13 * scale
+    # Bounding-box prefilter keeps the exact orientation test to the few close pairs.
     box = np.all((lo[i] <= hi[j] + eps) & (lo[j] <= hi[i] + eps), axis=1)
     i, j = i[box], j[box]
     if len(i) == 0:
@@ -181,6 +210,30 @@ class Boundary:
             cache[name] = make_curve(name, self.points)
         return cache[name]
 
+    def narrowest_gap(self, skip: int = 2) -> "Gap":
+        """Where two parts of Γ1 ∪ Γ2 that are not neighbours come closest.
+
+        A "cut" or pinch-off forms when two arcs of the boundary approach each other
+        (a notch closing, a neck narrowing, a bud touching the axis). The gap is
+        measured between chords at least `skip` chords apart along the closed curve
+        Γ1 ∪ Γ2 (the axis counts as one segment), relative to the shorter of the two
+        local chord lengths, so that it reads "how many mesh cells fit across".
+
+        Parameters
+        ----------
+        skip : int
+            Chords closer than this along the curve are neighbours and not compared
+            (2: adjacent chords and their next neighbours share a vertex or nearly).
+
+        Returns
+        -------
+        Gap
+            ``distance``, ``relative`` (distance / local chord length), the chords
+            ``i``, ``j`` (``M`` is Γ2) and the midpoint ``where`` of the closest pair;
+            ``relative = inf`` if no pair is close.
+        """
+        return _narrowest_gap(self.points, skip)
+
     def __repr__(self) -> str:
         return f"Boundary(M={self.M}, area={self.area:.6g}, ends=({self.points[0, 1]:.6g}, {self.points[-1, 1]:.6g}))"
 
@@ -232,6 +285,74 @@ def _check_points(P: np.ndarray) -> None:
         M = len(P) - 1
         name = lambda s: "Γ2 (the axis)" if s == M else f"chord A{s}A{s + 1}"
         raise BoundaryError(f"boundary intersects itself: {name(k)} meets {name(l)} ({len(hits)} crossing pairs)")
+
+
+@dataclass(frozen=True)
+class Gap:
+    """The narrowest gap between non-neighbouring chords (see `Boundary.narrowest_gap`)."""
+
+    distance: float
+    relative: float
+    i: int
+    j: int
+    where: tuple
+
+    def describe(self, M: int) -> str:
+        """One line: which parts approach, where, how close."""
+        name = lambda k: "the axis Γ2" if k == M else f"chord A{k}A{k + 1}"
+        x, y = self.where
+        return (f"{name(self.i)} and {name(self.j)} are {self.distance:.3g} apart near ({x:.4g}, {y:.4g}), "
+                f"{self.relative:.2g} chord lengths")
+
+
+def _point_segment(p, a, b):
+    """Distance from points p to segments ab and the closest points, vectorised."""
+    d = b - a
+    t = np.clip(np.einsum("ij,ij->i", p - a, d) / np.maximum(np.einsum("ij,ij->i", d, d), 1e-300), 0, 1)
+    c = a + t[:, None] * d
+    return np.linalg.norm(p - c, axis=1), c
+
+
+def _narrowest_gap(P: np.ndarray, skip: int) -> Gap:
+    from scipy.spatial import cKDTree
+
+    A = P
+    B = np.roll(P, -1, axis=0)  # segment k: P[k] -> P[k+1]; segment M: AM -> A0 (the axis)
+    n = len(A)
+    M = n - 1
+    L = np.linalg.norm(B - A, axis=1)
+    mid = 0.5 * (A + B)
+    # Candidate pairs: midpoints within (half lengths + the largest chord of Γ1) of each other.
+    h = L[:M].max()
+    tree = cKDTree(mid[:M])
+    pairs = tree.query_pairs(r=2 * h, output_type="ndarray")
+    # The axis segment: test it against every chord whose midpoint is within 2h of x = 0.
+    near_axis = np.flatnonzero(mid[:M, 0] < 2 * h)
+    pairs = np.vstack([pairs.reshape(-1, 2), np.c_[near_axis, np.full(len(near_axis), M)]])
+    i, j = pairs[:, 0], pairs[:, 1]
+    sep = np.abs(i - j)
+    sep = np.minimum(sep, n - sep)  # distance along the closed curve
+    keep = sep > skip
+    i, j = i[keep], j[keep]
+    if len(i) == 0:
+        return Gap(np.inf, np.inf, -1, -1, (np.nan, np.nan))
+    # Segment-segment distance of non-crossing segments: the least of the four
+    # end-point-to-segment distances (crossings are caught by validation first).
+    cands = [(A[i], A[j], B[j]), (B[i], A[j], B[j]), (A[j], A[i], B[i]), (B[j], A[i], B[i])]
+    dist = np.empty((4, len(i)))
+    where = np.empty((4, len(i), 2))
+    for k, (p, a, b) in enumerate(cands):
+        dist[k], c = _point_segment(p, a, b)
+        where[k] = 0.5 * (p + c)
+    kmin = dist.argmin(axis=0)
+    dmin = dist[kmin, np.arange(len(i))]
+    local = np.minimum(np.where(i == M, np.inf, L[i]), np.where(j == M, np.inf, L[j]))
+    local = np.where(np.isfinite(local), local, np.maximum(L[i], L[j]))
+    rel = dmin / local
+    m = int(rel.argmin())
+    w = where[kmin[m], m]
+    a, b = sorted((int(i[m]), int(j[m])))
+    return Gap(float(dmin[m]), float(rel[m]), a, b, (float(w[0]), float(w[1])))
 
 
 class BoundarySpline:

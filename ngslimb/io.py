@@ -38,7 +38,7 @@ def summary(res: Result) -> dict:
     {vertices, triangles}, timings_ms_per_step (per phase), M, dt; for a semicircle
     with constant S: radius_exact (R0 e^{St/2}) and max_radial_error.
     """
-    P = res.boundaries[-1]
+    P = res.final_boundary
     area, expected = float(res.area[-1]), float(res.area_expected[-1])
     steps = max(res.nsteps, 1)
     out = {
@@ -76,8 +76,14 @@ def write_summary(res: Result, path) -> dict:
 
 
 def write_boundaries(res: Result, path) -> None:
-    """Write ``t`` (K,), ``step`` (K,) and ``points`` (K, M + 1, 2) to an .npz file."""
-    np.savez_compressed(path, t=res.t, step=res.steps, points=res.boundaries)
+    """Write ``t`` (K,), ``step`` (K,), ``points`` (K, M + 1, 2) and ``npoints`` (K,) to an .npz file.
+
+    ``npoints[k]`` is the number of points of boundary k; it is M + 1 throughout
+    unless point management changed M, and then ``points[k]`` is padded with NaN
+    rows after its ``npoints[k]`` points.
+    """
+    npoints = res.npoints if res.npoints is not None else np.full(len(res.t), res.boundaries.shape[1])
+    np.savez_compressed(path, t=res.t, step=res.steps, points=res.boundaries, npoints=npoints)
 
 
 def read_boundaries(path) -> dict:

@@ -23,6 +23,14 @@ __all__ = ["MeshedDomain", "mesh_domain"]
 
 log = logging.getLogger(__name__)
 
+#: Seconds a single mesh generation may take before it is stopped (Netgen's own
+#: terminate flag, set from a timer thread: Netgen releases the GIL while meshing).
+TIME_LIMIT = 20.0
+#: Triangles with a smallest angle below this (degrees) are reported as degenerate.
+MIN_ANGLE = 0.5
+#: Largest number of triangles an automatic or user mesh size may ask for.
+MAX_TRIANGLES = 2_000_000
+
 # Netgen rounds a segment's length over the local mesh size to a number of pieces:
 # measured, a chord stays whole up to 1.45 × maxh and splits from 1.5 × maxh on.
 # The automatic size keeps every chord below 1.4 × maxh.
@@ -163,6 +171,7 @@ def mesh_domain(
     curve=None,
     geometry_order: int = 1,
     fit: bool = True,
+    time_limit: float | None = None,
 ) -> MeshedDomain:
     """Triangulate Ω_h bounded by the polygon Γ1 = A0…AM and the axis Γ2 (SPEC §3).
 
@@ -196,6 +205,18 @@ def mesh_domain(
         match its tangents at the A_i: the normal of a tangent-matched quadratic is
         O(h³) off, which caps the velocity error at O(h³) (measured), while the fitted
         geometry is as accurate as the curve (O(h^{k+1}) in position).
+    time_limit : float, optional
+        Seconds Netgen may take (default ``TIME_LIMIT``); then it is stopped and
+        MeshingError raised.
+
+    Raises
+    ------
+    MeshingError
+        If Netgen fails, does not finish within `time_limit`, or returns a mesh
+        with an inverted or degenerate triangle.
+    ParameterError
+        For a bad `n_axis`, `maxh`, or a mesh size that would make more than
+        ``MAX_TRIANGLES`` triangles.
 
     Returns
     -------
@@ -214,6 +235,7 @@ def mesh_domain(
         h = float(maxh)
         if not np.isfinite(h) or h <= 0:
             raise ParameterError(f"numerics.maxh must be positive, got {maxh!r}")
+    check_mesh_size(boundary, h)
 
     if isinstance(geometry_order, bool) or not isinstance(geometry_order, (int, np.integer)) or geometry_order < 1:
         raise ParameterError(f"geometry order must be an integer >= 1, got {geometry_order!r}")
@@ -241,15 +263,11 @@ def mesh_domain(
     for k in range(n_axis):
         geo.Append(["line", axis[k], axis[k + 1]], bc="gamma2", leftdomain=1, rightdomain=0)
     t1 = time.perf_counter()
-    try:
-        # Curved chords: Netgen would refine by curvature (curvaturesafety) and split
-        # chords; the mesh size here follows the tracked points instead.
-        extra = {"curvaturesafety": 0.2} if curved else {}
-        ngmesh = geo.GenerateMesh(maxh=h, grading=grading, **extra)
-    except Exception as exc:  # Netgen raises bare RuntimeErrors with its own text
-        raise MeshingError(f"Netgen failed to mesh the domain: {exc}") from None
-    if len(ngmesh.Elements2D()) == 0:
-        raise MeshingError("Netgen returned a mesh without triangles")
+    # Curved chords: Netgen would refine by curvature (curvaturesafety) and split
+    # chords; the mesh size here follows the tracked points instead.
+    extra = {"curvaturesafety": 0.2} if curved else {}
+    ngmesh = _generate(geo, TIME_LIMIT if time_limit is None else time_limit, maxh=h, grading=grading, **extra)
+    _check_triangles(ngmesh)
     mesh = ng.Mesh(ngmesh)
     if curved:
         mesh.Curve(int(geometry_order))
@@ -260,6 +278,67 @@ def mesh_domain(
         timings["geometry"] = timings.get("geometry", 0.0) + (t1 - t0)
         timings["meshing"] = timings.get("meshing", 0.0) + (time.perf_counter() - t1)
     return domain
+
+
+def check_mesh_size(boundary: Boundary, maxh: float) -> None:
+    """ParameterError if a mesh of size `maxh` would have more than ``MAX_TRIANGLES`` triangles."""
+    # An equilateral triangle of side h has area √3 h²/4; Netgen's are close to that.
+    estimate = boundary.area / (np.sqrt(3) / 4 * maxh * maxh)
+    if estimate > MAX_TRIANGLES:
+        raise ParameterError(
+            f"numerics.maxh = {maxh:.3g} would make about {estimate:.2g} triangles (more than {MAX_TRIANGLES:.0e}): "
+            "choose a larger mesh size"
+        )
+
+
+def _generate(geo, time_limit: float, **params):
+    """geo.GenerateMesh(**params), stopped after `time_limit` seconds."""
+    import threading
+
+    from netgen.libngpy import _meshing
+
+    timer = threading.Timer(time_limit, _meshing._SetTerminate, args=(True,))
+    timer.daemon = True
+    timer.start()
+    try:
+        ngmesh = geo.GenerateMesh(**params)
+        error = None
+    except Exception as exc:  # Netgen raises bare NgExceptions with its own text
+        ngmesh, error = None, exc
+    finally:
+        timer.cancel()
+    if _meshing._GetTerminate():
+        _meshing._SetTerminate(False)  # or every later mesh would stop at once
+        raise MeshingError(f"Netgen did not finish meshing within {time_limit:g} s and was stopped")
+    if error is not None:
+        raise MeshingError(f"Netgen failed to mesh the domain: {error}")
+    return ngmesh
+
+
+def _check_triangles(ngmesh) -> None:
+    """MeshingError for no triangles, an inverted one, or one with a smallest angle < MIN_ANGLE."""
+    tri = ngmesh.Elements2D().NumPy()["nodes"][:, :3].astype(np.int64) - 1
+    if len(tri) == 0:
+        raise MeshingError("Netgen returned a mesh without triangles")
+    X = ngmesh.Coordinates()[:, :2]
+    a, b, c = X[tri[:, 0]], X[tri[:, 1]], X[tri[:, 2]]
+    area2 = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    e2 = np.stack([np.sum((b - c) ** 2, 1), np.sum((c - a) ** 2, 1), np.sum((a - b) ** 2, 1)])
+    # sin of the smallest angle = 2·area / (product of the two longest edges)
+    e2.sort(axis=0)
+    sin_min = np.abs(area2) / np.sqrt(e2[1] * e2[2])
+    bad = np.flatnonzero(sin_min < np.sin(np.radians(MIN_ANGLE)))
+    # Netgen orients all triangles alike; a sign change means an inverted one.
+    sign = np.sign(np.median(area2))
+    flipped = np.flatnonzero(area2 * sign <= 0)
+    if len(flipped) or len(bad):
+        k = int(flipped[0] if len(flipped) else bad[0])
+        x, y = (a[k] + b[k] + c[k]) / 3
+        what = "an inverted" if len(flipped) else "a degenerate"
+        raise MeshingError(
+            f"the mesh has {what} triangle near ({x:.4g}, {y:.4g}) "
+            f"(smallest angle {np.degrees(np.arcsin(min(sin_min[k], 1.0))):.2g}°)"
+        )
 
 
 def _meshed_domain(mesh, ngmesh, boundary: Boundary, geometry_order: int = 1, bent=None) -> MeshedDomain:

@@ -135,13 +135,18 @@ def _prepare_append(path: Path) -> set[int]:
 # -- boundaries.npz and the .pvd ----------------------------------------------------------
 
 
+def _unpad(P: np.ndarray) -> np.ndarray:
+    """A saved boundary without its NaN padding rows."""
+    return P[np.isfinite(P[:, 0])]
+
+
 def merge_boundaries(old: dict, new: dict) -> dict:
     """Join the saved boundaries of a run and of its resumed continuation.
 
     Parameters
     ----------
     old, new : dict
-        ``t`` (K,), ``step`` (K,), ``points`` (K, M + 1, 2), as read by
+        ``t`` (K,), ``step`` (K,), ``points`` (K, M + 1, 2) and optionally ``npoints``, as read by
         :func:`ngslimb.io.read_boundaries`; `new` starts where `old` stopped
         (the checkpoint state is in both).
 
@@ -155,18 +160,28 @@ def merge_boundaries(old: dict, new: dict) -> dict:
     Raises
     ------
     ParameterError
-        If the two have different numbers of points M + 1.
+        If the arrays are not boundary histories.
     """
     t_o, s_o, p_o = (np.asarray(old[k]) for k in ("t", "step", "points"))
     t_n, s_n, p_n = (np.asarray(new[k]) for k in ("t", "step", "points"))
-    if p_o.shape[1:] != p_n.shape[1:]:
+    if p_o.shape[2:] != p_n.shape[2:] or p_o.ndim != 3 or p_n.ndim != 3:
         raise ParameterError(f"cannot merge boundaries of shapes {p_o.shape[1:]} and {p_n.shape[1:]}")
+    n_o = np.asarray(old.get("npoints", np.full(len(t_o), p_o.shape[1])))
+    n_n = np.asarray(new.get("npoints", np.full(len(t_n), p_n.shape[1])))
+    width = max(p_o.shape[1], p_n.shape[1])  # point management may change M: pad with NaN
+
+    def padded(p):
+        return p if p.shape[1] == width else np.concatenate(
+            [p, np.full((len(p), width - p.shape[1], 2), np.nan)], axis=1)
+
     keep = ~np.isin(s_n, s_o)
     t = np.concatenate([t_o, t_n[keep]])
     step = np.concatenate([s_o, s_n[keep]])
-    points = np.concatenate([p_o, p_n[keep]])
+    points = np.concatenate([padded(p_o), padded(p_n)[keep]])
+    npoints = np.concatenate([n_o, n_n[keep]])
     order = np.argsort(step, kind="stable")
-    return {"t": t[order].astype(float), "step": step[order].astype(int), "points": points[order]}
+    return {"t": t[order].astype(float), "step": step[order].astype(int), "points": points[order],
+            "npoints": npoints[order].astype(int)}
 
 
 def read_pvd(path) -> list[tuple[float, str]]:
@@ -249,7 +264,7 @@ class _States:
                 return None
             from .simulate import solve_state
 
-            self.cache[s] = solve_state(self.scene, self.points[k], float(self.t[k]))
+            self.cache[s] = solve_state(self.scene, _unpad(self.points[k]), float(self.t[k]))
         return self.cache[s]
 
 
@@ -561,7 +576,7 @@ class RunWriter(Observer):
     def _save(self, result) -> dict:
         """summary.json and boundaries.npz; returns the whole boundary history."""
         out = self.out_dir
-        new = {"t": result.t, "step": result.steps, "points": result.boundaries}
+        new = {"t": result.t, "step": result.steps, "points": result.boundaries, "npoints": result.npoints}
         npz, js = out / "boundaries.npz", out / "summary.json"
         if not self.append:
             io.save(result, out)

@@ -100,7 +100,7 @@ def plot_boundaries(result_or_arrays, steps=None, times=None, ax=None, spline: b
     t, step, points = _history(result_or_arrays)
     ax = _axes(ax)
     for k in _select(t, step, steps, times):
-        P = points[k]
+        P = points[k][np.isfinite(points[k][:, 0])]  # point management may pad with NaN
         if spline:
             M = len(P) - 1
             curve = BoundarySpline(P)(np.linspace(0.0, 1.0, _SAMPLES_PER_CHORD * M + 1))
@@ -257,7 +257,7 @@ def animate_boundaries(result_or_arrays, path, max_frames: int = 60, fps: float 
         curve = BoundarySpline(P)(xi) if spline else P
         return np.vstack([curve, curve[:1]])
 
-    curves = [closed(points[k]) for k in idx]
+    curves = [closed(points[k][np.isfinite(points[k][:, 0])]) for k in idx]
     allxy = np.vstack(curves)
     lo, hi = allxy.min(axis=0), allxy.max(axis=0)
     pad = 0.05 * (hi - lo).max()

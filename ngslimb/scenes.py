@@ -45,6 +45,10 @@ NUMERICS = {
     "curved": (bool, False),  # Γ1 curved (spline3 per chord, mesh.Curve(k), fitted to the curve)
     "curvature": (str, "spline"),  # boundary representation: "spline" (the paper's) or "quintic"
     "kappa_at": (str, "nodes"),  # κ in (24): "nodes" (P1 interpolant, the paper's) or "quadrature"
+    "surface_tension": (str, "explicit"),  # or "semi-implicit" (Bänsch: γΔt ∫ ∇Γv:∇Γw in the matrix)
+    "redistribute": (str, "none"),  # move the points along Γ1 every step: "none", "arclength", "curvature"
+    "chord_band": (FLOATS, []),  # [lo, hi]: re-place M = L/h0 points when a chord leaves [lo h0, hi h0]
+    "min_gap": (float, 0.1),  # stop when two non-neighbouring parts of Γ1 come closer (in chord lengths); 0: off
     "inverse": (str, "umfpack"),
 }
 FIGURES = ("boundary", "mesh", "velocity", "area")
@@ -145,7 +149,7 @@ class Scene:
         mu, S, gamma (numbers), f (two numbers).
     numerics : dict
         dt, t_end, n_axis, maxh ("auto" or a number), element, order (0 = default),
-        integrator, rtol, atol, curved, curvature, kappa_at, inverse.
+        integrator, rtol, atol, curved, curvature, kappa_at, surface_tension, redistribute, chord_band, min_gap, inverse.
     output : dict
         save_every (0: every step, thinned to 2000 saved steps for longer runs).
 
@@ -216,9 +220,28 @@ class Scene:
             raise ParameterError(f"numerics.curvature must be one of {sorted(CURVES)}, got {n['curvature']!r}")
         if n["kappa_at"] not in KAPPA_AT:
             raise ParameterError(f"numerics.kappa_at must be one of {list(KAPPA_AT)}, got {n['kappa_at']!r}")
+        if n["redistribute"] not in ("none", "arclength", "curvature"):
+            raise ParameterError(
+                f"numerics.redistribute must be one of ['none', 'arclength', 'curvature'], got {n['redistribute']!r}"
+            )
+        band = n["chord_band"]
+        if band and not (len(band) == 2 and 0 < band[0] < 1 < band[1]):
+            raise ParameterError(f"numerics.chord_band must be [] or [lo, hi] with 0 < lo < 1 < hi, got {band!r}")
+        if n["min_gap"] < 0:
+            raise ParameterError(f"numerics.min_gap must be >= 0 (0 switches the check off), got {n['min_gap']!r}")
         for key in ("rtol", "atol"):
             if n[key] <= 0:
                 raise ParameterError(f"numerics.{key} must be positive, got {n[key]!r}")
+        from .stokes import SURFACE_TENSION
+
+        if n["surface_tension"] not in SURFACE_TENSION:
+            raise ParameterError(
+                f"numerics.surface_tension must be one of {list(SURFACE_TENSION)}, got {n['surface_tension']!r}"
+            )
+        if n["surface_tension"] == "semi-implicit" and n["integrator"] != "euler":
+            raise ParameterError(
+                "numerics.surface_tension = \"semi-implicit\" is a one-step scheme: use numerics.integrator = \"euler\""
+            )
         if n["element"] == "taylor-hood" and n["order"] == 3 and not n["curved"]:
             raise ParameterError("numerics.order = 3 for Taylor-Hood needs numerics.curved = true")
 

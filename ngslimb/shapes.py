@@ -18,7 +18,7 @@ import numpy as np
 from .boundary import Boundary
 from .errors import BoundaryError, ParameterError
 
-__all__ = ["semicircle", "three_bumps", "half_ellipse", "points", "right_angle_defect", "SHAPES"]
+__all__ = ["semicircle", "perturbed_semicircle", "three_bumps", "half_ellipse", "points", "right_angle_defect", "SHAPES"]
 
 log = logging.getLogger(__name__)
 
@@ -62,6 +62,39 @@ def semicircle(M: int = 32, R0: float = 1.0) -> Boundary:
     R0 = _check_positive("shape.R0", R0)
     theta = -np.pi / 2 + np.pi * np.arange(M + 1) / M
     P = R0 * np.c_[np.cos(theta), np.sin(theta)]
+    P[[0, -1], 0] = 0.0
+    return Boundary(P)
+
+
+def perturbed_semicircle(M: int = 64, R0: float = 1.0, amplitude: float = 0.02, mode: int = 8) -> Boundary:
+    """A semicircle with a radial wave: r(θ) = R0 (1 + ε cos(k (θ + π/2))), M equal-angle chords.
+
+    The wave has dr/dθ = 0 at both ends for every integer k, so Γ1 still meets the
+    axis at a right angle (13). Surface tension smooths the wave out; a time step
+    beyond the capillary limit makes it (or the grid-scale modes) grow instead,
+    which is what the stability study measures.
+
+    Parameters
+    ----------
+    M : int
+        Number of chords (≥ 3).
+    R0 : float
+        Mean radius, > 0.
+    amplitude : float
+        Relative amplitude ε, 0 ≤ ε < 1.
+    mode : int
+        Number k of half-waves along Γ1, ≥ 0.
+    """
+    M = _check_M(M)
+    R0 = _check_positive("shape.R0", R0)
+    eps = float(amplitude)
+    if not (0 <= eps < 1):
+        raise ParameterError(f"shape.amplitude must be in [0, 1), got {amplitude!r}")
+    if isinstance(mode, bool) or not isinstance(mode, (int, np.integer)) or mode < 0:
+        raise ParameterError(f"shape.mode must be an integer >= 0, got {mode!r}")
+    theta = -np.pi / 2 + np.pi * np.arange(M + 1) / M
+    r = R0 * (1 + eps * np.cos(mode * (theta + np.pi / 2)))
+    P = r[:, None] * np.c_[np.cos(theta), np.sin(theta)]
     P[[0, -1], 0] = 0.0
     return Boundary(P)
 
@@ -373,5 +406,6 @@ SHAPES = {
     "semicircle": _checked(semicircle),
     "three-bumps": _checked(three_bumps),
     "half-ellipse": half_ellipse,
+    "perturbed-semicircle": perturbed_semicircle,
     "points": points,
 }

@@ -19,7 +19,7 @@ import numpy as np
 from .boundary import Boundary
 from .errors import NgslimbError
 from .integrators import get_integrator, integrator_options
-from .meshing import mesh_domain
+from .meshing import check_mesh_size, mesh_domain
 from .scenes import Scene
 from .stokes import StokesSolver
 
@@ -71,6 +71,11 @@ class Result:
         Seconds in the time loop.
     timings : dict
         Seconds per phase (keys ``PHASES``), summed over the run.
+    npoints : ndarray of int, shape (K,)
+        Points in each saved boundary (M + 1). With point management M may change
+        during a run; ``boundaries`` then holds each boundary padded with NaN rows.
+    managed : int
+        Steps after which point management re-placed the points.
     """
 
     scene: Scene
@@ -90,6 +95,8 @@ class Result:
     loop_time: float = 0.0
     timings: dict = field(default_factory=dict)
     checkpoint: "Checkpoint" = None
+    npoints: np.ndarray = None
+    managed: int = 0
 
     @property
     def success(self) -> bool:
@@ -104,7 +111,11 @@ class Result:
     @property
     def final_boundary(self) -> np.ndarray:
         """A0…AM at the last step reached, shape (M + 1, 2)."""
-        return self.boundaries[-1]
+        return self.boundary_at(-1)
+
+    def boundary_at(self, k: int) -> np.ndarray:
+        """Saved boundary k without padding, shape (M_k + 1, 2)."""
+        return self.boundaries[k][: self.npoints[k]]
 
 
 def _step_count(t_end: float, dt: float) -> tuple[int, float]:
@@ -220,6 +231,8 @@ def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resu
     else:
         b0 = Boundary(resume.points)
         n0, t0, area0, expected0 = resume.step, resume.t, resume.area0, resume.area_expected
+    if scene.maxh is not None:
+        check_mesh_size(b0, scene.maxh)  # bad input: raise before the run starts
     observers = list(observers)
 
     res = Result(scene=scene, timings=dict.fromkeys(PHASES, 0.0))
@@ -233,7 +246,7 @@ def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resu
         cur = b.curve(curve_name)
         tm["spline"] += time.perf_counter() - t_0
         dom = _mesh(scene, b, timings=tm)
-        sol = solver.solve(dom, t, curve=cur)
+        sol = solver.solve(dom, t, curve=cur, dt=step_size[0])
         for k, v in sol.timings.items():
             tm[k] += v
         if id(b) not in at_state or at_state[id(b)][0] is not b:
@@ -277,12 +290,16 @@ def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resu
             at_state[id(b_next)] = keep
         return (entry[1], entry[2]) if entry is not None and entry[0] is b else (None, None)
 
+    manage = _point_manager(scene, b0 if resume is None else scene.make_boundary())
+    n_managed = 0
     loop0 = time.perf_counter()
     n = n0
+    step_size = [None]  # the step being taken, for semi-implicit surface tension
     try:
         while (n < N) if N is not None else (stepper.t < num["t_end"]):
             b_n, t_n = stepper.boundary, stepper.t
             h_req = None if N is None else (last_dt if n == N - 1 else num["dt"])
+            step_size[0] = h_req
             t_step = time.perf_counter()
             before = sum(tm.values())
             ok, why = stepper.step(h_req)
@@ -300,6 +317,20 @@ def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resu
                 status, message = "failed", f"step {n + 1}, from t = {t_n:.6g}: {why}"
                 break
             b_new = stepper.boundary
+            if manage:
+                t_0 = time.perf_counter()
+                b_new, changed = manage(b_new)
+                if changed:
+                    stepper.boundary = b_new  # an FSAL pair then solves afresh on it
+                    n_managed += 1
+                tm["move"] += time.perf_counter() - t_0
+            if num["min_gap"] > 0:
+                gap = b_new.narrowest_gap()
+                if gap.relative < num["min_gap"]:
+                    # Keep the state: it is valid, only about to pinch off.
+                    status = "failed"
+                    message = (f"step {n + 1}, t = {stepper.t:.6g}: a cut is forming (pinch-off): "
+                               f"{gap.describe(b_new.M)} (numerics.min_gap = {num['min_gap']:g})")
             t_all.append(stepper.t)
             areas.append(b_new.area)
             steps_h.append(h)
@@ -310,6 +341,8 @@ def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resu
                 saved_b.append(b_new.points)
             if N is not None and N >= 10 and n % max(1, N // 10) == 0:
                 log.info("step %d/%d t = %.6g area = %.6g", n, N, stepper.t, b_new.area)
+            if status == "failed":
+                break
             if callback is not None and callback(stepper) is False:
                 status, message = "stopped", f"stopped by the callback after step {n} (t = {stepper.t:.6g})"
                 break
@@ -330,7 +363,7 @@ def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resu
             if dom is None:
                 dom = _mesh(scene, b_end)
                 if observers:
-                    sol = solver.solve(dom, stepper.t, curve=b_end.curve(curve_name))
+                    sol = solver.solve(dom, stepper.t, curve=b_end.curve(curve_name), dt=num["dt"])
             nv.append(dom.nv)
             ntri.append(dom.ntri)
         except NgslimbError as exc:
@@ -348,7 +381,9 @@ def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resu
         saved_b.append(b_end.points)
 
     res.status, res.message = status, message
-    res.t, res.steps, res.boundaries = np.array(saved_t), np.array(saved_steps), np.array(saved_b)
+    res.t, res.steps = np.array(saved_t), np.array(saved_steps)
+    res.boundaries, res.npoints = _stack(saved_b)
+    res.managed = n_managed
     res.t_all, res.area, res.area_expected = np.array(t_all), np.array(areas), np.array(expected)
     res.mesh_vertices, res.mesh_triangles = np.array(nv, dtype=int), np.array(ntri, dtype=int)
     res.nsteps, res.nsolves = stepper.nsteps, stepper.nsolves
@@ -380,14 +415,48 @@ def solve_state(scene: Scene, points, t: float = 0.0):
         With ``.domain`` the mesh it was solved on.
     """
     b = points if isinstance(points, Boundary) else Boundary(points)
-    return _solver(scene, scene.make_physics()).solve(_mesh(scene, b), t, curve=b.curve(scene.numerics["curvature"]))
+    num = scene.numerics
+    return _solver(scene, scene.make_physics()).solve(_mesh(scene, b), t, curve=b.curve(num["curvature"]), dt=num["dt"])
+
+
+def _stack(points: list) -> tuple[np.ndarray, np.ndarray]:
+    """Boundaries of possibly different M as one array, padded with NaN rows; and their sizes."""
+    sizes = np.array([len(p) for p in points], dtype=int)
+    if np.all(sizes == sizes[0]):
+        return np.array(points), sizes
+    out = np.full((len(points), sizes.max(), 2), np.nan)
+    for k, p in enumerate(points):
+        out[k, : len(p)] = p
+    return out, sizes
+
+
+def _point_manager(scene: Scene, b_initial: Boundary):
+    """``manage(b) -> (b, changed)`` for the scene's point management, or None (the paper's: none)."""
+    num = scene.numerics
+    mode, band = num["redistribute"], num["chord_band"]
+    if mode == "none" and not band:
+        return None
+    from .redistribute import manage_points
+
+    from .redistribute import manage_points, redistribute
+
+    h0 = b_initial.length / b_initial.M  # the initial mean chord: the target spacing
+    mode = "arclength" if mode == "none" else mode
+
+    def manage(b: Boundary):
+        if band:
+            return manage_points(b, h0, band=tuple(band), mode=mode, curve="quintic",
+                                 every_step=num["redistribute"] != "none")
+        return redistribute(b, mode=mode, curve="quintic"), True
+
+    return manage
 
 
 def _solver(scene: Scene, physics) -> StokesSolver:
     """The Stokes solver a scene's numerics ask for."""
     num = scene.numerics
     return StokesSolver(physics, element=num["element"], order=scene.order, inverse=num["inverse"],
-                        kappa_at=num["kappa_at"])
+                        kappa_at=num["kappa_at"], surface_tension=num["surface_tension"])
 
 
 def geometry_order(scene: Scene) -> int:

@@ -31,6 +31,8 @@ _NGSOLVE_INVERSES = ("umfpack",)
 INVERSES = _NGSOLVE_INVERSES + ("superlu",)
 #: Where the curvature of (24) is taken: the paper's nodal values, or at quadrature points.
 KAPPA_AT = ("nodes", "quadrature")
+#: How surface tension enters: the paper's explicit γκ, or Bänsch's semi-implicit form.
+SURFACE_TENSION = ("explicit", "semi-implicit")
 
 
 @dataclass(eq=False)
@@ -102,6 +104,23 @@ class StokesSolver:
         Where the curvature in (24) comes from: "nodes" (default, the paper's: the
         P1 interpolant of κ_i along the chords) or "quadrature" (the boundary
         representation's κ at every quadrature point, see ``boundary_cf``).
+    surface_tension : str
+        "explicit" (default, the paper's (24): γκ of the current boundary) or
+        "semi-implicit": the curvature term of (24) written weakly as the surface
+        tension of the boundary at the new position x = xⁿ + Δt v (Bänsch 2001),
+
+            ∫Γ1 γ κ (w·ν) ds = ∫Γ1 γ ∇Γx : ∇Γw ds + ∫Γ1 w·∇Γγ ds − [γ τ·w]_{A0}^{AM},
+
+        whose first term at xⁿ + Δt v adds γ Δt ∫Γ1 ∇Γv : ∇Γw ds to the matrix. The
+        corner terms vanish for this geometry: at A0 and AM w1 = 0 (w ∈ W) and the
+        tangent is horizontal (Γ1 meets the axis at a right angle, (13)); dropping
+        them imposes (13) weakly on the polygon. Then ∇Γx = I − ν⊗ν and
+        ∇Γx : ∇Γw = divΓ w. It needs the step size (``solve(..., dt=)``) and a γ
+        that does not depend on s. The curvature comes from the (curved) mesh
+        itself, so ``kappa_at`` and the curve's κ do not enter.
+    condense : bool
+        Eliminate the element-interior dofs (MINI's bubbles) before the factorisation
+        (static condensation); the same solution to round-off.
 
     Examples
     --------
@@ -111,7 +130,7 @@ class StokesSolver:
     """
 
     def __init__(self, physics: Physics, element: str = "mini", order: int | None = None, inverse: str = "umfpack",
-                 kappa_at: str = "nodes"):
+                 kappa_at: str = "nodes", surface_tension: str = "explicit", condense: bool = False):
         if not isinstance(physics, Physics):
             raise ParameterError(f"physics must be a Physics, got {type(physics).__name__}")
         if inverse not in INVERSES:
@@ -123,10 +142,21 @@ class StokesSolver:
         self.order = order
         self.inverse = inverse
         self.kappa_at = kappa_at
+        if surface_tension not in SURFACE_TENSION:
+            raise ParameterError(
+                f"numerics.surface_tension must be one of {list(SURFACE_TENSION)}, got {surface_tension!r}"
+            )
+        if surface_tension == "semi-implicit" and physics.gamma_uses_s:
+            raise ParameterError("numerics.surface_tension = \"semi-implicit\" needs a γ that does not depend on s")
+        self.surface_tension = surface_tension
+        self.condense = bool(condense)
 
     # -- the weak form -------------------------------------------------------------
-    def _forms(self, sp: Spaces, kappa_cf, s_gf=None):
-        """Bilinear form of (18)–(20) and right-hand side (24)–(25); s_gf is the arc length on Γ1."""
+    def _forms(self, sp: Spaces, kappa_cf, s_gf=None, dt=None, condense=False):
+        """Bilinear form of (18)–(20) and right-hand side (24)–(25); s_gf is the arc length on Γ1.
+
+        With ``dt`` (semi-implicit surface tension) the curvature term is Bänsch's form.
+        """
         import ngsolve as ng
 
         ph = self.physics
@@ -140,7 +170,7 @@ class StokesSolver:
         def cross(u):  # u × ν = u1 ν2 − u2 ν1, so c(w, λ) = μ ∫ (w × ν) λ  (23)
             return u[0] * nu[1] - u[1] * nu[0]
 
-        a = ng.BilinearForm(sp.X, symmetric=False)
+        a = ng.BilinearForm(sp.X, symmetric=False, condense=condense)
         # (21) in curl–div form, which makes p = γκ natural on Γ1; (22) twice for symmetry.
         a += (mu * curl(v) * curl(w) + mu * ng.div(v) * ng.div(w) - ng.div(w) * p - ng.div(v) * q) * ng.dx
         a += mu * (cross(w) * om + cross(v) * lam) * ng.ds("gamma1")
@@ -153,12 +183,25 @@ class StokesSolver:
             body = mu / 3 * gradS if body is None else body + mu / 3 * gradS
         if body is not None:
             L += body * w * ng.dx  # (24), volume part
-        L += (mu * S - ph.gamma_cf(s_gf) * kappa_cf) * (w * nu) * ng.ds("gamma1")  # (24), Γ1 part
+        if dt is None:
+            L += (mu * S - ph.gamma_cf(s_gf) * kappa_cf) * (w * nu) * ng.ds("gamma1")  # (24), Γ1 part
+        else:
+            gamma = ph.gamma_cf()
+            grad_w = ng.Grad(w).Trace()  # ∇Γ w on Γ1
+            L += mu * S * (w * nu) * ng.ds("gamma1")
+            L += -gamma * ng.Trace(grad_w) * ng.ds("gamma1")  # −∫ γ ∇Γxⁿ : ∇Γw = −∫ γ divΓ w
+            if not isinstance(gamma, (int, float)):
+                gcf = ng.CoefficientFunction(gamma)
+                grad_g = ng.CoefficientFunction((gcf.Diff(ng.x), gcf.Diff(ng.y)))
+                # −∫ w·∇Γγ; the tangential projection of ∇γ
+                L += -(w * grad_g - (w * nu) * (grad_g * nu)) * ng.ds("gamma1")
+            a += gamma * dt * ng.InnerProduct(ng.Grad(v).Trace(), grad_w) * ng.ds("gamma1")
         L += -S * q * ng.dx  # (25)
         return a, L
 
     # -- one solve -------------------------------------------------------------------
-    def solve(self, domain: MeshedDomain, t: float = 0.0, kappa: np.ndarray | None = None, curve=None) -> StokesSolution:
+    def solve(self, domain: MeshedDomain, t: float = 0.0, kappa: np.ndarray | None = None, curve=None,
+              dt: float | None = None) -> StokesSolution:
         """Assemble and solve (18)–(25) on `domain` at time `t`.
 
         Parameters
@@ -173,6 +216,9 @@ class StokesSolver:
             The boundary representation (``ngslimb.curves``); default the paper's
             spline. With ``kappa_at = "quadrature"`` its curvature is taken at the
             quadrature points of (24).
+        dt : float, optional
+            The step the solution will be used for; required for semi-implicit
+            surface tension (ignored otherwise).
 
         Returns
         -------
@@ -199,7 +245,9 @@ class StokesSolver:
         if curve is None:
             curve = domain.boundary.spline
         K = ng.H1(mesh, order=1, definedon=mesh.Boundaries("gamma1"))
-        if self.kappa_at == "quadrature" and kappa is None:
+        if self.surface_tension == "semi-implicit":
+            kappa_cf = None  # the curvature comes from the mesh (Bänsch's form)
+        elif self.kappa_at == "quadrature" and kappa is None:
             kappa_cf = chord_polynomial_cf(domain, chord_polynomials(domain.boundary.points, curve))
         else:
             kappa_cf = ng.GridFunction(K)
@@ -213,7 +261,15 @@ class StokesSolver:
         t1 = _time.perf_counter()
         timings["spaces"] = t1 - t0
 
-        a, L = self._forms(sp, kappa_cf, s_gf)
+        if self.surface_tension == "semi-implicit":
+            if dt is None or not np.isfinite(dt) or dt <= 0:
+                raise ParameterError(f"semi-implicit surface tension needs the step size dt > 0, got {dt!r}")
+        else:
+            dt = None
+        # Static condensation of the element-interior dofs (MINI's bubbles, the
+        # interior dofs of P3): the same solution to round-off, a smaller factorisation.
+        condense = self.condense and not len(domain.inserted) and self.inverse in _NGSOLVE_INVERSES
+        a, L = self._forms(sp, kappa_cf, s_gf, dt, condense)
         a.Assemble()
         L.Assemble()
         t2 = _time.perf_counter()
@@ -222,7 +278,15 @@ class StokesSolver:
         gfu = ng.GridFunction(sp.X)
         free, tied = self._free_dofs(sp, domain)
         try:
-            if tied is None and self.inverse in _NGSOLVE_INVERSES:
+            if condense:
+                free &= sp.X.FreeDofs(coupling=True)
+                inv = a.mat.Inverse(free, inverse=self.inverse)
+                F = L.vec
+                F.data += a.harmonic_extension_trans * F
+                gfu.vec.data = inv * F
+                gfu.vec.data += a.harmonic_extension * gfu.vec
+                gfu.vec.data += a.inner_solve * F
+            elif tied is None and self.inverse in _NGSOLVE_INVERSES:
                 inv = a.mat.Inverse(free, inverse=self.inverse)
                 gfu.vec.data = inv * L.vec
             else:

@@ -1,0 +1,201 @@
+"""Time convergence of every integrator in ``INTEGRATORS``: error at T against Δt.
+
+The boundary motion (12), dA_i/dt = (v_h(A_i)·ν_i) ν_i, is an ODE in the points
+A0…AM whose right-hand side is one remesh and one Stokes solve (18)–(25). This
+example measures the time error alone, on two cases:
+
+(a) the expanding semicircle (SPEC §4.1, MINI, M = 32, 20 edges on Γ2) to T = 0.5,
+    against the exact R(T) = R0 e^{ST/2}. Its discrete velocity is exact (SPEC §4.3),
+    so the error is the integrator's: the end-point error max(|y0|, |yM|) − R(T) in
+    absolute value and the max radial error max_i | |A_i| − R(T) |. Forward Euler
+    (27) must give R0 (1 + SΔt/2)^N to round-off.
+(b) the non-convex bud (SPEC §4.2, the paper's M = 48, MINI, 20 edges on Γ2) to
+    T = 0.02, against a reference run with RK4 at a Δt 4 times smaller than the
+    finest one below, on the same spatial discretisation (the same M, so the points
+    correspond): the error is max_i |A_i − A_i^ref|. The Δt stay inside forward
+    Euler's stability limit (it fails from Δt ≈ 5e−3 on this mesh, SPEC §4.3).
+
+Fixed-step integrators run at Δt halved from level to level; the fitted order is
+the least-squares slope of log error against log Δt. The adaptive pairs (rk23, rk45)
+choose their own steps: they run at several tolerances (rtol, atol = rtol / 10) and
+their order is fitted against the number of Stokes solves, the cost of a run
+(err ∝ solves^−p; for a fixed-step method this p is its order as well).
+
+Prints a markdown table per case and the fitted orders; writes
+``convergence_time.csv`` (one row per run) and ``convergence_time_orders.csv`` into
+``--out`` (default ``out/convergence_time``).
+
+Run::
+
+    python examples/convergence_time.py [--quick] [--out DIR]
+
+About 2 minutes on 2 cores (about 4000 Stokes solves); ``--quick`` (three Δt levels
+on the semicircle, two on the bud to T = 0.004) about 15–20 s.
+"""
+
+import argparse
+import csv
+import time
+from pathlib import Path
+
+import numpy as np
+
+import ngslimb as nl
+from ngslimb.diagnostics import euler_semicircle_radius, radial_error, semicircle_exact
+from ngslimb.integrators import INTEGRATORS
+
+# Parameters
+SEMI_T = 0.5
+SEMI_DTS = (0.1, 0.05, 0.025, 0.0125)
+SEMI_DTS_QUICK = (0.1, 0.05, 0.025)
+SEMI_RTOLS = (1e-4, 1e-5, 1e-6, 1e-7, 1e-8)
+SEMI_RTOLS_QUICK = (1e-5, 1e-7)
+BUMPS_T, BUMPS_T_QUICK = 0.02, 0.004
+BUMPS_DTS = (2e-3, 1e-3, 5e-4, 2.5e-4)
+BUMPS_DTS_QUICK = (1e-3, 5e-4)
+BUMPS_RTOLS = (1e-3, 1e-4, 1e-5, 1e-6)
+BUMPS_RTOLS_QUICK = (1e-4,)
+REF_INTEGRATOR, REF_FACTOR = "rk4", 4  # reference: RK4 at min(Δt) / REF_FACTOR
+FIELDS = ["case", "integrator", "order", "adaptive", "dt", "rtol", "atol", "nsteps", "nsolves", "wall_s",
+          "status", "error", "radial_error"]
+
+
+def fit_order(x, err):
+    """Order p of err ≈ C x^p: least-squares slope of log err against log x."""
+    return float(np.polyfit(np.log(x), np.log(err), 1)[0])
+
+
+def _run(scene, name, dt, rtol=None):
+    kw = {} if rtol is None else {"rtol": rtol, "atol": rtol / 10}
+    return nl.simulate(scene, integrator=name, dt=dt, **kw)
+
+
+def _sweep(case, scene, dts, rtols, error, dt_first):
+    """Every integrator of the registry on `scene`; ``error(result) -> (error, radial or nan)``."""
+    rows = []
+    for name, cls in INTEGRATORS.items():
+        levels = [(dt_first, r) for r in rtols] if cls.adaptive else [(dt, None) for dt in dts]
+        for dt, rtol in levels:
+            res = _run(scene, name, dt, rtol)
+            err, rad = error(res) if res.success else (np.nan, np.nan)
+            rows.append({
+                "case": case, "integrator": name, "order": cls.order, "adaptive": cls.adaptive,
+                "dt": dt if not cls.adaptive else np.nan, "rtol": rtol if rtol else np.nan,
+                "atol": rtol / 10 if rtol else np.nan, "nsteps": res.nsteps, "nsolves": res.nsolves,
+                "wall_s": res.wall_time, "status": res.status, "error": err, "radial_error": rad,
+                "final_boundary": res.final_boundary,
+            })
+            if not res.success:
+                print(f"  {case} {name} dt={dt:g} rtol={rtol}: {res.status}: {res.message}")
+    return rows
+
+
+def _orders(rows):
+    """Fitted order per (case, integrator): against Δt (fixed step) or 1 / solves (adaptive)."""
+    out = {}
+    for case in dict.fromkeys(r["case"] for r in rows):
+        out[case] = {}
+        for name in INTEGRATORS:
+            rs = [r for r in rows if r["case"] == case and r["integrator"] == name and np.isfinite(r["error"])
+                  and r["error"] > 0]
+            if len(rs) < 2:
+                out[case][name] = np.nan
+                continue
+            err = np.array([r["error"] for r in rs])
+            if rs[0]["adaptive"]:
+                out[case][name] = -fit_order([r["nsolves"] for r in rs], err)
+            else:
+                out[case][name] = fit_order([r["dt"] for r in rs], err)
+    return out
+
+
+def _table(rows, orders, case, title):
+    print(f"\n### {title}\n")
+    rad = case == "semicircle"
+    print("| integrator | order | Δt | rtol | steps | solves | error at T |" + (" max radial error |" if rad else "")
+          + " wall (s) |")
+    print("|---|---|---|---|---|---|---|" + ("---|" if rad else "") + "---|")
+    for r in rows:
+        if r["case"] != case:
+            continue
+        dt = "adaptive" if r["adaptive"] else f"{r['dt']:g}"
+        rtol = f"{r['rtol']:g}" if r["adaptive"] else ""
+        print(f"| {r['integrator']} | {r['order']} | {dt} | {rtol} | {r['nsteps']} | {r['nsolves']} "
+              f"| {r['error']:.3e} |" + (f" {r['radial_error']:.3e} |" if rad else "") + f" {r['wall_s']:.2f} |")
+    print("\n| integrator | order (theory) | observed order | fitted against |\n|---|---|---|---|")
+    for name, cls in INTEGRATORS.items():
+        print(f"| {name} | {cls.order} | {orders[case][name]:.2f} | {'Stokes solves' if cls.adaptive else 'Δt'} |")
+
+
+def _write_csv(path, rows, fields):
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true", help="fewer levels, the bud to T = 0.004 (for the tests)")
+    ap.add_argument("--out", default="out/convergence_time")
+    args = ap.parse_args(argv)
+    quick = args.quick
+    wall0 = time.perf_counter()
+
+    # (a) The semicircle, exact
+    semi = nl.scenes.load("semicircle").replace(t_end=SEMI_T)
+    R0, S = semi.shape["R0"], semi.physics["S"]
+    R_T = float(semicircle_exact(SEMI_T, R0, S)["R"])
+
+    def semi_error(res):
+        b = res.final_boundary
+        return abs(max(abs(b[0, 1]), abs(b[-1, 1])) - R_T), radial_error(b, R_T)
+
+    rows = _sweep("semicircle", semi, SEMI_DTS_QUICK if quick else SEMI_DTS,
+                  SEMI_RTOLS_QUICK if quick else SEMI_RTOLS, semi_error, dt_first=0.05)
+
+    # Check: forward Euler on the semicircle is R0 (1 + SΔt/2)^N exactly (SPEC §4.3)
+    euler_dev = max(radial_error(r["final_boundary"], euler_semicircle_radius(R0, S, r["dt"], r["nsteps"]))
+                    for r in rows if r["integrator"] == "euler")
+
+    # (b) The non-convex bud against a fine RK4 run on the same spatial discretisation
+    T_b = BUMPS_T_QUICK if quick else BUMPS_T
+    dts_b = BUMPS_DTS_QUICK if quick else BUMPS_DTS
+    bumps = nl.scenes.load("three-bumps").replace(t_end=T_b)
+    dt_ref = min(dts_b) / REF_FACTOR
+    ref = _run(bumps, REF_INTEGRATOR, dt_ref)
+    if not ref.success:
+        raise RuntimeError(f"reference run failed: {ref.message}")
+    P_ref = ref.final_boundary
+
+    def bumps_error(res):
+        return float(np.linalg.norm(res.final_boundary - P_ref, axis=1).max()), np.nan
+
+    rows += _sweep("three-bumps", bumps, dts_b, BUMPS_RTOLS_QUICK if quick else BUMPS_RTOLS, bumps_error,
+                   dt_first=1e-3)
+    orders = _orders(rows)
+
+    # Report
+    print(f"# Time convergence, integrators {', '.join(INTEGRATORS)}")
+    _table(rows, orders, "semicircle",
+           f"(a) semicircle, MINI, M = {semi.shape['M']}, T = {SEMI_T}: error |max(|y0|, |yM|) − R0 e^(ST/2)|")
+    print(f"\nforward Euler against R0 (1 + SΔt/2)^N: max deviation {euler_dev:.1e} (SPEC §4.3: round-off)")
+    _table(rows, orders, "three-bumps",
+           f"(b) three-bumps, MINI, M = {bumps.shape['M']}, T = {T_b}: error max_i |A_i − A_i^ref|, "
+           f"reference {REF_INTEGRATOR} Δt = {dt_ref:g} ({ref.nsolves} solves, {ref.wall_time:.1f} s)")
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    _write_csv(out / "convergence_time.csv", rows, FIELDS)
+    _write_csv(out / "convergence_time_orders.csv",
+               [{"case": c, "integrator": n, "order": INTEGRATORS[n].order, "adaptive": INTEGRATORS[n].adaptive,
+                 "observed_order": o, "fitted_against": "solves" if INTEGRATORS[n].adaptive else "dt"}
+                for c, d in orders.items() for n, o in d.items()],
+               ["case", "integrator", "order", "adaptive", "observed_order", "fitted_against"])
+    wall = time.perf_counter() - wall0
+    print(f"\nwrote {out}/convergence_time.csv, convergence_time_orders.csv; {wall:.0f} s in all")
+    return {"rows": rows, "orders": orders, "euler_deviation": euler_dev, "reference": ref, "wall_time": wall}
+
+
+if __name__ == "__main__":
+    main()

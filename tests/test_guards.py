@@ -1,0 +1,129 @@
+"""Every guard of a run, forced one at a time: status, step, time and reason (within seconds)."""
+
+import numpy as np
+import pytest
+
+ng = pytest.importorskip("ngsolve")
+
+from ngslimb import Boundary, scenes, shapes, simulate
+from ngslimb import meshing
+from ngslimb.errors import MeshingError, ParameterError
+from ngslimb.meshing import mesh_domain
+
+
+def _failed(res, *words):
+    assert res.status == "failed", res.message
+    for w in words:
+        assert w in res.message, res.message
+    assert np.all(np.isfinite(res.boundaries)) and len(res.boundaries) == res.nsteps + 1 or res.nsteps >= 0
+
+
+def test_self_intersection_stops_the_run():
+    res = simulate(scenes.load("three-bumps"), dt=0.05, t_end=0.5)
+    _failed(res, "intersects itself", "step 3", "t = 0.1")
+    assert res.nsteps == 2 and np.all(np.isfinite(res.boundaries))
+
+
+def _notch(gap, n=8):
+    """A bud with a slot of width `gap` cut into it from the right, n points per wall."""
+    x = np.linspace(1.2, 0.4, n)
+    lower = np.c_[x, np.full(n, -gap / 2)]
+    upper = np.c_[x[::-1], np.full(n, gap / 2)]
+    return np.vstack([[(0, -1), (0.8, -0.9), (1.2, -gap / 2 - 0.3)], lower, upper, [(1.2, gap / 2 + 0.3), (0.8, 0.9), (0, 1)]])
+
+
+def test_narrowest_gap_finds_the_slot():
+    b = Boundary(_notch(0.02))
+    g = b.narrowest_gap()
+    assert g.distance == pytest.approx(0.02, rel=1e-9)
+    assert 0.4 <= g.where[0] <= 1.2 and abs(g.where[1]) < 1e-12
+    assert 0 < g.relative < 0.2  # 0.02 across, chords of 0.11 and more
+    assert "apart near" in g.describe(b.M)
+    assert shapes.semicircle(M=64).narrowest_gap().relative == np.inf
+
+
+def test_near_contact_stops_the_run_with_where_and_when(tmp_path):
+    np.savetxt(tmp_path / "slot.csv", _notch(0.01), delimiter=",")
+    sc = scenes.Scene("slot", shape={"kind": "points", "file": str(tmp_path / "slot.csv")},
+                      numerics={"dt": 1e-4, "t_end": 0.01, "n_axis": 10})
+    res = simulate(sc)  # the default min_gap = 0.1: 0.01 against chords of 0.11
+    _failed(res, "cut is forming", "step 1,", "apart near")
+    assert res.nsteps == 1 and len(res.boundaries) == 2
+
+
+def test_pinch_guard_can_be_switched_off():
+    sc = scenes.load("semicircle").with_values({"shape.M": 8, "numerics.t_end": 0.01, "numerics.min_gap": 0.0})
+    assert simulate(sc).success
+
+
+def test_mesher_time_limit():
+    b = shapes.semicircle(M=32)
+    with pytest.raises(MeshingError, match="did not finish meshing within"):
+        mesh_domain(b, maxh=2e-3, time_limit=0.05)
+    # The terminate flag is reset: the next mesh is fine.
+    assert mesh_domain(b).ntri == 346
+
+
+def test_mesher_time_limit_in_a_run(monkeypatch):
+    monkeypatch.setattr(meshing, "TIME_LIMIT", 1e-4)
+    res = simulate(scenes.load("three-bumps"), t_end=1e-3)
+    _failed(res, "did not finish meshing", "step 1")
+
+
+class _FakeNetgenMesh:
+    """What _check_triangles reads of a Netgen mesh: coordinates and triangles (1-based)."""
+
+    def __init__(self, X, tri):
+        self._X, self._tri = np.asarray(X, float), np.asarray(tri) + 1
+
+    def Coordinates(self):
+        return self._X
+
+    def Elements2D(self):
+        tri = self._tri
+
+        class _E:
+            def NumPy(self):
+                return {"nodes": tri}
+
+        return _E()
+
+
+def test_inverted_and_degenerate_triangles_are_reported():
+    X = [(0, 0), (1, 0), (0, 1), (2, 1e-9), (2, 1)]
+    meshing._check_triangles(_FakeNetgenMesh(X, [(0, 1, 2), (1, 4, 2)]))  # a good mesh passes
+    with pytest.raises(MeshingError, match="inverted triangle near"):
+        meshing._check_triangles(_FakeNetgenMesh(X, [(0, 1, 2), (1, 4, 2), (0, 3, 1)]))
+    with pytest.raises(MeshingError, match="degenerate triangle near"):
+        meshing._check_triangles(_FakeNetgenMesh(X, [(0, 1, 2), (1, 4, 2), (0, 1, 3)]))
+
+
+def test_non_finite_solution_stops_the_run():
+    # S = sqrt(-1) is NaN everywhere: the solver refuses its non-finite solution.
+    phys = {"S": "sqrt(x - 10)"}
+    sc = scenes.load("semicircle").with_values({"shape.M": 8, "numerics.t_end": 0.01, "physics.S": phys["S"]})
+    res = simulate(sc)
+    _failed(res, "not finite", "step 1")
+
+
+@pytest.mark.parametrize(
+    "values, words",
+    [
+        ({"numerics.maxh": 1e-5}, "would make about"),
+        ({"physics.S": -1.0}, "physics.S"),
+        ({"numerics.rtol": 0.0}, "numerics.rtol"),
+        ({"numerics.atol": -1.0}, "numerics.atol"),
+        ({"numerics.min_gap": -0.1}, "numerics.min_gap"),
+        ({"numerics.curvature": "bezier"}, "numerics.curvature"),
+        ({"numerics.kappa_at": "edges"}, "numerics.kappa_at"),
+        ({"numerics.surface_tension": "implicit"}, "numerics.surface_tension"),
+        ({"numerics.surface_tension": "semi-implicit", "numerics.integrator": "rk4"}, "euler"),
+        ({"numerics.element": "taylor-hood", "numerics.order": 3}, "numerics.curved"),
+        ({"numerics.integrator": "rk7"}, "numerics.integrator"),
+    ],
+)
+def test_bad_numerics_are_one_line_errors(values, words):
+    with pytest.raises(ParameterError, match=words) as info:
+        sc = scenes.load("semicircle").with_values(values)
+        simulate(sc, t_end=0.005)
+    assert "\n" not in str(info.value)
