@@ -67,6 +67,9 @@ class MeshedDomain:
     deformation : ngsolve.GridFunction or None
         The mesh deformation that puts Γ1 onto the boundary representation
         (set on the mesh; None if there is none).
+    coordinates : ndarray, shape (nv, 2), or None
+        Vertex positions of this state when the mesh is moved rather than rebuilt
+        (``ngslimb.moving``); None: Netgen's own coordinates.
     """
 
     mesh: object
@@ -79,6 +82,13 @@ class MeshedDomain:
     geometry_order: int = 1
     curved_chords: np.ndarray = None
     deformation: object = None
+    coordinates: np.ndarray = None
+
+    def vertex_coordinates(self) -> np.ndarray:
+        """Vertex positions of this state, shape (nv, 2)."""
+        if self.coordinates is not None:
+            return self.coordinates
+        return np.array(self.mesh.ngmesh.Coordinates(), dtype=float)[:, :2]
 
     @property
     def curved(self) -> bool:

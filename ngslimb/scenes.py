@@ -48,6 +48,7 @@ NUMERICS = {
     "surface_tension": (str, "explicit"),  # or "semi-implicit" (Bänsch: γΔt ∫ ∇Γv:∇Γw in the matrix)
     "redistribute": (str, "none"),  # move the points along Γ1 every step: "none", "arclength", "curvature"
     "chord_band": (FLOATS, []),  # [lo, hi]: re-place M = L/h0 points when a chord leaves [lo h0, hi h0]
+    "remesh": (str, "every-step"),  # or "when-needed": move the mesh with Γ1, remesh when it degrades
     "min_gap": (float, 0.1),  # stop when two non-neighbouring parts of Γ1 come closer (in chord lengths); 0: off
     "inverse": (str, "umfpack"),
 }
@@ -149,7 +150,7 @@ class Scene:
         mu, S, gamma (numbers), f (two numbers).
     numerics : dict
         dt, t_end, n_axis, maxh ("auto" or a number), element, order (0 = default),
-        integrator, rtol, atol, curved, curvature, kappa_at, surface_tension, redistribute, chord_band, min_gap, inverse.
+        integrator, rtol, atol, curved, curvature, kappa_at, surface_tension, redistribute, chord_band, remesh, min_gap, inverse.
     output : dict
         save_every (0: every step, thinned to 2000 saved steps for longer runs).
 
@@ -227,6 +228,10 @@ class Scene:
         band = n["chord_band"]
         if band and not (len(band) == 2 and 0 < band[0] < 1 < band[1]):
             raise ParameterError(f"numerics.chord_band must be [] or [lo, hi] with 0 < lo < 1 < hi, got {band!r}")
+        if n["remesh"] not in ("every-step", "when-needed"):
+            raise ParameterError(f"numerics.remesh must be one of ['every-step', 'when-needed'], got {n['remesh']!r}")
+        if n["remesh"] == "when-needed" and n["curved"]:
+            raise ParameterError("numerics.remesh = \"when-needed\" moves the polygonal mesh: set numerics.curved = false")
         if n["min_gap"] < 0:
             raise ParameterError(f"numerics.min_gap must be >= 0 (0 switches the check off), got {n['min_gap']!r}")
         for key in ("rtol", "atol"):

@@ -220,6 +220,7 @@ def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resu
     options = integrator_options(cls, rtol=num["rtol"], atol=num["atol"])
     physics = scene.make_physics()
     solver = _solver(scene, physics)
+    mesher = _mesher(scene)
     curve_name = num["curvature"]
     N, last_dt = _step_count(num["t_end"], num["dt"])
     if cls.adaptive:  # the number of steps is not known in advance
@@ -245,7 +246,7 @@ def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resu
         t_0 = time.perf_counter()
         cur = b.curve(curve_name)
         tm["spline"] += time.perf_counter() - t_0
-        dom = _mesh(scene, b, timings=tm)
+        dom = mesher(b, timings=tm)
         sol = solver.solve(dom, t, curve=cur, dt=step_size[0])
         for k, v in sol.timings.items():
             tm[k] += v
@@ -361,7 +362,7 @@ def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resu
         dom, sol = take_state(b_end, b_end)
         try:
             if dom is None:
-                dom = _mesh(scene, b_end)
+                dom = mesher(b_end)
                 if observers:
                     sol = solver.solve(dom, stepper.t, curve=b_end.curve(curve_name), dt=num["dt"])
             nv.append(dom.nv)
@@ -466,6 +467,18 @@ def geometry_order(scene: Scene) -> int:
         return 1
     k = scene.order or (2 if num["element"] == "taylor-hood" else 1)
     return max(k, 2)
+
+
+def _mesher(scene: Scene):
+    """``mesher(b, timings=None) -> MeshedDomain`` for a run: a new mesh per call (the paper's),
+    or with ``numerics.remesh = "when-needed"`` a moving mesh rebuilt only when it degrades."""
+    if scene.numerics["remesh"] == "every-step":
+        return lambda b, timings=None: _mesh(scene, b, timings)
+    from .moving import MovingMesh
+
+    num = scene.numerics
+    mover = MovingMesh(dict(n_axis=num["n_axis"], maxh=scene.maxh))
+    return mover.domain
 
 
 def _mesh(scene: Scene, b: Boundary, timings: dict | None = None):

@@ -20,6 +20,7 @@ from .meshing import MeshedDomain
 from .boundary_cf import chord_polynomial_cf, chord_polynomials
 from .physics import Physics
 from .spaces import Spaces, make_spaces
+from .threads import single_blas_thread
 
 __all__ = ["StokesSolver", "StokesSolution"]
 
@@ -130,7 +131,7 @@ class StokesSolver:
     """
 
     def __init__(self, physics: Physics, element: str = "mini", order: int | None = None, inverse: str = "umfpack",
-                 kappa_at: str = "nodes", surface_tension: str = "explicit", condense: bool = False):
+                 kappa_at: str = "nodes", surface_tension: str = "explicit", condense: bool = True):
         if not isinstance(physics, Physics):
             raise ParameterError(f"physics must be a Physics, got {type(physics).__name__}")
         if inverse not in INVERSES:
@@ -150,17 +151,17 @@ class StokesSolver:
             raise ParameterError("numerics.surface_tension = \"semi-implicit\" needs a γ that does not depend on s")
         self.surface_tension = surface_tension
         self.condense = bool(condense)
-
-    # -- the weak form -------------------------------------------------------------
-    def _forms(self, sp: Spaces, kappa_cf, s_gf=None, dt=None, condense=False):
-        """Bilinear form of (18)–(20) and right-hand side (24)–(25); s_gf is the arc length on Γ1.
-
-        With ``dt`` (semi-implicit surface tension) the curvature term is Bänsch's form.
-        """
         import ngsolve as ng
 
-        ph = self.physics
-        mu = ph.mu
+        self._dt = ng.Parameter(1.0)  # Δt of semi-implicit surface tension, set per solve
+        self._cache = None
+
+    # -- the weak form -------------------------------------------------------------
+    def _bilinear(self, sp: Spaces, condense: bool = False):
+        """The bilinear form of (18)–(23); with semi-implicit surface tension also γΔt ∫ ∇Γv : ∇Γw."""
+        import ngsolve as ng
+
+        mu = self.physics.mu
         (v, p, om), (w, q, lam) = sp.X.TnT()
         nu = ng.specialcf.normal(2)  # the chord normal of the polygon (SPEC §3)
 
@@ -174,7 +175,23 @@ class StokesSolver:
         # (21) in curl–div form, which makes p = γκ natural on Γ1; (22) twice for symmetry.
         a += (mu * curl(v) * curl(w) + mu * ng.div(v) * ng.div(w) - ng.div(w) * p - ng.div(v) * q) * ng.dx
         a += mu * (cross(w) * om + cross(v) * lam) * ng.ds("gamma1")
+        if self.surface_tension == "semi-implicit":
+            gamma = self.physics.gamma_cf()
+            a += gamma * self._dt * ng.InnerProduct(ng.Grad(v).Trace(), ng.Grad(w).Trace()) * ng.ds("gamma1")
+        return a
 
+    def _linear(self, sp: Spaces, kappa_cf, s_gf=None, semi: bool = False):
+        """The right-hand side (24)–(25); s_gf is the arc length on Γ1.
+
+        With `semi` (semi-implicit surface tension) the curvature term is Bänsch's
+        weak form at xⁿ: −∫ γ divΓ w − ∫ w·∇Γγ.
+        """
+        import ngsolve as ng
+
+        ph = self.physics
+        mu = ph.mu
+        w, q = sp.X.TestFunction()[:2]
+        nu = ng.specialcf.normal(2)
         S = ph.S if ph.S_is_constant else ph.S_cf()
         L = ng.LinearForm(sp.X)
         body = ph.f_cf()
@@ -183,21 +200,19 @@ class StokesSolver:
             body = mu / 3 * gradS if body is None else body + mu / 3 * gradS
         if body is not None:
             L += body * w * ng.dx  # (24), volume part
-        if dt is None:
+        if not semi:
             L += (mu * S - ph.gamma_cf(s_gf) * kappa_cf) * (w * nu) * ng.ds("gamma1")  # (24), Γ1 part
         else:
             gamma = ph.gamma_cf()
-            grad_w = ng.Grad(w).Trace()  # ∇Γ w on Γ1
             L += mu * S * (w * nu) * ng.ds("gamma1")
-            L += -gamma * ng.Trace(grad_w) * ng.ds("gamma1")  # −∫ γ ∇Γxⁿ : ∇Γw = −∫ γ divΓ w
+            L += -gamma * ng.Trace(ng.Grad(w).Trace()) * ng.ds("gamma1")  # −∫ γ ∇Γxⁿ : ∇Γw = −∫ γ divΓ w
             if not isinstance(gamma, (int, float)):
                 gcf = ng.CoefficientFunction(gamma)
                 grad_g = ng.CoefficientFunction((gcf.Diff(ng.x), gcf.Diff(ng.y)))
                 # −∫ w·∇Γγ; the tangential projection of ∇γ
                 L += -(w * grad_g - (w * nu) * (grad_g * nu)) * ng.ds("gamma1")
-            a += gamma * dt * ng.InnerProduct(ng.Grad(v).Trace(), grad_w) * ng.ds("gamma1")
         L += -S * q * ng.dx  # (25)
-        return a, L
+        return L
 
     # -- one solve -------------------------------------------------------------------
     def solve(self, domain: MeshedDomain, t: float = 0.0, kappa: np.ndarray | None = None, curve=None,
@@ -235,6 +250,79 @@ class StokesSolver:
         t0 = _time.perf_counter()
         self.physics.time.Set(t)
         mesh = domain.mesh
+        semi = self.surface_tension == "semi-implicit"
+        if semi:
+            if dt is None or not np.isfinite(dt) or dt <= 0:
+                raise ParameterError(f"semi-implicit surface tension needs the step size dt > 0, got {dt!r}")
+        # The spaces, the bilinear form and the factorisation's pattern belong to the
+        # mesh: a moved mesh (``ngslimb.moving``) keeps them, a new mesh builds them.
+        c = self._cache
+        if c is None or c["mesh"] is not mesh:
+            c = self._cache = self._setup(domain)
+        sp = c["sp"]
+        if curve is None:
+            curve = domain.boundary.spline
+        if semi:
+            self._dt.Set(dt)
+            kappa_cf = None  # the curvature comes from the mesh (Bänsch's form)
+        elif self.kappa_at == "quadrature" and kappa is None:
+            kappa_cf = chord_polynomial_cf(domain, chord_polynomials(domain.boundary.points, curve))
+        else:
+            kappa_cf = c["kappa"]
+            kappa_cf.vec.FV().NumPy()[:] = domain.chord_interpolant(curve.kappa if kappa is None else kappa)
+        s_gf = None
+        if self.physics.gamma_uses_s:
+            # Normalised arc length along the polygon: exact as the chord interpolant.
+            arc = np.concatenate([[0.0], np.cumsum(domain.boundary.chords)])
+            s_gf = c["s"]
+            s_gf.vec.FV().NumPy()[:] = domain.chord_interpolant(arc / arc[-1])
+        t1 = _time.perf_counter()
+        timings["spaces"] = t1 - t0
+
+        a = c["a"]
+        L = self._linear(sp, kappa_cf, s_gf, semi)
+        a.Assemble()
+        L.Assemble()
+        t2 = _time.perf_counter()
+        timings["assembly"] = t2 - t1
+
+        gfu = ng.GridFunction(sp.X)  # a new one per solve: earlier solutions stay valid
+        try:
+            with single_blas_thread():
+                self._factor_and_solve(c, a, L, gfu)
+        except SolverError:
+            raise
+        except Exception as exc:
+            c["inv"] = None
+            raise SolverError(f"the direct solver ({self.inverse}) failed: {exc}") from None
+        u = gfu.vec.FV().NumPy()
+        if not np.all(np.isfinite(u)):
+            c["inv"] = None
+            raise SolverError("the Stokes solution is not finite (NaN or inf)")
+        timings["solve"] = _time.perf_counter() - t2
+        return StokesSolution(domain, sp, gfu, timings)
+
+    def _factor_and_solve(self, c: dict, a, L, gfu) -> None:
+        """Factorise (or refactorise) and solve into gfu."""
+        free, tied = c["free"], c["tied"]
+        if c["condense"]:
+            inv = self._inverse(c, a.mat, free)
+            F = L.vec
+            F.data += a.harmonic_extension_trans * F
+            gfu.vec.data = inv * F
+            gfu.vec.data += a.harmonic_extension * gfu.vec
+            gfu.vec.data += a.inner_solve * F
+        elif tied is None and self.inverse in _NGSOLVE_INVERSES:
+            inv = self._inverse(c, a.mat, free)
+            gfu.vec.data = inv * L.vec
+        else:
+            gfu.vec.FV().NumPy()[:] = self._scipy_solve(a, L, free, tied)
+
+    def _setup(self, domain: MeshedDomain) -> dict:
+        """Spaces, bilinear form, free dofs and data GridFunctions for `domain`'s mesh."""
+        import ngsolve as ng
+
+        mesh = domain.mesh
         sp = make_spaces(mesh, self.element, self.order, curved=domain.curved)
         if len(domain.inserted) and sp.multiplier_order > 1:
             raise ParameterError(
@@ -242,64 +330,24 @@ class StokesSolver:
                 "Γ2 edges much shorter than the chords: lower numerics.n_axis); a multiplier on split chords is "
                 "implemented for the MINI element only"
             )
-        if curve is None:
-            curve = domain.boundary.spline
-        K = ng.H1(mesh, order=1, definedon=mesh.Boundaries("gamma1"))
-        if self.surface_tension == "semi-implicit":
-            kappa_cf = None  # the curvature comes from the mesh (Bänsch's form)
-        elif self.kappa_at == "quadrature" and kappa is None:
-            kappa_cf = chord_polynomial_cf(domain, chord_polynomials(domain.boundary.points, curve))
-        else:
-            kappa_cf = ng.GridFunction(K)
-            kappa_cf.vec.FV().NumPy()[:] = domain.chord_interpolant(curve.kappa if kappa is None else kappa)
-        s_gf = None
-        if self.physics.gamma_uses_s:
-            # Normalised arc length along the polygon: exact as the chord interpolant.
-            arc = np.concatenate([[0.0], np.cumsum(domain.boundary.chords)])
-            s_gf = ng.GridFunction(K)
-            s_gf.vec.FV().NumPy()[:] = domain.chord_interpolant(arc / arc[-1])
-        t1 = _time.perf_counter()
-        timings["spaces"] = t1 - t0
-
-        if self.surface_tension == "semi-implicit":
-            if dt is None or not np.isfinite(dt) or dt <= 0:
-                raise ParameterError(f"semi-implicit surface tension needs the step size dt > 0, got {dt!r}")
-        else:
-            dt = None
         # Static condensation of the element-interior dofs (MINI's bubbles, the
         # interior dofs of P3): the same solution to round-off, a smaller factorisation.
         condense = self.condense and not len(domain.inserted) and self.inverse in _NGSOLVE_INVERSES
-        a, L = self._forms(sp, kappa_cf, s_gf, dt, condense)
-        a.Assemble()
-        L.Assemble()
-        t2 = _time.perf_counter()
-        timings["assembly"] = t2 - t1
-
-        gfu = ng.GridFunction(sp.X)
+        K = ng.H1(mesh, order=1, definedon=mesh.Boundaries("gamma1"))
+        a = self._bilinear(sp, condense)
         free, tied = self._free_dofs(sp, domain)
-        try:
-            if condense:
-                free &= sp.X.FreeDofs(coupling=True)
-                inv = a.mat.Inverse(free, inverse=self.inverse)
-                F = L.vec
-                F.data += a.harmonic_extension_trans * F
-                gfu.vec.data = inv * F
-                gfu.vec.data += a.harmonic_extension * gfu.vec
-                gfu.vec.data += a.inner_solve * F
-            elif tied is None and self.inverse in _NGSOLVE_INVERSES:
-                inv = a.mat.Inverse(free, inverse=self.inverse)
-                gfu.vec.data = inv * L.vec
-            else:
-                gfu.vec.FV().NumPy()[:] = self._scipy_solve(a, L, free, tied)
-        except SolverError:
-            raise
-        except Exception as exc:
-            raise SolverError(f"the direct solver ({self.inverse}) failed: {exc}") from None
-        u = gfu.vec.FV().NumPy()
-        if not np.all(np.isfinite(u)):
-            raise SolverError("the Stokes solution is not finite (NaN or inf)")
-        timings["solve"] = _time.perf_counter() - t2
-        return StokesSolution(domain, sp, gfu, timings)
+        if condense:
+            free &= sp.X.FreeDofs(coupling=True)
+        return dict(mesh=mesh, sp=sp, a=a, free=free, tied=tied, condense=condense, inv=None,
+                    kappa=ng.GridFunction(K), s=ng.GridFunction(K))
+
+    def _inverse(self, c: dict, mat, free):
+        """The factorisation of `mat`: the cached one refactored (same pattern), or a new one."""
+        if c["inv"] is None:
+            c["inv"] = mat.Inverse(free, inverse=self.inverse)
+        else:
+            c["inv"].Update()
+        return c["inv"]
 
     def _free_dofs(self, sp: Spaces, domain: MeshedDomain):
         """Free dofs of X without the corner multipliers, and the tied multiplier dofs.

@@ -43,9 +43,12 @@ def mesh_arrays(mesh) -> tuple[np.ndarray, np.ndarray]:
     triangles : ndarray of int, shape (ntri, 3)
         0-based vertex numbers of each triangle (Netgen's are 1-based).
     """
-    mesh = getattr(mesh, "mesh", mesh)
+    if hasattr(mesh, "vertex_coordinates"):  # a MeshedDomain: its state's positions (a moved mesh)
+        points = mesh.vertex_coordinates()
+        mesh = mesh.mesh
+    else:
+        points = np.array(mesh.ngmesh.Coordinates(), dtype=float)[:, :2]
     ngmesh = mesh.ngmesh
-    points = np.array(ngmesh.Coordinates(), dtype=float)[:, :2]
     triangles = np.array(ngmesh.Elements2D().NumPy()["nodes"][:, :3], dtype=np.int64) - 1
     return points, triangles
 

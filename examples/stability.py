@@ -1,0 +1,532 @@
+"""Largest stable time step of every integrator against h and γ (SPEC §4.3, §5).
+
+The motion (12), dA_i/dt = (v_h(A_i)·ν_i) ν_i, with surface tension p = γκ (9) is a
+stiff ODE in the points A0…AM: a grid-scale wave of Γ1 relaxes at a rate ∝ γ/(μh), so
+an explicit integrator is stable only for Δt below a limit ∝ μh/γ (SPEC §4.3: first
+order in h, not the Δt ∝ h³ of Hele-Shaw). This example measures that limit.
+
+**Case.** The perturbed semicircle r(θ) = R0 (1 + ε cos(k (θ + π/2))), R0 = 1, ε = 0.02,
+k = 8 (``shapes.perturbed_semicircle``), M equal-angle chords, h = π/M; μ = 1, f = 0 and
+S = 0: the shape only relaxes towards the half disc of the same area. S = 0 isolates
+the capillary relaxation, which is what sets the limit (the grid modes decay at
+≈ γ/(μh) ≫ S = 2 of the paper's runs), and leaves a single time scale μR0/γ: the
+discrete problem depends on γ and Δt only through γΔt/μ, so the γ rows must give
+Δt_max ∝ 1/γ exactly (slope −1 to the bisection resolution) — a check that every
+scheme, the semi-implicit one included, scales as it should. MINI element, n_axis =
+max(2, round(2M/π)) edges on Γ2 (Γ2 edges as long as the chords), and an interior mesh
+graded from the boundary up to maxh = 0.25 instead of the default uniform mesh of size
+h: the limit is set by the boundary-scale modes, which decay within ~h of Γ1, and the
+uniform mesh at M = 256 has 12 000 vertices and costs ~1.8 s a solve (graded: 1 600
+vertices, ~0.3 s). The full run checks this choice at M = 64, where the Euler limit on
+the uniform mesh is measured as well ("mesh check").
+
+**Criterion.** A run of N = 20 steps of size Δt (T = 20 Δt) is stable if it reaches T
+(no self-intersection, no point across the axis, no pinch-off) and the grid-scale
+roughness ρ = max_i |r_{i+1} − 2 r_i + r_{i−1}| of the radius r_i = |A_i| is, at the
+end, neither above its initial value nor growing over the last 5 steps:
+ρ_N ≤ ρ_0 and (ρ_N ≤ ρ_{N−5} or ρ_N ≤ 10⁻³ ρ_0; the floor is where the relaxed shape's
+own ρ, ~10⁻⁸, sits). The second condition catches the runs just above the limit, in
+which the decaying k = 8 wave hides the growing saw-tooth for ~10 steps.
+
+**Search.** Per cell (M, γ, integrator): a guess Δt_g (from the cells already done:
+the h-scaling fitted so far for Euler, the ratio to Euler measured at the previous M
+for the other schemes; for the first cell Δt = 1.5 μh/γ), a bracket [stable, unstable]
+by steps of ×1.4 or ÷1.4 from it, then 2 bisections in log Δt (1 at M = 256), so the
+bracket closes to a ratio 1.4^(1/4) ≈ 1.09 (1.18); about 4 runs per cell. Reported:
+the largest Δt found stable and the smallest found unstable; the fits use their
+geometric mean. Forward Euler with Bänsch's semi-implicit surface tension is run
+first at a cap of 100 × the explicit Euler limit of its row; "≥ cap" means it was
+stable there (otherwise it is bracketed downwards by halving).
+
+The linear theory for a spectrum on the negative real axis predicts the explicit
+schemes' limits in the ratio of their real stability intervals: Euler 2, Heun 2,
+SSPRK3 2.51, RK4 2.79 (and the adaptive pairs' propagating schemes: rk23 2.51, rk45
+3.31); the tables print the measured ratios next to them.
+
+**Adaptive pairs.** rk23 and rk45 with the default rtol = 1e-4, atol = 1e-6 and a first
+try Δt = 1 (far beyond stability) at M = 64 and 128 to T = 1.5 (20 and 40 Euler
+limits): mean accepted step (against the Euler limit of the table), Stokes solves,
+rejections, the decay of the wave (max_i |r_i − mean r|) and the grid-scale roughness
+ρ at the end and at its worst. The controller sits at the stability boundary, which
+keeps a saw-tooth bounded at the tolerance level (~2 rtol in r, independent of h);
+rk23 at rtol = 1e-5 shows it shrink with the tolerance at about the same cost.
+
+Prints markdown tables; writes ``stability.csv`` (one row per cell),
+``stability_runs.csv`` (every run), ``stability_adaptive.csv`` and ``stability.png``
+(log–log Δt_max against h and against γ) into ``--out`` (default ``out/stability``).
+
+Run::
+
+    python examples/stability.py [--quick] [--out DIR]
+
+About 9 minutes on 2 cores shared with another job (about 9000 Stokes solves, most
+of the time in the M = 128 and 256 rows); ``--quick`` (Euler and semi-implicit Euler,
+M = 32, 64, γ = 1, no adaptive runs) about 10 s.
+"""
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before NGSolve loads OpenBLAS
+
+import argparse
+import csv
+import logging
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+import ngslimb as nl
+
+# Parameters
+R0, EPS, MODE = 1.0, 0.02, 8  # the perturbed semicircle
+MU, S = 1.0, 0.0
+MAXH = 0.25  # interior mesh size, graded from the chords (see the docstring)
+N_STEPS = 20  # steps of a trial run
+K_LAST = 5  # "growing over the last K_LAST steps"
+FLOOR = 1e-3  # ρ_N below FLOOR ρ_0 counts as relaxed, whatever its last steps do
+BRACKET = 1.4  # bracketing factor around the guess
+BRACKET_SEMI = 2.0  # downward from the cap, where no guess is known
+DEPTH, DEPTH_LAST = 2, 1  # bisections per cell; for the largest M
+SEMI_CAP = 100.0  # semi-implicit Euler is tried at SEMI_CAP × the explicit Euler limit
+SEMI_TARGET = 20.0  # the target: stable at ≥ 20 × the explicit limit at the same M
+C_GUESS = 1.5  # first guess Δt = C μh/γ (measured: Euler's limit ≈ 1.55 μh/γ at M = 64)
+EXPLICIT = ("euler", "heun", "ssprk3", "rk4")
+SEMI = "euler+semi-implicit"
+COLUMNS = EXPLICIT + (SEMI,)
+MS, MS_QUICK = (32, 64, 128, 256), (32, 64)
+GAMMAS, GAMMAS_QUICK = (0.1, 1.0, 10.0), (1.0,)
+M_GAMMA = 64  # the γ rows are at this M
+# Real stability interval |z| of each scheme's stability polynomial (z = −Δt λ).
+REAL_INTERVAL = {"euler": 2.0, "heun": 2.0, "ssprk3": 2.5127, "rk4": 2.7853, "rk23": 2.5127, "rk45": 3.3066}
+ADAPTIVE = (("rk23", 1e-4, 1e-6), ("rk45", 1e-4, 1e-6))
+ADAPTIVE_EXTRA = (("rk23", 1e-5, 1e-7),)  # at the largest adaptive M only
+ADAPTIVE_MS, ADAPTIVE_T, ADAPTIVE_DT0 = (64, 128), 1.5, 1.0
+
+CELL_FIELDS = ["table", "M", "h", "gamma", "integrator", "dt_stable", "dt_unstable", "dt_max", "capped", "runs",
+               "solves", "wall_s"]
+RUN_FIELDS = ["M", "h", "gamma", "integrator", "maxh", "dt", "T", "status", "nsteps", "nsolves", "rho0", "rho_end",
+              "rho_before", "wave0", "wave_end", "area_change", "stable", "wall_s", "message"]
+ADAPTIVE_FIELDS = ["M", "h", "integrator", "rtol", "atol", "dt_first", "T", "status", "nsteps", "nrejected",
+                   "nsolves", "mean_dt", "min_dt", "max_dt", "euler_limit", "mean_dt_over_euler", "wave0",
+                   "wave_end", "wave_decay", "rho0", "rho_end", "rho_max", "rho_rms0", "rho_rms_end", "wall_s",
+                   "message"]
+
+
+# Scene and measures
+def n_axis(M: int) -> int:
+    """Edges on Γ2 as long as the chords h = π/M (|Γ2| = 2)."""
+    return max(2, round(2 * M / math.pi))
+
+
+def make_scene(M: int, gamma: float = 1.0, integrator: str = "euler", dt: float = 0.01, t_end: float = 0.2,
+               surface_tension: str = "explicit", maxh=MAXH, **numerics) -> nl.Scene:
+    """The perturbed semicircle (ε = 0.02, k = 8, S = 0) at M chords."""
+    return nl.scenes.Scene(
+        "stability",
+        shape={"kind": "perturbed-semicircle", "M": M, "R0": R0, "amplitude": EPS, "mode": MODE},
+        physics={"mu": MU, "S": S, "gamma": gamma},
+        numerics={"dt": dt, "t_end": t_end, "n_axis": n_axis(M), "maxh": maxh, "integrator": integrator,
+                  "surface_tension": surface_tension, **numerics},
+    )
+
+
+def _d2r(points: np.ndarray) -> np.ndarray:
+    r = np.linalg.norm(points, axis=1)
+    return r[2:] - 2 * r[1:-1] + r[:-2]
+
+
+def roughness(points: np.ndarray) -> float:
+    """Grid-scale roughness ρ = max_i |r_{i+1} − 2r_i + r_{i−1}|, r_i = |A_i|; points (M + 1, 2)."""
+    return float(np.abs(_d2r(points)).max())
+
+
+def roughness_rms(points: np.ndarray) -> float:
+    """RMS of r_{i+1} − 2r_i + r_{i−1} over i = 1…M−1; points (M + 1, 2)."""
+    return float(np.sqrt(np.mean(_d2r(points) ** 2)))
+
+
+def wave(points: np.ndarray) -> float:
+    """Amplitude of the shape's deviation from a circle: max_i |r_i − mean r|; points (M + 1, 2)."""
+    r = np.linalg.norm(points, axis=1)
+    return float(np.abs(r - r.mean()).max())
+
+
+def fit_slope(x, y) -> float:
+    """Least-squares slope of log y against log x."""
+    return float(np.polyfit(np.log(x), np.log(y), 1)[0])
+
+
+# One trial run and the search
+def trial(M: int, gamma: float, column: str, dt: float, maxh=MAXH, nsteps: int = N_STEPS) -> dict:
+    """`nsteps` steps of size dt; the stability criterion of the docstring."""
+    semi = column == SEMI
+    sc = make_scene(M, gamma, "euler" if semi else column, dt, nsteps * dt,
+                    surface_tension="semi-implicit" if semi else "explicit", maxh=maxh)
+    res = nl.simulate(sc)
+    rho = [roughness(b) for b in res.boundaries]
+    finished = res.status == "finished"
+    k = max(0, len(rho) - 1 - K_LAST)
+    stable = finished and rho[-1] <= rho[0] and (rho[-1] <= rho[k] or rho[-1] <= FLOOR * rho[0])
+    return {
+        "M": M, "h": math.pi / M, "gamma": gamma, "integrator": column, "maxh": maxh, "dt": dt, "T": nsteps * dt,
+        "status": res.status, "nsteps": res.nsteps, "nsolves": res.nsolves, "rho0": rho[0], "rho_end": rho[-1],
+        "rho_before": rho[k], "wave0": wave(res.boundaries[0]), "wave_end": wave(res.final_boundary),
+        "area_change": float(res.area[-1] / res.area[0] - 1), "stable": bool(stable), "wall_s": res.wall_time,
+        "message": "" if finished else res.message,
+    }
+
+
+def search(run, guess: float, *, factor: float = BRACKET, depth: int = DEPTH, cap: float | None = None,
+           max_bracket: int = 8) -> dict:
+    """Largest stable Δt of ``run(dt) -> trial dict``: bracket from `guess` (or `cap`), bisect in log Δt.
+
+    Returns dict(dt_stable, dt_unstable, capped, runs): dt_unstable is None when the
+    cap was stable (capped) or no unstable Δt was met; dt_stable None if none stable.
+    """
+    runs, lo, hi = [], None, None
+
+    def test(dt):
+        nonlocal lo, hi
+        r = run(dt)
+        runs.append(r)
+        if r["stable"]:
+            lo = dt if lo is None else max(lo, dt)
+        else:
+            hi = dt if hi is None else min(hi, dt)
+        return r["stable"]
+
+    if test(cap if cap is not None else guess) and cap is not None:
+        return {"dt_stable": lo, "dt_unstable": None, "capped": True, "runs": runs}
+    for _ in range(max_bracket):
+        if lo is not None and hi is not None:
+            break
+        test(hi / factor if lo is None else lo * factor)
+    if lo is not None and hi is not None:
+        for _ in range(depth):
+            test(math.sqrt(lo * hi))
+    return {"dt_stable": lo, "dt_unstable": hi, "capped": False, "runs": runs}
+
+
+def _mid(cell) -> float:
+    """The estimate of the limit: geometric mean of the bracket (the stable end if open)."""
+    lo, hi = cell["dt_stable"], cell["dt_unstable"]
+    if lo is None:
+        return hi
+    return lo if hi is None else math.sqrt(lo * hi)
+
+
+def stability_cells(Ms, gammas, columns, *, depth=DEPTH, depth_last=DEPTH_LAST, mesh_check=False, verbose=True):
+    """Every (M, γ = 1) and (M_GAMMA, γ) cell; the run records."""
+    cells, all_runs = [], []
+    done = {}  # (M, gamma, column) -> cell
+
+    def guess_for(M, gamma, column):
+        h = math.pi / M
+        if column == "euler":
+            if gamma != 1.0 and (M, 1.0, "euler") in done:  # the law's 1/γ from the γ = 1 cell
+                return _mid(done[M, 1.0, "euler"]) / gamma
+            prev = sorted((m, _mid(c)) for (m, g, col), c in done.items() if col == "euler" and g == gamma)
+            if len(prev) >= 2:
+                p = fit_slope([math.pi / m for m, _ in prev[-2:]], [d for _, d in prev[-2:]])
+                return prev[-1][1] * (h / (math.pi / prev[-1][0])) ** p
+            if prev:
+                return prev[-1][1] * h / (math.pi / prev[-1][0])
+            return C_GUESS * MU * h / gamma
+        ratios = [_mid(c) / _mid(done[m, g, "euler"]) for (m, g, col), c in done.items() if col == column]
+        ratio = ratios[-1] if ratios else REAL_INTERVAL[column] / 2
+        return ratio * _mid(done[M, gamma, "euler"])
+
+    def do_cell(table, M, gamma, column, maxh=MAXH, last=False):
+        t0 = time.perf_counter()
+
+        def run(dt):
+            return trial(M, gamma, column, dt, maxh=maxh)
+
+        if column == SEMI:
+            cap = SEMI_CAP * done[M, gamma, "euler"]["dt_stable"]
+            cell = search(run, cap, factor=BRACKET_SEMI, depth=depth_last if last else depth, cap=cap)
+        else:
+            cell = search(run, guess_for(M, gamma, column), depth=depth_last if last else depth)
+        cell.update(table=table, M=M, h=math.pi / M, gamma=gamma, integrator=column, wall_s=time.perf_counter() - t0,
+                    solves=sum(r["nsolves"] for r in cell["runs"]))
+        cell["dt_max"] = _mid(cell)
+        all_runs.extend(cell["runs"])
+        if verbose:
+            seq = " ".join(f"{r['dt']:.4g}{'✓' if r['stable'] else '✗'}" for r in cell["runs"])
+            print(f"  {table} M={M} γ={gamma:g} {column}: {seq} → [{_fmt(cell['dt_stable'])}, "
+                  f"{_fmt(cell['dt_unstable'])}] ({len(cell['runs'])} runs, {cell['solves']} solves, "
+                  f"{cell['wall_s']:.1f} s)", flush=True)
+        return cell
+
+    for M in Ms:
+        for column in columns:
+            cell = do_cell("M", M, 1.0, column, last=(M == max(Ms) and len(Ms) > 2))
+            done[M, 1.0, column] = cell
+            cells.append(cell)
+    for gamma in gammas:
+        for column in columns:
+            if (M_GAMMA, gamma, column) in done:
+                cell = dict(done[M_GAMMA, gamma, column], table="gamma")
+            else:
+                cell = do_cell("gamma", M_GAMMA, gamma, column)
+                done[M_GAMMA, gamma, column] = cell
+            cells.append(cell)
+    if mesh_check:
+        cell = do_cell("mesh check (uniform mesh of size h)", M_GAMMA, 1.0, "euler", maxh="auto")
+        cells.append(cell)
+    return cells, all_runs
+
+
+# Adaptive pairs
+def adaptive_run(M: int, integrator: str = "rk23", T: float = ADAPTIVE_T, rtol: float = 1e-4, atol: float = 1e-6,
+                 dt_first: float = ADAPTIVE_DT0) -> dict:
+    """An adaptive pair from a first try `dt_first` to T; its steps, cost and smoothness."""
+    rec = {"nrejected": 0}
+    res = nl.simulate(make_scene(M, 1.0, integrator, dt_first, T, rtol=rtol, atol=atol),
+                      callback=lambda s: rec.update(nrejected=s.nrejected))
+    steps = np.diff(res.t_all)
+    b = res.boundaries
+    rho = [roughness(p) for p in b]
+    w0, w1 = wave(b[0]), wave(res.final_boundary)
+    return {
+        "M": M, "h": math.pi / M, "integrator": integrator, "rtol": rtol, "atol": atol, "dt_first": dt_first, "T": T,
+        "status": res.status, "nsteps": res.nsteps, "nrejected": rec["nrejected"], "nsolves": res.nsolves,
+        "mean_dt": float(steps.mean()) if len(steps) else np.nan,
+        "min_dt": float(steps.min()) if len(steps) else np.nan, "max_dt": float(steps.max()) if len(steps) else np.nan,
+        "steps": steps, "wave0": w0, "wave_end": w1, "wave_decay": w1 / w0, "rho0": rho[0], "rho_end": rho[-1],
+        "rho_max": max(rho), "rho_rms0": roughness_rms(b[0]), "rho_rms_end": roughness_rms(res.final_boundary),
+        "wall_s": res.wall_time, "message": res.message,
+    }
+
+
+# Report
+def _fmt(x, cap=False) -> str:
+    if x is None or (isinstance(x, float) and not np.isfinite(x)):
+        return "–"
+    return f"{'≥ ' if cap else ''}{x:.3g}"
+
+
+def _cell_text(c) -> str:
+    if c["capped"]:
+        return _fmt(c["dt_stable"], cap=True)
+    return f"{_fmt(c['dt_stable'])}–{_fmt(c['dt_unstable'])}"
+
+
+def _semi_ratio(cells, key):
+    """(ratio, capped) of the semi-implicit to the explicit Euler limit per row key."""
+    rows = {}
+    for c in cells:
+        rows.setdefault(c[key], {})[c["integrator"]] = c
+    out = {}
+    for k, r in rows.items():
+        if SEMI in r and "euler" in r and r[SEMI]["dt_stable"] is not None:
+            out[k] = (r[SEMI]["dt_stable"] / r["euler"]["dt_stable"], r[SEMI]["capped"])
+    return out
+
+
+def _table(cells, key, columns, title):
+    print(f"\n### {title}\n")
+    label = {"M": "M | h", "gamma": "γ"}[key]
+    head = f"| {label} | " + " | ".join(c if c != SEMI else "euler + semi-implicit" for c in columns) + " |"
+    if SEMI in columns:
+        head += " semi / euler |"
+    print(head)
+    print("|---" * (head.count("|") - 1) + "|")
+    ratios = _semi_ratio(cells, key)
+    for k in dict.fromkeys(c[key] for c in cells):
+        row = {c["integrator"]: c for c in cells if c[key] == k}
+        lead = f"{k} | {math.pi / k:.4f}" if key == "M" else f"{k:g}"
+        line = f"| {lead} | " + " | ".join(_cell_text(row[c]) if c in row else "" for c in columns) + " |"
+        if SEMI in columns:
+            ratio, capped = ratios.get(k, (np.nan, False))
+            line += f" {'≥ ' if capped else ''}{ratio:.0f} |"
+        print(line)
+
+
+def _fits(cells, columns):
+    """Fitted slope in h (γ = 1) and in γ (M = M_GAMMA) per explicit integrator; ratios to Euler."""
+    out = {}
+    for col in columns:
+        if col == SEMI:
+            continue
+        hm = [(c["h"], c["dt_max"]) for c in cells if c["table"] == "M" and c["integrator"] == col
+              and c["dt_max"] is not None]
+        gm = [(c["gamma"], c["dt_max"]) for c in cells if c["table"] == "gamma" and c["integrator"] == col
+              and c["dt_max"] is not None]
+        eu = {c["M"]: c["dt_max"] for c in cells if c["table"] == "M" and c["integrator"] == "euler"}
+        ratio = [c["dt_max"] / eu[c["M"]] for c in cells if c["table"] == "M" and c["integrator"] == col
+                 and c["dt_max"] is not None and eu.get(c["M"])]
+        const = [c["dt_max"] / (MU * c["h"]) for c in cells if c["table"] == "M" and c["integrator"] == col
+                 and c["dt_max"] is not None]
+        out[col] = {
+            "slope_h": fit_slope(*zip(*hm)) if len(hm) >= 2 else np.nan,
+            "slope_gamma": fit_slope(*zip(*gm)) if len(gm) >= 2 else np.nan,
+            "ratio_to_euler": float(np.mean(ratio)) if ratio else np.nan,
+            "ratio_theory": REAL_INTERVAL[col] / 2,
+            "C": float(np.mean(const)) if const else np.nan,
+        }
+    return out
+
+
+def _plot(cells, columns, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+    markers = dict(zip(COLUMNS, "osD^v"))
+    for ax, key, table in ((axes[0], "h", "M"), (axes[1], "gamma", "gamma")):
+        for col in columns:
+            cs = sorted((c for c in cells if c["table"] == table and c["integrator"] == col), key=lambda c: c[key])
+            cs = [c for c in cs if c["dt_stable"] is not None]
+            if not cs:
+                continue
+            x = np.array([c[key] for c in cs])
+            y = np.array([c["dt_max"] for c in cs])
+            lo = y - np.array([c["dt_stable"] for c in cs])
+            hi = np.array([(c["dt_unstable"] or c["dt_max"]) for c in cs]) - y
+            name = "euler + semi-implicit" if col == SEMI else col
+            if col == SEMI and all(c["capped"] for c in cs):
+                ax.plot(x, y, markers[col], ls="--", label=f"{name} (stable at the cap: a lower bound)")
+            else:
+                ax.errorbar(x, y, yerr=[lo, hi], marker=markers[col], capsize=3, label=name)
+        eu = [c for c in cells if c["table"] == table and c["integrator"] == "euler" and c["dt_max"]]
+        if len(eu) >= 1:
+            x = np.array(sorted(c[key] for c in eu))
+            ref = eu[len(eu) // 2]
+            p = 1 if key == "h" else -1
+            ax.plot(x, ref["dt_max"] * (x / ref[key]) ** p, "k:", label="μh/γ law" + (" (∝ h)" if p == 1 else " (∝ 1/γ)"))
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_ylabel("largest stable Δt")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+    axes[0].set_xlabel("chord length h = π/M  (γ = 1)")
+    axes[1].set_xlabel(f"surface tension γ  (M = {M_GAMMA})")
+    fig.suptitle(f"Perturbed semicircle ε = {EPS}, k = {MODE}, S = {S:g}: stable if ρ does not grow in {N_STEPS} steps")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def _write_csv(path, rows, fields):
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true",
+                    help="Euler and semi-implicit Euler at M = 32, 64, γ = 1, no adaptive runs (for the tests)")
+    ap.add_argument("--out", default="out/stability")
+    args = ap.parse_args(argv)
+    # Runs beyond the limit fail by design; the criterion reports them, not the log.
+    lib_log = logging.getLogger("ngslimb")
+    level = lib_log.level
+    lib_log.setLevel(logging.ERROR)
+    try:
+        return _main(args)
+    finally:
+        lib_log.setLevel(level)
+
+
+def _main(args):
+    quick = args.quick
+    wall0 = time.perf_counter()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+
+    # Run: the stability limits
+    Ms, gammas = (MS_QUICK, GAMMAS_QUICK) if quick else (MS, GAMMAS)
+    columns = ("euler", SEMI) if quick else COLUMNS
+    print(f"# Stability limits: perturbed semicircle R0 = {R0:g}, ε = {EPS}, k = {MODE}, μ = {MU:g}, S = {S:g}; "
+          f"MINI, n_axis = round(2M/π), maxh = {MAXH}")
+    print(f"criterion: {N_STEPS} steps reach T = {N_STEPS}Δt, ρ_N ≤ ρ_0 and (ρ_N ≤ ρ_(N−{K_LAST}) or "
+          f"ρ_N ≤ {FLOOR:g} ρ_0), ρ = max_i |r_(i+1) − 2r_i + r_(i−1)|\n")
+    t_cells = time.perf_counter()
+    cells, runs = stability_cells(Ms, gammas, columns, mesh_check=not quick)
+    t_cells = time.perf_counter() - t_cells
+    fits = _fits(cells, columns)
+    semi_M = _semi_ratio([c for c in cells if c["table"] == "M"], "M")
+
+    # Run: the adaptive pairs
+    adaptive = []
+    t_adapt = time.perf_counter()
+    if not quick:
+        eu = {c["M"]: c["dt_max"] for c in cells if c["table"] == "M" and c["integrator"] == "euler"}
+        todo = [(M, *a) for M in ADAPTIVE_MS for a in ADAPTIVE] + [(max(ADAPTIVE_MS), *a) for a in ADAPTIVE_EXTRA]
+        for M, name, rtol, atol in todo:
+            a = adaptive_run(M, name, ADAPTIVE_T, rtol, atol)
+            a["euler_limit"] = eu.get(M, np.nan)
+            a["mean_dt_over_euler"] = a["mean_dt"] / a["euler_limit"]
+            adaptive.append(a)
+            print(f"  adaptive M={M} {name} rtol={rtol:g}: {a['status']}, {a['message']} ({a['wall_s']:.1f} s)",
+                  flush=True)
+    t_adapt = time.perf_counter() - t_adapt
+
+    # Report
+    _table([c for c in cells if c["table"] == "M"], "M", columns,
+           "Largest stable Δt against M (γ = 1): stable–unstable bracket")
+    _table([c for c in cells if c["table"] == "gamma"], "gamma", columns,
+           f"Largest stable Δt against γ (M = {M_GAMMA}): stable–unstable bracket")
+    checks = [c for c in cells if c["table"].startswith("mesh check")]
+    for c in checks:
+        ref = next(x for x in cells if x["table"] == "M" and x["M"] == c["M"] and x["integrator"] == "euler")
+        print(f"\nmesh check, M = {c['M']}, Euler: uniform mesh of size h {_cell_text(c)}, graded (maxh = {MAXH}) "
+              f"{_cell_text(ref)}: ratio of the estimates {c['dt_max'] / ref['dt_max']:.2f}")
+    print("\n### Fitted exponents against the law Δt ∝ μ h / γ (slopes +1 in h, −1 in γ)\n")
+    print("| integrator | slope in h | slope in γ | Δt_max / (μh/γ) | ratio to Euler | linear theory |")
+    print("|---|---|---|---|---|---|")
+    for col, f in fits.items():
+        print(f"| {col} | {f['slope_h']:.2f} | {f['slope_gamma']:.2f} | {f['C']:.2f} | {f['ratio_to_euler']:.2f} | "
+              f"{f['ratio_theory']:.2f} |")
+    if semi_M:
+        met = all(r >= SEMI_TARGET for r, _ in semi_M.values())
+        print(f"\nsemi-implicit / explicit Euler limit per M: "
+              + ", ".join(f"M = {M}: {'≥ ' if cap else ''}{r:.0f}×" for M, (r, cap) in semi_M.items())
+              + f" — target ≥ {SEMI_TARGET:g}× {'met' if met else 'NOT met'} at every M"
+              + (f" (stable at the cap {SEMI_CAP:g}× everywhere)" if all(cap for _, cap in semi_M.values()) else ""))
+    if adaptive:
+        print(f"\n### Adaptive pairs: first try Δt = {ADAPTIVE_DT0:g}, T = {ADAPTIVE_T:g}, γ = 1\n")
+        print("| M | integrator | rtol | steps | rejected | solves | mean Δt | mean Δt / Euler limit | theory | "
+              "wave end / start | ρ start | ρ end | ρ max | RMS ρ end / start | wall (s) |")
+        print("|---" * 15 + "|")
+        for a in adaptive:
+            print(f"| {a['M']} | {a['integrator']} | {a['rtol']:g} | {a['nsteps']} | {a['nrejected']} | "
+                  f"{a['nsolves']} | {a['mean_dt']:.4f} | {a['mean_dt_over_euler']:.2f} | "
+                  f"{REAL_INTERVAL[a['integrator']] / 2:.2f} | {a['wave_decay']:.3f} | {a['rho0']:.2e} | "
+                  f"{a['rho_end']:.2e} | {a['rho_max']:.2e} | {a['rho_rms_end'] / a['rho_rms0']:.2f} | "
+                  f"{a['wall_s']:.1f} |")
+
+    # Files
+    cell_rows = [{**c, "dt_stable": c["dt_stable"], "dt_unstable": c["dt_unstable"], "runs": len(c["runs"])}
+                 for c in cells]
+    _write_csv(out / "stability.csv", cell_rows, CELL_FIELDS)
+    _write_csv(out / "stability_runs.csv", runs, RUN_FIELDS)
+    if adaptive:
+        _write_csv(out / "stability_adaptive.csv", adaptive, ADAPTIVE_FIELDS)
+    _plot(cells, columns, out / "stability.png")
+    wall = time.perf_counter() - wall0
+    nsolves = sum(r["nsolves"] for r in runs) + sum(a["nsolves"] for a in adaptive)
+    print(f"\nwrote {out}/stability.csv, stability_runs.csv{', stability_adaptive.csv' if adaptive else ''}, "
+          f"stability.png; {len(runs)} stability runs ({t_cells:.0f} s), adaptive {t_adapt:.0f} s, "
+          f"{nsolves} Stokes solves, {wall:.0f} s in all")
+    return {
+        "rows_M": [c for c in cells if c["table"] == "M"],
+        "rows_gamma": [c for c in cells if c["table"] == "gamma"],
+        "mesh_check": checks,
+        "fits": fits,
+        "semi_ratio": semi_M,
+        "adaptive": adaptive,
+        "runs": runs,
+        "wall_time": wall,
+    }
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,57 @@
+"""The fast paths give the slow path's results: static condensation, refactorisation, moving mesh."""
+
+import numpy as np
+import pytest
+
+ng = pytest.importorskip("ngsolve")
+
+from ngslimb import scenes, shapes, simulate
+from ngslimb.meshing import mesh_domain
+from ngslimb.moving import MovingMesh
+from ngslimb.physics import Physics
+from ngslimb.stokes import StokesSolver
+
+
+@pytest.mark.parametrize("element, order", [("mini", None), ("taylor-hood", 2)])
+def test_static_condensation_is_round_off(element, order):
+    b = shapes.three_bumps(M=48)
+    dom = mesh_domain(b)
+    ph = Physics(1.0, 2.0, 0.5)
+    u0 = StokesSolver(ph, element, order, condense=False).solve(dom).gfu.vec.FV().NumPy()
+    u1 = StokesSolver(ph, element, order, condense=True).solve(dom).gfu.vec.FV().NumPy()
+    assert np.abs(u1 - u0).max() < 1e-12 * np.abs(u0).max()
+
+
+def test_moved_mesh_solution_equals_a_fresh_solve_on_it():
+    b0 = shapes.three_bumps(M=48)
+    mover = MovingMesh(dict(n_axis=20))
+    solver = StokesSolver(Physics(1.0, 2.0, 0.5))
+    d0 = mover.domain(b0)
+    v0 = solver.solve(d0).normal_velocity()
+    b1 = b0.moved(0.01 * v0[:, None] * b0.spline.normal)
+    d1 = mover.domain(b1)
+    assert d1.mesh is d0.mesh and mover.nremesh == 1 and mover.nmoves == 1
+    cached = solver.solve(d1)  # same spaces and forms, refactorised
+    fresh = StokesSolver(Physics(1.0, 2.0, 0.5)).solve(d1)
+    assert np.abs(cached.gfu.vec.FV().NumPy() - fresh.gfu.vec.FV().NumPy()).max() < 1e-12
+    # The moved mesh is the boundary's: its Γ1 vertices are the new points.
+    assert np.array_equal(d1.vertex_coordinates()[d1.vertex_of], b1.points)
+    assert ng.Integrate(1, d1.mesh) == pytest.approx(b1.area, rel=1e-12)
+
+
+def test_moving_mesh_keeps_the_semicircle_exact_without_remeshing():
+    sc = scenes.load("semicircle").with_values({"numerics.remesh": "when-needed"})
+    res = simulate(sc)
+    R = (1 + 2 * 0.005 / 2) ** 100
+    assert res.success and np.abs(np.linalg.norm(res.final_boundary, axis=1) - R).max() < 1e-12
+
+
+def test_moving_mesh_three_bumps_within_the_discretisation_error():
+    sc = scenes.load("three-bumps").with_values({"numerics.t_end": 0.02})
+    a = simulate(sc)
+    b = simulate(sc, remesh="when-needed")
+    assert a.success and b.success
+    # Two different meshes of the same resolution: they differ by the spatial error of
+    # the paper's setting, which is 5e-2 at t = 0.18 (SPEC §4.3); at t = 0.02, 1e-2.
+    d = np.abs(a.final_boundary - b.final_boundary).max()
+    assert 0 < d < 1e-2, d

@@ -1,0 +1,112 @@
+"""Stability limits (examples/stability.py, SPEC §4.3): the Euler limit scales like μh/γ,
+semi-implicit surface tension lifts it, and an adaptive pair finds it by itself."""
+
+import importlib.util
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "stability.py"
+
+# Measured by the full run of examples/stability.py (graded mesh, maxh = 0.25): the
+# explicit Euler limit on the perturbed semicircle at M = 128, γ = 1 (bracket
+# 0.0355–0.0387 in the full run; the geometric mean).
+EULER_LIMIT_128 = 0.037
+
+
+@pytest.fixture(scope="module")
+def stability():
+    spec = importlib.util.spec_from_file_location("stability", EXAMPLE)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.fixture(scope="module")
+def quick(stability, tmp_path_factory):
+    out = tmp_path_factory.mktemp("stability")
+    return stability.main(["--quick", "--out", str(out)]), out
+
+
+def test_quick_euler_limit_scales_like_h(quick, stability):
+    res, out = quick
+    eu = {c["M"]: c for c in res["rows_M"] if c["integrator"] == "euler"}
+    assert set(eu) == {32, 64}
+    for c in eu.values():  # a closed bracket, resolved to ≈ 9 %
+        assert c["dt_stable"] is not None and c["dt_unstable"] is not None
+        assert c["dt_unstable"] / c["dt_stable"] < 1.2, c
+    # Finer h, smaller step: even the brackets do not overlap.
+    assert eu[64]["dt_unstable"] <= eu[32]["dt_stable"], eu
+    p = stability.fit_slope([eu[M]["h"] for M in (32, 64)], [eu[M]["dt_max"] for M in (32, 64)])
+    # Law (SPEC §4.3): p = 1; measured 0.94. The band allows the ≈ 9 % bracket at each M
+    # (±0.13 in p) and excludes h² and h^0.5 behaviour.
+    assert 0.7 < p < 1.3, f"Euler limit ∝ h^{p:.2f}: {[(M, c['dt_stable'], c['dt_unstable']) for M, c in eu.items()]}"
+    # Δt_max ≈ C μh/γ with C ≈ 1.5 (measured 1.47 at M = 32, 64)
+    C = eu[64]["dt_max"] / eu[64]["h"]
+    assert 1.2 < C < 1.8, C
+
+
+def test_quick_semi_implicit_limit(quick, stability):
+    res, out = quick
+    eu = {c["M"]: c for c in res["rows_M"] if c["integrator"] == "euler"}
+    semi = {c["M"]: c for c in res["rows_M"] if c["integrator"] == stability.SEMI}
+    for M in (32, 64):
+        # Stable at the cap (100 × the explicit limit) here; the check fails if the
+        # semi-implicit scheme is found unstable below 20 × the explicit limit.
+        assert semi[M]["dt_stable"] is not None
+        ratio = semi[M]["dt_stable"] / eu[M]["dt_stable"]
+        assert ratio >= 20, f"M = {M}: semi-implicit limit only {ratio:.1f} × the explicit one"
+        assert res["semi_ratio"][M][0] == pytest.approx(ratio)
+    # The stable semi-implicit runs relax the wave and keep the area (S = 0).
+    for r in res["runs"]:
+        if r["integrator"] == stability.SEMI and r["stable"]:
+            assert r["wave_end"] < 0.01 * r["wave0"]
+            assert abs(r["area_change"]) < 0.02, r
+
+
+def test_quick_files(quick):
+    res, out = quick
+    for name in ("stability.csv", "stability_runs.csv", "stability.png"):
+        assert (out / name).stat().st_size > 200, name
+    lines = (out / "stability.csv").read_text().splitlines()
+    assert lines[0].startswith("table,M,h,gamma,integrator,dt_stable")
+    assert len(lines) == 1 + len(res["rows_M"]) + len(res["rows_gamma"])
+
+
+def test_criterion_tells_stable_from_unstable(stability):
+    """One step each side of the M = 32 Euler limit (bracket 0.135–0.147): the criterion flips."""
+    below = stability.trial(32, 1.0, "euler", 0.12)
+    above = stability.trial(32, 1.0, "euler", 0.17)
+    assert below["stable"] and below["rho_end"] < 0.1 * below["rho0"], below
+    assert not above["stable"], above
+
+
+def test_adaptive_pair_at_M128_stays_smooth(stability):
+    """The adaptive integrator on a perturbed semicircle at M = 128 with default tolerances stays smooth.
+
+    rk23 (cheaper per step than rk45) from a first try Δt = 1, ~27 × the explicit Euler
+    limit, to T = 0.6 (~16 Euler limits). Measured: 12 steps, 2 rejected, 43 solves,
+    steps 0.046–0.050 after the first, i.e. 1.25–1.35 × the Euler limit, at the edge of
+    its own stability interval (2.51 / 2 = 1.26 × Euler's). The k = 8 wave decays
+    (max |r − mean r| 0.020 → 0.003). The controller sits on the stability boundary,
+    so a grid-scale saw-tooth survives at the tolerance level (~2e-4 in r, max second
+    difference ~7e-4 against 7.7e-4 for the initial smooth wave): bounded, not growing,
+    and 8 times smaller at rtol = 1e-5 (see the example's adaptive table).
+    """
+    a = stability.adaptive_run(128, "rk23", T=0.6, rtol=1e-4, atol=1e-6, dt_first=1.0)
+    assert a["status"] == "finished", a["message"]
+    assert a["wave_decay"] < 0.3, a["wave_decay"]
+    # Smooth: the RMS grid-scale roughness is below its start, the worst point stays
+    # within the start's order (the unstable fixed-step runs reach ρ > 10 ρ_0 before they fail).
+    assert a["rho_rms_end"] < a["rho_rms0"], (a["rho_rms_end"], a["rho_rms0"])
+    assert a["rho_end"] < 1.5 * a["rho0"], (a["rho_end"], a["rho0"])
+    assert a["rho_max"] < 4 * a["rho0"], (a["rho_max"], a["rho0"])
+    # It found the limit itself: the steps after the first (which comes down from
+    # Δt = 1) and before the landing step lie within a factor 2 of the Euler limit.
+    inner = a["steps"][1:-1]
+    assert len(inner) >= 5
+    ratio = inner / EULER_LIMIT_128
+    assert np.all((ratio > 0.5) & (ratio < 2.0)), ratio
+    assert a["nsolves"] < 3 * math.ceil(0.6 / (0.5 * EULER_LIMIT_128)), a["nsolves"]
