@@ -251,7 +251,8 @@ def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resu
         for k, v in sol.timings.items():
             tm[k] += v
         if id(b) not in at_state or at_state[id(b)][0] is not b:
-            at_state[id(b)] = (b, dom, sol)
+            # The growth integral now, while a moving mesh is in this state's position.
+            at_state[id(b)] = (b, dom, sol, growth_integral(b, dom, t))
         return sol.normal_velocity(cur.normal)[:, None] * cur.normal
 
     def growth_integral(b: Boundary, dom, t: float) -> float:
@@ -277,9 +278,9 @@ def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resu
     else:
         log.info("scene %s: steps %d..%d of dt = %g, M = %d", scene.name, n0, N, num["dt"], b0.M)
 
-    def arrive(b: Boundary, t: float, dom) -> None:
+    def arrive(b: Boundary, t: float, dom, rate=None) -> None:
         """Book the growth integral of a state; its expected area follows by the trapezoid rule."""
-        rates.append(growth_integral(b, dom, t))
+        rates.append(growth_integral(b, dom, t) if rate is None else rate)
         if len(rates) > 1:
             expected.append(expected[-1] + 0.5 * steps_h[-1] * (rates[-2] + rates[-1]))
 
@@ -289,7 +290,7 @@ def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resu
         at_state.clear()
         if keep is not None and keep[0] is b_next:
             at_state[id(b_next)] = keep
-        return (entry[1], entry[2]) if entry is not None and entry[0] is b else (None, None)
+        return entry[1:] if entry is not None and entry[0] is b else (None, None, None)
 
     manage = _point_manager(scene, b0 if resume is None else scene.make_boundary())
     n_managed = 0
@@ -307,11 +308,11 @@ def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resu
             h = stepper.last_dt if ok else (h_req if h_req is not None else stepper.dt)
             ms = 1e3 * (time.perf_counter() - t_step)
             tm["move"] += ms / 1e3 - (sum(tm.values()) - before)
-            dom, sol = take_state(b_n, stepper.boundary)
+            dom, sol, rate = take_state(b_n, stepper.boundary)
             if dom is not None:
                 nv.append(dom.nv)
                 ntri.append(dom.ntri)
-            arrive(b_n, t_n, dom)
+            arrive(b_n, t_n, dom, rate)
             for ob in observers:
                 ob.frame(Frame(n, t_n, h, b_n, dom, sol, areas[-1], expected[-1], ms))
             if not ok:
@@ -359,7 +360,7 @@ def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resu
     # The last state reached: its mesh (and solution, for observers) and growth integral.
     b_end = stepper.boundary
     if len(rates) < len(t_all):
-        dom, sol = take_state(b_end, b_end)
+        dom, sol, rate = take_state(b_end, b_end)
         try:
             if dom is None:
                 dom = mesher(b_end)
@@ -371,7 +372,7 @@ def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resu
             if status == "finished":
                 status, message = "failed", f"the last state could not be meshed or solved: {exc}"
         if dom is not None or physics.S_is_constant:
-            arrive(b_end, stepper.t, dom)
+            arrive(b_end, stepper.t, dom, rate)
         else:
             expected.append(np.nan)
         for ob in observers:

@@ -195,8 +195,12 @@ def test_merge_boundaries_drops_duplicate_steps():
     # the checkpoint state is the earlier run's; the rest follow in order
     np.testing.assert_array_equal(m["points"][:, 0, 0], [0, 1, 2.0, 3, 4, 5])
     assert m["points"].shape == (6, 5, 2)
+    # Point management may change M: the narrower histories are padded with NaN rows.
+    m = merge_boundaries(old, {"t": [0.3], "step": [3], "points": np.ones((1, 7, 2))})
+    assert m["points"].shape == (4, 7, 2) and list(m["npoints"]) == [5, 5, 5, 7]
+    assert np.isnan(m["points"][0, 5:]).all() and np.isfinite(m["points"][3]).all()
     with pytest.raises(ParameterError):
-        merge_boundaries(old, {"t": [0.3], "step": [3], "points": np.zeros((1, 7, 2))})
+        merge_boundaries(old, {"t": [0.3], "step": [3], "points": np.zeros((1, 7, 3))})
 
 
 def test_resumed_run_appends(tmp_path):
