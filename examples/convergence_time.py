@@ -21,6 +21,16 @@ choose their own steps: they run at several tolerances (rtol, atol = rtol / 10) 
 their order is fitted against the number of Stokes solves, the cost of a run
 (err ∝ solves^−p; for a fixed-step method this p is its order as well).
 
+What to look at: on (a) every fixed-step scheme shows its order (fitted 0.97, 1.97,
+2.97, 3.97 for euler, heun, ssprk3, rk4) and rk45 reaches 4e−10 in 49 solves. On (b)
+they do not: each solve meshes the points anew, and Netgen's mesh changes as the
+points move (in the reference run its size changes in most steps), so the right-hand
+side is only piecewise smooth, with jumps of the size of the spatial error. Measured:
+fitted orders 1.4 (euler) to 2.1 (rk4), no error below about 1e−5 at Δt = 2.5e−4, and
+runs that straddle a mesh change differently land about 8e−4 apart, even rk45 at
+rtol = 1e−6. Beyond that level a smaller Δt or a higher order buys nothing; the
+spatial error (far larger, see work_precision.py) is what to reduce.
+
 Prints a markdown table per case and the fitted orders; writes
 ``convergence_time.csv`` (one row per run) and ``convergence_time_orders.csv`` into
 ``--out`` (default ``out/convergence_time``).
@@ -167,6 +177,9 @@ def main(argv=None):
     if not ref.success:
         raise RuntimeError(f"reference run failed: {ref.message}")
     P_ref = ref.final_boundary
+    # Each solve meshes anew (SPEC §3): where the mesh changes, the right-hand side jumps by
+    # about the spatial error, which caps the time order on cases whose velocity is not exact.
+    mesh_changes = int(np.count_nonzero(np.diff(ref.mesh_vertices) | np.diff(ref.mesh_triangles)))
 
     def bumps_error(res):
         return float(np.linalg.norm(res.final_boundary - P_ref, axis=1).max()), np.nan
@@ -183,6 +196,7 @@ def main(argv=None):
     _table(rows, orders, "three-bumps",
            f"(b) three-bumps, MINI, M = {bumps.shape['M']}, T = {T_b}: error max_i |A_i − A_i^ref|, "
            f"reference {REF_INTEGRATOR} Δt = {dt_ref:g} ({ref.nsolves} solves, {ref.wall_time:.1f} s)")
+    print(f"\nthe reference's mesh changed size (vertices or triangles) in {mesh_changes} of its {ref.nsteps} steps")
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -194,7 +208,8 @@ def main(argv=None):
                ["case", "integrator", "order", "adaptive", "observed_order", "fitted_against"])
     wall = time.perf_counter() - wall0
     print(f"\nwrote {out}/convergence_time.csv, convergence_time_orders.csv; {wall:.0f} s in all")
-    return {"rows": rows, "orders": orders, "euler_deviation": euler_dev, "reference": ref, "wall_time": wall}
+    return {"rows": rows, "orders": orders, "euler_deviation": euler_dev, "reference": ref,
+            "mesh_changes": mesh_changes, "wall_time": wall}
 
 
 if __name__ == "__main__":

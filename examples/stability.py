@@ -24,8 +24,8 @@ the uniform mesh is measured as well ("mesh check").
 (no self-intersection, no point across the axis, no pinch-off) and the grid-scale
 roughness ρ = max_i |r_{i+1} − 2 r_i + r_{i−1}| of the radius r_i = |A_i| is, at the
 end, neither above its initial value nor growing over the last 5 steps:
-ρ_N ≤ ρ_0 and (ρ_N ≤ ρ_{N−5} or ρ_N ≤ 10⁻³ ρ_0; the floor is where the relaxed shape's
-own ρ, ~10⁻⁸, sits). The second condition catches the runs just above the limit, in
+ρ_N ≤ ρ_0 and (ρ_N ≤ ρ_{N−5} or ρ_N ≤ 10⁻³ ρ_0; below that floor the shape has relaxed
+and ρ only wanders at its round-off level, ~4e-8 at M = 64). The second condition catches the runs just above the limit, in
 which the decaying k = 8 wave hides the growing saw-tooth for ~10 steps.
 
 **Search.** Per cell (M, γ, integrator): a guess Δt_g (from the cells already done:
@@ -51,6 +51,19 @@ rejections, the decay of the wave (max_i |r_i − mean r|) and the grid-scale ro
 keeps a saw-tooth bounded at the tolerance level (~2 rtol in r, independent of h);
 rk23 at rtol = 1e-5 shows it shrink with the tolerance at about the same cost.
 
+What to look at (full run, 2 cores shared with another job): every explicit limit
+follows the law, Δt_max ≈ C μh/γ with fitted slopes 0.93 (Euler), 0.94 (Heun), 0.94
+(SSPRK3), 0.98 (RK4) in h and −1.00 ± 0.01 in γ; C ≈ 1.55 for Euler (1.43 at M = 32,
+1.63 at M = 256) and the ratios to Euler, 1.01 / 1.27 / 1.44, are the linear theory's
+1 / 1.26 / 1.39. The uniform mesh gives the same Euler limit at M = 64 (ratio 1.04,
+within the bracket). Semi-implicit Euler is stable at the cap, 100 × the explicit limit,
+at every M and γ (target ≥ 20×: met), and keeps the area to 1.5e-4 in 20 steps there.
+rk23 and rk45 from Δt = 1 never fail: they settle at 1.2–1.4 and 1.56 × the Euler
+limit (theory 1.26 and 1.65), with 3–5 rejections in all, and the wave decays (×0.01).
+Their saw-tooth stays bounded (ρ at most 2.2 × its start, at the end 0.1–1 × it,
+depending on where the run stops; the RMS of the second difference ends at 0.02–0.13
+× its start); at rtol = 1e-5 rk23 ends at ρ = 0.04 × its start for 3 % more solves.
+
 Prints markdown tables; writes ``stability.csv`` (one row per cell),
 ``stability_runs.csv`` (every run), ``stability_adaptive.csv`` and ``stability.png``
 (log–log Δt_max against h and against γ) into ``--out`` (default ``out/stability``).
@@ -59,9 +72,9 @@ Run::
 
     python examples/stability.py [--quick] [--out DIR]
 
-About 9 minutes on 2 cores shared with another job (about 9000 Stokes solves, most
-of the time in the M = 128 and 256 rows); ``--quick`` (Euler and semi-implicit Euler,
-M = 32, 64, γ = 1, no adaptive runs) about 10 s.
+About 10 minutes on 2 cores shared with another job (582 s measured: 102 trial runs,
+5200 Stokes solves, 210 s of it in the M = 256 row, 65 s in the adaptive runs);
+``--quick`` (Euler and semi-implicit Euler, M = 32, 64, γ = 1, no adaptive runs) about 10 s.
 """
 
 import os
@@ -377,7 +390,7 @@ def _plot(cells, columns, path):
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
-    markers = dict(zip(COLUMNS, "osD^v"))
+    markers = dict(zip(COLUMNS, "osDv^"))  # ^: the semi-implicit points are lower bounds
     for ax, key, table in ((axes[0], "h", "M"), (axes[1], "gamma", "gamma")):
         for col in columns:
             cs = sorted((c for c in cells if c["table"] == table and c["integrator"] == col), key=lambda c: c[key])
@@ -483,8 +496,8 @@ def _main(args):
     print("| integrator | slope in h | slope in γ | Δt_max / (μh/γ) | ratio to Euler | linear theory |")
     print("|---|---|---|---|---|---|")
     for col, f in fits.items():
-        print(f"| {col} | {f['slope_h']:.2f} | {f['slope_gamma']:.2f} | {f['C']:.2f} | {f['ratio_to_euler']:.2f} | "
-              f"{f['ratio_theory']:.2f} |")
+        vals = [f[k] for k in ("slope_h", "slope_gamma", "C", "ratio_to_euler", "ratio_theory")]
+        print(f"| {col} | " + " | ".join("–" if np.isnan(v) else f"{v:.2f}" for v in vals) + " |")
     if semi_M:
         met = all(r >= SEMI_TARGET for r, _ in semi_M.values())
         print(f"\nsemi-implicit / explicit Euler limit per M: "

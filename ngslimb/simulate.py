@@ -76,6 +76,8 @@ class Result:
         during a run; ``boundaries`` then holds each boundary padded with NaN rows.
     managed : int
         Steps after which point management re-placed the points.
+    meshes : int
+        Meshes Netgen built (one per solve by default; fewer with a moving mesh).
     """
 
     scene: Scene
@@ -97,6 +99,7 @@ class Result:
     checkpoint: "Checkpoint" = None
     npoints: np.ndarray = None
     managed: int = 0
+    meshes: int = 0
 
     @property
     def success(self) -> bool:
@@ -386,6 +389,7 @@ def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resu
     res.t, res.steps = np.array(saved_t), np.array(saved_steps)
     res.boundaries, res.npoints = _stack(saved_b)
     res.managed = n_managed
+    res.meshes = getattr(mesher, "nremesh", None) or getattr(getattr(mesher, "__self__", None), "nremesh", 0)
     res.t_all, res.area, res.area_expected = np.array(t_all), np.array(areas), np.array(expected)
     res.mesh_vertices, res.mesh_triangles = np.array(nv, dtype=int), np.array(ntri, dtype=int)
     res.nsteps, res.nsolves = stepper.nsteps, stepper.nsolves
@@ -447,9 +451,9 @@ def _point_manager(scene: Scene, b_initial: Boundary):
 
     def manage(b: Boundary):
         if band:
-            return manage_points(b, h0, band=tuple(band), mode=mode, curve="quintic",
+            return manage_points(b, h0, band=tuple(band), mode=mode, curve=num["curvature"],
                                  every_step=num["redistribute"] != "none")
-        return redistribute(b, mode=mode, curve="quintic"), True
+        return redistribute(b, mode=mode, curve=num["curvature"]), True
 
     return manage
 
@@ -474,12 +478,16 @@ def _mesher(scene: Scene):
     """``mesher(b, timings=None) -> MeshedDomain`` for a run: a new mesh per call (the paper's),
     or with ``numerics.remesh = "when-needed"`` a moving mesh rebuilt only when it degrades."""
     if scene.numerics["remesh"] == "every-step":
-        return lambda b, timings=None: _mesh(scene, b, timings)
+        def mesher(b, timings=None):
+            mesher.nremesh += 1
+            return _mesh(scene, b, timings)
+
+        mesher.nremesh = 0
+        return mesher
     from .moving import MovingMesh
 
     num = scene.numerics
-    mover = MovingMesh(dict(n_axis=num["n_axis"], maxh=scene.maxh))
-    return mover.domain
+    return MovingMesh(dict(n_axis=num["n_axis"], maxh=scene.maxh)).domain
 
 
 def _mesh(scene: Scene, b: Boundary, timings: dict | None = None):

@@ -20,8 +20,9 @@ def test_redistribution_keeps_the_semicircle_exact():
 def test_refinement_keeps_chords_in_the_band_and_files_record_it(tmp_path):
     # The semicircle grows 1.65x by t = 0.5: with a band [0.7, 1.3] the chords are
     # re-placed once (R = 1.3: M 16 -> 21), with M = L / h0 equal arcs.
+    # The points are re-placed along numerics.curvature: the quintic keeps them on the circle.
     sc = scenes.load("semicircle").with_values({"shape.M": 16, "numerics.n_axis": 10, "numerics.dt": 0.01,
-                                                "numerics.chord_band": [0.7, 1.3]})
+                                                "numerics.chord_band": [0.7, 1.3], "numerics.curvature": "quintic"})
     res = simulate(sc)
     assert res.success and res.managed == 1
     h0 = np.pi / 16
@@ -45,6 +46,6 @@ def test_refinement_keeps_chords_in_the_band_and_files_record_it(tmp_path):
 
 def test_curvature_weighted_redistribution_runs_three_bumps():
     sc = scenes.load("three-bumps").with_values({"numerics.t_end": 0.02, "numerics.dt": 1e-3,
-                                                 "numerics.redistribute": "curvature"})
+                                                 "numerics.redistribute": "curvature", "numerics.curvature": "quintic"})
     res = simulate(sc)
     assert res.success and res.managed == res.nsteps

@@ -226,5 +226,19 @@ def test_every_parameter_has_a_typed_default(kind):
 
 
 def test_registry_names():
-    assert set(SHAPES) == {"semicircle", "three-bumps", "half-ellipse", "points"}
+    assert set(SHAPES) == {"semicircle", "three-bumps", "half-ellipse", "points", "perturbed-semicircle"}
     assert SHAPES["semicircle"](M=32).points.tolist() == semicircle(M=32).points.tolist()
+
+
+def test_perturbed_semicircle():
+    from ngslimb.shapes import perturbed_semicircle, right_angle_defect
+
+    b = perturbed_semicircle(M=64, amplitude=0.02, mode=8)
+    r = np.linalg.norm(b.points, axis=1)
+    assert r.max() == pytest.approx(1.02) and r.min() == pytest.approx(0.98, abs=1e-3)
+    assert right_angle_defect(b) < 1.0  # the wave leaves the axis at a right angle
+    assert np.allclose(np.linalg.norm(perturbed_semicircle(M=16, amplitude=0.0).points, axis=1), 1.0)
+    with pytest.raises(ParameterError, match="shape.amplitude"):
+        perturbed_semicircle(amplitude=1.5)
+    with pytest.raises(ParameterError, match="shape.mode"):
+        perturbed_semicircle(mode=-1)

@@ -12,8 +12,8 @@ EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "stability.py"
 
 # Measured by the full run of examples/stability.py (graded mesh, maxh = 0.25): the
 # explicit Euler limit on the perturbed semicircle at M = 128, γ = 1 (bracket
-# 0.0355–0.0387 in the full run; the geometric mean).
-EULER_LIMIT_128 = 0.037
+# 0.0384–0.0418 in the full run; the geometric mean).
+EULER_LIMIT_128 = 0.040
 
 
 @pytest.fixture(scope="module")
@@ -88,12 +88,13 @@ def test_adaptive_pair_at_M128_stays_smooth(stability):
 
     rk23 (cheaper per step than rk45) from a first try Δt = 1, ~27 × the explicit Euler
     limit, to T = 0.6 (~16 Euler limits). Measured: 12 steps, 2 rejected, 43 solves,
-    steps 0.046–0.050 after the first, i.e. 1.25–1.35 × the Euler limit, at the edge of
+    steps 0.046–0.050 after the first, i.e. 1.15–1.25 × the Euler limit, at the edge of
     its own stability interval (2.51 / 2 = 1.26 × Euler's). The k = 8 wave decays
     (max |r − mean r| 0.020 → 0.003). The controller sits on the stability boundary,
-    so a grid-scale saw-tooth survives at the tolerance level (~2e-4 in r, max second
-    difference ~7e-4 against 7.7e-4 for the initial smooth wave): bounded, not growing,
-    and 8 times smaller at rtol = 1e-5 (see the example's adaptive table).
+    so a grid-scale saw-tooth survives at the tolerance level (~2e-4 in r): its max
+    second difference ends at 0.9–1.05 × the initial smooth wave's 7.7e-4 in repeated
+    runs (the RMS at ~0.45 ×), bounded and not growing, and 8 times smaller at
+    rtol = 1e-5 for about the same cost (see the example's adaptive table).
     """
     a = stability.adaptive_run(128, "rk23", T=0.6, rtol=1e-4, atol=1e-6, dt_first=1.0)
     assert a["status"] == "finished", a["message"]

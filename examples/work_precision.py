@@ -1,0 +1,450 @@
+"""Work–precision: error against wall time for element × integrator × resolution.
+
+Every point of the chart is one run of ``ngslimb.simulate``: a velocity/pressure
+element (MINI, the paper's; Taylor–Hood P2/P1 on a curved Γ1, SPEC §5), a boundary
+representation (the paper's cubic spline with κ at the nodes, or the quintic spline
+with κ at the quadrature points), a resolution (M chords of Γ1, n_axis edges on Γ2,
+the mesh size follows), a time integrator with its Δt or tolerance (rtol, atol =
+rtol / 10), and for some the points kept at equal arc length along Γ1
+(``redistribute = "arclength"``, a tangential motion that leaves the curve alone).
+Two cases:
+
+(a) the expanding semicircle (SPEC §4.1) to t = 0.5, error = the end-point error
+    |max(|y0|, |yM|) − R0 e^{St/2}| against the exact radius;
+(b) the non-convex bud (SPEC §4.2) to T = 0.18, error = the Hausdorff distance
+    between the final Γ1 and a reference Γ1, both taken as their quintic spline
+    curves, 6000 points each, the distance from every point to the other polyline
+    (exact up to O(spacing² κ), about 1e−6 here), both ways.
+
+The reference of (b) is a Taylor–Hood P2/P1 run on a curved, fitted Γ1 (quintic
+spline, κ at quadrature points) with equal-arc-length points, M = 192, 40 edges on
+Γ2, DOPRI5 (rk45) at rtol = 1e−6. The same at M = 144, 30 edges is the check level;
+its Hausdorff distance to the reference is the reference's stated uncertainty (an
+upper bound if the levels converge). The check level is also a point of the chart.
+
+Prints, per case, the runs, the Pareto front (the runs no other run beats in both
+wall time and error) as markdown tables, "recommended settings" read off the front,
+and the targets: the fastest semicircle run with error ≤ 1e−8 and the fastest bud run
+with error ≤ 5e−3, each against the paper's setting (``*`` in the tables, a star in
+the chart). Writes into ``--out`` (default ``out/work_precision``):
+work_precision.png, work_precision.csv (one row per run), work_precision_pareto.csv
+and reference_three_bumps.npz (the two reference levels; ``--reuse-reference``
+reads it instead of recomputing, if it holds the same definition).
+
+Wall times are of one process on whatever else the machine runs: compare points of
+one run of this script, not across machines.
+
+Run::
+
+    python examples/work_precision.py [--quick] [--out DIR] [--reuse-reference]
+
+About 7–8 minutes on 2 cores (4 of them the reference levels, 1 the paper's 1800-step
+bud run); ``--quick`` (fewer settings, the bud to T = 0.004) about 20 s.
+"""
+
+import argparse
+import csv
+import os
+import time
+from pathlib import Path
+from types import SimpleNamespace
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+import matplotlib.pyplot as plt
+import numpy as np
+from scipy.spatial import cKDTree
+
+import ngslimb as nl
+from ngslimb.diagnostics import semicircle_exact
+from ngslimb.integrators import INTEGRATORS
+
+# Parameters
+SEMI_T = 0.5
+BUMPS_T, BUMPS_T_QUICK = 0.18, 0.004
+SEMI_TARGET, BUMPS_TARGET = 1e-8, 5e-3
+N_SAMPLES = 6000  # curve points per boundary for the Hausdorff distance
+
+CQ = {"curved": True, "curvature": "quintic", "kappa_at": "quadrature"}
+TH2 = {"element": "taylor-hood", **CQ}
+TH2_AL = {**TH2, "redistribute": "arclength"}
+PAPER_SEMI = {"M": 32, "n_axis": 20, "integrator": "euler", "dt": 5e-3}
+PAPER_BUMPS = {"M": 48, "n_axis": 20, "integrator": "euler", "dt": 1e-4}
+
+
+def _fixed(base, name, dts):
+    return [{**base, "integrator": name, "dt": dt} for dt in dts]
+
+
+def _adaptive(base, name, rtols, dt=None):
+    return [{**base, "integrator": name, "rtol": r, **({"dt": dt} if dt else {})} for r in rtols]
+
+
+def semicircle_settings(quick):
+    """Runs of case (a); the first is the paper's setting."""
+    m16, m32, m64 = ({"M": 16, "n_axis": 10}, {"M": 32, "n_axis": 20}, {"M": 64, "n_axis": 40})
+    if quick:
+        return ([PAPER_SEMI] + _fixed(m16, "euler", [1e-2]) + _fixed(m16, "rk4", [0.1, 0.05])
+                + _adaptive(m16, "rk45", [1e-7], 0.05) + _fixed({**m16, **TH2}, "rk4", [0.1]))
+    return (
+        [PAPER_SEMI]
+        + _fixed(m32, "euler", [1e-2, 2.5e-3]) + _fixed(m32, "heun", [0.05, 0.025, 0.0125])
+        + _fixed(m32, "ssprk3", [0.1, 0.05]) + _fixed(m32, "rk4", [0.1, 0.05, 0.025])
+        + _adaptive(m32, "rk23", [1e-4, 1e-6, 1e-7], 0.05) + _adaptive(m32, "rk45", [1e-5, 1e-7, 1e-9], 0.05)
+        + _fixed(m16, "euler", [5e-3]) + _fixed(m16, "rk4", [0.1, 0.05, 0.025])
+        + _adaptive(m16, "rk45", [1e-5, 1e-7, 1e-9], 0.05)
+        + _fixed(m64, "euler", [5e-3]) + _adaptive(m64, "rk45", [1e-7], 0.05)
+        + _fixed({**m32, **TH2}, "euler", [5e-3]) + _fixed({**m32, **TH2}, "rk4", [0.05])
+        + _adaptive({**m32, **TH2}, "rk45", [1e-7, 1e-9], 0.05)
+        + _fixed({**m16, **TH2}, "rk4", [0.05]) + _adaptive({**m16, **TH2}, "rk45", [1e-7], 0.05)
+        + _adaptive({**m64, **TH2}, "rk45", [1e-7], 0.05)
+    )
+
+
+def bumps_settings(quick):
+    """Runs of case (b); the first is the paper's setting."""
+    m48, m96 = {"M": 48, "n_axis": 20}, {"M": 96, "n_axis": 40}
+    t96 = {"M": 96, "n_axis": 20, **TH2_AL}
+    if quick:
+        return ([PAPER_BUMPS] + _fixed(m48, "euler", [1e-3]) + _adaptive(m48, "rk23", [1e-4], 1e-3)
+                + _adaptive(t96, "rk23", [1e-4], 2e-3))
+    return (
+        [PAPER_BUMPS]
+        + _fixed(m48, "euler", [1e-3]) + _adaptive(m48, "rk23", [1e-4], 1e-3)
+        + _adaptive(m96, "rk23", [1e-4], 1e-3)
+        + _adaptive({**m96, "redistribute": "arclength"}, "rk23", [1e-4], 1e-3)
+        + _adaptive({**m96, **CQ, "redistribute": "arclength"}, "rk23", [1e-4], 1e-3)
+        + _fixed(t96, "euler", [2e-3]) + _fixed(t96, "heun", [5e-3]) + _fixed(t96, "rk4", [1e-2])
+        + _adaptive(t96, "rk23", [1e-4, 1e-5], 2e-3) + _adaptive(t96, "rk45", [1e-5], 2e-3)
+        + _fixed(t96, "ssprk3", [5e-3]) + _fixed(t96, "rk4", [5e-3])
+        + _adaptive({**t96, "n_axis": 30}, "rk23", [1e-4], 2e-3) + _fixed({**t96, "n_axis": 30}, "heun", [5e-3])
+        + _fixed({**t96, "M": 72}, "heun", [5e-3])
+        + _adaptive({**t96, "M": 120, "n_axis": 24}, "rk23", [1e-4], 2e-3)
+        + _fixed({**t96, "M": 144, "n_axis": 30}, "heun", [2.5e-3])
+        + _adaptive({"M": 144, "n_axis": 60, **CQ, "redistribute": "arclength"}, "rk23", [1e-4], 1e-3)
+    )
+
+
+# Reference of case (b): the fine level and the check level (see the docstring).
+REFERENCE = {"M": 192, "n_axis": 40, **TH2_AL, "integrator": "rk45", "rtol": 1e-6, "dt": 2e-3}
+REFERENCE_CHECK = {**REFERENCE, "M": 144, "n_axis": 30}
+REFERENCE_QUICK = {**REFERENCE, "M": 96, "n_axis": 20, "rtol": 1e-7}
+REFERENCE_CHECK_QUICK = {**REFERENCE_QUICK, "M": 72}
+
+
+def describe(s) -> str:
+    """Short name of a setting: element and geometry, resolution, integrator."""
+    el = "MINI" if s.get("element", "mini") == "mini" else f"TH{s.get('order') or 2}"
+    geo = "curved" if s.get("curved") else "polygon"
+    rep = "quintic/quad" if s.get("curvature") == "quintic" else "spline/nodes"
+    al = " arclength" if s.get("redistribute", "none") != "none" else ""
+    step = f"dt={s['dt']:g}" if "rtol" not in s else f"rtol={s['rtol']:g}"
+    return f"{el} {geo} {rep}{al}, M={s['M']} n_axis={s['n_axis']}, {s['integrator']} {step}"
+
+
+def run(scene, s):
+    """simulate() with the overrides of setting `s` (atol = rtol / 10 for the adaptive pairs)."""
+    kw = dict(s)
+    if "rtol" in kw:
+        kw["atol"] = kw["rtol"] / 10
+    return nl.simulate(scene, **kw)
+
+
+# Hausdorff distance between two boundary curves
+def curve_samples(points, n_total=N_SAMPLES) -> np.ndarray:
+    """About `n_total` points along the quintic spline curve through A0…AM, in order, shape (n, 2)."""
+    b = nl.Boundary(points)
+    n = max(8, int(np.ceil(n_total / b.M)))
+    i = np.repeat(np.arange(b.M), n)
+    u = np.tile(np.arange(n) / n, b.M)
+    return np.vstack([b.curve("quintic").point(i, u), b.points[-1]])
+
+
+def _to_polyline(X, Y, k=4) -> np.ndarray:
+    """Distance from each point of X to the polyline Y: the segments next to its k nearest vertices."""
+    _, idx = cKDTree(Y).query(X, k=k)
+    best = np.full(len(X), np.inf)
+    for j in range(k):
+        for shift in (-1, 0):
+            a = np.clip(idx[:, j] + shift, 0, len(Y) - 2)
+            A, d = Y[a], Y[a + 1] - Y[a]
+            s = np.clip(np.einsum("ij,ij->i", X - A, d) / np.einsum("ij,ij->i", d, d), 0.0, 1.0)
+            best = np.minimum(best, np.linalg.norm(A + s[:, None] * d - X, axis=1))
+    return best
+
+
+def hausdorff(P, Q) -> float:
+    """Hausdorff distance between the curves through boundary points P and Q (any M each)."""
+    X, Y = curve_samples(P), curve_samples(Q)
+    return float(max(_to_polyline(X, Y).max(), _to_polyline(Y, X).max()))
+
+
+def pareto_front(wall, err) -> np.ndarray:
+    """Indices of the non-dominated points (no other point is at least as fast and as accurate,
+    and strictly better in one), sorted by wall time."""
+    wall, err = np.asarray(wall, float), np.asarray(err, float)
+    front = []
+    for i in np.argsort(wall, kind="stable"):
+        dominated = np.any((wall <= wall[i]) & (err <= err[i]) & ((wall < wall[i]) | (err < err[i])))
+        if not dominated:
+            front.append(int(i))
+    return np.array(front, dtype=int)
+
+
+def reference_levels(quick):
+    """Settings of the reference levels of case (b): "fine" (the reference), "check" (coarser in
+    space, same time control) and "time" (the check level with another time integrator)."""
+    fine, check = (REFERENCE_QUICK, REFERENCE_CHECK_QUICK) if quick else (REFERENCE, REFERENCE_CHECK)
+    time_check = {k: v for k, v in check.items() if k != "rtol"} | {"integrator": "rk4", "dt": 1e-3 if quick else 2.5e-3}
+    return {"fine": fine, "check": check, "time": time_check}
+
+
+def _reference(scene, levels, out, reuse):
+    """Run (or with `reuse`, read back) the reference levels: {name: (points or None, run stats)}."""
+    key = repr((scene.numerics["t_end"], [sorted(s.items()) for s in levels.values()]))
+    path = out / "reference_three_bumps.npz"
+    stats = ("nsteps", "nsolves", "wall_time", "status", "message")
+    if reuse and path.exists():
+        z = np.load(path, allow_pickle=False)
+        if str(z["key"]) == key:
+            print(f"  reusing {path}")
+            return {name: (z[f"{name}_points"] if str(z[f"{name}_status"]) == "finished" else None,
+                           SimpleNamespace(**{k: z[f"{name}_{k}"].item() for k in stats}))
+                    for name in levels}
+    got, save = {}, {"key": key}
+    for name in ("check", "time", "fine"):
+        res = run(scene, levels[name])
+        if not res.success and name != "time":
+            raise RuntimeError(f"reference level {describe(levels[name])} failed: {res.message}")
+        got[name] = (res.final_boundary if res.success else None, res)
+        save[f"{name}_points"] = res.final_boundary
+        save.update({f"{name}_{k}": getattr(res, k) for k in stats})
+    np.savez(path, **save)
+    return got
+
+
+def _row(case, s, res, err, paper=False):
+    return {
+        "case": case, "setting": describe(s), "paper": paper,
+        "element": s.get("element", "mini"), "order": s.get("order") or (2 if s.get("element") == "taylor-hood" else 1),
+        "curved": bool(s.get("curved", False)), "curvature": s.get("curvature", "spline"),
+        "kappa_at": s.get("kappa_at", "nodes"), "redistribute": s.get("redistribute", "none"),
+        "M": s["M"], "n_axis": s["n_axis"], "integrator": s["integrator"],
+        "dt": s.get("dt", np.nan) if "rtol" not in s else np.nan, "rtol": s.get("rtol", np.nan),
+        "nsteps": res.nsteps, "nsolves": res.nsolves, "wall_s": res.wall_time, "status": res.status,
+        "error": err, "message": "" if res.status == "finished" else res.message,
+    }
+
+
+def _sweep(case, scene, settings, error):
+    rows = []
+    for k, s in enumerate(settings):
+        res = run(scene, s)
+        err = error(res) if res.success else np.nan
+        rows.append(_row(case, s, res, err, paper=k == 0))
+        flag = "" if res.success else f"  [{res.status}: {res.message}]"
+        print(f"  {case}: {describe(s):<70s} {res.wall_time:7.2f} s  error {err:.2e}{flag}", flush=True)
+    return rows
+
+
+def _mark_front(rows):
+    ok = [r for r in rows if r["status"] == "finished" and np.isfinite(r["error"])]
+    for r in rows:
+        r["pareto"] = False
+    idx = pareto_front([r["wall_s"] for r in ok], [r["error"] for r in ok])
+    front = [ok[i] for i in idx]
+    for r in front:
+        r["pareto"] = True
+    return front
+
+
+def _print_rows(title, rows):
+    print(f"\n### {title}\n")
+    print("| setting | steps | solves | wall (s) | error | front |\n|---|---|---|---|---|---|")
+    for r in sorted(rows, key=lambda r: (np.isnan(r["error"]), r["wall_s"])):
+        err = f"{r['error']:.2e}" if np.isfinite(r["error"]) else r["status"]
+        print(f"| {'`*` ' if r['paper'] else ''}{r['setting']} | {r['nsteps']} | {r['nsolves']} | {r['wall_s']:.2f} "
+              f"| {err} | {'yes' if r.get('pareto') else ''} |")
+
+
+def _print_front(title, front, paper):
+    print(f"\n### Pareto front: {title}\n")
+    print("| setting | wall (s) | error | speed-up vs paper | error vs paper |\n|---|---|---|---|---|")
+    for r in front:
+        print(f"| {'`*` ' if r['paper'] else ''}{r['setting']} | {r['wall_s']:.2f} | {r['error']:.2e} "
+              f"| {paper['wall_s'] / r['wall_s']:.1f}× | {r['error'] / paper['error']:.1e} |")
+
+
+def fastest_below(rows, target):
+    """The finished run with error ≤ target and the least wall time, or None."""
+    ok = [r for r in rows if r["status"] == "finished" and np.isfinite(r["error"]) and r["error"] <= target]
+    return min(ok, key=lambda r: r["wall_s"]) if ok else None
+
+
+def recommendations(front, paper, thresholds, floor=0.0):
+    """Sentences: for each error level above `floor` (what the error measure resolves), the fastest
+    front setting that reaches it; each setting named once, with the tightest level it meets."""
+    best = {}
+    for tol in sorted((t for t in thresholds if t >= floor), reverse=True):
+        r = fastest_below(front, tol)
+        if r is not None and r is not paper:
+            best[id(r)] = (tol, r)
+    return [f"error ≤ {tol:.0e}: {r['setting']} ({r['wall_s']:.2f} s, {paper['wall_s'] / r['wall_s']:.1f}× faster "
+            f"than the paper setting, error {r['error']:.1e})" for tol, r in best.values()]
+
+
+def plot(cases, path):
+    """Error against wall time, one panel per case: the front as a staircase (the least error
+    reachable within a wall time), the paper's setting as a star; one legend for both panels."""
+    from matplotlib.ticker import FuncFormatter
+
+    markers = {("mini", False): "o", ("mini", True): "D", ("taylor-hood", False): "v", ("taylor-hood", True): "s"}
+    integrators = list(INTEGRATORS)
+    colors = dict(zip(integrators, plt.cm.tab10.colors))
+    fig, axes = plt.subplots(1, len(cases), figsize=(6 * len(cases), 5), squeeze=False)
+    for ax, (title, rows, front, floor) in zip(axes[0], cases):
+        for r in rows:
+            if r["status"] == "finished" and np.isfinite(r["error"]):
+                ax.loglog(r["wall_s"], max(r["error"], 1e-16), markers[(r["element"], r["curved"])], ms=7,
+                          color=colors.get(r["integrator"], "k"), mfc="none" if r["redistribute"] == "none" else None)
+        ax.loglog([r["wall_s"] for r in front], [max(r["error"], 1e-16) for r in front], "k-", lw=0.8, zorder=0,
+                  drawstyle="steps-post")
+        paper = next(r for r in rows if r["paper"])
+        if np.isfinite(paper["error"]):
+            ax.loglog(paper["wall_s"], paper["error"], "*", color="gold", mec="k", ms=18, zorder=5)
+            ax.annotate("paper", (paper["wall_s"], paper["error"]), textcoords="offset points", xytext=(0, -16),
+                        ha="center", fontsize=8)
+        if floor:
+            ax.axhline(floor, color="grey", ls=":", lw=1)
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+        ax.xaxis.set_minor_formatter(FuncFormatter(lambda v, _: f"{v:g}" if f"{v:.0e}"[0] in "25" else ""))
+        ax.set_xlabel("wall time (s)")
+        ax.set_ylabel("error")
+        ax.set_title(title, fontsize=10)
+        ax.grid(True, which="both", alpha=0.3)
+    # Integrators by colour, element and geometry by marker; filled: points kept at equal arc length.
+    h = [plt.Line2D([], [], ls="", marker="o", color=colors[n], label=n) for n in integrators]
+    h += [plt.Line2D([], [], ls="", marker=m, color="k", mfc="none",
+                     label=f"{'MINI' if e == 'mini' else 'TH2'} {'curved' if c else 'polygon'}")
+          for (e, c), m in markers.items()]
+    h += [plt.Line2D([], [], ls="", marker="o", color="k", label="filled: arc-length points"),
+          plt.Line2D([], [], color="k", lw=0.8, label="Pareto front"),
+          plt.Line2D([], [], ls="", marker="*", color="gold", mec="k", ms=12, label="paper's setting"),
+          plt.Line2D([], [], color="grey", ls=":", label="reference uncertainty")]
+    fig.legend(handles=h, fontsize=8, loc="center left", bbox_to_anchor=(1.0, 0.5))
+    fig.tight_layout()
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+
+
+def _write_csv(path, rows, fields):
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+
+
+FIELDS = ["case", "setting", "paper", "pareto", "element", "order", "curved", "curvature", "kappa_at", "redistribute",
+          "M", "n_axis", "integrator", "dt", "rtol", "nsteps", "nsolves", "wall_s", "status", "error", "message"]
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true", help="fewer settings, the bud to T = 0.004 (for the tests)")
+    ap.add_argument("--out", default="out/work_precision")
+    ap.add_argument("--reuse-reference", action="store_true",
+                    help="read the bud's reference from OUT/reference_three_bumps.npz if it has the same definition")
+    args = ap.parse_args(argv)
+    quick = args.quick
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    wall0 = time.perf_counter()
+
+    # (a) The semicircle against its exact radius
+    semi = nl.scenes.load("semicircle").replace(t_end=SEMI_T)
+    R_T = float(semicircle_exact(SEMI_T, semi.shape["R0"], semi.physics["S"])["R"])
+
+    def semi_error(res):
+        b = res.final_boundary
+        return float(abs(max(abs(b[0, 1]), abs(b[-1, 1])) - R_T))
+
+    print(f"(a) semicircle to t = {SEMI_T}")
+    rows_a = _sweep("semicircle", semi, semicircle_settings(quick), semi_error)
+
+    # (b) The non-convex bud against the reference
+    T_b = BUMPS_T_QUICK if quick else BUMPS_T
+    bumps = nl.scenes.load("three-bumps").replace(t_end=T_b)
+    print(f"(b) three-bumps to T = {T_b}: reference levels")
+    levels = reference_levels(quick)
+    ref = _reference(bumps, levels, out, args.reuse_reference)
+    P_ref = ref["fine"][0]
+    uncertainty = hausdorff(ref["check"][0], P_ref)
+    # If the levels converge like h² (the quintic curve through the initial points does), the fine
+    # level's own error is about H / (r² − 1), r the ratio of the two M.
+    richardson = uncertainty / ((levels["fine"]["M"] / levels["check"]["M"]) ** 2 - 1)
+    time_error = hausdorff(ref["time"][0], ref["check"][0]) if ref["time"][0] is not None else np.nan
+    ref_unc = float(np.nanmax([uncertainty, richardson, time_error]))
+    for name, label in (("fine", "reference"), ("check", "check"), ("time", "time check")):
+        st = ref[name][1]
+        print(f"  {label:<10s} {describe(levels[name])}: {st.status}, {st.nsolves} solves, {st.wall_time:.1f} s")
+    print(f"  check level to the reference: {uncertainty:.2e}; the reference's own error if O(h²): "
+          f"{richardson:.1e}; time check to check level (the time error): {time_error:.1e}")
+
+    rows_b = _sweep("three-bumps", bumps, bumps_settings(quick), lambda res: hausdorff(res.final_boundary, P_ref))
+    # The check levels are settings like the others.
+    rows_b.append(_row("three-bumps", levels["check"], ref["check"][1], uncertainty))
+    rows_b.append(_row("three-bumps", levels["time"], ref["time"][1],
+                       hausdorff(ref["time"][0], P_ref) if ref["time"][0] is not None else np.nan))
+
+    # Report
+    front_a, front_b = _mark_front(rows_a), _mark_front(rows_b)
+    paper_a, paper_b = rows_a[0], rows_b[0]
+    _print_rows(f"(a) semicircle, t = {SEMI_T}: end-point error against R0 e^(St/2)", rows_a)
+    _print_front("semicircle", front_a, paper_a)
+    _print_rows(f"(b) three-bumps, T = {T_b}: Hausdorff distance to the reference "
+                f"(uncertainty {ref_unc:.1e})", rows_b)
+    _print_front("three-bumps", front_b, paper_b)
+
+    print("\n### Targets\n")
+    targets = {}
+    for case, rows, paper, tol in (("semicircle", rows_a, paper_a, SEMI_TARGET),
+                                   ("three-bumps", rows_b, paper_b, BUMPS_TARGET)):
+        best = fastest_below(rows, tol)
+        targets[case] = {"paper": paper, "best": best, "target": tol}
+        line = f"- {case}: paper setting ({paper['setting']}) {paper['wall_s']:.2f} s, error {paper['error']:.2e}; "
+        if best is None:
+            line += f"no run reached error ≤ {tol:g}"
+        else:
+            line += (f"fastest with error ≤ {tol:g}: {best['setting']}, {best['wall_s']:.2f} s "
+                     f"({paper['wall_s'] / best['wall_s']:.1f}× faster), error {best['error']:.2e}")
+        print(line)
+
+    print("\n### Recommended settings (read off the fronts)\n")
+    rec_a = recommendations(front_a, paper_a, (1e-3, 1e-6, 1e-8, 1e-10))
+    rec_b = recommendations(front_b, paper_b, (1e-1, 1e-2, 5e-3, 1e-3, 2.5e-4), floor=ref_unc)
+    print("Semicircle-like buds (the exact velocity lies in every space): " + "; ".join(rec_a) + ".")
+    print("Non-convex buds: " + "; ".join(rec_b) + f". Errors below about {ref_unc:.0e} "
+          "are within the reference's uncertainty.")
+    failed = [r for r in rows_a + rows_b if r["status"] != "finished"]
+    if failed:
+        print(f"Not on the chart, {len(failed)} run(s) that did not finish: "
+              + "; ".join(f"{r['setting']} ({r['message']})" for r in failed))
+
+    # Files
+    plot([(f"(a) semicircle, t = {SEMI_T}: end-point error", rows_a, front_a, None),
+          (f"(b) three-bumps, T = {T_b}: Hausdorff distance to reference", rows_b, front_b, ref_unc)],
+         out / "work_precision.png")
+    _write_csv(out / "work_precision.csv", rows_a + rows_b, FIELDS)
+    _write_csv(out / "work_precision_pareto.csv", front_a + front_b, FIELDS)
+    wall = time.perf_counter() - wall0
+    print(f"\nwrote {out}/work_precision.png, work_precision.csv, work_precision_pareto.csv; {wall:.0f} s in all")
+    return {"semicircle": rows_a, "three-bumps": rows_b, "fronts": {"semicircle": front_a, "three-bumps": front_b},
+            "targets": targets,
+            "reference": {"uncertainty": ref_unc, "check_distance": uncertainty, "richardson": richardson, "time_error": time_error,
+                          **{name: describe(st) for name, st in levels.items()},
+                          "wall_time": {name: r[1].wall_time for name, r in ref.items()}},
+            "wall_time": wall}
+
+
+if __name__ == "__main__":
+    main()

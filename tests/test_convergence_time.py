@@ -1,0 +1,81 @@
+"""examples/convergence_time.py in quick mode: the time orders of every integrator, fitted."""
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ngslimb.diagnostics import euler_semicircle_radius, radial_error
+from ngslimb.integrators import INTEGRATORS
+
+EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "convergence_time.py"
+FIXED = sorted(n for n, c in INTEGRATORS.items() if not c.adaptive)
+ADAPTIVE = sorted(n for n, c in INTEGRATORS.items() if c.adaptive)
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("convergence_time")
+    spec = importlib.util.spec_from_file_location("convergence_time", EXAMPLE)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod.main(["--quick", "--out", str(out)]), out
+
+
+def _rows(res, case, name):
+    return [r for r in res["rows"] if r["case"] == case and r["integrator"] == name]
+
+
+def _table(rows):
+    return ", ".join(f"(dt={r['dt']:g}, rtol={r['rtol']:g}: {r['error']:.2e})" for r in rows)
+
+
+@pytest.mark.parametrize("name", FIXED)
+def test_semicircle_fitted_order(run, name):
+    res, _ = run
+    observed, expected = res["orders"]["semicircle"][name], INTEGRATORS[name].order
+    rows = _rows(res, "semicircle", name)
+    assert len(rows) >= 3
+    assert observed >= expected - 0.3, (
+        f"{name}: observed order {observed:.2f}, expected {expected}; errors {_table(rows)}")
+
+
+@pytest.mark.parametrize("name", ADAPTIVE)
+def test_semicircle_adaptive_tighter_tolerance_is_more_accurate(run, name):
+    res, _ = run
+    rows = sorted(_rows(res, "semicircle", name), key=lambda r: -r["rtol"])
+    assert len(rows) >= 2 and all(r["status"] == "finished" for r in rows)
+    err = [r["error"] for r in rows]
+    assert all(a > b for a, b in zip(err, err[1:])), f"{name}: errors {_table(rows)}"
+    assert err[-1] < 1e-6, f"{name}: errors {_table(rows)}"
+
+
+def test_euler_mini_semicircle_is_the_discrete_exact_growth(run):
+    # SPEC §4.3: forward Euler with MINI gives R0 (1 + SΔt/2)^N exactly.
+    res, _ = run
+    rows = _rows(res, "semicircle", "euler")
+    assert rows
+    for r in rows:
+        R = euler_semicircle_radius(1.0, 2.0, r["dt"], r["nsteps"])
+        assert radial_error(r["final_boundary"], R) < 1e-12, f"dt = {r['dt']}"
+    assert res["euler_deviation"] < 1e-12
+
+
+def test_three_bumps_against_its_reference(run):
+    res, _ = run
+    rows = [r for r in res["rows"] if r["case"] == "three-bumps"]
+    assert {r["integrator"] for r in rows} == set(INTEGRATORS)
+    assert all(r["status"] == "finished" for r in rows)
+    err = np.array([r["error"] for r in rows])
+    # The time error at T = 0.004 is small, but not zero: the runs differ from the reference.
+    assert np.all(np.isfinite(err)) and np.all(err > 0) and err.max() < 1e-2
+
+
+def test_csv_written(run):
+    res, out = run
+    lines = (out / "convergence_time.csv").read_text().splitlines()
+    assert lines[0].startswith("case,integrator,order")
+    assert len(lines) == len(res["rows"]) + 1
+    orders = (out / "convergence_time_orders.csv").read_text().splitlines()
+    assert len(orders) == 1 + 2 * len(INTEGRATORS)

@@ -1,0 +1,92 @@
+"""examples/work_precision.py in quick mode: the chart, the tables and the Pareto front."""
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import ngslimb as nl
+
+EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "work_precision.py"
+CASES = ("semicircle", "three-bumps")
+
+
+def _module():
+    spec = importlib.util.spec_from_file_location("work_precision", EXAMPLE)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.fixture(scope="module")
+def wp():
+    return _module()
+
+
+@pytest.fixture(scope="module")
+def run(wp, tmp_path_factory):
+    out = tmp_path_factory.mktemp("work_precision")
+    return wp.main(["--quick", "--out", str(out)]), out
+
+
+def _dominates(a, b):
+    return (a["wall_s"] <= b["wall_s"] and a["error"] <= b["error"]
+            and (a["wall_s"] < b["wall_s"] or a["error"] < b["error"]))
+
+
+def test_files_written(run):
+    res, out = run
+    assert (out / "work_precision.png").stat().st_size > 1000
+    lines = (out / "work_precision.csv").read_text().splitlines()
+    assert lines[0].startswith("case,setting,paper,pareto")
+    assert len(lines) == 1 + sum(len(res[c]) for c in CASES)
+    front = (out / "work_precision_pareto.csv").read_text().splitlines()
+    assert len(front) == 1 + sum(len(res["fronts"][c]) for c in CASES)
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_front_is_non_empty_and_non_dominated(run, case):
+    res, _ = run
+    rows = [r for r in res[case] if r["status"] == "finished" and np.isfinite(r["error"])]
+    front = res["fronts"][case]
+    assert front
+    for f in front:
+        assert f["pareto"]
+        beaten = [r["setting"] for r in rows if _dominates(r, f)]
+        assert not beaten, f"{f['setting']} is dominated by {beaten}"
+    # ...and complete: every run off the front is beaten by one on it.
+    for r in rows:
+        if not r["pareto"]:
+            assert any(_dominates(f, r) for f in front), r["setting"]
+    walls = [f["wall_s"] for f in front]
+    errs = [f["error"] for f in front]
+    assert walls == sorted(walls) and errs == sorted(errs, reverse=True)
+
+
+def test_paper_setting_is_marked_and_exact(run):
+    res, _ = run
+    paper = [r for r in res["semicircle"] if r["paper"]]
+    assert len(paper) == 1 and paper[0]["integrator"] == "euler" and paper[0]["dt"] == 5e-3
+    # MINI + Euler on the semicircle: R0 (1 + SΔt/2)^N exactly, so its error is known (SPEC §4.3).
+    assert paper[0]["error"] == pytest.approx(np.exp(0.5) - 1.005**100, abs=1e-12)
+    assert sum(r["paper"] for r in res["three-bumps"]) == 1
+
+
+def test_targets_reported(run):
+    res, _ = run
+    best = res["targets"]["semicircle"]["best"]
+    assert best is not None and best["error"] <= 1e-8
+    assert 0 < res["reference"]["uncertainty"] < 1e-2
+
+
+def test_hausdorff_of_concentric_semicircles(wp):
+    P = nl.shapes.semicircle(M=32).points
+    assert wp.hausdorff(P, P) == 0.0
+    assert wp.hausdorff(P, 1.01 * nl.shapes.semicircle(M=20).points) == pytest.approx(0.01, abs=1e-5)
+
+
+def test_pareto_front_of_known_points(wp):
+    wall = [1.0, 2.0, 3.0, 0.5, 2.0, 4.0]
+    err = [1e-2, 1e-3, 1e-3, 1e-1, 1e-4, 1e-5]
+    assert list(wp.pareto_front(wall, err)) == [3, 0, 4, 5]
