@@ -169,7 +169,9 @@ def main(argv=None):
         for element in ("mini", "taylor-hood"):
             for path in ("plain", "remesh", "moving"):
                 for M in Ms:
-                    if element == "taylor-hood" and path == "plain" and M > 128:
+                    # The before-and-after comparison needs the small sizes only, and P2 at
+                    # M = 512 (about 1.5 million dofs) is beyond the direct solver here.
+                    if (path == "plain" and M > 128) or (element == "taylor-hood" and M > 256):
                         continue
                     steps = args.steps or max(5, int(3000 / M))
                     r = measure(name, M, element, path, steps)

@@ -24,12 +24,12 @@ their order is fitted against the number of Stokes solves, the cost of a run
 What to look at: on (a) every fixed-step scheme shows its order (fitted 0.97, 1.97,
 2.97, 3.97 for euler, heun, ssprk3, rk4) and rk45 reaches 4e−10 in 49 solves. On (b)
 they do not: each solve meshes the points anew, and Netgen's mesh changes as the
-points move (in the reference run its size changes in most steps), so the right-hand
-side is only piecewise smooth, with jumps of the size of the spatial error. Measured:
-fitted orders 1.4 (euler) to 2.1 (rk4), no error below about 1e−5 at Δt = 2.5e−4, and
-runs that straddle a mesh change differently land about 8e−4 apart, even rk45 at
-rtol = 1e−6. Beyond that level a smaller Δt or a higher order buys nothing; the
-spatial error (far larger, see work_precision.py) is what to reduce.
+points move (in the reference run its size changes in 208 of 320 steps), so the
+right-hand side is only piecewise smooth, with jumps of the size of the spatial
+error. Measured: fitted orders 1.4 (euler) to 2.1 (rk4), no error below about 1e−5
+at Δt = 2.5e−4, and runs that straddle a mesh change differently land about 8e−4
+apart, even rk45 at rtol = 1e−6. Beyond that level a smaller Δt or a higher order
+buys nothing; the spatial error (far larger, see work_precision.py) is what to reduce.
 
 Prints a markdown table per case and the fitted orders; writes
 ``convergence_time.csv`` (one row per run) and ``convergence_time_orders.csv`` into
@@ -39,8 +39,8 @@ Run::
 
     python examples/convergence_time.py [--quick] [--out DIR]
 
-About 2 minutes on 2 cores (about 4000 Stokes solves); ``--quick`` (three Δt levels
-on the semicircle, two on the bud to T = 0.004) about 15–20 s.
+About 2 minutes on 2 cores (110 s, 4700 Stokes solves); ``--quick`` (three Δt levels
+on the semicircle, two on the bud to T = 0.004) about 17 s.
 """
 
 import argparse

@@ -1,10 +1,10 @@
 """Work–precision: error against wall time for element × integrator × resolution.
 
 Every point of the chart is one run of ``ngslimb.simulate``: a velocity/pressure
-element (MINI, the paper's; Taylor–Hood P2/P1 on a curved Γ1, SPEC §5), a boundary
-representation (the paper's cubic spline with κ at the nodes, or the quintic spline
-with κ at the quadrature points), a resolution (M chords of Γ1, n_axis edges on Γ2,
-the mesh size follows), a time integrator with its Δt or tolerance (rtol, atol =
+element (MINI, the paper's; Taylor–Hood P2/P1, "TH2", on a curved Γ1, SPEC §5), a
+boundary representation (the paper's cubic spline with κ at the nodes, or the quintic
+spline with κ at the quadrature points), a resolution (M chords of Γ1, n_axis edges on
+Γ2, the mesh size follows), a time integrator with its Δt or tolerance (rtol, atol =
 rtol / 10), and for some the points kept at equal arc length along Γ1
 (``redistribute = "arclength"``, a tangential motion that leaves the curve alone).
 Two cases:
@@ -12,15 +12,31 @@ Two cases:
 (a) the expanding semicircle (SPEC §4.1) to t = 0.5, error = the end-point error
     |max(|y0|, |yM|) − R0 e^{St/2}| against the exact radius;
 (b) the non-convex bud (SPEC §4.2) to T = 0.18, error = the Hausdorff distance
-    between the final Γ1 and a reference Γ1, both taken as their quintic spline
-    curves, 6000 points each, the distance from every point to the other polyline
-    (exact up to O(spacing² κ), about 1e−6 here), both ways.
+    between the final Γ1 and the reference Γ1, both taken as their quintic spline
+    curves, about 6000 points each, from every point to the other polyline, both ways
+    (the polyline is off the curve by O(spacing² κ), below 1e−6 here).
 
-The reference of (b) is a Taylor–Hood P2/P1 run on a curved, fitted Γ1 (quintic
-spline, κ at quadrature points) with equal-arc-length points, M = 192, 40 edges on
-Γ2, DOPRI5 (rk45) at rtol = 1e−6. The same at M = 144, 30 edges is the check level;
-its Hausdorff distance to the reference is the reference's stated uncertainty (an
-upper bound if the levels converge). The check level is also a point of the chart.
+The reference of (b): TH2 on a curved Γ1 fitted to the quintic spline, κ at the
+quadrature points, equal-arc-length points, M = 192 and 40 edges on Γ2, DOPRI5 (rk45)
+at rtol = 1e−6, atol = 1e−7. Its uncertainty comes from two more runs: the same at
+M = 144 and 30 edges (the check level; Hausdorff distance to the reference 1.2e−4,
+so about 1.5e−4 for the reference itself if the error is O(h²), as that of the
+quintic curve through the initial points is) and the check level with RK4 at
+Δt = 2.5e−3 instead of rk45 (1.1e−5 from it: the time error is a tenth of the spatial
+one). Both check runs are points of the chart too.
+
+What to look at (measured, 2 cores): on (a) MINI is exact in space at every M, so
+the fastest runs are the coarsest M with a high-order integrator (rk45, rtol 1e−7,
+M = 16: 1.6e−9 in 0.26 s; the paper's setting 2.1e−3 in 1.9 s). On (b) the paper's
+setting (MINI, polygon, points moved along the normal only) is 0.37 from the
+reference, and refining it does not help (M = 96, 40 edges: 0.37): where the notch
+closes the points crowd together and the run converges to a different shape with a
+deep cusp. The same MINI run with equal-arc-length points is 0.039 from the
+reference, MINI on the curved boundary 0.033 (M = 96) and 0.012 (M = 144); TH2
+curved reaches 9e−4 at M = 96 in 5 s, 15 times faster than the paper's setting.
+TH2 runs can fail: a multiplier on chords that Netgen splits is implemented for MINI
+only, and some TH2 runs (M = 72; some step sequences at M = 96) meet such a mesh.
+Failed runs are listed and left off the chart.
 
 Prints, per case, the runs, the Pareto front (the runs no other run beats in both
 wall time and error) as markdown tables, "recommended settings" read off the front,
@@ -28,18 +44,18 @@ and the targets: the fastest semicircle run with error ≤ 1e−8 and the fastes
 with error ≤ 5e−3, each against the paper's setting (``*`` in the tables, a star in
 the chart). Writes into ``--out`` (default ``out/work_precision``):
 work_precision.png, work_precision.csv (one row per run), work_precision_pareto.csv
-and reference_three_bumps.npz (the two reference levels; ``--reuse-reference``
-reads it instead of recomputing, if it holds the same definition).
+and reference_three_bumps.npz (the reference levels; ``--reuse-reference`` reads it
+instead of recomputing, if it holds the same definition).
 
-Wall times are of one process on whatever else the machine runs: compare points of
-one run of this script, not across machines.
+Wall times are of one process on whatever else the machine runs: compare the points
+of one run of this script, not across machines.
 
 Run::
 
     python examples/work_precision.py [--quick] [--out DIR] [--reuse-reference]
 
-About 7–8 minutes on 2 cores (4 of them the reference levels, 1 the paper's 1800-step
-bud run); ``--quick`` (fewer settings, the bud to T = 0.004) about 20 s.
+About 7 minutes on 2 cores (2.3 of them the reference levels, 1.3 the paper's
+1800-step bud run); ``--quick`` (fewer settings, the bud to T = 0.004) about 10 s.
 """
 
 import argparse
@@ -68,6 +84,7 @@ N_SAMPLES = 6000  # curve points per boundary for the Hausdorff distance
 CQ = {"curved": True, "curvature": "quintic", "kappa_at": "quadrature"}
 TH2 = {"element": "taylor-hood", **CQ}
 TH2_AL = {**TH2, "redistribute": "arclength"}
+MOVING = {"remesh": "when-needed"}
 PAPER_SEMI = {"M": 32, "n_axis": 20, "integrator": "euler", "dt": 5e-3}
 PAPER_BUMPS = {"M": 48, "n_axis": 20, "integrator": "euler", "dt": 1e-4}
 
@@ -85,7 +102,8 @@ def semicircle_settings(quick):
     m16, m32, m64 = ({"M": 16, "n_axis": 10}, {"M": 32, "n_axis": 20}, {"M": 64, "n_axis": 40})
     if quick:
         return ([PAPER_SEMI] + _fixed(m16, "euler", [1e-2]) + _fixed(m16, "rk4", [0.1, 0.05])
-                + _adaptive(m16, "rk45", [1e-7], 0.05) + _fixed({**m16, **TH2}, "rk4", [0.1]))
+                + _adaptive(m16, "rk45", [1e-7], 0.05) + _fixed({**m16, **TH2}, "rk4", [0.1])
+                + _fixed({**m16, **MOVING}, "rk4", [0.1]))
     return (
         [PAPER_SEMI]
         + _fixed(m32, "euler", [1e-2, 2.5e-3]) + _fixed(m32, "heun", [0.05, 0.025, 0.0125])
@@ -98,6 +116,8 @@ def semicircle_settings(quick):
         + _adaptive({**m32, **TH2}, "rk45", [1e-7, 1e-9], 0.05)
         + _fixed({**m16, **TH2}, "rk4", [0.05]) + _adaptive({**m16, **TH2}, "rk45", [1e-7], 0.05)
         + _adaptive({**m64, **TH2}, "rk45", [1e-7], 0.05)
+        # The moving mesh (remesh only when it degrades) against remeshing every step.
+        + _fixed({**m32, **MOVING}, "euler", [5e-3]) + _adaptive({**m16, **MOVING}, "rk45", [1e-7, 1e-9], 0.05)
     )
 
 
@@ -122,6 +142,9 @@ def bumps_settings(quick):
         + _adaptive({**t96, "M": 120, "n_axis": 24}, "rk23", [1e-4], 2e-3)
         + _fixed({**t96, "M": 144, "n_axis": 30}, "heun", [2.5e-3])
         + _adaptive({"M": 144, "n_axis": 60, **CQ, "redistribute": "arclength"}, "rk23", [1e-4], 1e-3)
+        # The moving mesh (MINI on the polygon only) against remeshing every step.
+        + _fixed({**m48, **MOVING}, "euler", [1e-4]) + _adaptive({**m48, **MOVING}, "rk23", [1e-4], 1e-3)
+        + _adaptive({**m96, **MOVING, "redistribute": "arclength"}, "rk23", [1e-4], 1e-3)
     )
 
 
@@ -138,6 +161,7 @@ def describe(s) -> str:
     geo = "curved" if s.get("curved") else "polygon"
     rep = "quintic/quad" if s.get("curvature") == "quintic" else "spline/nodes"
     al = " arclength" if s.get("redistribute", "none") != "none" else ""
+    al += " moving-mesh" if s.get("remesh") == "when-needed" else ""
     step = f"dt={s['dt']:g}" if "rtol" not in s else f"rtol={s['rtol']:g}"
     return f"{el} {geo} {rep}{al}, M={s['M']} n_axis={s['n_axis']}, {s['integrator']} {step}"
 
@@ -289,7 +313,7 @@ def recommendations(front, paper, thresholds, floor=0.0):
         r = fastest_below(front, tol)
         if r is not None and r is not paper:
             best[id(r)] = (tol, r)
-    return [f"error ≤ {tol:.0e}: {r['setting']} ({r['wall_s']:.2f} s, {paper['wall_s'] / r['wall_s']:.1f}× faster "
+    return [f"error ≤ {tol:.2g}: {r['setting']} ({r['wall_s']:.2f} s, {paper['wall_s'] / r['wall_s']:.1f}× faster "
             f"than the paper setting, error {r['error']:.1e})" for tol, r in best.values()]
 
 
@@ -423,12 +447,12 @@ def main(argv=None):
     rec_a = recommendations(front_a, paper_a, (1e-3, 1e-6, 1e-8, 1e-10))
     rec_b = recommendations(front_b, paper_b, (1e-1, 1e-2, 5e-3, 1e-3, 2.5e-4), floor=ref_unc)
     print("Semicircle-like buds (the exact velocity lies in every space): " + "; ".join(rec_a) + ".")
-    print("Non-convex buds: " + "; ".join(rec_b) + f". Errors below about {ref_unc:.0e} "
+    print("Non-convex buds: " + "; ".join(rec_b) + f". Errors below about {ref_unc:.1e} "
           "are within the reference's uncertainty.")
     failed = [r for r in rows_a + rows_b if r["status"] != "finished"]
     if failed:
         print(f"Not on the chart, {len(failed)} run(s) that did not finish: "
-              + "; ".join(f"{r['setting']} ({r['message']})" for r in failed))
+              + "; ".join(f"{r['setting']} ({r['message'].split(' (')[0]})" for r in failed))
 
     # Files
     plot([(f"(a) semicircle, t = {SEMI_T}: end-point error", rows_a, front_a, None),

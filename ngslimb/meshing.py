@@ -182,6 +182,7 @@ def mesh_domain(
     geometry_order: int = 1,
     fit: bool = True,
     time_limit: float | None = None,
+    split_ok: bool = True,
 ) -> MeshedDomain:
     """Triangulate Ω_h bounded by the polygon Γ1 = A0…AM and the axis Γ2 (SPEC §3).
 
@@ -218,6 +219,11 @@ def mesh_domain(
     time_limit : float, optional
         Seconds Netgen may take (default ``TIME_LIMIT``); then it is stopped and
         MeshingError raised.
+    split_ok : bool
+        Whether Netgen may split chords (default True: MINI ties the multiplier at
+        inserted vertices). False (Taylor–Hood): with the automatic mesh size, a mesh
+        that splits a chord is made again with a free grading, then a 1.5× larger
+        size; MeshingError if every try splits.
 
     Raises
     ------
@@ -258,25 +264,45 @@ def mesh_domain(
         bent = np.zeros(M, dtype=bool)
 
     t0 = time.perf_counter()
-    geo = SplineGeometry()
-    pts = np.vstack([P, _axis_points(boundary, n_axis)])
-    ids = [geo.AppendPoint(float(x), float(y)) for x, y in pts]
-    # Control points after all vertices, so that Netgen still numbers A0…AM first.
-    ctrl = {i: geo.AppendPoint(float(C[i, 0]), float(C[i, 1])) for i in np.flatnonzero(bent)}
-    for i in range(M):
-        if bent[i]:
-            c = ctrl[i]
-            geo.Append(["spline3", ids[i], c, ids[i + 1]], bc="gamma1", leftdomain=1, rightdomain=0)
-        else:
-            geo.Append(["line", ids[i], ids[i + 1]], bc="gamma1", leftdomain=1, rightdomain=0)
-    axis = [ids[M]] + ids[M + 1 :] + [ids[0]]
-    for k in range(n_axis):
-        geo.Append(["line", axis[k], axis[k + 1]], bc="gamma2", leftdomain=1, rightdomain=0)
+
+    def geometry(n_ax: int):
+        geo = SplineGeometry()
+        pts = np.vstack([P, _axis_points(boundary, n_ax)])
+        ids = [geo.AppendPoint(float(x), float(y)) for x, y in pts]
+        # Control points after all vertices, so that Netgen still numbers A0…AM first.
+        ctrl = {i: geo.AppendPoint(float(C[i, 0]), float(C[i, 1])) for i in np.flatnonzero(bent)}
+        for i in range(M):
+            if bent[i]:
+                geo.Append(["spline3", ids[i], ctrl[i], ids[i + 1]], bc="gamma1", leftdomain=1, rightdomain=0)
+            else:
+                geo.Append(["line", ids[i], ids[i + 1]], bc="gamma1", leftdomain=1, rightdomain=0)
+        axis = [ids[M]] + ids[M + 1 :] + [ids[0]]
+        for k in range(n_ax):
+            geo.Append(["line", axis[k], axis[k + 1]], bc="gamma2", leftdomain=1, rightdomain=0)
+        return geo
+
+    geo = geometry(n_axis)
     t1 = time.perf_counter()
     # Curved chords: Netgen would refine by curvature (curvaturesafety) and split
     # chords; the mesh size here follows the tracked points instead.
     extra = {"curvaturesafety": 0.2} if curved else {}
-    ngmesh = _generate(geo, TIME_LIMIT if time_limit is None else time_limit, maxh=h, grading=grading, **extra)
+    limit = TIME_LIMIT if time_limit is None else time_limit
+    ngmesh = _generate(geo, limit, maxh=h, grading=grading, **extra)
+    if not split_ok and maxh is None and _splits_chords(ngmesh, M):
+        # Netgen split a chord (its grading from short Γ2 edges, or curvature): try a
+        # freer grading, then a larger size, before giving up.
+        # Last, Γ2 edges as long as the mean chord (short axis edges next to long
+        # chords are what makes Netgen split them).
+        n_match = max(1, min(n_axis, round(boundary.axis_length / boundary.chords.mean())))
+        for h_try, n_try in ((h, n_axis), (1.5 * h, n_axis), (h, n_match)):
+            if n_try != n_axis:
+                geo = geometry(n_try)
+            ngmesh = _generate(geo, limit, maxh=h_try, grading=1.0, curvaturesafety=0.01)
+            if not _splits_chords(ngmesh, M):
+                break
+        else:
+            raise MeshingError("Netgen splits chords of Γ1 even with a free grading; the element's multiplier "
+                               "needs one mesh edge per chord (MINI handles split chords)")
     _check_triangles(ngmesh)
     mesh = ng.Mesh(ngmesh)
     if curved:
@@ -288,6 +314,12 @@ def mesh_domain(
         timings["geometry"] = timings.get("geometry", 0.0) + (t1 - t0)
         timings["meshing"] = timings.get("meshing", 0.0) + (time.perf_counter() - t1)
     return domain
+
+
+def _splits_chords(ngmesh, M: int) -> bool:
+    """Whether Netgen made more than one segment of any of the M chords of Γ1."""
+    seg = ngmesh.Elements1D().NumPy()
+    return int(np.count_nonzero(seg["index"] - 1 < M)) > M
 
 
 def check_mesh_size(boundary: Boundary, maxh: float) -> None:

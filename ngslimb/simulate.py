@@ -495,4 +495,5 @@ def _mesh(scene: Scene, b: Boundary, timings: dict | None = None):
     num = scene.numerics
     go = geometry_order(scene)
     curve = b.curve(num["curvature"]) if go > 1 else None
-    return mesh_domain(b, n_axis=num["n_axis"], maxh=scene.maxh, timings=timings, curve=curve, geometry_order=go)
+    return mesh_domain(b, n_axis=num["n_axis"], maxh=scene.maxh, timings=timings, curve=curve, geometry_order=go,
+                       split_ok=num["element"] == "mini")

@@ -139,3 +139,14 @@ def test_spatial_order_of_the_normal_velocity(key, ellipse_reference):
         errs.append(np.abs(vn - ellipse_reference[:: 96 // M]).max())
     p = -np.polyfit(np.log(Ms), np.log(errs), 1)[0]
     assert p >= EXPECTED[key], f"{element} order {order}: observed order {p:.2f} < {EXPECTED[key]} (errors {errs})"
+
+
+def test_taylor_hood_mesh_keeps_chords_whole_by_remeshing():
+    # Half-ellipse M = 16 with 20 edges on Γ2: the grading from the short axis edges
+    # makes Netgen split chords; for a Pk multiplier the mesh is made again more freely.
+    b = shapes.half_ellipse(M=16, a=1.5, b=1.0)
+    assert len(mesh_domain(b, n_axis=20).inserted) > 0
+    dom = mesh_domain(b, n_axis=20, split_ok=False)
+    assert len(dom.inserted) == 0
+    sol = StokesSolver(Physics(1.0, 2.0, 1.0), "taylor-hood", 2).solve(dom)
+    assert np.all(np.isfinite(sol.normal_velocity()))
