@@ -306,10 +306,13 @@ class StokesSolver:
         """Factorise (or refactorise) and solve into gfu."""
         free, tied = c["free"], c["tied"]
         if c["condense"]:
-            inv = self._inverse(c, a.mat, free)
             F = L.vec
             F.data += a.harmonic_extension_trans * F
-            gfu.vec.data = inv * F
+            if tied is None:
+                inv = self._inverse(c, a.mat, free)
+                gfu.vec.data = inv * F
+            else:  # the condensed system, with the tied multiplier dofs eliminated
+                gfu.vec.FV().NumPy()[:] = self._scipy_solve(a, F, free, tied)
             gfu.vec.data += a.harmonic_extension * gfu.vec
             gfu.vec.data += a.inner_solve * F
         elif tied is None and self.inverse in _NGSOLVE_INVERSES:
@@ -332,7 +335,7 @@ class StokesSolver:
             )
         # Static condensation of the element-interior dofs (MINI's bubbles, the
         # interior dofs of P3): the same solution to round-off, a smaller factorisation.
-        condense = self.condense and not len(domain.inserted) and self.inverse in _NGSOLVE_INVERSES
+        condense = self.condense
         K = ng.H1(mesh, order=1, definedon=mesh.Boundaries("gamma1"))
         a = self._bilinear(sp, condense)
         free, tied = self._free_dofs(sp, domain)
@@ -384,14 +387,17 @@ class StokesSolver:
         return free, (dofs, ends[:, 0], ends[:, 1], domain.inserted_s)
 
     def _scipy_solve(self, a, L, free, tied) -> np.ndarray:
-        """Solve Eᵀ K E y = Eᵀ F, u = E y, E mapping the kept dofs (and tied ones) into X."""
+        """Solve Eᵀ K E y = Eᵀ F, u = E y, E mapping the kept dofs (and tied ones) into X.
+
+        `L` is the LinearForm or its (condensed) vector.
+        """
         import scipy.sparse as sps
         import scipy.sparse.linalg as spla
 
         vals, cols, indptr = a.mat.CSR()
         n = a.mat.height
         K = sps.csr_matrix((np.array(vals), np.array(cols), np.array(indptr)), shape=(n, n))
-        F = L.vec.FV().NumPy()
+        F = (L.vec if hasattr(L, "vec") else L).FV().NumPy()
         keep = np.flatnonzero(np.array(list(free), dtype=bool))
         col_of = np.full(n, -1)
         col_of[keep] = np.arange(len(keep))

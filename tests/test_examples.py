@@ -32,6 +32,7 @@ def test_three_bumps_example(tmp_path):
 
 
 def test_every_example_is_tested():
-    # Examples with their own test module: curvature_order (test_curves).
-    tested = {"semicircle", "three_bumps", "curvature_order", "random_outlines", "convergence_space", "stability", "convergence_time", "work_precision"}
+    # Examples with their own test module (test_curves, test_<name>).
+    tested = {"semicircle", "three_bumps", "curvature_order", "random_outlines", "convergence_space", "stability",
+              "convergence_time", "work_precision"}
     assert {p.stem for p in EXAMPLES.glob("*.py")} <= tested
