@@ -43,7 +43,7 @@ schemes' limits in the ratio of their real stability intervals: Euler 2, Heun 2,
 SSPRK3 2.51, RK4 2.79 (and the adaptive pairs' propagating schemes: rk23 2.51, rk45
 3.31); the tables print the measured ratios next to them.
 
-**Adaptive pairs.** rk23 and rk45 with the default rtol = 1e-4, atol = 1e-6 and a first
+**Adaptive pairs.** rk23 and rk45 with the default rtol = 1e-5, atol = 1e-7 and a first
 try Δt = 1 (far beyond stability) at M = 64 and 128 to T = 1.5 (20 and 40 Euler
 limits): mean accepted step (against the Euler limit of the table), Stokes solves,
 rejections, the decay of the wave (max_i |r_i − mean r|) and the grid-scale roughness
@@ -113,8 +113,8 @@ GAMMAS, GAMMAS_QUICK = (0.1, 1.0, 10.0), (1.0,)
 M_GAMMA = 64  # the γ rows are at this M
 # Real stability interval |z| of each scheme's stability polynomial (z = −Δt λ).
 REAL_INTERVAL = {"euler": 2.0, "heun": 2.0, "ssprk3": 2.5127, "rk4": 2.7853, "rk23": 2.5127, "rk45": 3.3066}
-ADAPTIVE = (("rk23", 1e-4, 1e-6), ("rk45", 1e-4, 1e-6))
-ADAPTIVE_EXTRA = (("rk23", 1e-5, 1e-7),)  # at the largest adaptive M only
+ADAPTIVE = (("rk23", 1e-5, 1e-7), ("rk45", 1e-5, 1e-7))  # the defaults
+ADAPTIVE_EXTRA = (("rk23", 1e-4, 1e-6),)  # the former default, at the largest adaptive M only
 ADAPTIVE_MS, ADAPTIVE_T, ADAPTIVE_DT0 = (64, 128), 1.5, 1.0
 
 CELL_FIELDS = ["table", "M", "h", "gamma", "integrator", "dt_stable", "dt_unstable", "dt_max", "capped", "runs",
@@ -293,9 +293,17 @@ def stability_cells(Ms, gammas, columns, *, depth=DEPTH, depth_last=DEPTH_LAST, 
 
 
 # Adaptive pairs
-def adaptive_run(M: int, integrator: str = "rk23", T: float = ADAPTIVE_T, rtol: float = 1e-4, atol: float = 1e-6,
-                 dt_first: float = ADAPTIVE_DT0) -> dict:
-    """An adaptive pair from a first try `dt_first` to T; its steps, cost and smoothness."""
+def adaptive_run(M: int, integrator: str = "rk23", T: float = ADAPTIVE_T, rtol: float | None = None,
+                 atol: float | None = None, dt_first: float = ADAPTIVE_DT0) -> dict:
+    """An adaptive pair from a first try `dt_first` to T; its steps, cost and smoothness.
+
+    rtol, atol default to the integrator's own defaults.
+    """
+    from ngslimb.integrators import get_integrator
+
+    cls = get_integrator(integrator)
+    rtol = cls.rtol if rtol is None else rtol
+    atol = cls.atol if atol is None else atol
     rec = {"nrejected": 0}
     res = nl.simulate(make_scene(M, 1.0, integrator, dt_first, T, rtol=rtol, atol=atol),
                       callback=lambda s: rec.update(nrejected=s.nrejected))

@@ -305,7 +305,7 @@ class EmbeddedRungeKutta(ExplicitRungeKutta):
         scene's ``numerics.dt``).
     rtol, atol : float, optional
         Relative and absolute tolerances on the coordinates of A_i (defaults the
-        class attributes ``rtol = 1e-4``, ``atol = 1e-6``).
+        class attributes ``rtol = 1e-5``, ``atol = 1e-7``).
     max_dt : float, optional
         Upper bound for every step (default none).
     controller : {"pi", "i"}, optional
@@ -355,8 +355,11 @@ class EmbeddedRungeKutta(ExplicitRungeKutta):
     """
 
     adaptive = True
-    rtol: float = 1e-4
-    atol: float = 1e-6
+    # Defaults: at 1e-4 the controller, which sits on the stability boundary of a
+    # stiff (capillary) run, leaves a saw-tooth of ~2 rtol in the points; 1e-5 makes
+    # it 8x smaller for ~3 % more solves (examples/stability.py).
+    rtol: float = 1e-5
+    atol: float = 1e-7
     max_dt: float = math.inf
     controller: str = "pi"
     fsal: bool = False

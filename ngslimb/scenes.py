@@ -40,8 +40,8 @@ NUMERICS = {
     "element": (str, "mini"),
     "order": (int, 0),  # 0: the element's default order
     "integrator": (str, "euler"),
-    "rtol": (float, 1e-4),  # adaptive integrators: relative tolerance on the boundary positions
-    "atol": (float, 1e-6),  # adaptive integrators: absolute tolerance on the boundary positions
+    "rtol": (float, 1e-5),  # adaptive integrators: relative tolerance on the boundary positions
+    "atol": (float, 1e-7),  # adaptive integrators: absolute tolerance on the boundary positions
     "curved": (bool, False),  # Γ1 curved (spline3 per chord, mesh.Curve(k), fitted to the curve)
     "curvature": (str, "spline"),  # boundary representation: "spline" (the paper's) or "quintic"
     "kappa_at": (str, "nodes"),  # κ in (24): "nodes" (P1 interpolant, the paper's) or "quadrature"

@@ -91,7 +91,7 @@ def test_registry_and_class_attributes(name):
     if cls.adaptive:
         assert issubclass(cls, EmbeddedRungeKutta)
         assert cls.error_order == cls.order - 1 and np.isclose(cls.E.sum(), 0, atol=1e-15)
-        assert (cls.rtol, cls.atol) == (1e-4, 1e-6)
+        assert (cls.rtol, cls.atol) == (1e-5, 1e-7)
 
 
 def test_get_integrator_rejects_unknown_names():
@@ -101,8 +101,8 @@ def test_get_integrator_rejects_unknown_names():
 
 def test_integrator_options_only_for_adaptive_and_validated():
     assert integrator_options("euler", rtol=1e-3, atol=1e-5) == {}
-    assert integrator_options("rk45") == {"rtol": 1e-4, "atol": 1e-6}
-    assert integrator_options(INTEGRATORS["rk23"], rtol=1e-3) == {"rtol": 1e-3, "atol": 1e-6}
+    assert integrator_options("rk45") == {"rtol": 1e-5, "atol": 1e-7}
+    assert integrator_options(INTEGRATORS["rk23"], rtol=1e-3) == {"rtol": 1e-3, "atol": 1e-7}
     for bad in (0, -1e-3, float("nan"), float("inf"), "1e-3", True):
         with pytest.raises(ParameterError, match="numerics.rtol"):
             integrator_options("rk45", rtol=bad)

@@ -96,13 +96,13 @@ def test_adaptive_pair_at_M128_stays_smooth(stability):
     runs (the RMS at ~0.45 ×), bounded and not growing, and 8 times smaller at
     rtol = 1e-5 for about the same cost (see the example's adaptive table).
     """
-    a = stability.adaptive_run(128, "rk23", T=0.6, rtol=1e-4, atol=1e-6, dt_first=1.0)
+    a = stability.adaptive_run(128, "rk23", T=0.6, dt_first=1.0)  # the default tolerances
     assert a["status"] == "finished", a["message"]
     assert a["wave_decay"] < 0.3, a["wave_decay"]
     # Smooth: the RMS grid-scale roughness is below its start, the worst point stays
     # within the start's order (the unstable fixed-step runs reach ρ > 10 ρ_0 before they fail).
     assert a["rho_rms_end"] < a["rho_rms0"], (a["rho_rms_end"], a["rho_rms0"])
-    assert a["rho_end"] < 1.5 * a["rho0"], (a["rho_end"], a["rho0"])
+    assert a["rho_end"] < a["rho0"], (a["rho_end"], a["rho0"])
     assert a["rho_max"] < 4 * a["rho0"], (a["rho_max"], a["rho0"])
     # It found the limit itself: the steps after the first (which comes down from
     # Δt = 1) and before the landing step lie within a factor 2 of the Euler limit.
