@@ -85,6 +85,7 @@ CQ = {"curved": True, "curvature": "quintic", "kappa_at": "quadrature"}
 TH2 = {"element": "taylor-hood", **CQ}
 TH2_AL = {**TH2, "redistribute": "arclength"}
 MOVING = {"remesh": "when-needed"}
+SEMI = {"surface_tension": "semi-implicit"}  # Bänsch's; with forward Euler only
 PAPER_SEMI = {"M": 32, "n_axis": 20, "integrator": "euler", "dt": 5e-3}
 PAPER_BUMPS = {"M": 48, "n_axis": 20, "integrator": "euler", "dt": 1e-4}
 
@@ -118,6 +119,8 @@ def semicircle_settings(quick):
         + _adaptive({**m64, **TH2}, "rk45", [1e-7], 0.05)
         # The moving mesh (remesh only when it degrades) against remeshing every step.
         + _fixed({**m32, **MOVING}, "euler", [5e-3]) + _adaptive({**m16, **MOVING}, "rk45", [1e-7, 1e-9], 0.05)
+        # Semi-implicit surface tension: a step beyond the capillary limit.
+        + _fixed({**m32, **SEMI}, "euler", [5e-3, 0.05])
     )
 
 
@@ -145,6 +148,9 @@ def bumps_settings(quick):
         # The moving mesh (MINI on the polygon only) against remeshing every step.
         + _fixed({**m48, **MOVING}, "euler", [1e-4]) + _adaptive({**m48, **MOVING}, "rk23", [1e-4], 1e-3)
         + _adaptive({**m96, **MOVING, "redistribute": "arclength"}, "rk23", [1e-4], 1e-3)
+        # Semi-implicit surface tension with Euler, beyond the explicit limit (about 5e-3 here).
+        + _fixed({**m48, **SEMI}, "euler", [1e-3, 5e-3, 1e-2])
+        + _fixed({**m96, **SEMI, "redistribute": "arclength"}, "euler", [2e-3, 5e-3])
     )
 
 
@@ -162,6 +168,7 @@ def describe(s) -> str:
     rep = "quintic/quad" if s.get("curvature") == "quintic" else "spline/nodes"
     al = " arclength" if s.get("redistribute", "none") != "none" else ""
     al += " moving-mesh" if s.get("remesh") == "when-needed" else ""
+    al += " semi-implicit" if s.get("surface_tension") == "semi-implicit" else ""
     step = f"dt={s['dt']:g}" if "rtol" not in s else f"rtol={s['rtol']:g}"
     return f"{el} {geo} {rep}{al}, M={s['M']} n_axis={s['n_axis']}, {s['integrator']} {step}"
 
