@@ -31,7 +31,6 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse
-import csv
 import resource
 import sys
 import time
@@ -40,6 +39,8 @@ from pathlib import Path
 import numpy as np
 
 import ngslimb as nl
+from ngslimb.diagnostics import fitted_order
+from ngslimb.io import write_csv
 from ngslimb.simulate import PHASES
 
 SCENES = {"semicircle": (32, 20), "three-bumps": (48, 20)}  # paper M and n_axis
@@ -109,7 +110,7 @@ def scaling(rows: list[dict], out: Path) -> dict:
             continue
         n = np.array([r["dofs"] for r in rs], float)
         ms = np.array([r["total"] for r in rs])
-        p = np.polyfit(np.log(n), np.log(ms), 1)[0]
+        p = fitted_order(n, ms)
         fits[g] = p
         ax.loglog(n, ms, "o-", label=f"{g[0]} {g[1]} {g[2]} (slope {p:.2f})")
     ax.set_xlabel("dofs")
@@ -183,10 +184,7 @@ def main(argv=None):
     print("\nfitted exponent of ms/step against dofs:\n")
     for g, p in fits.items():
         print(f"- {' '.join(g)}: {p:.2f}")
-    with open(out / "step_cost.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    write_csv(out / "step_cost.csv", rows)
     print(f"\npeak RSS {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
     return rows
 

@@ -70,7 +70,6 @@ About 1 minute on 2 cores (M = 16, 32, 64, 128, reference M = 256, 16 s of it);
 
 import argparse
 import contextlib
-import csv
 import ctypes
 import os
 import time
@@ -90,6 +89,8 @@ import numpy as np
 
 from ngslimb import Physics, StokesSolver, mesh_domain
 from ngslimb.curves import Curve
+from ngslimb.diagnostics import fitted_order
+from ngslimb.io import write_csv
 from ngslimb.shapes import half_ellipse, semicircle
 
 # Parameters
@@ -306,18 +307,6 @@ def single_threaded_blas():
             lib.openblas_set_num_threads(n)
 
 
-def fit_order(h, err) -> float:
-    """Order p of err ≈ C h^p: least-squares slope of log err against log h."""
-    return float(np.polyfit(np.log(h), np.log(err), 1)[0])
-
-
-def _write_csv(path, rows, fields):
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
-        w.writeheader()
-        w.writerows(rows)
-
-
 def _error_table(rows, problem, key, Ms):
     lines = [f"| case | " + " | ".join(f"M = {M}" for M in Ms) + f" | dofs, M = {Ms[-1]} | solve s, M = {Ms[-1]} |",
              "|---" * (len(Ms) + 3) + "|"]
@@ -371,8 +360,8 @@ def main(argv=None):
             rs = [r for r in rows if r["problem"] == problem.name and r["case"] == case.label]
             h = [r["h"] for r in rs]
             orders[problem.name, case.label] = {
-                "vn": fit_order(h, [r["err_vn"] for r in rs]),
-                "l2": fit_order(h, [r["err_l2"] for r in rs]) if problem is mms else float("nan"),
+                "vn": fitted_order(h, [r["err_vn"] for r in rs]),
+                "l2": fitted_order(h, [r["err_l2"] for r in rs]) if problem is mms else float("nan"),
             }
     seconds = time.perf_counter() - t_start
 
@@ -404,9 +393,9 @@ def main(argv=None):
     out.mkdir(parents=True, exist_ok=True)
     fields = ["problem", "case", "element", "order", "geometry", "curvature", "kappa_at", "M", "h", "dofs",
               "err_vn", "err_l2", "mesh_seconds", "solve_seconds"]
-    _write_csv(out / "convergence_space.csv", rows, fields)
+    write_csv(out / "convergence_space.csv", rows, fields)
     order_rows = [{"problem": p, "case": c, "order_vn": o["vn"], "order_l2": o["l2"]} for (p, c), o in orders.items()]
-    _write_csv(out / "convergence_space_orders.csv", order_rows, ["problem", "case", "order_vn", "order_l2"])
+    write_csv(out / "convergence_space_orders.csv", order_rows, ["problem", "case", "order_vn", "order_l2"])
     print(f"\nwrote {out}/convergence_space.csv, convergence_space_orders.csv ({seconds:.1f} s)")
     return {"rows": rows, "orders": orders, "reference": ref, "seconds": seconds}
 

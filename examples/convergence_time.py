@@ -44,15 +44,15 @@ on the semicircle, two on the bud to T = 0.004) about 17 s.
 """
 
 import argparse
-import csv
 import time
 from pathlib import Path
 
 import numpy as np
 
 import ngslimb as nl
-from ngslimb.diagnostics import euler_semicircle_radius, radial_error, semicircle_exact
+from ngslimb.diagnostics import euler_semicircle_radius, fitted_order, radial_error, semicircle_exact
 from ngslimb.integrators import INTEGRATORS
+from ngslimb.io import write_csv
 
 # Parameters
 SEMI_T = 0.5
@@ -68,11 +68,6 @@ BUMPS_RTOLS_QUICK = (1e-4,)
 REF_INTEGRATOR, REF_FACTOR = "rk4", 4  # reference: RK4 at min(Δt) / REF_FACTOR
 FIELDS = ["case", "integrator", "order", "adaptive", "dt", "rtol", "atol", "nsteps", "nsolves", "wall_s",
           "status", "error", "radial_error"]
-
-
-def fit_order(x, err):
-    """Order p of err ≈ C x^p: least-squares slope of log err against log x."""
-    return float(np.polyfit(np.log(x), np.log(err), 1)[0])
 
 
 def _run(scene, name, dt, rtol=None):
@@ -113,9 +108,9 @@ def _orders(rows):
                 continue
             err = np.array([r["error"] for r in rs])
             if rs[0]["adaptive"]:
-                out[case][name] = -fit_order([r["nsolves"] for r in rs], err)
+                out[case][name] = -fitted_order([r["nsolves"] for r in rs], err)
             else:
-                out[case][name] = fit_order([r["dt"] for r in rs], err)
+                out[case][name] = fitted_order([r["dt"] for r in rs], err)
     return out
 
 
@@ -135,13 +130,6 @@ def _table(rows, orders, case, title):
     print("\n| integrator | order (theory) | observed order | fitted against |\n|---|---|---|---|")
     for name, cls in INTEGRATORS.items():
         print(f"| {name} | {cls.order} | {orders[case][name]:.2f} | {'Stokes solves' if cls.adaptive else 'Δt'} |")
-
-
-def _write_csv(path, rows, fields):
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
-        w.writeheader()
-        w.writerows(rows)
 
 
 def main(argv=None):
@@ -200,8 +188,8 @@ def main(argv=None):
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    _write_csv(out / "convergence_time.csv", rows, FIELDS)
-    _write_csv(out / "convergence_time_orders.csv",
+    write_csv(out / "convergence_time.csv", rows, FIELDS)
+    write_csv(out / "convergence_time_orders.csv",
                [{"case": c, "integrator": n, "order": INTEGRATORS[n].order, "adaptive": INTEGRATORS[n].adaptive,
                  "observed_order": o, "fitted_against": "solves" if INTEGRATORS[n].adaptive else "dt"}
                 for c, d in orders.items() for n, o in d.items()],

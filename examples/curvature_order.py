@@ -30,13 +30,14 @@ About 1 s; ``--quick`` (M = 16, 32, 64, no timing) about 0.1 s.
 """
 
 import argparse
-import csv
 import timeit
 from pathlib import Path
 
 import numpy as np
 
 from ngslimb.curves import CURVES
+from ngslimb.diagnostics import fitted_order
+from ngslimb.io import write_csv
 from ngslimb.shapes import half_ellipse
 
 # Parameters
@@ -98,22 +99,10 @@ def curvature_errors(cls, case, M):
     return err_nodes, err_inside
 
 
-def fit_order(Ms, errs):
-    """Order p of err ≈ C M^{-p}: least-squares slope of log err against log M."""
-    return -np.polyfit(np.log(Ms), np.log(errs), 1)[0]
-
-
 def construction_time(cls, M, number=20, repeat=5):
     """Best time (s) to build `cls` through the equal-angle half-ellipse with M chords."""
     P = half_ellipse(M, a=A, b=B).points
     return min(timeit.repeat(lambda: cls(P), number=number, repeat=repeat)) / number
-
-
-def _write_csv(path, rows, fields):
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
-        w.writeheader()
-        w.writerows(rows)
 
 
 def main(argv=None):
@@ -130,7 +119,7 @@ def main(argv=None):
             errs = np.array([curvature_errors(cls, case, M) for M in Ms])
             rows.append({
                 "curve": name, "case": case,
-                "order_nodes": fit_order(Ms, errs[:, 0]), "order_interior": fit_order(Ms, errs[:, 1]),
+                "order_nodes": -fitted_order(Ms, errs[:, 0]), "order_interior": -fitted_order(Ms, errs[:, 1]),
                 "err_nodes": errs[-1, 0], "err_interior": errs[-1, 1], "M": int(Ms[-1]),
                 "errors": errs,
             })
@@ -149,8 +138,8 @@ def main(argv=None):
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     fields = ["curve", "case", "order_nodes", "order_interior", "M", "err_nodes", "err_interior"]
-    _write_csv(out / "curvature_order.csv", rows, fields)
-    _write_csv(out / "curvature_errors.csv", per_M, ["curve", "case", "M", "err_nodes", "err_interior"])
+    write_csv(out / "curvature_order.csv", rows, fields)
+    write_csv(out / "curvature_errors.csv", per_M, ["curve", "case", "M", "err_nodes", "err_interior"])
 
     # Cost of building each curve (once per time step in a run)
     if not args.quick:
@@ -159,7 +148,7 @@ def main(argv=None):
         print("\n| curve | M | construction (ms) |\n|---|---|---|")
         for t in times:
             print(f"| {t['curve']} | {t['M']} | {t['ms']:.3f} |")
-        _write_csv(out / "construction_time.csv", times, ["curve", "M", "ms"])
+        write_csv(out / "construction_time.csv", times, ["curve", "M", "ms"])
     print(f"\nwrote {out}/curvature_order.csv, curvature_errors.csv")
     return rows
 

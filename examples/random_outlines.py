@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import collections
-import csv
 import os
 import time
 from pathlib import Path
@@ -30,6 +29,7 @@ import numpy as np
 
 from ngslimb import Boundary, scenes, simulate
 from ngslimb.errors import BoundaryError
+from ngslimb.io import write_csv
 
 SIZES = (0.5, 1.0, 2.0)  # R0
 KINDS = (
@@ -112,10 +112,7 @@ def main(argv=None) -> dict:
     print("\n| outcome | runs |\n|---|---|")
     for kind, n in sorted(counts.items()):
         print(f"| {kind} | {n} |")
-    with open(out / "random_outlines.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    write_csv(out / "random_outlines.csv", rows)
     return {"rows": rows, "counts": dict(counts)}
 
 

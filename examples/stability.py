@@ -82,7 +82,6 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before NGSolve loads OpenBLAS
 
 import argparse
-import csv
 import logging
 import math
 import time
@@ -91,6 +90,8 @@ from pathlib import Path
 import numpy as np
 
 import ngslimb as nl
+from ngslimb.diagnostics import fitted_order
+from ngslimb.io import write_csv
 
 # Parameters
 R0, EPS, MODE = 1.0, 0.02, 8  # the perturbed semicircle
@@ -166,11 +167,6 @@ def wave(points: np.ndarray) -> float:
     return float(np.abs(r - r.mean()).max())
 
 
-def fit_slope(x, y) -> float:
-    """Least-squares slope of log y against log x."""
-    return float(np.polyfit(np.log(x), np.log(y), 1)[0])
-
-
 # One trial run and the search
 def trial(M: int, gamma: float, column: str, dt: float, maxh=MAXH, nsteps: int = N_STEPS) -> dict:
     """`nsteps` steps of size dt; the stability criterion of the docstring."""
@@ -242,7 +238,7 @@ def stability_cells(Ms, gammas, columns, *, depth=DEPTH, depth_last=DEPTH_LAST, 
                 return _mid(done[M, 1.0, "euler"]) / gamma
             prev = sorted((m, _mid(c)) for (m, g, col), c in done.items() if col == "euler" and g == gamma)
             if len(prev) >= 2:
-                p = fit_slope([math.pi / m for m, _ in prev[-2:]], [d for _, d in prev[-2:]])
+                p = fitted_order([math.pi / m for m, _ in prev[-2:]], [d for _, d in prev[-2:]])
                 return prev[-1][1] * (h / (math.pi / prev[-1][0])) ** p
             if prev:
                 return prev[-1][1] * h / (math.pi / prev[-1][0])
@@ -382,8 +378,8 @@ def _fits(cells, columns):
         const = [c["dt_max"] / (MU * c["h"]) for c in cells if c["table"] == "M" and c["integrator"] == col
                  and c["dt_max"] is not None]
         out[col] = {
-            "slope_h": fit_slope(*zip(*hm)) if len(hm) >= 2 else np.nan,
-            "slope_gamma": fit_slope(*zip(*gm)) if len(gm) >= 2 else np.nan,
+            "slope_h": fitted_order(*zip(*hm)) if len(hm) >= 2 else np.nan,
+            "slope_gamma": fitted_order(*zip(*gm)) if len(gm) >= 2 else np.nan,
             "ratio_to_euler": float(np.mean(ratio)) if ratio else np.nan,
             "ratio_theory": REAL_INTERVAL[col] / 2,
             "C": float(np.mean(const)) if const else np.nan,
@@ -431,13 +427,6 @@ def _plot(cells, columns, path):
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
-
-
-def _write_csv(path, rows, fields):
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
-        w.writeheader()
-        w.writerows(rows)
 
 
 def main(argv=None):
@@ -527,10 +516,10 @@ def _main(args):
     # Files
     cell_rows = [{**c, "dt_stable": c["dt_stable"], "dt_unstable": c["dt_unstable"], "runs": len(c["runs"])}
                  for c in cells]
-    _write_csv(out / "stability.csv", cell_rows, CELL_FIELDS)
-    _write_csv(out / "stability_runs.csv", runs, RUN_FIELDS)
+    write_csv(out / "stability.csv", cell_rows, CELL_FIELDS)
+    write_csv(out / "stability_runs.csv", runs, RUN_FIELDS)
     if adaptive:
-        _write_csv(out / "stability_adaptive.csv", adaptive, ADAPTIVE_FIELDS)
+        write_csv(out / "stability_adaptive.csv", adaptive, ADAPTIVE_FIELDS)
     _plot(cells, columns, out / "stability.png")
     wall = time.perf_counter() - wall0
     nsolves = sum(r["nsolves"] for r in runs) + sum(a["nsolves"] for a in adaptive)

@@ -59,7 +59,6 @@ About 7 minutes on 2 cores (2.3 of them the reference levels, 1.3 the paper's
 """
 
 import argparse
-import csv
 import os
 import time
 from pathlib import Path
@@ -74,6 +73,7 @@ from scipy.spatial import cKDTree
 import ngslimb as nl
 from ngslimb.diagnostics import semicircle_exact
 from ngslimb.integrators import INTEGRATORS
+from ngslimb.io import write_csv
 
 # Parameters
 SEMI_T = 0.5
@@ -368,13 +368,6 @@ def plot(cases, path):
     plt.close(fig)
 
 
-def _write_csv(path, rows, fields):
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
-        w.writeheader()
-        w.writerows(rows)
-
-
 FIELDS = ["case", "setting", "paper", "pareto", "element", "order", "curved", "curvature", "kappa_at", "redistribute",
           "M", "n_axis", "integrator", "dt", "rtol", "nsteps", "nsolves", "wall_s", "status", "error", "message"]
 
@@ -465,8 +458,8 @@ def main(argv=None):
     plot([(f"(a) semicircle, t = {SEMI_T}: end-point error", rows_a, front_a, None),
           (f"(b) three-bumps, T = {T_b}: Hausdorff distance to reference", rows_b, front_b, ref_unc)],
          out / "work_precision.png")
-    _write_csv(out / "work_precision.csv", rows_a + rows_b, FIELDS)
-    _write_csv(out / "work_precision_pareto.csv", front_a + front_b, FIELDS)
+    write_csv(out / "work_precision.csv", rows_a + rows_b, FIELDS)
+    write_csv(out / "work_precision_pareto.csv", front_a + front_b, FIELDS)
     wall = time.perf_counter() - wall0
     print(f"\nwrote {out}/work_precision.png, work_precision.csv, work_precision_pareto.csv; {wall:.0f} s in all")
     return {"semicircle": rows_a, "three-bumps": rows_b, "fronts": {"semicircle": front_a, "three-bumps": front_b},

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["semicircle_exact", "euler_semicircle_radius", "radial_error"]
+__all__ = ["semicircle_exact", "euler_semicircle_radius", "radial_error", "fitted_order"]
 
 
 def semicircle_exact(t, R0: float = 1.0, S: float = 2.0, gamma: float = 1.0) -> dict:
@@ -34,3 +34,12 @@ def euler_semicircle_radius(R0: float, S: float, dt: float, N: int) -> float:
 def radial_error(points: np.ndarray, R: float) -> float:
     """max_i | |A_i| − R | for points of shape (M + 1, 2)."""
     return float(np.abs(np.linalg.norm(points, axis=1) - R).max())
+
+
+def fitted_order(x, err) -> float:
+    """Least-squares slope p of log err against log x (err ≈ C x^p).
+
+    Against a step or mesh size h it is the order of convergence; against a number
+    of points M or of solves it is minus the order.
+    """
+    return float(np.polyfit(np.log(np.asarray(x, dtype=float)), np.log(np.asarray(err, dtype=float)), 1)[0])

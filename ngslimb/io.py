@@ -1,10 +1,11 @@
-"""Files a run writes: ``summary.json`` and ``boundaries.npz``.
+"""Files a run writes: ``summary.json`` and ``boundaries.npz``; tables as CSV.
 
-These two files are the contract scripts rely on; fields are only ever added.
+The first two files are the contract scripts rely on; fields are only ever added.
 """
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 from pathlib import Path
@@ -14,7 +15,7 @@ import numpy as np
 from .diagnostics import radial_error, semicircle_exact
 from .simulate import Result
 
-__all__ = ["summary", "write_summary", "write_boundaries", "read_boundaries", "save"]
+__all__ = ["summary", "write_summary", "write_boundaries", "read_boundaries", "save", "write_csv"]
 
 
 def _mesh_counts(res: Result, k: int):
@@ -98,3 +99,15 @@ def save(res: Result, out_dir) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     write_boundaries(res, out / "boundaries.npz")
     return write_summary(res, out / "summary.json")
+
+
+def write_csv(path, rows, fields=None) -> None:
+    """Write a list of dicts as CSV, one column per name in `fields` (default: the first row's keys).
+
+    Keys of a row that are not in `fields` are left out.
+    """
+    fields = list(rows[0]) if fields is None else list(fields)
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)

@@ -256,3 +256,16 @@ def test_pvd_rebuilt_from_vtu_files_when_missing(run, tmp_path):
 def test_bad_arguments(tmp_path, kwargs):
     with pytest.raises(ParameterError):
         RunWriter(tmp_path, **kwargs)
+
+
+def test_write_csv_and_fitted_order(tmp_path):
+    from ngslimb.diagnostics import fitted_order
+    from ngslimb.io import write_csv
+
+    h = np.array([0.1, 0.05, 0.025])
+    assert fitted_order(h, 3 * h**2) == pytest.approx(2.0, abs=1e-12)
+    assert fitted_order(1 / h, 3 * h**4) == pytest.approx(-4.0, abs=1e-12)
+    write_csv(tmp_path / "a.csv", [{"x": 1, "y": 2, "z": 3}], ["x", "y"])
+    write_csv(tmp_path / "b.csv", [{"x": 1, "y": 2}])
+    assert (tmp_path / "a.csv").read_text().splitlines() == ["x,y", "1,2"]
+    assert (tmp_path / "b.csv").read_text().splitlines() == ["x,y", "1,2"]

@@ -8,6 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from ngslimb.diagnostics import fitted_order
+
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "stability.py"
 
 # Measured by the full run of examples/stability.py (graded mesh, maxh = 0.25): the
@@ -39,7 +41,7 @@ def test_quick_euler_limit_scales_like_h(quick, stability):
         assert c["dt_unstable"] / c["dt_stable"] < 1.2, c
     # Finer h, smaller step: even the brackets do not overlap.
     assert eu[64]["dt_unstable"] <= eu[32]["dt_stable"], eu
-    p = stability.fit_slope([eu[M]["h"] for M in (32, 64)], [eu[M]["dt_max"] for M in (32, 64)])
+    p = fitted_order([eu[M]["h"] for M in (32, 64)], [eu[M]["dt_max"] for M in (32, 64)])
     # Law (SPEC §4.3): p = 1; measured 0.94. The band allows the ≈ 9 % bracket at each M
     # (±0.13 in p) and excludes h² and h^0.5 behaviour.
     assert 0.7 < p < 1.3, f"Euler limit ∝ h^{p:.2f}: {[(M, c['dt_stable'], c['dt_unstable']) for M, c in eu.items()]}"
