@@ -69,8 +69,6 @@ About 1 minute on 2 cores (M = 16, 32, 64, 128, reference M = 256, 16 s of it);
 """
 
 import argparse
-import contextlib
-import ctypes
 import os
 import time
 from collections.abc import Callable
@@ -80,8 +78,8 @@ from pathlib import Path
 # The factorisations here are small (at most 0.3 M dofs): threaded OpenBLAS adds only
 # overhead, and on a loaded 2-core machine it made UMFPACK up to 20 times slower
 # (measured). Run as a script, this keeps BLAS single-threaded from the start;
-# `main` also switches it at run time (`single_threaded_blas`), for callers that
-# imported NGSolve first.
+# `main` also switches it at run time (`ngslimb.threads.single_blas_thread`), for
+# callers that imported NGSolve first.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import ngsolve as ng
@@ -91,6 +89,7 @@ from ngslimb import Physics, StokesSolver, mesh_domain
 from ngslimb.curves import Curve
 from ngslimb.diagnostics import fitted_order
 from ngslimb.io import write_csv
+from ngslimb.threads import single_blas_thread
 from ngslimb.shapes import half_ellipse, semicircle
 
 # Parameters
@@ -283,30 +282,6 @@ def errors(problem: Problem, case: Case, M: int, ref: dict | None) -> dict:
     return row
 
 
-@contextlib.contextmanager
-def single_threaded_blas():
-    """Run the block with NGSolve's OpenBLAS (``ngsolve_openblas``) on one thread, then restore it.
-
-    Does nothing if that package is absent (NGSolve linked to another BLAS).
-    """
-    libs = []
-    try:
-        import ngsolve_openblas
-
-        for path in ngsolve_openblas.get_libraries():
-            if "openblas" in os.path.basename(path):
-                lib = ctypes.CDLL(path)
-                libs.append((lib, lib.openblas_get_num_threads()))
-                lib.openblas_set_num_threads(1)
-    except (ImportError, OSError, AttributeError):
-        pass
-    try:
-        yield
-    finally:
-        for lib, n in libs:
-            lib.openblas_set_num_threads(n)
-
-
 def _error_table(rows, problem, key, Ms):
     lines = [f"| case | " + " | ".join(f"M = {M}" for M in Ms) + f" | dofs, M = {Ms[-1]} | solve s, M = {Ms[-1]} |",
              "|---" * (len(Ms) + 3) + "|"]
@@ -347,7 +322,7 @@ def main(argv=None):
 
     # Run
     ell, mms = ellipse_problem(), manufactured_problem()
-    with single_threaded_blas():
+    with single_blas_thread():
         ref = reference(ell, M_ref)
         rows = []
         for problem, r in ((ell, ref), (mms, None)):
