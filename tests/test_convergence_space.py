@@ -6,23 +6,13 @@ tests, about 10 s. Thresholds are a little below the orders measured at these si
 """
 
 import csv
-import importlib.util
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "convergence_space.py"
+from conftest import load_example
 
-
-def _load():
-    spec = importlib.util.spec_from_file_location("convergence_space", EXAMPLE)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-cs = _load()
+cs = load_example("convergence_space")
 
 
 @pytest.fixture(scope="module")

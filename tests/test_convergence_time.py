@@ -1,15 +1,12 @@
 """examples/convergence_time.py in quick mode: the time orders of every integrator, fitted."""
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from ngslimb.diagnostics import euler_semicircle_radius, radial_error
+from conftest import load_example
 from ngslimb.integrators import INTEGRATORS
 
-EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "convergence_time.py"
 FIXED = sorted(n for n, c in INTEGRATORS.items() if not c.adaptive)
 ADAPTIVE = sorted(n for n, c in INTEGRATORS.items() if c.adaptive)
 
@@ -17,10 +14,7 @@ ADAPTIVE = sorted(n for n, c in INTEGRATORS.items() if c.adaptive)
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     out = tmp_path_factory.mktemp("convergence_time")
-    spec = importlib.util.spec_from_file_location("convergence_time", EXAMPLE)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod.main(["--quick", "--out", str(out)]), out
+    return load_example("convergence_time").main(["--quick", "--out", str(out)]), out
 
 
 def _rows(res, case, name):

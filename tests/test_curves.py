@@ -1,12 +1,11 @@
 """Curve representations (ngslimb.curves): one interface, orders measured per registry entry."""
 
-import importlib.util
-from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.interpolate import make_interp_spline
 
+from conftest import load_example
 from ngslimb import Boundary, BoundarySpline, ParameterError
 from ngslimb.curves import CURVES, Curve, PaperSpline, QuinticSpline, make_curve
 from ngslimb.shapes import half_ellipse, semicircle, three_bumps
@@ -219,11 +218,7 @@ def test_make_curve_registry_and_errors():
 
 
 def test_curvature_order_example(tmp_path):
-    path = Path(__file__).resolve().parent.parent / "examples" / "curvature_order.py"
-    spec = importlib.util.spec_from_file_location("curvature_order", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    rows = mod.main(["--quick", "--out", str(tmp_path)])
+    rows = load_example("curvature_order").main(["--quick", "--out", str(tmp_path)])
     assert {(r["curve"], r["case"]) for r in rows} == {(n, c) for n in CURVES for c in ("equal-angle", "smooth", "jittered")}
     row = next(r for r in rows if r["curve"] == "quintic" and r["case"] == "equal-angle")
     assert row["M"] == 64 and row["err_nodes"] == pytest.approx(2.45e-6, rel=0.02)

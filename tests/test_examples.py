@@ -1,23 +1,17 @@
 """Every example runs in its quick mode and pins one number."""
 
-import importlib.util
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from conftest import load_example
+
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
 
-def _load(name):
-    spec = importlib.util.spec_from_file_location(name, EXAMPLES / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 def test_semicircle_example(tmp_path):
-    res = _load("semicircle").main(["--quick", "--out", str(tmp_path)])
+    res = load_example("semicircle").main(["--quick", "--out", str(tmp_path)])
     R = (1 + 2 * 0.005 / 2) ** 10
     assert np.abs(np.linalg.norm(res.boundaries[-1], axis=1) - R).max() < 1e-12
     for name in ("boundary", "mesh", "velocity"):
@@ -25,7 +19,7 @@ def test_semicircle_example(tmp_path):
 
 
 def test_three_bumps_example(tmp_path):
-    res = _load("three_bumps").main(["--quick", "--out", str(tmp_path)])
+    res = load_example("three_bumps").main(["--quick", "--out", str(tmp_path)])
     assert res.success and res.nsteps == 20
     assert (tmp_path / "three_bumps_velocity.png").stat().st_size > 1000
     assert (tmp_path / "summary.json").exists()

@@ -1,21 +1,16 @@
 """Random outlines: every run ends as finished or failed with a reason, never a bug."""
 
-import importlib.util
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 pytest.importorskip("ngsolve")
 
-EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "random_outlines.py"
+from conftest import load_example
 
 
 def _load():
-    spec = importlib.util.spec_from_file_location("random_outlines", EXAMPLE)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_example("random_outlines")
 
 
 def test_outlines_are_valid_and_smooth():

@@ -1,16 +1,13 @@
 """Stability limits (examples/stability.py, SPEC §4.3): the Euler limit scales like μh/γ,
 semi-implicit surface tension lifts it, and an adaptive pair finds it by itself."""
 
-import importlib.util
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from conftest import load_example
 from ngslimb.diagnostics import fitted_order
-
-EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "stability.py"
 
 # Measured by the full run of examples/stability.py (graded mesh, maxh = 0.25): the
 # explicit Euler limit on the perturbed semicircle at M = 128, γ = 1 (bracket
@@ -20,10 +17,7 @@ EULER_LIMIT_128 = 0.040
 
 @pytest.fixture(scope="module")
 def stability():
-    spec = importlib.util.spec_from_file_location("stability", EXAMPLE)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_example("stability")
 
 
 @pytest.fixture(scope="module")

@@ -1,27 +1,17 @@
 """examples/work_precision.py in quick mode: the chart, the tables and the Pareto front."""
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 import ngslimb as nl
+from conftest import load_example
 
-EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "work_precision.py"
 CASES = ("semicircle", "three-bumps")
-
-
-def _module():
-    spec = importlib.util.spec_from_file_location("work_precision", EXAMPLE)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 @pytest.fixture(scope="module")
 def wp():
-    return _module()
+    return load_example("work_precision")
 
 
 @pytest.fixture(scope="module")
