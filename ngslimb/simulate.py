@@ -223,7 +223,7 @@ def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resu
     options = integrator_options(cls, rtol=num["rtol"], atol=num["atol"])
     physics = scene.make_physics()
     solver = _solver(scene, physics)
-    mesher = _mesher(scene)
+    meshes = _mesher(scene)
     curve_name = num["curvature"]
     N, last_dt = _step_count(num["t_end"], num["dt"])
     if cls.adaptive:  # the number of steps is not known in advance
@@ -249,7 +249,7 @@ def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resu
         t_0 = time.perf_counter()
         cur = b.curve(curve_name)
         tm["spline"] += time.perf_counter() - t_0
-        dom = mesher(b, timings=tm)
+        dom = meshes.domain(b, timings=tm)
         sol = solver.solve(dom, t, curve=cur, dt=step_size[0])
         for k, v in sol.timings.items():
             tm[k] += v
@@ -366,7 +366,7 @@ def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resu
         dom, sol, rate = take_state(b_end, b_end)
         try:
             if dom is None:
-                dom = mesher(b_end)
+                dom = meshes.domain(b_end)
                 if observers:
                     sol = solver.solve(dom, stepper.t, curve=b_end.curve(curve_name), dt=num["dt"])
             nv.append(dom.nv)
@@ -389,7 +389,7 @@ def simulate(scene: Scene, *, integrator=None, callback=None, observers=(), resu
     res.t, res.steps = np.array(saved_t), np.array(saved_steps)
     res.boundaries, res.npoints = _stack(saved_b)
     res.managed = n_managed
-    res.meshes = getattr(mesher, "nremesh", None) or getattr(getattr(mesher, "__self__", None), "nremesh", 0)
+    res.meshes = meshes.nremesh
     res.t_all, res.area, res.area_expected = np.array(t_all), np.array(areas), np.array(expected)
     res.mesh_vertices, res.mesh_triangles = np.array(nv, dtype=int), np.array(ntri, dtype=int)
     res.nsteps, res.nsolves = stepper.nsteps, stepper.nsolves
@@ -474,20 +474,29 @@ def geometry_order(scene: Scene) -> int:
     return max(k, 2)
 
 
-def _mesher(scene: Scene):
-    """``mesher(b, timings=None) -> MeshedDomain`` for a run: a new mesh per call (the paper's),
-    or with ``numerics.remesh = "when-needed"`` a moving mesh rebuilt only when it degrades."""
-    if scene.numerics["remesh"] == "every-step":
-        def mesher(b, timings=None):
-            mesher.nremesh += 1
-            return _mesh(scene, b, timings)
+class _Remesher:
+    """A new mesh for every boundary (the paper's); the interface of ``MovingMesh``."""
 
-        mesher.nremesh = 0
-        return mesher
+    def __init__(self, scene: Scene):
+        self.scene = scene
+        self.nremesh = 0
+
+    def domain(self, b: Boundary, timings: dict | None = None):
+        self.nremesh += 1
+        return _mesh(self.scene, b, timings)
+
+
+def _mesher(scene: Scene):
+    """The meshes of a run: ``.domain(b, timings=None) -> MeshedDomain`` and ``.nremesh``.
+
+    A new mesh per call (the paper's), or with ``numerics.remesh = "when-needed"`` a
+    moving mesh rebuilt only when it degrades.
+    """
+    if scene.numerics["remesh"] == "every-step":
+        return _Remesher(scene)
     from .moving import MovingMesh
 
-    num = scene.numerics
-    return MovingMesh(dict(n_axis=num["n_axis"], maxh=scene.maxh)).domain
+    return MovingMesh(dict(n_axis=scene.numerics["n_axis"], maxh=scene.maxh))
 
 
 def _mesh(scene: Scene, b: Boundary, timings: dict | None = None):

@@ -44,6 +44,8 @@ def test_moving_mesh_keeps_the_semicircle_exact_without_remeshing():
     res = simulate(sc)
     R = (1 + 2 * 0.005 / 2) ** 100
     assert res.success and np.abs(np.linalg.norm(res.final_boundary, axis=1) - R).max() < 1e-12
+    assert res.meshes == 1  # a similarity: the moved mesh never degrades
+    assert simulate(sc, remesh="every-step", t_end=0.01).meshes == 3  # two steps and the last state
 
 
 def test_moving_mesh_three_bumps_within_the_discretisation_error():
