@@ -261,7 +261,7 @@ class StokesSolver:
             c = self._cache = self._setup(domain)
         sp = c["sp"]
         if curve is None:
-            curve = domain.boundary.spline
+            curve = domain.boundary.curve("spline")  # the paper's, with κ anywhere on a chord
         if semi:
             self._dt.Set(dt)
             kappa_cf = None  # the curvature comes from the mesh (Bänsch's form)

@@ -150,3 +150,11 @@ def test_taylor_hood_mesh_keeps_chords_whole_by_remeshing():
     assert len(dom.inserted) == 0
     sol = StokesSolver(Physics(1.0, 2.0, 1.0), "taylor-hood", 2).solve(dom)
     assert np.all(np.isfinite(sol.normal_velocity()))
+
+
+def test_quadrature_curvature_defaults_to_the_papers_spline():
+    b = shapes.half_ellipse(M=16, a=1.5, b=1.0)
+    dom = mesh_domain(b, n_axis=8)
+    solver = StokesSolver(Physics(1.0, 2.0, 1.0), kappa_at="quadrature")
+    vn = solver.solve(dom).normal_velocity()
+    assert np.array_equal(vn, solver.solve(dom, curve=b.curve("spline")).normal_velocity())
