@@ -283,7 +283,7 @@ def errors(problem: Problem, case: Case, M: int, ref: dict | None) -> dict:
 
 
 def _error_table(rows, problem, key, Ms):
-    lines = [f"| case | " + " | ".join(f"M = {M}" for M in Ms) + f" | dofs, M = {Ms[-1]} | solve s, M = {Ms[-1]} |",
+    lines = ["| case | " + " | ".join(f"M = {M}" for M in Ms) + f" | dofs, M = {Ms[-1]} | solve s, M = {Ms[-1]} |",
              "|---" * (len(Ms) + 3) + "|"]
     for case in CASES:
         rs = [r for r in rows if r["problem"] == problem and r["case"] == case.label]

@@ -42,7 +42,7 @@ def main(argv=None):
     scene = nl.scenes.load("semicircle")
     if args.quick:
         scene = scene.with_values({"shape.M": 16, "numerics.t_end": 0.05})
-    dt, t_end = scene.numerics["dt"], scene.numerics["t_end"]
+    dt = scene.numerics["dt"]
 
     # Run
     res = nl.simulate(scene)

@@ -497,7 +497,7 @@ def _main(args):
         print(f"| {col} | " + " | ".join("–" if np.isnan(v) else f"{v:.2f}" for v in vals) + " |")
     if semi_M:
         met = all(r >= SEMI_TARGET for r, _ in semi_M.values())
-        print(f"\nsemi-implicit / explicit Euler limit per M: "
+        print("\nsemi-implicit / explicit Euler limit per M: "
               + ", ".join(f"M = {M}: {'≥ ' if cap else ''}{r:.0f}×" for M, (r, cap) in semi_M.items())
               + f" — target ≥ {SEMI_TARGET:g}× {'met' if met else 'NOT met'} at every M"
               + (f" (stable at the cap {SEMI_CAP:g}× everywhere)" if all(cap for _, cap in semi_M.values()) else ""))

@@ -442,8 +442,6 @@ def _point_manager(scene: Scene, b_initial: Boundary):
     mode, band = num["redistribute"], num["chord_band"]
     if mode == "none" and not band:
         return None
-    from .redistribute import manage_points
-
     from .redistribute import manage_points, redistribute
 
     h0 = b_initial.length / b_initial.M  # the initial mean chord: the target spacing
