@@ -308,10 +308,10 @@ class StokesSolver:
         if c["condense"]:
             F = L.vec
             F.data += a.harmonic_extension_trans * F
-            if tied is None:
+            if tied is None and self.inverse in _NGSOLVE_INVERSES:
                 inv = self._inverse(c, a.mat, free)
                 gfu.vec.data = inv * F
-            else:  # the condensed system, with the tied multiplier dofs eliminated
+            else:  # scipy on the condensed system (tied multiplier dofs eliminated)
                 gfu.vec.FV().NumPy()[:] = self._scipy_solve(a, F, free, tied)
             gfu.vec.data += a.harmonic_extension * gfu.vec
             gfu.vec.data += a.inner_solve * F

@@ -57,3 +57,11 @@ def test_moving_mesh_three_bumps_within_the_discretisation_error():
     # the paper's setting, which is 5e-2 at t = 0.18 (SPEC §4.3); at t = 0.02, 1e-2.
     d = np.abs(a.final_boundary - b.final_boundary).max()
     assert 0 < d < 1e-2, d
+
+
+def test_scipy_superlu_gives_umfpacks_solution():
+    dom = mesh_domain(shapes.three_bumps(M=48))
+    ph = Physics(1.0, 2.0, 0.5)
+    u0 = StokesSolver(ph).solve(dom).gfu.vec.FV().NumPy()
+    u1 = StokesSolver(ph, inverse="superlu").solve(dom).gfu.vec.FV().NumPy()
+    assert np.abs(u1 - u0).max() < 1e-10 * np.abs(u0).max()
