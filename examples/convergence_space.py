@@ -9,14 +9,14 @@ b = 1, θ ∈ [−π/2, π/2], M equal-angle chords (``shapes.half_ellipse``); �
 with ν_i the normal of the case's own boundary representation (the one the motion
 (27) would use) and ν_ref the exact normal. The reference is Taylor–Hood P3/P2 with a
 P3 multiplier on a mesh of geometry order 3 fitted to the exact ellipse (the
-:class:`ExactEllipse` curve, also its curvature, at quadrature points) at M = 256
+:class:`ngslimb.exact.ExactEllipse` curve, also its curvature, at quadrature points) at M = 256
 (``--quick``: 128); the points of every level M are points of the reference, since
 M divides M_ref. Its uncertainty is stated as the difference to the same scheme at
 M_ref / 2 (a bound: the scheme converges at order ≈ 4, so the true error of the
 reference is about 16 times smaller).
 
-**2. Manufactured solution on the unit semicircle** (one solve per M, no time stepping).
-With μ = 1, γ = 1 and E = e^{y/2}, c = cos x, s = sin x:
+**2. Manufactured solution on the unit semicircle** (one solve per M, no time stepping;
+``ngslimb.exact.mms_*``). With μ = 1, γ = 1 and E = e^{y/2}, c = cos x, s = sin x:
 
     v  = h (x, y),  h = cos(x) e^{y/2}                    (radial: v·τ = 0 on Γ1, v1 = 0 on Γ2)
     S  = div v = E [(2 + y/2) c − x s]                     (> 0.2 on the half disc)
@@ -86,8 +86,9 @@ import ngsolve as ng
 import numpy as np
 
 from ngslimb import Physics, StokesSolver, mesh_domain
-from ngslimb.curves import Curve
-from ngslimb.diagnostics import fitted_order
+from ngslimb.meshing import matched_n_axis
+from ngslimb.convergence import fitted_order, markdown_table
+from ngslimb.exact import ExactEllipse, mms_coefficients, mms_velocity
 from ngslimb.io import write_csv
 from ngslimb.threads import single_blas_thread
 from ngslimb.shapes import half_ellipse, semicircle
@@ -99,41 +100,6 @@ MS, M_REF = (16, 32, 64, 128), 256
 MS_QUICK, M_REF_QUICK = (16, 32, 64), 128
 #: Quadrature order of the L2 error (exact data are smooth, not polynomial).
 L2_ORDER = 12
-
-
-class ExactEllipse(Curve):
-    """The exact ellipse (a cos θ, b sin θ) as a boundary representation; a = b is a circle.
-
-    Piece i is θ = −π/2 + π (i + u) / M, so the points must be the equal-angle points of
-    ``shapes.half_ellipse(M, a, b)`` (or ``shapes.semicircle(M, a)`` when a = b).
-
-    Parameters
-    ----------
-    points : array_like, shape (M + 1, 2)
-    a, b : float
-        Semi-axes along x and y.
-    """
-
-    name = "exact"
-
-    def __init__(self, points, a: float = A, b: float = B):
-        self.a, self.b = float(a), float(b)
-        super().__init__(points)
-
-    def _fit(self) -> None:
-        theta = -np.pi / 2 + np.pi * np.arange(self.M + 1) / self.M
-        P = np.c_[self.a * np.cos(theta), self.b * np.sin(theta)]
-        if np.abs(P[1:-1] - self.points[1:-1]).max() > 1e-12 * max(self.a, self.b):
-            raise ValueError("ExactEllipse needs the equal-angle points of the ellipse")
-
-    def _derivative(self, i, u, nu):
-        th = -np.pi / 2 + np.pi * (i + u) / self.M
-        c, s = np.cos(th), np.sin(th)
-        if nu == 0:
-            return np.stack([self.a * c, self.b * s], axis=-1)
-        if nu == 1:
-            return np.stack([-self.a * s, self.b * c], axis=-1)
-        return np.stack([-self.a * c, -self.b * s], axis=-1)
 
 
 @dataclass(frozen=True)
@@ -179,38 +145,9 @@ PAPER = CASES[0]
 REFERENCE = Case("taylor-hood", 3, "fitted", "exact", "quadrature")
 
 
-# Manufactured solution (problem 2): functions of x, y and a module with cos, sin, exp
-# (numpy for checks, ngsolve for CoefficientFunctions).
-def mms_velocity(x, y, lib):
-    """v = cos(x) e^{y/2} (x, y)."""
-    h = lib.cos(x) * lib.exp(y / 2)
-    return h * x, h * y
-
-
-def mms_S(x, y, lib):
-    """S = div v = e^{y/2} [(2 + y/2) cos x − x sin x]."""
-    return lib.exp(y / 2) * ((2 + y / 2) * lib.cos(x) - x * lib.sin(x))
-
-
-def mms_pressure(x, y, lib):
-    """p = γ + (1 − x² − y²) sin(x + 2y)."""
-    return GAMMA + (1 - x**2 - y**2) * lib.sin(x + 2 * y)
-
-
-def mms_force(x, y, lib):
-    """f = −μΔv + ∇p − (μ/3)∇S, the body force of (6) without the solver's (μ/3)∇S."""
-    E, c, s = lib.exp(y / 2), lib.cos(x), lib.sin(x)
-    lap = (E * (-2 * s - 0.75 * x * c), E * c * (1 - 0.75 * y))
-    g, dg = lib.sin(x + 2 * y), lib.cos(x + 2 * y)
-    w = 1 - x**2 - y**2
-    grad_p = (-2 * x * g + w * dg, -2 * y * g + 2 * w * dg)
-    grad_S = (E * (-(3 + y / 2) * s - x * c), E * ((1.5 + y / 4) * c - 0.5 * x * s))
-    return tuple(-MU * L + P - MU / 3 * G for L, P, G in zip(lap, grad_p, grad_S))
-
-
 def n_axis_for(b) -> int:
     """Edges on Γ2 so that they are about as long as the chords of Γ1."""
-    return max(2, int(round(b.M * b.axis_length / b.length)))
+    return matched_n_axis(b, at_least=2)
 
 
 @dataclass
@@ -231,8 +168,8 @@ def ellipse_problem() -> Problem:
 
 def manufactured_problem() -> Problem:
     """Problem 2: the unit semicircle with the manufactured S and f (module docstring)."""
-    x, y = ng.x, ng.y
-    physics = Physics(mu=MU, S=mms_S(x, y, ng), gamma=GAMMA, f=ng.CF(mms_force(x, y, ng)))
+    cf = mms_coefficients(mu=MU, gamma=GAMMA)
+    physics = Physics(mu=MU, S=cf["S"], gamma=GAMMA, f=cf["force"])
     return Problem("manufactured", lambda M: semicircle(M, R0=1.0), lambda P: ExactEllipse(P, 1.0, 1.0), physics)
 
 
@@ -277,19 +214,19 @@ def errors(problem: Problem, case: Case, M: int, ref: dict | None) -> dict:
         v1, v2 = mms_velocity(P[:, 0], P[:, 1], np)
         vn_exact = v1 * P[:, 0] + v2 * P[:, 1]  # ν = A_i on the unit circle
         row["err_vn"] = float(np.abs(vn - vn_exact).max())
-        d = sol.velocity - ng.CF(mms_velocity(ng.x, ng.y, ng))
+        d = sol.velocity - mms_coefficients(mu=MU, gamma=GAMMA)["velocity"]
         row["err_l2"] = float(np.sqrt(ng.Integrate(ng.InnerProduct(d, d), sol.domain.mesh, order=L2_ORDER)))
     return row
 
 
 def _error_table(rows, problem, key, Ms):
-    lines = ["| case | " + " | ".join(f"M = {M}" for M in Ms) + f" | dofs, M = {Ms[-1]} | solve s, M = {Ms[-1]} |",
-             "|---" * (len(Ms) + 3) + "|"]
+    header = ["case", *(f"M = {M}" for M in Ms), f"dofs, M = {Ms[-1]}", f"solve s, M = {Ms[-1]}"]
+    cells = []
     for case in CASES:
         rs = [r for r in rows if r["problem"] == problem and r["case"] == case.label]
-        lines.append(f"| {case.label} | " + " | ".join(f"{r[key]:.2e}" for r in rs)
-                     + f" | {rs[-1]['dofs']} | {rs[-1]['solve_seconds']:.2f} |")
-    return "\n".join(lines)
+        cells.append([case.label, *(f"{r[key]:.2e}" for r in rs), str(rs[-1]["dofs"]),
+                      f"{rs[-1]['solve_seconds']:.2f}"])
+    return markdown_table(header, cells)
 
 
 def main(argv=None):
@@ -356,12 +293,11 @@ def main(argv=None):
     print("\n‖v_h − v‖_L2(Ω_h):\n")
     print(_error_table(rows, mms.name, "err_l2", Ms))
     print("\n## Fitted orders (slope of log error against log h, h = |Γ1| / M)\n")
-    print("| case | element | order | geometry | curvature | κ at | half-ellipse v·ν | manufactured v·ν "
-          "| manufactured L2 |\n|---|---|---|---|---|---|---|---|---|")
-    for case in CASES:
-        oe, om = orders[ell.name, case.label], orders[mms.name, case.label]
-        print(f"| {case.label} | {case.element} | {case.order} | {case.geometry} | {case.curvature} "
-              f"| {case.kappa_at} | {oe['vn']:.2f} | {om['vn']:.2f} | {om['l2']:.2f} |")
+    cells = [[case.label, case.element, str(case.order), case.geometry, case.curvature, case.kappa_at,
+              f"{orders[ell.name, case.label]['vn']:.2f}", f"{orders[mms.name, case.label]['vn']:.2f}",
+              f"{orders[mms.name, case.label]['l2']:.2f}"] for case in CASES]
+    print(markdown_table(["case", "element", "order", "geometry", "curvature", "κ at", "half-ellipse v·ν",
+                          "manufactured v·ν", "manufactured L2"], cells))
 
     # Output
     out = Path(args.out)

@@ -50,7 +50,8 @@ from pathlib import Path
 import numpy as np
 
 import ngslimb as nl
-from ngslimb.diagnostics import euler_semicircle_radius, fitted_order, radial_error, semicircle_exact
+from ngslimb.convergence import fitted_order_or_nan, markdown_table
+from ngslimb.diagnostics import euler_semicircle_radius, radial_error, semicircle_exact
 from ngslimb.integrators import INTEGRATORS
 from ngslimb.io import write_csv
 
@@ -100,36 +101,33 @@ def _orders(rows):
     out = {}
     for case in dict.fromkeys(r["case"] for r in rows):
         out[case] = {}
-        for name in INTEGRATORS:
-            rs = [r for r in rows if r["case"] == case and r["integrator"] == name and np.isfinite(r["error"])
-                  and r["error"] > 0]
-            if len(rs) < 2:
-                out[case][name] = np.nan
-                continue
-            err = np.array([r["error"] for r in rs])
-            if rs[0]["adaptive"]:
-                out[case][name] = -fitted_order([r["nsolves"] for r in rs], err)
+        for name, cls in INTEGRATORS.items():
+            rs = [r for r in rows if r["case"] == case and r["integrator"] == name]
+            err = [r["error"] for r in rs]  # failed runs (NaN) are left out of the fit
+            if cls.adaptive:
+                out[case][name] = -fitted_order_or_nan([r["nsolves"] for r in rs], err)
             else:
-                out[case][name] = fitted_order([r["dt"] for r in rs], err)
+                out[case][name] = fitted_order_or_nan([r["dt"] for r in rs], err)
     return out
 
 
 def _table(rows, orders, case, title):
     print(f"\n### {title}\n")
     rad = case == "semicircle"
-    print("| integrator | order | Δt | rtol | steps | solves | error at T |" + (" max radial error |" if rad else "")
-          + " wall (s) |")
-    print("|---|---|---|---|---|---|---|" + ("---|" if rad else "") + "---|")
+    header = ["integrator", "order", "Δt", "rtol", "steps", "solves", "error at T"]
+    header += (["max radial error"] if rad else []) + ["wall (s)"]
+    cells = []
     for r in rows:
         if r["case"] != case:
             continue
-        dt = "adaptive" if r["adaptive"] else f"{r['dt']:g}"
-        rtol = f"{r['rtol']:g}" if r["adaptive"] else ""
-        print(f"| {r['integrator']} | {r['order']} | {dt} | {rtol} | {r['nsteps']} | {r['nsolves']} "
-              f"| {r['error']:.3e} |" + (f" {r['radial_error']:.3e} |" if rad else "") + f" {r['wall_s']:.2f} |")
-    print("\n| integrator | order (theory) | observed order | fitted against |\n|---|---|---|---|")
-    for name, cls in INTEGRATORS.items():
-        print(f"| {name} | {cls.order} | {orders[case][name]:.2f} | {'Stokes solves' if cls.adaptive else 'Δt'} |")
+        cells.append([r["integrator"], str(r["order"]), "adaptive" if r["adaptive"] else f"{r['dt']:g}",
+                      f"{r['rtol']:g}" if r["adaptive"] else "", str(r["nsteps"]), str(r["nsolves"]),
+                      f"{r['error']:.3e}"] + ([f"{r['radial_error']:.3e}"] if rad else []) + [f"{r['wall_s']:.2f}"])
+    print(markdown_table(header, cells))
+    print("\n" + markdown_table(
+        ["integrator", "order (theory)", "observed order", "fitted against"],
+        [[name, str(cls.order), f"{orders[case][name]:.2f}", "Stokes solves" if cls.adaptive else "Δt"]
+         for name, cls in INTEGRATORS.items()]))
 
 
 def main(argv=None):

@@ -35,8 +35,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ngslimb import exact
+from ngslimb.convergence import fitted_order, markdown_table
 from ngslimb.curves import CURVES
-from ngslimb.diagnostics import fitted_order
 from ngslimb.io import write_csv
 from ngslimb.shapes import half_ellipse
 
@@ -45,25 +46,6 @@ A, B = 1.5, 1.0
 MS = (16, 32, 64, 128, 256)
 MS_QUICK = (16, 32, 64)
 U_INTERIOR = (0.25, 0.5, 0.75)
-
-
-def kappa_exact(theta):
-    """Curvature of the ellipse at parameter θ (positive: the ellipse is convex)."""
-    return A * B / (A**2 * np.sin(theta) ** 2 + B**2 * np.cos(theta) ** 2) ** 1.5
-
-
-def closest_theta(p, theta, steps=6):
-    """θ of the ellipse point closest to p, shape (n, 2), by Newton steps from `theta`."""
-    for _ in range(steps):
-        c, s = np.cos(theta), np.sin(theta)
-        r = np.c_[A * c, B * s] - p
-        d1 = np.c_[-A * s, B * c]
-        d2 = np.c_[-A * c, -B * s]
-        # Stationary distance: (r − p)·r' = 0.
-        f = np.einsum("ij,ij->i", r, d1)
-        df = np.einsum("ij,ij->i", d1, d1) + np.einsum("ij,ij->i", r, d2)
-        theta = theta - f / df
-    return theta
 
 
 def spacing_theta(case, M):
@@ -77,25 +59,24 @@ def spacing_theta(case, M):
 
 
 def ellipse_points(case, M):
+    """The points A0…AM, shape (M + 1, 2), and their angles θ_i for one spacing case."""
     theta = spacing_theta(case, M)
     if case == "equal-angle":
         return half_ellipse(M, a=A, b=B).points, theta
-    P = np.c_[A * np.cos(theta), B * np.sin(theta)]
-    P[[0, -1], 0] = 0.0
-    return P, theta
+    return exact.ellipse_points(theta, A, B), theta
 
 
 def curvature_errors(cls, case, M):
     """Max curvature error of curve class `cls` at the nodes and inside the pieces."""
     P, theta = ellipse_points(case, M)
     curve = cls(P)
-    err_nodes = np.abs(curve.kappa - kappa_exact(theta)).max()
+    err_nodes = np.abs(curve.kappa - exact.kappa_exact(theta, A, B)).max()
     i = np.repeat(np.arange(M), len(U_INTERIOR))
     u = np.tile(U_INTERIOR, M)
     # The curve point is off the ellipse by the interpolation error: compare with κ at
     # the closest ellipse point, starting Newton from θ interpolated along the chord.
-    th = closest_theta(curve.point(i, u), (1 - u) * theta[i] + u * theta[i + 1])
-    err_inside = np.abs(curve.curvature(i, u) - kappa_exact(th)).max()
+    th = exact.closest_theta(curve.point(i, u), (1 - u) * theta[i] + u * theta[i + 1], A, B)
+    err_inside = np.abs(curve.curvature(i, u) - exact.kappa_exact(th, A, B)).max()
     return err_nodes, err_inside
 
 
@@ -128,12 +109,11 @@ def main(argv=None):
 
     # Check: the table
     print(f"Curvature order on the half-ellipse a = {A}, b = {B}, M = {', '.join(map(str, Ms))}\n")
-    print(f"| curve | spacing | order at nodes | order inside pieces | error at nodes, M = {Ms[-1]} "
-          f"| error inside, M = {Ms[-1]} |")
-    print("|---|---|---|---|---|---|")
-    for r in rows:
-        print(f"| {r['curve']} | {r['case']} | {r['order_nodes']:.2f} | {r['order_interior']:.2f} "
-              f"| {r['err_nodes']:.2e} | {r['err_interior']:.2e} |")
+    print(markdown_table(
+        ["curve", "spacing", "order at nodes", "order inside pieces", f"error at nodes, M = {Ms[-1]}",
+         f"error inside, M = {Ms[-1]}"],
+        [[r["curve"], r["case"], f"{r['order_nodes']:.2f}", f"{r['order_interior']:.2f}", f"{r['err_nodes']:.2e}",
+          f"{r['err_interior']:.2e}"] for r in rows]))
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -145,9 +125,8 @@ def main(argv=None):
     if not args.quick:
         times = [{"curve": name, "M": M, "ms": 1e3 * construction_time(cls, M)}
                  for name, cls in CURVES.items() for M in (48, 512)]
-        print("\n| curve | M | construction (ms) |\n|---|---|---|")
-        for t in times:
-            print(f"| {t['curve']} | {t['M']} | {t['ms']:.3f} |")
+        print("\n" + markdown_table(["curve", "M", "construction (ms)"],
+                                    [[t["curve"], str(t["M"]), f"{t['ms']:.3f}"] for t in times]))
         write_csv(out / "construction_time.csv", times, ["curve", "M", "ms"])
     print(f"\nwrote {out}/curvature_order.csv, curvature_errors.csv")
     return rows

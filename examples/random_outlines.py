@@ -28,6 +28,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # small problems: threads on
 import numpy as np
 
 from ngslimb import Boundary, scenes, simulate
+from ngslimb.convergence import markdown_table
 from ngslimb.errors import BoundaryError
 from ngslimb.io import write_csv
 
@@ -109,9 +110,7 @@ def main(argv=None) -> dict:
     else:
         rows = run(range(args.seeds), out=out)
     counts = collections.Counter(r["outcome"] for r in rows)
-    print("\n| outcome | runs |\n|---|---|")
-    for kind, n in sorted(counts.items()):
-        print(f"| {kind} | {n} |")
+    print("\n" + markdown_table(["outcome", "runs"], [[kind, str(n)] for kind, n in sorted(counts.items())]))
     write_csv(out / "random_outlines.csv", rows)
     return {"rows": rows, "counts": dict(counts)}
 

@@ -90,24 +90,21 @@ from pathlib import Path
 import numpy as np
 
 import ngslimb as nl
-from ngslimb.diagnostics import fitted_order
+from ngslimb.convergence import fitted_order, fitted_order_or_nan, markdown_table
 from ngslimb.io import write_csv
+# The case (perturbed semicircle, S = 0), the measures, the criterion and the search.
+from ngslimb.stability import (
+    DEPTH, EPS, FLOOR, K_LAST, MAXH, MODE, MU, N_STEPS, R0, S, SEMI, make_scene, roughness, roughness_rms, search,
+    trial, wave,
+)
 
-# Parameters
-R0, EPS, MODE = 1.0, 0.02, 8  # the perturbed semicircle
-MU, S = 1.0, 0.0
-MAXH = 0.25  # interior mesh size, graded from the chords (see the docstring)
-N_STEPS = 20  # steps of a trial run
-K_LAST = 5  # "growing over the last K_LAST steps"
-FLOOR = 1e-3  # ρ_N below FLOOR ρ_0 counts as relaxed, whatever its last steps do
-BRACKET = 1.4  # bracketing factor around the guess
+# Parameters (the case's and the criterion's are in ngslimb.stability)
 BRACKET_SEMI = 2.0  # downward from the cap, where no guess is known
-DEPTH, DEPTH_LAST = 2, 1  # bisections per cell; for the largest M
+DEPTH_LAST = 1  # bisections per cell for the largest M (DEPTH for the others)
 SEMI_CAP = 100.0  # semi-implicit Euler is tried at SEMI_CAP × the explicit Euler limit
 SEMI_TARGET = 20.0  # the target: stable at ≥ 20 × the explicit limit at the same M
 C_GUESS = 1.5  # first guess Δt = C μh/γ (measured: Euler's limit ≈ 1.55 μh/γ at M = 64)
 EXPLICIT = ("euler", "heun", "ssprk3", "rk4")
-SEMI = "euler+semi-implicit"
 COLUMNS = EXPLICIT + (SEMI,)
 MS, MS_QUICK = (32, 64, 128, 256), (32, 64)
 GAMMAS, GAMMAS_QUICK = (0.1, 1.0, 10.0), (1.0,)
@@ -128,96 +125,7 @@ ADAPTIVE_FIELDS = ["M", "h", "integrator", "rtol", "atol", "dt_first", "T", "sta
                    "message"]
 
 
-# Scene and measures
-def n_axis(M: int) -> int:
-    """Edges on Γ2 as long as the chords h = π/M (|Γ2| = 2)."""
-    return max(2, round(2 * M / math.pi))
-
-
-def make_scene(M: int, gamma: float = 1.0, integrator: str = "euler", dt: float = 0.01, t_end: float = 0.2,
-               surface_tension: str = "explicit", maxh=MAXH, **numerics) -> nl.Scene:
-    """The perturbed semicircle (ε = 0.02, k = 8, S = 0) at M chords."""
-    return nl.scenes.Scene(
-        "stability",
-        shape={"kind": "perturbed-semicircle", "M": M, "R0": R0, "amplitude": EPS, "mode": MODE},
-        physics={"mu": MU, "S": S, "gamma": gamma},
-        numerics={"dt": dt, "t_end": t_end, "n_axis": n_axis(M), "maxh": maxh, "integrator": integrator,
-                  "surface_tension": surface_tension, **numerics},
-    )
-
-
-def _d2r(points: np.ndarray) -> np.ndarray:
-    r = np.linalg.norm(points, axis=1)
-    return r[2:] - 2 * r[1:-1] + r[:-2]
-
-
-def roughness(points: np.ndarray) -> float:
-    """Grid-scale roughness ρ = max_i |r_{i+1} − 2r_i + r_{i−1}|, r_i = |A_i|; points (M + 1, 2)."""
-    return float(np.abs(_d2r(points)).max())
-
-
-def roughness_rms(points: np.ndarray) -> float:
-    """RMS of r_{i+1} − 2r_i + r_{i−1} over i = 1…M−1; points (M + 1, 2)."""
-    return float(np.sqrt(np.mean(_d2r(points) ** 2)))
-
-
-def wave(points: np.ndarray) -> float:
-    """Amplitude of the shape's deviation from a circle: max_i |r_i − mean r|; points (M + 1, 2)."""
-    r = np.linalg.norm(points, axis=1)
-    return float(np.abs(r - r.mean()).max())
-
-
-# One trial run and the search
-def trial(M: int, gamma: float, column: str, dt: float, maxh=MAXH, nsteps: int = N_STEPS) -> dict:
-    """`nsteps` steps of size dt; the stability criterion of the docstring."""
-    semi = column == SEMI
-    sc = make_scene(M, gamma, "euler" if semi else column, dt, nsteps * dt,
-                    surface_tension="semi-implicit" if semi else "explicit", maxh=maxh)
-    res = nl.simulate(sc)
-    rho = [roughness(b) for b in res.boundaries]
-    finished = res.status == "finished"
-    k = max(0, len(rho) - 1 - K_LAST)
-    stable = finished and rho[-1] <= rho[0] and (rho[-1] <= rho[k] or rho[-1] <= FLOOR * rho[0])
-    return {
-        "M": M, "h": math.pi / M, "gamma": gamma, "integrator": column, "maxh": maxh, "dt": dt, "T": nsteps * dt,
-        "status": res.status, "nsteps": res.nsteps, "nsolves": res.nsolves, "rho0": rho[0], "rho_end": rho[-1],
-        "rho_before": rho[k], "wave0": wave(res.boundaries[0]), "wave_end": wave(res.final_boundary),
-        "area_change": float(res.area[-1] / res.area[0] - 1), "stable": bool(stable), "wall_s": res.wall_time,
-        "message": "" if finished else res.message,
-    }
-
-
-def search(run, guess: float, *, factor: float = BRACKET, depth: int = DEPTH, cap: float | None = None,
-           max_bracket: int = 8) -> dict:
-    """Largest stable Δt of ``run(dt) -> trial dict``: bracket from `guess` (or `cap`), bisect in log Δt.
-
-    Returns dict(dt_stable, dt_unstable, capped, runs): dt_unstable is None when the
-    cap was stable (capped) or no unstable Δt was met; dt_stable None if none stable.
-    """
-    runs, lo, hi = [], None, None
-
-    def test(dt):
-        nonlocal lo, hi
-        r = run(dt)
-        runs.append(r)
-        if r["stable"]:
-            lo = dt if lo is None else max(lo, dt)
-        else:
-            hi = dt if hi is None else min(hi, dt)
-        return r["stable"]
-
-    if test(cap if cap is not None else guess) and cap is not None:
-        return {"dt_stable": lo, "dt_unstable": None, "capped": True, "runs": runs}
-    for _ in range(max_bracket):
-        if lo is not None and hi is not None:
-            break
-        test(hi / factor if lo is None else lo * factor)
-    if lo is not None and hi is not None:
-        for _ in range(depth):
-            test(math.sqrt(lo * hi))
-    return {"dt_stable": lo, "dt_unstable": hi, "capped": False, "runs": runs}
-
-
+# The search over cells
 def _mid(cell) -> float:
     """The estimate of the limit: geometric mean of the bracket (the stable end if open)."""
     lo, hi = cell["dt_stable"], cell["dt_unstable"]
@@ -345,21 +253,20 @@ def _semi_ratio(cells, key):
 
 def _table(cells, key, columns, title):
     print(f"\n### {title}\n")
-    label = {"M": "M | h", "gamma": "γ"}[key]
-    head = f"| {label} | " + " | ".join(c if c != SEMI else "euler + semi-implicit" for c in columns) + " |"
+    header = (["M", "h"] if key == "M" else ["γ"]) + [c if c != SEMI else "euler + semi-implicit" for c in columns]
     if SEMI in columns:
-        head += " semi / euler |"
-    print(head)
-    print("|---" * (head.count("|") - 1) + "|")
+        header.append("semi / euler")
     ratios = _semi_ratio(cells, key)
+    lines = []
     for k in dict.fromkeys(c[key] for c in cells):
         row = {c["integrator"]: c for c in cells if c[key] == k}
-        lead = f"{k} | {math.pi / k:.4f}" if key == "M" else f"{k:g}"
-        line = f"| {lead} | " + " | ".join(_cell_text(row[c]) if c in row else "" for c in columns) + " |"
+        line = [str(k), f"{math.pi / k:.4f}"] if key == "M" else [f"{k:g}"]
+        line += [_cell_text(row[c]) if c in row else "" for c in columns]
         if SEMI in columns:
             ratio, capped = ratios.get(k, (np.nan, False))
-            line += f" {'≥ ' if capped else ''}{ratio:.0f} |"
-        print(line)
+            line.append(f"{'≥ ' if capped else ''}{ratio:.0f}")
+        lines.append(line)
+    print(markdown_table(header, lines))
 
 
 def _fits(cells, columns):
@@ -378,8 +285,8 @@ def _fits(cells, columns):
         const = [c["dt_max"] / (MU * c["h"]) for c in cells if c["table"] == "M" and c["integrator"] == col
                  and c["dt_max"] is not None]
         out[col] = {
-            "slope_h": fitted_order(*zip(*hm)) if len(hm) >= 2 else np.nan,
-            "slope_gamma": fitted_order(*zip(*gm)) if len(gm) >= 2 else np.nan,
+            "slope_h": fitted_order_or_nan([h for h, _ in hm], [d for _, d in hm]),
+            "slope_gamma": fitted_order_or_nan([g for g, _ in gm], [d for _, d in gm]),
             "ratio_to_euler": float(np.mean(ratio)) if ratio else np.nan,
             "ratio_theory": REAL_INTERVAL[col] / 2,
             "C": float(np.mean(const)) if const else np.nan,
@@ -490,11 +397,10 @@ def _main(args):
         print(f"\nmesh check, M = {c['M']}, Euler: uniform mesh of size h {_cell_text(c)}, graded (maxh = {MAXH}) "
               f"{_cell_text(ref)}: ratio of the estimates {c['dt_max'] / ref['dt_max']:.2f}")
     print("\n### Fitted exponents against the law Δt ∝ μ h / γ (slopes +1 in h, −1 in γ)\n")
-    print("| integrator | slope in h | slope in γ | Δt_max / (μh/γ) | ratio to Euler | linear theory |")
-    print("|---|---|---|---|---|---|")
-    for col, f in fits.items():
-        vals = [f[k] for k in ("slope_h", "slope_gamma", "C", "ratio_to_euler", "ratio_theory")]
-        print(f"| {col} | " + " | ".join("–" if np.isnan(v) else f"{v:.2f}" for v in vals) + " |")
+    keys = ("slope_h", "slope_gamma", "C", "ratio_to_euler", "ratio_theory")
+    print(markdown_table(
+        ["integrator", "slope in h", "slope in γ", "Δt_max / (μh/γ)", "ratio to Euler", "linear theory"],
+        [[col] + ["–" if np.isnan(f[k]) else f"{f[k]:.2f}" for k in keys] for col, f in fits.items()]))
     if semi_M:
         met = all(r >= SEMI_TARGET for r, _ in semi_M.values())
         print("\nsemi-implicit / explicit Euler limit per M: "
@@ -503,15 +409,14 @@ def _main(args):
               + (f" (stable at the cap {SEMI_CAP:g}× everywhere)" if all(cap for _, cap in semi_M.values()) else ""))
     if adaptive:
         print(f"\n### Adaptive pairs: first try Δt = {ADAPTIVE_DT0:g}, T = {ADAPTIVE_T:g}, γ = 1\n")
-        print("| M | integrator | rtol | steps | rejected | solves | mean Δt | mean Δt / Euler limit | theory | "
-              "wave end / start | ρ start | ρ end | ρ max | RMS ρ end / start | wall (s) |")
-        print("|---" * 15 + "|")
-        for a in adaptive:
-            print(f"| {a['M']} | {a['integrator']} | {a['rtol']:g} | {a['nsteps']} | {a['nrejected']} | "
-                  f"{a['nsolves']} | {a['mean_dt']:.4f} | {a['mean_dt_over_euler']:.2f} | "
-                  f"{REAL_INTERVAL[a['integrator']] / 2:.2f} | {a['wave_decay']:.3f} | {a['rho0']:.2e} | "
-                  f"{a['rho_end']:.2e} | {a['rho_max']:.2e} | {a['rho_rms_end'] / a['rho_rms0']:.2f} | "
-                  f"{a['wall_s']:.1f} |")
+        header = ["M", "integrator", "rtol", "steps", "rejected", "solves", "mean Δt", "mean Δt / Euler limit",
+                  "theory", "wave end / start", "ρ start", "ρ end", "ρ max", "RMS ρ end / start", "wall (s)"]
+        print(markdown_table(header, [
+            [str(a["M"]), a["integrator"], f"{a['rtol']:g}", str(a["nsteps"]), str(a["nrejected"]),
+             str(a["nsolves"]), f"{a['mean_dt']:.4f}", f"{a['mean_dt_over_euler']:.2f}",
+             f"{REAL_INTERVAL[a['integrator']] / 2:.2f}", f"{a['wave_decay']:.3f}", f"{a['rho0']:.2e}",
+             f"{a['rho_end']:.2e}", f"{a['rho_max']:.2e}", f"{a['rho_rms_end'] / a['rho_rms0']:.2f}",
+             f"{a['wall_s']:.1f}"] for a in adaptive]))
 
     # Files
     cell_rows = [{**c, "dt_stable": c["dt_stable"], "dt_unstable": c["dt_unstable"], "runs": len(c["runs"])}

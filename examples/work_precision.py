@@ -68,9 +68,9 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 
 import matplotlib.pyplot as plt
 import numpy as np
-from scipy.spatial import cKDTree
 
 import ngslimb as nl
+from ngslimb.convergence import hausdorff, markdown_table, pareto_front
 from ngslimb.diagnostics import semicircle_exact
 from ngslimb.integrators import INTEGRATORS
 from ngslimb.io import write_csv
@@ -79,7 +79,6 @@ from ngslimb.io import write_csv
 SEMI_T = 0.5
 BUMPS_T, BUMPS_T_QUICK = 0.18, 0.004
 SEMI_TARGET, BUMPS_TARGET = 1e-8, 5e-3
-N_SAMPLES = 6000  # curve points per boundary for the Hausdorff distance
 
 CQ = {"curved": True, "curvature": "quintic", "kappa_at": "quadrature"}
 TH2 = {"element": "taylor-hood", **CQ}
@@ -181,47 +180,6 @@ def run(scene, s):
     return nl.simulate(scene, **kw)
 
 
-# Hausdorff distance between two boundary curves
-def curve_samples(points, n_total=N_SAMPLES) -> np.ndarray:
-    """About `n_total` points along the quintic spline curve through A0…AM, in order, shape (n, 2)."""
-    b = nl.Boundary(points)
-    n = max(8, int(np.ceil(n_total / b.M)))
-    i = np.repeat(np.arange(b.M), n)
-    u = np.tile(np.arange(n) / n, b.M)
-    return np.vstack([b.curve("quintic").point(i, u), b.points[-1]])
-
-
-def _to_polyline(X, Y, k=4) -> np.ndarray:
-    """Distance from each point of X to the polyline Y: the segments next to its k nearest vertices."""
-    _, idx = cKDTree(Y).query(X, k=k)
-    best = np.full(len(X), np.inf)
-    for j in range(k):
-        for shift in (-1, 0):
-            a = np.clip(idx[:, j] + shift, 0, len(Y) - 2)
-            A, d = Y[a], Y[a + 1] - Y[a]
-            s = np.clip(np.einsum("ij,ij->i", X - A, d) / np.einsum("ij,ij->i", d, d), 0.0, 1.0)
-            best = np.minimum(best, np.linalg.norm(A + s[:, None] * d - X, axis=1))
-    return best
-
-
-def hausdorff(P, Q) -> float:
-    """Hausdorff distance between the curves through boundary points P and Q (any M each)."""
-    X, Y = curve_samples(P), curve_samples(Q)
-    return float(max(_to_polyline(X, Y).max(), _to_polyline(Y, X).max()))
-
-
-def pareto_front(wall, err) -> np.ndarray:
-    """Indices of the non-dominated points (no other point is at least as fast and as accurate,
-    and strictly better in one), sorted by wall time."""
-    wall, err = np.asarray(wall, float), np.asarray(err, float)
-    front = []
-    for i in np.argsort(wall, kind="stable"):
-        dominated = np.any((wall <= wall[i]) & (err <= err[i]) & ((wall < wall[i]) | (err < err[i])))
-        if not dominated:
-            front.append(int(i))
-    return np.array(front, dtype=int)
-
-
 def reference_levels(quick):
     """Settings of the reference levels of case (b): "fine" (the reference), "check" (coarser in
     space, same time control) and "time" (the check level with another time integrator)."""
@@ -289,21 +247,23 @@ def _mark_front(rows):
     return front
 
 
+def _setting(r):
+    return f"{'`*` ' if r['paper'] else ''}{r['setting']}"
+
+
 def _print_rows(title, rows):
     print(f"\n### {title}\n")
-    print("| setting | steps | solves | wall (s) | error | front |\n|---|---|---|---|---|---|")
-    for r in sorted(rows, key=lambda r: (np.isnan(r["error"]), r["wall_s"])):
-        err = f"{r['error']:.2e}" if np.isfinite(r["error"]) else r["status"]
-        print(f"| {'`*` ' if r['paper'] else ''}{r['setting']} | {r['nsteps']} | {r['nsolves']} | {r['wall_s']:.2f} "
-              f"| {err} | {'yes' if r.get('pareto') else ''} |")
+    cells = [[_setting(r), str(r["nsteps"]), str(r["nsolves"]), f"{r['wall_s']:.2f}",
+              f"{r['error']:.2e}" if np.isfinite(r["error"]) else r["status"], "yes" if r.get("pareto") else ""]
+             for r in sorted(rows, key=lambda r: (np.isnan(r["error"]), r["wall_s"]))]
+    print(markdown_table(["setting", "steps", "solves", "wall (s)", "error", "front"], cells))
 
 
 def _print_front(title, front, paper):
     print(f"\n### Pareto front: {title}\n")
-    print("| setting | wall (s) | error | speed-up vs paper | error vs paper |\n|---|---|---|---|---|")
-    for r in front:
-        print(f"| {'`*` ' if r['paper'] else ''}{r['setting']} | {r['wall_s']:.2f} | {r['error']:.2e} "
-              f"| {paper['wall_s'] / r['wall_s']:.1f}× | {r['error'] / paper['error']:.1e} |")
+    cells = [[_setting(r), f"{r['wall_s']:.2f}", f"{r['error']:.2e}", f"{paper['wall_s'] / r['wall_s']:.1f}×",
+              f"{r['error'] / paper['error']:.1e}"] for r in front]
+    print(markdown_table(["setting", "wall (s)", "error", "speed-up vs paper", "error vs paper"], cells))
 
 
 def fastest_below(rows, target):

@@ -16,10 +16,23 @@ from scipy.interpolate import CubicSpline
 
 from .errors import BoundaryError
 
-__all__ = ["Boundary", "BoundarySpline", "Gap", "segment_intersections"]
+__all__ = ["Boundary", "BoundarySpline", "Gap", "segment_intersections", "plane_curvature"]
 
 # Relative tolerance (of the boundary's length) for "on the axis" and "repeated point".
 _REL_TOL = 1e-10
+
+
+def plane_curvature(d1: np.ndarray, d2: np.ndarray) -> np.ndarray:
+    """κ = (x'y'' − y'x'') / (x'² + y'²)^{3/2} of a parametrised plane curve, shape (...).
+
+    Parameters
+    ----------
+    d1, d2 : ndarray, shape (..., 2)
+        First and second derivatives (x', y') and (x'', y'') in any regular parameter.
+        κ > 0 where the curve, walked counter-clockwise, turns left (Ω convex).
+    """
+    x1, y1, x2, y2 = d1[..., 0], d1[..., 1], d2[..., 0], d2[..., 1]
+    return (x1 * y2 - y1 * x2) / (x1**2 + y1**2) ** 1.5
 
 
 def _close_pairs(A: np.ndarray, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -393,10 +406,8 @@ class BoundarySpline:
         return np.stack([self._x(xi, nu), self._y(xi, nu)], axis=-1)
 
     def curvature(self, xi) -> np.ndarray:
-        """κ(ξ) = (x'y'' − y'x'') / (x'² + y'²)^{3/2}."""
-        x1, y1 = self._x(xi, 1), self._y(xi, 1)
-        x2, y2 = self._x(xi, 2), self._y(xi, 2)
-        return (x1 * y2 - y1 * x2) / (x1**2 + y1**2) ** 1.5
+        """κ(ξ) = (x'y'' − y'x'') / (x'² + y'²)^{3/2} (:func:`plane_curvature`)."""
+        return plane_curvature(self(xi, 1), self(xi, 2))
 
     def normal_at(self, xi) -> np.ndarray:
         """Unit outward normal (y', −x') / |(x', y')| at `xi`, shape (..., 2)."""

@@ -101,26 +101,21 @@ class ChordData:
         Returns
         -------
         list of ngsolve.CoefficientFunction
-            One per scalar polynomial, in order; zero on Γ2.
+            One per scalar polynomial, in order; zero on Γ2. They read their numbers
+            from one GridFunction, so :meth:`refill` changes them without a rebuild.
         """
         import ngsolve as ng
 
-        polys = []
-        for c in coefficients:
-            c = np.asarray(c, dtype=float)
-            polys.extend([c] if c.ndim == 2 else [c[:, :, k] for k in range(c.shape[2])])
-        rows = [self._frame] + [c[self._ci].T for c in polys]
-        data = np.vstack(rows)
+        polys = self._polys(coefficients)
+        data = self._data(polys)
         mesh = self.domain.mesh
         W = ng.SurfaceL2(mesh, order=0)
-        n = W.ndof
         X = W ** len(data) if len(data) > 1 else W
         gf = ng.GridFunction(X)
-        full = np.zeros((len(data), n))
-        full[:, self._on] = data
-        gf.vec.FV().NumPy()[:] = full.ravel()
-        comp = gf.components
         self._keep = gf  # the CoefficientFunctions refer to it
+        self._shape = [c.shape for c in polys]
+        self.refill(*coefficients)
+        comp = gf.components if len(data) > 1 else [gf]
         t = 2 * ((ng.x - comp[0]) * comp[2] + (ng.y - comp[1]) * comp[3]) - 1
         out, k = [], 4
         for c in polys:
@@ -131,6 +126,31 @@ class ChordData:
             out.append(cf)
             k += q + 1
         return out
+
+    def refill(self, *coefficients: np.ndarray) -> None:
+        """New coefficients (same shapes as in :meth:`cfs`) for the CoefficientFunctions made there.
+
+        The frame (A_i and the scaled chord directions) stays that of the domain's
+        boundary: t is measured along the chords of `domain`.
+        """
+        polys = self._polys(coefficients)
+        if [c.shape for c in polys] != self._shape:
+            raise ValueError(f"refill needs coefficients of shapes {self._shape}, got {[c.shape for c in polys]}")
+        data = self._data(polys)
+        full = np.zeros((len(data), self._keep.space.ndof // len(data)))
+        full[:, self._on] = data
+        self._keep.vec.FV().NumPy()[:] = full.ravel()
+
+    @staticmethod
+    def _polys(coefficients) -> list:
+        polys = []
+        for c in coefficients:
+            c = np.asarray(c, dtype=float)
+            polys.extend([c] if c.ndim == 2 else [c[:, :, k] for k in range(c.shape[2])])
+        return polys
+
+    def _data(self, polys) -> np.ndarray:
+        return np.vstack([self._frame] + [c[self._ci].T for c in polys])
 
 
 def chord_polynomial_cf(domain, coefficients: np.ndarray):

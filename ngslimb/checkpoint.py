@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ParameterError
-from .simulate import Checkpoint, Frame, Observer
+from .observers import Checkpoint, Frame, Observer
 
 __all__ = ["Checkpointer", "read_checkpoint", "write_checkpoint", "FILENAME"]
 

@@ -46,10 +46,10 @@ def _observers(scene, out: Path, args, append: bool):
     from .checkpoint import Checkpointer
     from .output import RunWriter
     from .progress import ProgressBar
-    from .simulate import _step_count
+    from .numerics import step_count
 
     o = scene.output
-    N, _ = _step_count(scene.numerics["t_end"], scene.numerics["dt"])
+    N, _ = step_count(scene.numerics["t_end"], scene.numerics["dt"])
     vtk_every = 0 if not o["vtk"] else (o["vtk_every"] or max(1, math.ceil(N / 20)))
     obs = [
         RunWriter(out, vtk_every=vtk_every, figures=o["figures"], velocity_times=o["velocity_times"] or None,

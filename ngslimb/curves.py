@@ -37,8 +37,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import BSpline, make_interp_spline
 
-from .boundary import BoundarySpline
-from .errors import BoundaryError, ParameterError
+from .boundary import BoundarySpline, plane_curvature
+from .errors import BoundaryError
+from .registry import Registry
 
 __all__ = ["Curve", "PaperSpline", "QuinticSpline", "CURVES", "make_curve"]
 
@@ -162,9 +163,7 @@ class Curve:
         Positive where Ω is convex (the curve runs counter-clockwise). `i`, `u` as in `point`.
         """
         i, u = self._args(i, u)
-        d1, d2 = self._derivative(i, u, 1), self._derivative(i, u, 2)
-        x1, y1, x2, y2 = d1[..., 0], d1[..., 1], d2[..., 0], d2[..., 1]
-        return (x1 * y2 - y1 * x2) / (x1**2 + y1**2) ** 1.5
+        return plane_curvature(self._derivative(i, u, 1), self._derivative(i, u, 2))
 
     def normal_at(self, i, u) -> np.ndarray:
         """Unit outward normal ν = (y', −x') / |(x', y')| of piece `i` at `u`, shape (..., 2); used in (27)."""
@@ -327,7 +326,7 @@ class QuinticSpline(Curve):
 
 
 #: Curve representations by name (for a scene's ``numerics.curvature``).
-CURVES: dict[str, type[Curve]] = {cls.name: cls for cls in (PaperSpline, QuinticSpline)}
+CURVES = Registry("numerics.curvature", [PaperSpline, QuinticSpline])
 
 
 def make_curve(name, points) -> Curve:
@@ -351,8 +350,4 @@ def make_curve(name, points) -> Curve:
     """
     if isinstance(name, type) and issubclass(name, Curve):
         return name(points)
-    try:
-        cls = CURVES[name]
-    except (KeyError, TypeError):
-        raise ParameterError(f"numerics.curvature must be one of {sorted(CURVES)}, got {name!r}") from None
-    return cls(points)
+    return CURVES.lookup(name)(points)

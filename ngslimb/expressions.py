@@ -26,7 +26,7 @@ import numpy as np
 
 from .errors import ParameterError
 
-__all__ = ["Expression", "compile_expression", "FUNCTIONS", "CONSTANTS"]
+__all__ = ["Expression", "Formula", "compile_expression", "check_formula", "FUNCTIONS", "CONSTANTS"]
 
 # Far longer than any real formula; a cap keeps error messages and tree walks small
 # (a RecursionError below it is still reported as a ParameterError).
@@ -421,6 +421,72 @@ def _check_variables(variables: Mapping[str, object], name: str, ng) -> dict[str
     return leaves
 
 
+class Formula(NamedTuple):
+    """A checked formula without NGSolve: what :func:`check_formula` returns."""
+
+    text: str
+    names_used: frozenset
+    value: float | None  # the formula's value if it uses no variable
+
+    @property
+    def is_constant(self) -> bool:
+        return self.value is not None
+
+
+def _parse(text, variables, name: str):
+    """The one-line text, the checked tree and the names used; ParameterError naming `name`."""
+    if isinstance(text, Real) and not isinstance(text, bool):
+        text = repr(float(text))
+    if not isinstance(text, str):
+        raise ParameterError(f"{name}: expected a formula (a string), got {type(text).__name__}")
+    # One line: a TOML multi-line string is still one formula, and messages stay one line.
+    text = " ".join(text.split())
+    if not text:
+        raise ParameterError(f"{name}: empty expression")
+    if len(text) > MAX_LENGTH:
+        raise ParameterError(f"{name}: expression longer than {MAX_LENGTH} characters")
+    try:
+        parsed = ast.parse(text, mode="eval")
+    except SyntaxError as error:
+        where = f" at column {error.offset}" if error.offset else ""
+        message = f"{name}: syntax error{where} in {_quoted(text)}: {error.msg}"
+        raise ParameterError(message) from None
+    except (ValueError, RecursionError, MemoryError):  # null bytes; a parser stack overflow
+        raise ParameterError(f"{name}: cannot parse {_quoted(text)}") from None
+    checker = _Checker(text, name, variables)
+    try:
+        tree = checker.check(parsed.body)
+    except RecursionError:
+        raise ParameterError(f"{name}: expression nested too deeply in {_quoted(text)}") from None
+    return text, tree, frozenset(checker.names_used)
+
+
+def check_formula(text, variables, *, name: str = "expression") -> Formula:
+    """Check a formula against the whitelist without compiling it (no NGSolve).
+
+    Parameters
+    ----------
+    text : str or float
+        The formula (see :func:`compile_expression`).
+    variables : iterable of str
+        The names it may use, e.g. ``("x", "y", "t")``.
+    name : str
+        What the formula is; every error message starts with it.
+
+    Returns
+    -------
+    Formula
+        ``names_used`` and, for a formula without variables, its ``value``.
+
+    Raises
+    ------
+    ParameterError
+        As :func:`compile_expression`.
+    """
+    text, tree, used = _parse(text, dict.fromkeys(variables), name)
+    return Formula(text, used, tree[1] if tree[0] == "const" else None)
+
+
 def compile_expression(text: str, variables: Mapping[str, object], *,
                        name: str = "expression") -> Expression:
     """Check a user formula against the whitelist and compile it.
@@ -462,32 +528,13 @@ def compile_expression(text: str, variables: Mapping[str, object], *,
     """
     import ngsolve as ng
 
-    if isinstance(text, Real) and not isinstance(text, bool):
-        text = repr(float(text))
-    if not isinstance(text, str):
-        raise ParameterError(f"{name}: expected a formula (a string), got {type(text).__name__}")
-    # One line: a TOML multi-line string is still one formula, and messages stay one line.
-    text = " ".join(text.split())
-    if not text:
-        raise ParameterError(f"{name}: empty expression")
-    if len(text) > MAX_LENGTH:
-        raise ParameterError(f"{name}: expression longer than {MAX_LENGTH} characters")
     leaves = _check_variables(variables, name, ng)
+    text, tree, used = _parse(text, variables, name)
     try:
-        parsed = ast.parse(text, mode="eval")
-    except SyntaxError as error:
-        where = f" at column {error.offset}" if error.offset else ""
-        message = f"{name}: syntax error{where} in {_quoted(text)}: {error.msg}"
-        raise ParameterError(message) from None
-    except (ValueError, RecursionError, MemoryError):  # null bytes; a parser stack overflow
-        raise ParameterError(f"{name}: cannot parse {_quoted(text)}") from None
-    checker = _Checker(text, name, variables)
-    try:
-        tree = checker.check(parsed.body)
         cf = _to_cf(tree, ng, leaves)
     except RecursionError:
         raise ParameterError(f"{name}: expression nested too deeply in {_quoted(text)}") from None
     constant = tree[0] == "const"
-    return Expression(text=text, names_used=frozenset(checker.names_used), cf=cf,
+    return Expression(text=text, names_used=used, cf=cf,
                       is_constant=constant, value=tree[1] if constant else None, name=name,
                       _tree=tree, _variables=leaves, _defaults=dict(variables))

@@ -2,16 +2,23 @@
 
 The state is the array of points A0…AM. A right-hand side ``rhs(t, boundary)``
 returns the point velocities, shape (M + 1, 2); each call is one remesh and one
-Stokes solve, so the number of calls (``nsolves``) is the cost of a run. An
-integrator is a subclass of :class:`Integrator` that writes only ``_step_impl``;
-the base class keeps the time and the counters. Every state an integrator builds,
-stages included, is made with :meth:`Boundary.moved`, which validates it and keeps
-A0 and AM on the axis x = 0.
+Stokes solve, so the number of calls (``nsolves``) is the cost of a run. A
+right-hand side whose solve depends on the step it is taken for (semi-implicit
+surface tension: a linearly implicit Euler step) says so with ``uses_dt = True``
+and is called as ``rhs(t, boundary, dt)``. An integrator is a subclass of
+:class:`Integrator` that writes only ``_step_impl``; the base class keeps the time
+and the counters. Every state an integrator builds, stages included, is made with
+:meth:`Boundary.moved`, which validates it and keeps A0 and AM on the axis x = 0.
 
-Fixed step: ``"euler"`` (27), ``"heun"``, ``"ssprk3"``, ``"rk4"``. Adaptive
-embedded pairs with error control on the positions A_i: ``"rk23"`` (Bogacki–Shampine
-3(2)) and ``"rk45"`` (Dormand–Prince 5(4)). ``INTEGRATORS`` maps names to classes.
-This module does not import NGSolve.
+Fixed step: ``"euler"`` (27), ``"heun"``, ``"ssprk3"``, ``"rk4"``, and the
+extrapolated Euler schemes ``"ex2"``, ``"ex3"``. Adaptive, with error control on
+the positions A_i: the embedded pairs ``"rk23"`` (Bogacki–Shampine 3(2)) and
+``"rk45"`` (Dormand–Prince 5(4)), and the extrapolation pairs ``"ex12"``,
+``"ex23"``. Euler and the extrapolation schemes are built from Euler steps alone, so
+they take a linearly implicit Euler step as well as an explicit one
+(``linearly_implicit = True``): with semi-implicit surface tension they are its
+schemes of order 1, 2 and 3. ``INTEGRATORS`` maps names to classes. This module does
+not import NGSolve.
 """
 
 from __future__ import annotations
@@ -23,6 +30,7 @@ import numpy as np
 
 from .boundary import Boundary
 from .errors import BoundaryError, ParameterError
+from .registry import Registry
 
 __all__ = [
     "Integrator",
@@ -31,9 +39,12 @@ __all__ = [
     "Heun",
     "SSPRK3",
     "RK4",
+    "StepControl",
     "EmbeddedRungeKutta",
     "BogackiShampine23",
     "DormandPrince45",
+    "Extrapolation",
+    "AdaptiveExtrapolation",
     "INTEGRATORS",
     "get_integrator",
     "integrator_options",
@@ -98,6 +109,12 @@ class Integrator:
     error_order : int or None
         Order q of the embedded lower-order solution of an adaptive pair, whose
         local error O(h^(q+1)) the controller equalises (class attribute).
+    linearly_implicit : bool
+        Whether every evaluation is the start of an Euler step of known size, so a
+        right-hand side that is a linearly implicit Euler step (``uses_dt``) keeps
+        the scheme's order (class attribute).
+    name : str
+        Its key in ``INTEGRATORS`` (class attribute).
 
     Notes
     -----
@@ -106,6 +123,7 @@ class Integrator:
     1. Implement ``_step_impl(self, h) -> (success, message, h_taken)``. A
        fixed-step integrator advances by exactly `h`; an adaptive one by at most
        `h` (it may retry smaller steps) and returns the size it took.
+       Pass the size of the Euler step an evaluation starts to :meth:`rhs`.
     2. On success set ``self.boundary`` to the new state; an adaptive integrator
        also sets ``self.dt`` to its next proposal. On failure leave
        ``self.boundary`` as it was and return ``(False, message, 0.0)``.
@@ -119,10 +137,12 @@ class Integrator:
        keyword options a class takes are listed by :func:`integrator_options`.
     """
 
+    name: str = ""
     order: int = 1
     adaptive: bool = False
     stages: int = 1
     error_order: int | None = None
+    linearly_implicit: bool = False
 
     def __init__(self, rhs: RHS, boundary: Boundary, t0: float = 0.0, dt: float = 1e-3, *,
                  t_end: float | None = None):
@@ -131,6 +151,8 @@ class Integrator:
         if t_end is not None and not (np.isfinite(t_end) and t_end >= t0):
             raise ParameterError(f"numerics.t_end must be a finite time >= t0 = {t0!r}, got {t_end!r}")
         self._rhs = rhs
+        # A right-hand side that is a (linearly implicit) Euler step needs its size.
+        self.rhs_uses_dt = bool(getattr(rhs, "uses_dt", False))
         self.boundary = boundary
         self.t = float(t0)
         self.t_end = None if t_end is None else float(t_end)
@@ -140,9 +162,15 @@ class Integrator:
         self.nsolves = 0
         self.nrejected = 0
 
-    def rhs(self, t: float, boundary: Boundary) -> np.ndarray:
-        """Evaluate the point velocities (counts one solve)."""
+    def rhs(self, t: float, boundary: Boundary, dt: float | None = None) -> np.ndarray:
+        """Evaluate the point velocities (counts one solve).
+
+        `dt` is the size of the step the evaluation is used for; it reaches the
+        right-hand side only if that says ``uses_dt``.
+        """
         self.nsolves += 1
+        if self.rhs_uses_dt:
+            return self._rhs(t, boundary, dt)
         return self._rhs(t, boundary)
 
     def step(self, dt: float | None = None) -> tuple[bool, str | None]:
@@ -185,11 +213,13 @@ class Integrator:
 class ForwardEuler(Integrator):
     """Forward Euler (27): A_iⁿ⁺¹ = A_iⁿ + Δt (v_hⁿ(A_iⁿ)·ν_i) ν_i. Order 1, one solve a step."""
 
+    name = "euler"
     order = 1
     stages = 1
+    linearly_implicit = True
 
     def _step_impl(self, h):
-        F = self.rhs(self.t, self.boundary)
+        F = self.rhs(self.t, self.boundary, h)
         self.boundary = self.boundary.moved(h * F)
         return True, None, h
 
@@ -222,11 +252,11 @@ class ExplicitRungeKutta(Integrator):
         bi = b
         for i in range(1, len(self.B)):
             bi = b.moved(h * np.tensordot(self.A[i, :i], K[:i], axes=1))
-            K[i] = self.rhs(t + self.C[i] * h, bi)
+            K[i] = self.rhs(t + self.C[i] * h, bi, h)
         return K, bi
 
     def _step_impl(self, h):
-        K, _ = self._stages(h, self.rhs(self.t, self.boundary))
+        K, _ = self._stages(h, self.rhs(self.t, self.boundary, h))
         # A non-finite stage derivative makes the new points non-finite, and
         # Boundary.moved raises BoundaryError for them: fixed-step runs fail there.
         self.boundary = self.boundary.moved(h * np.tensordot(self.B, K, axes=(0, 0)))
@@ -245,6 +275,7 @@ class Heun(ExplicitRungeKutta):
     Springer 1993, §II.1 (Heun 1900).
     """
 
+    name = "heun"
     order = 2
     stages = 2
     A = np.array([[0.0, 0.0], [1.0, 0.0]])
@@ -270,6 +301,7 @@ class SSPRK3(ExplicitRungeKutta):
     shock-capturing schemes", J. Comput. Phys. 77 (1988) 439–471.
     """
 
+    name = "ssprk3"
     order = 3
     stages = 3
     A = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.25, 0.25, 0.0]])
@@ -288,6 +320,7 @@ class RK4(ExplicitRungeKutta):
     Springer 1993, §II.1 (Kutta 1901).
     """
 
+    name = "rk4"
     order = 4
     stages = 4
     A = np.array([[0, 0, 0, 0], [0.5, 0, 0, 0], [0, 0.5, 0, 0], [0, 0, 1.0, 0]])
@@ -295,14 +328,15 @@ class RK4(ExplicitRungeKutta):
     C = np.array([0.0, 0.5, 0.5, 1.0])
 
 
-class EmbeddedRungeKutta(ExplicitRungeKutta):
-    """Adaptive explicit Runge–Kutta pair with error control on the points A_i.
+class _Rejected(Exception):
+    """A try that cannot be accepted whatever its error (an invalid stage, non-finite velocities)."""
+
+
+class StepControl:
+    """Error control on the points A_i for adaptive schemes (a mixin).
 
     Parameters
     ----------
-    rhs, boundary, t0, dt, t_end
-        As for :class:`Integrator`; `dt` is the size of the first try (the
-        scene's ``numerics.dt``).
     rtol, atol : float, optional
         Relative and absolute tolerances on the coordinates of A_i (defaults the
         class attributes ``rtol = 1e-5``, ``atol = 1e-7``).
@@ -317,10 +351,10 @@ class EmbeddedRungeKutta(ExplicitRungeKutta):
 
         ‖e‖ = RMS_j ( e_j / (atol + rtol · max(|y_j|, |ŷ_j|)) ) ≤ 1
 
-    over all 2(M + 1) coordinates y_j of Aⁿ and ŷ_j of Aⁿ⁺¹, with e = h Σ E_i k_i
-    the difference of the embedded solutions (its x-components at A0 and AM are
-    zero: the ends slide on the axis). The higher-order solution is kept (local
-    extrapolation). With q = ``error_order`` and k = q + 1 the next step is
+    over all 2(M + 1) coordinates y_j of Aⁿ and ŷ_j of Aⁿ⁺¹, with e the scheme's
+    error estimate (its x-components at A0 and AM are zero: the ends slide on the
+    axis). The higher-order solution is kept (local extrapolation). With
+    q = ``error_order`` and k = q + 1 the next step is
     h · min(max_factor, max(min_factor, factor)) with
 
     - ``"i"`` (HNW I §II.4, scipy): factor = safety · ‖e_n‖^(−1/k);
@@ -335,14 +369,6 @@ class EmbeddedRungeKutta(ExplicitRungeKutta):
     try whose stage boundary is invalid (BoundaryError) or whose velocities are
     not finite is retried with h/2. After a rejection the accepted step does not
     propose a larger one. A step below ``1e-12 · max(1, |t|)`` fails.
-
-    A subclass sets ``A``, ``B``, ``C`` (the higher-order solution), ``E``,
-    ``order``, ``error_order``, ``stages`` and ``fsal``. The pairs here are FSAL
-    (``fsal = True``: A[-1] = B, C[-1] = 1): the last stage is evaluated on the new
-    state, and the new ``boundary`` is that very stage object, so a caller can match
-    it with the solve done on it. Its derivative starts the next step only if
-    ``boundary`` (and ``t``) are still those of the last stage (``is``); a caller
-    that replaces ``boundary`` pays one more solve.
 
     References
     ----------
@@ -362,19 +388,14 @@ class EmbeddedRungeKutta(ExplicitRungeKutta):
     atol: float = 1e-7
     max_dt: float = math.inf
     controller: str = "pi"
-    fsal: bool = False
     # scipy's (and HNW's) safety factor and bounds on the step ratio.
     safety = 0.9
     min_factor = 0.2
     max_factor = 10.0
     # Factor applied after an invalid stage or non-finite velocities: "halve or more".
     invalid_factor = 0.5
-    E: np.ndarray  # error weights b − b̂ (length of B)
 
-    def __init__(self, rhs: RHS, boundary: Boundary, t0: float = 0.0, dt: float = 1e-3, *,
-                 t_end: float | None = None, rtol: float | None = None, atol: float | None = None,
-                 max_dt: float | None = None, controller: str | None = None):
-        super().__init__(rhs, boundary, t0, dt, t_end=t_end)
+    def _init_control(self, rtol, atol, max_dt, controller) -> None:
         self.rtol = _positive("numerics.rtol", self.rtol if rtol is None else rtol)
         self.atol = _positive("numerics.atol", self.atol if atol is None else atol)
         self.max_dt = _positive("numerics.max_dt", self.max_dt if max_dt is None else max_dt, allow_inf=True)
@@ -383,11 +404,10 @@ class EmbeddedRungeKutta(ExplicitRungeKutta):
             raise ParameterError(f"controller must be 'i' or 'pi', got {controller!r}")
         self.controller = controller
         self.dt = min(self.dt, self.max_dt)
-        self._cache: tuple[Boundary, float, np.ndarray] | None = None
         self._err_prev = 1.0
 
-    def _error_norm(self, K: np.ndarray, h: float, y: np.ndarray, y_new: np.ndarray) -> float:
-        e = h * np.tensordot(self.E, K, axes=(0, 0))
+    def _error_norm(self, e: np.ndarray, y: np.ndarray, y_new: np.ndarray) -> float:
+        e = np.array(e, dtype=float)
         e[[0, -1], 0] = 0.0
         scale = self.atol + self.rtol * np.maximum(np.abs(y), np.abs(y_new))
         return float(np.sqrt(np.mean((e / scale) ** 2)))
@@ -403,19 +423,14 @@ class EmbeddedRungeKutta(ExplicitRungeKutta):
             factor = self.safety * err ** (-1.0 / k)
         return min(self.max_factor, max(self.min_factor, factor))
 
-    def _step_impl(self, h_max):
-        b, t = self.boundary, self.t
-        y = b.points
-        # The derivative at the current state is reused only for the very object it
-        # was computed on: a boundary replaced by the caller gets a fresh solve.
-        if self._cache is not None and self._cache[0] is b and self._cache[1] == t:
-            k1 = self._cache[2]
-        else:
-            k1 = self.rhs(t, b)
-            if not np.all(np.isfinite(k1)):
-                return False, f"non-finite velocities on the current boundary at t = {t:.6g}", 0.0
-            # Kept for a retry after a failed step, which leaves b and t as they are.
-            self._cache = (b, t, k1)
+    def _controlled(self, h_max: float, attempt):
+        """Tries of size ≤ h_max until one passes; ``attempt(h) -> (boundary, error norm, extra)``.
+
+        `attempt` raises BoundaryError or _Rejected for a try that is invalid whatever
+        its error. Returns ``(success, message, h, extra)``; on success the new
+        boundary and the next proposal ``dt`` are set.
+        """
+        t = self.t
         # A bound below the proposal (the caller landing on t_end) is used as it is.
         capped = h_max < self.dt
         h = min(self.dt, h_max)
@@ -425,31 +440,15 @@ class EmbeddedRungeKutta(ExplicitRungeKutta):
         rejected, reason = False, None
         while True:
             if h < h_min:
-                return False, f"step size fell below {h_min:.3g} at t = {t:.6g} (last rejection: {reason})", 0.0
+                return False, f"step size fell below {h_min:.3g} at t = {t:.6g} (last rejection: {reason})", 0.0, None
             try:
-                K, b_last = self._stages(h, k1)
-            except BoundaryError as exc:
-                reason = f"invalid stage boundary for h = {h:.3g}: {exc}"
+                b_new, err, extra = attempt(h)
+            except (BoundaryError, _Rejected) as exc:
+                what = "invalid stage boundary" if isinstance(exc, BoundaryError) else "rejected"
+                reason = f"{what} for h = {h:.3g}: {exc}"
                 self.nrejected += 1
                 rejected, h = True, h * self.invalid_factor
                 continue
-            if not np.all(np.isfinite(K[-1])):
-                # Earlier non-finite stages already failed in Boundary.moved.
-                reason = f"non-finite velocities at the last stage for h = {h:.3g}"
-                self.nrejected += 1
-                rejected, h = True, h * self.invalid_factor
-                continue
-            if self.fsal:
-                b_new = b_last
-            else:
-                try:
-                    b_new = b.moved(h * np.tensordot(self.B, K, axes=(0, 0)))
-                except BoundaryError as exc:
-                    reason = f"invalid new boundary for h = {h:.3g}: {exc}"
-                    self.nrejected += 1
-                    rejected, h = True, h * self.invalid_factor
-                    continue
-            err = self._error_norm(K, h, y, b_new.points)
             if err <= 1.0:
                 break
             reason = f"error norm {err:.3g} > 1 for h = {h:.3g}"
@@ -467,8 +466,68 @@ class EmbeddedRungeKutta(ExplicitRungeKutta):
         self.dt = min(proposal, self.max_dt)
         self._err_prev = max(err, 1e-4)
         self.boundary = b_new
-        self._cache = (b_new, t + h, K[-1]) if self.fsal else None
-        return True, None, h
+        return True, None, h, extra
+
+
+class EmbeddedRungeKutta(StepControl, ExplicitRungeKutta):
+    """Adaptive explicit Runge–Kutta pair with error control on the points A_i (see `StepControl`).
+
+    Parameters
+    ----------
+    rhs, boundary, t0, dt, t_end
+        As for :class:`Integrator`; `dt` is the size of the first try (the
+        scene's ``numerics.dt``).
+    rtol, atol, max_dt, controller
+        As for :class:`StepControl`.
+
+    Notes
+    -----
+    The error estimate is e = h Σ E_i k_i, the difference of the embedded solutions.
+    A subclass sets ``A``, ``B``, ``C`` (the higher-order solution), ``E``,
+    ``order``, ``error_order``, ``stages`` and ``fsal``. The pairs here are FSAL
+    (``fsal = True``: A[-1] = B, C[-1] = 1): the last stage is evaluated on the new
+    state, and the new ``boundary`` is that very stage object, so a caller can match
+    it with the solve done on it. Its derivative starts the next step only if
+    ``boundary`` (and ``t``) are still those of the last stage (``is``); a caller
+    that replaces ``boundary`` pays one more solve.
+    """
+
+    fsal: bool = False
+    E: np.ndarray  # error weights b − b̂ (length of B)
+
+    def __init__(self, rhs: RHS, boundary: Boundary, t0: float = 0.0, dt: float = 1e-3, *,
+                 t_end: float | None = None, rtol: float | None = None, atol: float | None = None,
+                 max_dt: float | None = None, controller: str | None = None):
+        super().__init__(rhs, boundary, t0, dt, t_end=t_end)
+        self._init_control(rtol, atol, max_dt, controller)
+        self._cache: tuple[Boundary, float, np.ndarray] | None = None
+
+    def _step_impl(self, h_max):
+        b, t = self.boundary, self.t
+        y = b.points
+        # The derivative at the current state is reused only for the very object it
+        # was computed on: a boundary replaced by the caller gets a fresh solve.
+        if self._cache is not None and self._cache[0] is b and self._cache[1] == t:
+            k1 = self._cache[2]
+        else:
+            k1 = self.rhs(t, b, min(self.dt, h_max))
+            if not np.all(np.isfinite(k1)):
+                return False, f"non-finite velocities on the current boundary at t = {t:.6g}", 0.0
+            # Kept for a retry after a failed step, which leaves b and t as they are.
+            self._cache = (b, t, k1)
+
+        def attempt(h):
+            K, b_last = self._stages(h, k1)
+            if not np.all(np.isfinite(K[-1])):
+                # Earlier non-finite stages already failed in Boundary.moved.
+                raise _Rejected("non-finite velocities at the last stage")
+            b_new = b_last if self.fsal else b.moved(h * np.tensordot(self.B, K, axes=(0, 0)))
+            return b_new, self._error_norm(h * np.tensordot(self.E, K, axes=(0, 0)), y, b_new.points), K[-1]
+
+        ok, message, h, k_last = self._controlled(h_max, attempt)
+        if ok:
+            self._cache = (self.boundary, t + h, k_last) if self.fsal else None
+        return ok, message, h
 
     def step(self, dt: float | None = None) -> tuple[bool, str | None]:
         success, message = super().step(dt)
@@ -491,6 +550,7 @@ class BogackiShampine23(EmbeddedRungeKutta):
     (1989) 321–325. Coefficients as in scipy's ``RK23``.
     """
 
+    name = "rk23"
     order = 3
     error_order = 2
     stages = 3
@@ -521,6 +581,7 @@ class DormandPrince45(EmbeddedRungeKutta):
     Coefficients as in scipy's ``RK45``.
     """
 
+    name = "rk45"
     order = 5
     error_order = 4
     stages = 6
@@ -539,24 +600,161 @@ class DormandPrince45(EmbeddedRungeKutta):
     E = np.array([-71 / 57600, 0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40])
 
 
-INTEGRATORS = {
-    "euler": ForwardEuler,
-    "heun": Heun,
-    "ssprk3": SSPRK3,
-    "rk4": RK4,
-    "rk23": BogackiShampine23,
-    "rk45": DormandPrince45,
-}
+class Extrapolation(Integrator):
+    """Richardson extrapolation of Euler steps (27): order p from p rows of Euler steps.
+
+    Row j makes n_j Euler steps of size h/n_j from Aⁿ (the harmonic sequence
+    n = 1, 2, …, p); the Aitken–Neville table
+
+        T_{j,l} = T_{j,l−1} + (T_{j,l−1} − T_{j−1,l−1}) / (n_j / n_{j−l+1} − 1)
+
+    gives T_{p,p}, of order p: the global error of Euler's method has an expansion in
+    powers of h (Gragg), whose terms the table removes one by one. Because it is
+    built from Euler steps alone, the same holds when each step is the linearly
+    implicit Euler step of semi-implicit surface tension (a one-step method with an
+    increment smooth in h, ``linearly_implicit = True``): this is the linearly
+    implicit extrapolation method of Deuflhard (LIMEX), with the Stokes solve as the
+    linear system. Its stability function on the negative real axis stays below 1 in
+    modulus and tends to 0 (for p = 2: 2/(1 − z/2)² − 1/(1 − z)), so the large stable
+    steps of semi-implicit Euler are kept. With an explicit Euler step it is an
+    explicit scheme of order p (stability interval that of RK2, RK3).
+
+    Cost per step: Σ n_j solves (3 for p = 2, 6 for p = 3); with a right-hand side
+    that does not depend on the step size the first solve is shared by all rows
+    (2 and 4: ``stages``).
+
+    References
+    ----------
+    Hairer & Wanner, *Solving Ordinary Differential Equations II*, 2nd ed., Springer
+    1996, §IV.9 (linearly implicit extrapolation). Deuflhard, "Recent progress in
+    extrapolation methods for ordinary differential equations", SIAM Review 27 (1985)
+    505–535.
+    """
+
+    linearly_implicit = True
+    sequence: tuple = (1, 2)
+
+    def _euler_row(self, h: float, n: int, k0: np.ndarray | None) -> np.ndarray:
+        """The points after n Euler steps of size h/n from the current state; k0: the first velocity."""
+        b, H = self.boundary, h / n
+        for m in range(n):
+            F = k0 if m == 0 and k0 is not None else self.rhs(self.t + m * H, b, H)
+            b = b.moved(H * F)
+        return b.points
+
+    def _table(self, h: float, k0: np.ndarray | None) -> list[list[np.ndarray]]:
+        """The Aitken–Neville table T[j][l] of point arrays."""
+        seq = self.sequence
+        T = []
+        for j, n in enumerate(seq):
+            row = [self._euler_row(h, n, k0)]
+            for ell in range(1, j + 1):
+                row.append(row[ell - 1] + (row[ell - 1] - T[j - 1][ell - 1]) / (n / seq[j - ell] - 1))
+            T.append(row)
+        return T
+
+    def _first(self, h: float) -> np.ndarray | None:
+        """The velocity at the current state, shared by all rows when the solve does not depend on h."""
+        return None if self.rhs_uses_dt else self.rhs(self.t, self.boundary, h)
+
+    def _step_impl(self, h):
+        T = self._table(h, self._first(h))
+        self.boundary = self.boundary.moved(T[-1][-1] - self.boundary.points)
+        return True, None, h
+
+
+class Extrapolation2(Extrapolation):
+    """Extrapolated Euler of order 2: 2 T_{2,1} − T_{1,1} (two half steps against one step)."""
+
+    name = "ex2"
+    order = 2
+    stages = 2
+    sequence = (1, 2)
+
+
+class Extrapolation3(Extrapolation):
+    """Extrapolated Euler of order 3, sequence 1, 2, 3."""
+
+    name = "ex3"
+    order = 3
+    stages = 4
+    sequence = (1, 2, 3)
+
+
+class AdaptiveExtrapolation(StepControl, Extrapolation):
+    """Extrapolated Euler with step control: T_{p,p} kept, ‖T_{p,p} − T_{p,p−1}‖ controlled.
+
+    The difference estimates the error of T_{p,p−1}, of order p − 1
+    (``error_order``); the step is chosen as for the embedded pairs (`StepControl`).
+    An invalid Euler sub-step (BoundaryError) is a rejection.
+
+    With linearly implicit steps on a stiff relaxation whose equilibrium moves, the
+    estimate of the 2(1) pair is the Euler lag h|G'|/2 of T_{2,1} (T_{2,2} itself lags
+    by O(|G'|/λ)), so it keeps h λ small at tight tolerances; the 3(2) pair's estimate
+    T_{3,3} − T_{3,2} is O(|G'|/λ) there and takes steps several times longer
+    (tests/test_integrators.py).
+
+    Parameters
+    ----------
+    rhs, boundary, t0, dt, t_end
+        As for :class:`Integrator`; `dt` is the size of the first try.
+    rtol, atol, max_dt, controller
+        As for :class:`StepControl`.
+    """
+
+    def __init__(self, rhs: RHS, boundary: Boundary, t0: float = 0.0, dt: float = 1e-3, *,
+                 t_end: float | None = None, rtol: float | None = None, atol: float | None = None,
+                 max_dt: float | None = None, controller: str | None = None):
+        super().__init__(rhs, boundary, t0, dt, t_end=t_end)
+        self._init_control(rtol, atol, max_dt, controller)
+
+    def _step_impl(self, h_max):
+        b = self.boundary
+        k0 = self._first(min(self.dt, h_max))
+        if k0 is not None and not np.all(np.isfinite(k0)):
+            return False, f"non-finite velocities on the current boundary at t = {self.t:.6g}", 0.0
+
+        def attempt(h):
+            T = self._table(h, k0)
+            b_new = b.moved(T[-1][-1] - b.points)
+            return b_new, self._error_norm(T[-1][-1] - T[-1][-2], b.points, b_new.points), None
+
+        ok, message, h, _ = self._controlled(h_max, attempt)
+        return ok, message, h
+
+
+class AdaptiveExtrapolation12(AdaptiveExtrapolation):
+    """Extrapolated Euler 2(1): order 2, error estimate T_{2,2} − T_{2,1}."""
+
+    name = "ex12"
+    order = 2
+    error_order = 1
+    stages = 2
+    sequence = (1, 2)
+
+
+class AdaptiveExtrapolation23(AdaptiveExtrapolation):
+    """Extrapolated Euler 3(2): order 3, error estimate T_{3,3} − T_{3,2}."""
+
+    name = "ex23"
+    order = 3
+    error_order = 2
+    stages = 4
+    sequence = (1, 2, 3)
+
+
+#: Integrators by name (``numerics.integrator``).
+INTEGRATORS = Registry("numerics.integrator", [
+    ForwardEuler, Heun, SSPRK3, RK4, Extrapolation2, Extrapolation3,
+    BogackiShampine23, DormandPrince45, AdaptiveExtrapolation12, AdaptiveExtrapolation23,
+])
 
 
 def get_integrator(integrator) -> type[Integrator]:
     """An Integrator subclass from a name in ``INTEGRATORS`` or the class itself."""
     if isinstance(integrator, type) and issubclass(integrator, Integrator):
         return integrator
-    try:
-        return INTEGRATORS[integrator]
-    except (KeyError, TypeError):
-        raise ParameterError(f"numerics.integrator must be one of {sorted(INTEGRATORS)}, got {integrator!r}") from None
+    return INTEGRATORS.lookup(integrator)
 
 
 def integrator_options(integrator, rtol=None, atol=None, max_dt=None) -> dict:

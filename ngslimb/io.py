@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from .diagnostics import radial_error, semicircle_exact
-from .simulate import Result
+from .history import Result
 
 __all__ = ["summary", "write_summary", "write_boundaries", "read_boundaries", "save", "write_csv"]
 

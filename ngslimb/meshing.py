@@ -1,25 +1,33 @@
 """Mesh Ω_h from the tracked points alone: a Netgen spline geometry, a new mesh every step.
 
 This is the only module that talks to ``netgen.geom2d``. The geometry has one
-``line`` per chord of Γ1 (boundary name ``"gamma1"``) and `n_axis` equal lines on
-the axis (``"gamma2"``). By default the mesh size follows the boundary spacing, so
+segment per chord of Γ1 (boundary name ``"gamma1"``; a ``line``, or a ``spline3``
+for a curved geometry, see ``ngslimb.geometry``) and `n_axis` equal lines on the
+axis (``"gamma2"``). By default the mesh size follows the boundary spacing, so
 Netgen keeps exactly one mesh edge per chord; a smaller `maxh` makes Netgen split
 chords, and :class:`MeshedDomain` then records every inserted vertex with its chord
 and position, so that boundary data stay right there (SPEC §3).
+
+:class:`MeshSettings` is the one description of how a run's meshes are made; both
+meshers (a new mesh every step, and the moving mesh) take it. Triangle arrays and
+their quality are computed here too (:func:`triangles`, :func:`triangle_quality`).
 """
 
 from __future__ import annotations
 
 import logging
 import time
-from dataclasses import dataclass
+import weakref
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from .boundary import Boundary
 from .errors import MeshingError, ParameterError
+from .geometry import Geometry, geometry_of
 
-__all__ = ["MeshedDomain", "mesh_domain"]
+__all__ = ["MeshSettings", "MeshedDomain", "mesh_domain", "check_mesh_size", "matched_n_axis", "triangles",
+           "triangle_quality", "set_deformation"]
 
 log = logging.getLogger(__name__)
 
@@ -35,6 +43,105 @@ MAX_TRIANGLES = 2_000_000
 # measured, a chord stays whole up to 1.45 × maxh and splits from 1.5 × maxh on.
 # The automatic size keeps every chord below 1.4 × maxh.
 _WHOLE = 1.4
+
+
+def matched_n_axis(boundary: Boundary, at_least: int = 1, at_most: int | None = None) -> int:
+    """Edges on Γ2 as long as the mean chord of Γ1: round(|Γ2| / mean chord), clipped.
+
+    Short axis edges next to long chords make Netgen grade the mesh and split the
+    chords near the ends; edges matched to the chords do not.
+    """
+    n = max(at_least, round(boundary.axis_length / boundary.chords.mean()))
+    return n if at_most is None else min(n, at_most)
+
+
+@dataclass(frozen=True)
+class MeshSettings:
+    """How the meshes of a run are made (both meshers use the same).
+
+    Parameters
+    ----------
+    n_axis : int
+        Number of equal edges on Γ2 (the paper uses 20).
+    maxh : float or None
+        Interior mesh size. None (default): the length of a Γ2 edge, |Γ2| / n_axis
+        (with the paper's 20 edges this gives its meshes: 200 vertices for the
+        semicircle), raised where needed so that no chord of Γ1 is split: the mesh
+        size follows the boundary spacing and every chord stays one mesh edge. A
+        smaller value refines the interior; Netgen then splits chords longer than
+        about 1.5 `maxh`.
+    grading : float
+        Netgen's mesh grading (how fast the size may change), default 0.3.
+    geometry_order : int
+        1 (default): Γ1 is the polygon A0…AM (the paper's). k ≥ 2: curved elements of
+        order k along Γ1 (``ngslimb.geometry.Curved``).
+    curve : str
+        The boundary representation a curved Γ1 follows (a key of ``ngslimb.curves.CURVES``).
+    fit : bool
+        For a curved Γ1: deform it onto the representation (default True).
+    whole_chords : bool
+        With the automatic size, make a mesh that splits a chord again, with a free
+        grading, then a 1.5× larger size, then Γ2 edges matched to the chords; if all
+        of them split, the first mesh is kept (the element's multiplier is then tied
+        on the split chords). Elements with a multiplier of degree ≥ 2 ask for it.
+    time_limit : float or None
+        Seconds one mesh generation may take (None: ``TIME_LIMIT``).
+    """
+
+    n_axis: int = 20
+    maxh: float | None = None
+    grading: float = 0.3
+    geometry_order: int = 1
+    curve: str = "spline"
+    fit: bool = True
+    whole_chords: bool = False
+    time_limit: float | None = None
+
+    def __post_init__(self):
+        n = self.n_axis
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+            raise ParameterError(f"numerics.n_axis must be an integer >= 1, got {n!r}")
+        if self.maxh is not None:
+            h = self.maxh
+            if isinstance(h, bool) or not isinstance(h, (int, float, np.number)) or not np.isfinite(h) or h <= 0:
+                raise ParameterError(f"numerics.maxh must be positive, got {h!r}")
+        if self.time_limit is not None and not (isinstance(self.time_limit, (int, float)) and self.time_limit > 0):
+            raise ParameterError(f"the mesher's time limit must be positive, got {self.time_limit!r}")
+        geometry_of(self.geometry_order)  # checks the order
+
+    @property
+    def geometry(self) -> Geometry:
+        """The geometry of Γ1 these settings ask for."""
+        return geometry_of(self.geometry_order, self.fit)
+
+    def size(self, boundary: Boundary) -> float:
+        """The interior mesh size for `boundary` (see `maxh`), checked by :func:`check_mesh_size`."""
+        if self.maxh is None:
+            h = max(boundary.axis_length / self.n_axis, boundary.chords.max() / _WHOLE)
+        else:
+            h = float(self.maxh)
+        check_mesh_size(boundary, h)
+        return h
+
+
+def _unset_deformation(space) -> None:
+    space.mesh.UnsetDeformation()
+
+
+def set_deformation(mesh, gf) -> None:
+    """``mesh.SetDeformation(gf)``, undone when the Python `mesh` object is collected.
+
+    NGSolve keeps the deformation in the C++ mesh, and `gf`'s space keeps the mesh: a
+    cycle of shared pointers that Python's collector cannot see, so a deformed mesh
+    (with its spaces, forms and factorisation, ~0.3 MB at M = 32) would never be
+    freed. The finaliser breaks the cycle; it holds the space, not the mesh, so it does
+    not keep the Python mesh alive itself. Registered once per mesh (the moving mesh
+    sets its deformation every step).
+    """
+    mesh.SetDeformation(gf)
+    if getattr(mesh, "_ngslimb_unset", None) is None:
+        fin = mesh._ngslimb_unset = weakref.finalize(mesh, _unset_deformation, gf.space)
+        fin.atexit = False  # nothing to free at exit; keep NGSolve out of the shutdown
 
 
 @dataclass(frozen=True, eq=False)
@@ -59,17 +166,18 @@ class MeshedDomain:
         Chord i of Γ1 that each boundary element (NGSolve's BND numbering) lies
         on; −1 on Γ2.
     geometry_order : int
-        1 for the polygon (the paper's Ω_h); k ≥ 2 if Γ1 is curved (one rational
-        quadratic per chord, elements of order k along it).
+        1 for the polygon (the paper's Ω_h); k ≥ 2 if Γ1 is curved.
     curved_chords : ndarray of bool, shape (M,)
-        Which chords are curved (all False for the polygon; a chord at an
-        inflection point stays straight, see `mesh_domain`).
+        Which chords Netgen's geometry bends (all False for the polygon; a chord at
+        an inflection point stays straight, see ``geometry.control_points``).
     deformation : ngsolve.GridFunction or None
-        The mesh deformation that puts Γ1 onto the boundary representation
-        (set on the mesh; None if there is none).
+        The mesh deformation this state has (the fit onto the curve, or a moved
+        mesh's displacement); None if there is none.
     coordinates : ndarray, shape (nv, 2), or None
         Vertex positions of this state when the mesh is moved rather than rebuilt
         (``ngslimb.moving``); None: Netgen's own coordinates.
+    curve : str
+        The boundary representation of the run (κ, ν), a key of ``ngslimb.curves.CURVES``.
     """
 
     mesh: object
@@ -83,12 +191,17 @@ class MeshedDomain:
     curved_chords: np.ndarray = None
     deformation: object = None
     coordinates: np.ndarray = None
+    curve: str = "spline"
 
     def vertex_coordinates(self) -> np.ndarray:
         """Vertex positions of this state, shape (nv, 2)."""
         if self.coordinates is not None:
             return self.coordinates
         return np.array(self.mesh.ngmesh.Coordinates(), dtype=float)[:, :2]
+
+    def moved_to(self, boundary: Boundary, coordinates: np.ndarray, deformation) -> "MeshedDomain":
+        """The same mesh as the domain of another state (a moved mesh)."""
+        return replace(self, boundary=boundary, coordinates=coordinates, deformation=deformation)
 
     @property
     def curved(self) -> bool:
@@ -104,6 +217,10 @@ class MeshedDomain:
     def ntri(self) -> int:
         """Number of triangles."""
         return self.mesh.ne
+
+    def triangles(self) -> np.ndarray:
+        """0-based vertex numbers of each triangle, shape (ntri, 3)."""
+        return triangles(self.mesh.ngmesh)
 
     def chord_interpolant(self, values: np.ndarray) -> np.ndarray:
         """Vertex values on Γ1 of the function linear on each chord with values[i] at A_i.
@@ -129,6 +246,28 @@ class MeshedDomain:
         return out
 
 
+def triangles(ngmesh) -> np.ndarray:
+    """0-based vertex numbers of the triangles of a Netgen mesh, shape (ntri, 3)."""
+    return np.array(ngmesh.Elements2D().NumPy()["nodes"][:, :3], dtype=np.int64) - 1
+
+
+def triangle_quality(X: np.ndarray, tri: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Smallest angle (radians) and signed area of each triangle, shapes (ntri,).
+
+    Parameters
+    ----------
+    X : ndarray, shape (nv, 2)
+        Vertex positions.
+    tri : ndarray of int, shape (ntri, 3)
+    """
+    a, b, c = X[tri[:, 0]], X[tri[:, 1]], X[tri[:, 2]]
+    area2 = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    # sin of the smallest angle = 2·area / (product of the two longest edges)
+    e2 = np.sort(np.stack([np.sum((b - c) ** 2, 1), np.sum((c - a) ** 2, 1), np.sum((a - b) ** 2, 1)]), axis=0)
+    sin_min = np.clip(np.abs(area2) / np.sqrt(e2[1] * e2[2]), 0, 1)
+    return np.arcsin(sin_min), 0.5 * area2
+
+
 def _axis_points(b: Boundary, n_axis: int) -> np.ndarray:
     """Interior points of Γ2, from the top end down, shape (n_axis − 1, 2)."""
     yb, yt = b.points[0, 1], b.points[-1, 1]
@@ -136,184 +275,105 @@ def _axis_points(b: Boundary, n_axis: int) -> np.ndarray:
     return np.c_[np.zeros_like(y), y]
 
 
-def control_points(points: np.ndarray, tangent: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Control points of one rational quadratic per chord, from the tangents at its ends.
+def _spline_geometry(boundary: Boundary, n_axis: int, C, bent):
+    """Netgen's geometry: a segment per chord (``spline3`` where bent), `n_axis` lines on Γ2."""
+    from netgen.geom2d import SplineGeometry
 
-    The control point C_i of chord A_i A_{i+1} is where the tangent lines at A_i and
-    A_{i+1} meet; Netgen's ``spline3`` through A_i, C_i, A_{i+1} is then tangent to
-    the boundary representation at both ends (exact for circular arcs).
-
-    Parameters
-    ----------
-    points : ndarray, shape (M + 1, 2)
-    tangent : ndarray, shape (M + 1, 2)
-        Unit tangents at A0…AM, pointing from A0 towards AM.
-
-    Returns
-    -------
-    C : ndarray, shape (M, 2)
-    ok : ndarray of bool, shape (M,)
-        False where the chord should stay straight: at an inflection (the tangent
-        lines meet behind an end or not at all) or where C would lie so far out that
-        the arc is badly shaped (a leg shorter than 5 % or longer than the chord).
-    """
-    A, B = points[:-1], points[1:]
-    ta, tb = tangent[:-1], tangent[1:]
-    d = B - A
-    # A + α ta = B − β tb, solved by Cramer's rule.
-    det = ta[:, 0] * tb[:, 1] - ta[:, 1] * tb[:, 0]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        alpha = (d[:, 0] * tb[:, 1] - d[:, 1] * tb[:, 0]) / det
-        beta = (ta[:, 0] * d[:, 1] - ta[:, 1] * d[:, 0]) / det
-    L = np.linalg.norm(d, axis=1)
-    ok = np.isfinite(alpha) & np.isfinite(beta)
-    ok &= (alpha > 0.05 * L) & (beta > 0.05 * L) & (alpha < L) & (beta < L)
-    C = A + np.where(ok, alpha, 0.5 * L)[:, None] * ta
-    return C, ok
+    P, M = boundary.points, boundary.M
+    geo = SplineGeometry()
+    pts = np.vstack([P, _axis_points(boundary, n_axis)])
+    ids = [geo.AppendPoint(float(x), float(y)) for x, y in pts]
+    # Control points after all vertices, so that Netgen still numbers A0…AM first.
+    ctrl = {i: geo.AppendPoint(float(C[i, 0]), float(C[i, 1])) for i in np.flatnonzero(bent)}
+    for i in range(M):
+        seg = ["spline3", ids[i], ctrl[i], ids[i + 1]] if bent[i] else ["line", ids[i], ids[i + 1]]
+        geo.Append(seg, bc="gamma1", leftdomain=1, rightdomain=0)
+    axis = [ids[M]] + ids[M + 1:] + [ids[0]]
+    for k in range(n_axis):
+        geo.Append(["line", axis[k], axis[k + 1]], bc="gamma2", leftdomain=1, rightdomain=0)
+    return geo
 
 
-def mesh_domain(
-    boundary: Boundary,
-    n_axis: int = 20,
-    maxh: float | None = None,
-    grading: float = 0.3,
-    timings: dict | None = None,
-    curve=None,
-    geometry_order: int = 1,
-    fit: bool = True,
-    time_limit: float | None = None,
-    split_ok: bool = True,
-) -> MeshedDomain:
-    """Triangulate Ω_h bounded by the polygon Γ1 = A0…AM and the axis Γ2 (SPEC §3).
+def mesh_domain(boundary: Boundary, settings: MeshSettings | None = None, *, curve=None, timings: dict | None = None,
+                split_ok: bool | None = None, **options) -> MeshedDomain:
+    """Triangulate Ω_h bounded by Γ1 (the points A0…AM) and the axis Γ2 (SPEC §3).
 
     Parameters
     ----------
     boundary : Boundary
         The tracked points; already validated (a self-intersecting polygon can make
         Netgen spin forever, so nothing reaches it unchecked).
-    n_axis : int
-        Number of equal edges on Γ2 (the paper uses 20).
-    maxh : float or None
-        Interior mesh size. None (default): the length of a Γ2 edge, |Γ2| / n_axis
-        (with the paper's 20 edges this gives its meshes: 200 vertices for the
-        semicircle), raised where needed so that no chord of Γ1 is split: the mesh
-        size follows the boundary spacing and every chord stays one mesh edge. A
-        smaller value refines the interior; Netgen then splits chords longer than
-        about 1.5 `maxh`.
-    grading : float
-        Netgen's mesh grading (how fast the size may change), default 0.3.
+    settings : MeshSettings, optional
+        How to mesh; default ``MeshSettings(**options)``.
+    curve : Curve, optional
+        The boundary representation a curved Γ1 follows; default
+        ``boundary.curve(settings.curve)``.
     timings : dict, optional
         If given, seconds spent are added under "geometry" and "meshing".
-    curve : Curve, optional
-        The boundary representation (``ngslimb.curves``); needed for a curved Γ1.
-    geometry_order : int
-        1 (default): Γ1 is the polygon A0…AM (the paper's). k ≥ 2: each chord becomes
-        a ``spline3`` segment tangent to the curve at its ends (see `control_points`),
-        and the mesh is curved with elements of order k (``mesh.Curve(k)``).
-    fit : bool
-        For a curved Γ1: also deform the mesh (``SetDeformation``, order k) so that
-        Γ1 follows `curve` itself rather than the rational quadratics, which only
-        match its tangents at the A_i: the normal of a tangent-matched quadratic is
-        O(h³) off, which caps the velocity error at O(h³) (measured), while the fitted
-        geometry is as accurate as the curve (O(h^{k+1}) in position).
-    time_limit : float, optional
-        Seconds Netgen may take (default ``TIME_LIMIT``); then it is stopped and
-        MeshingError raised.
-    split_ok : bool
-        Whether Netgen may split chords (default True: MINI ties the multiplier at
-        inserted vertices). False (Taylor–Hood): with the automatic mesh size, a mesh
-        that splits a chord is made again with a free grading, then a 1.5× larger
-        size; MeshingError if every try splits.
+    split_ok : bool, optional
+        The opposite of ``whole_chords`` (kept for older scripts).
+    **options
+        Fields of :class:`MeshSettings` (n_axis, maxh, grading, geometry_order, fit,
+        whole_chords, time_limit), when `settings` is not given.
 
     Raises
     ------
     MeshingError
-        If Netgen fails, does not finish within `time_limit`, or returns a mesh
+        If Netgen fails, does not finish within the time limit, or returns a mesh
         with an inverted or degenerate triangle.
     ParameterError
-        For a bad `n_axis`, `maxh`, or a mesh size that would make more than
-        ``MAX_TRIANGLES`` triangles.
+        For bad settings, or a mesh size that would make more than ``MAX_TRIANGLES``
+        triangles.
 
     Returns
     -------
     MeshedDomain
     """
-    from netgen.geom2d import SplineGeometry
     import ngsolve as ng
 
-    if isinstance(n_axis, bool) or not isinstance(n_axis, (int, np.integer)) or n_axis < 1:
-        raise ParameterError(f"numerics.n_axis must be an integer >= 1, got {n_axis!r}")
-    P = boundary.points
-    M = boundary.M
-    if maxh is None:
-        h = max(boundary.axis_length / n_axis, boundary.chords.max() / _WHOLE)
-    else:
-        h = float(maxh)
-        if not np.isfinite(h) or h <= 0:
-            raise ParameterError(f"numerics.maxh must be positive, got {maxh!r}")
-    check_mesh_size(boundary, h)
-
-    if isinstance(geometry_order, bool) or not isinstance(geometry_order, (int, np.integer)) or geometry_order < 1:
-        raise ParameterError(f"geometry order must be an integer >= 1, got {geometry_order!r}")
-    curved = geometry_order > 1
-    if curved:
-        if curve is None:
-            raise ParameterError("a curved boundary needs a boundary representation (curve)")
-        C, bent = control_points(P, curve.tangent)
-    else:
-        bent = np.zeros(M, dtype=bool)
+    if split_ok is not None:
+        options["whole_chords"] = not split_ok
+    if settings is None:
+        settings = MeshSettings(**options)
+    elif options:
+        settings = replace(settings, **options)
+    geometry = settings.geometry
+    h = settings.size(boundary)
+    if geometry.curved and curve is None:
+        curve = boundary.curve(settings.curve)
+    C, bent = geometry.chords(boundary.points, curve)
 
     t0 = time.perf_counter()
-
-    def geometry(n_ax: int):
-        geo = SplineGeometry()
-        pts = np.vstack([P, _axis_points(boundary, n_ax)])
-        ids = [geo.AppendPoint(float(x), float(y)) for x, y in pts]
-        # Control points after all vertices, so that Netgen still numbers A0…AM first.
-        ctrl = {i: geo.AppendPoint(float(C[i, 0]), float(C[i, 1])) for i in np.flatnonzero(bent)}
-        for i in range(M):
-            if bent[i]:
-                geo.Append(["spline3", ids[i], ctrl[i], ids[i + 1]], bc="gamma1", leftdomain=1, rightdomain=0)
-            else:
-                geo.Append(["line", ids[i], ids[i + 1]], bc="gamma1", leftdomain=1, rightdomain=0)
-        axis = [ids[M]] + ids[M + 1 :] + [ids[0]]
-        for k in range(n_ax):
-            geo.Append(["line", axis[k], axis[k + 1]], bc="gamma2", leftdomain=1, rightdomain=0)
-        return geo
-
-    geo = geometry(n_axis)
+    geo = _spline_geometry(boundary, settings.n_axis, C, bent)
     t1 = time.perf_counter()
-    # Curved chords: Netgen would refine by curvature (curvaturesafety) and split
-    # chords; the mesh size here follows the tracked points instead.
-    extra = {"curvaturesafety": 0.2} if curved else {}
-    limit = TIME_LIMIT if time_limit is None else time_limit
-    ngmesh = _generate(geo, limit, maxh=h, grading=grading, **extra)
-    if not split_ok and maxh is None and _splits_chords(ngmesh, M):
-        # Netgen split a chord (its grading from short Γ2 edges, or curvature): try a
-        # freer grading, then a larger size, before giving up.
-        # Last, Γ2 edges as long as the mean chord (short axis edges next to long
-        # chords are what makes Netgen split them).
-        n_match = max(1, min(n_axis, round(boundary.axis_length / boundary.chords.mean())))
-        for h_try, n_try in ((h, n_axis), (1.5 * h, n_axis), (h, n_match)):
-            if n_try != n_axis:
-                geo = geometry(n_try)
-            ngmesh = _generate(geo, limit, maxh=h_try, grading=1.0, curvaturesafety=0.01)
-            if not _splits_chords(ngmesh, M):
-                break
-        else:
-            raise MeshingError("Netgen splits chords of Γ1 even with a free grading; the element's multiplier "
-                               "needs one mesh edge per chord (MINI handles split chords)")
+    params = dict(maxh=h, grading=settings.grading, **geometry.mesher_options())
+    ngmesh = _generate(geo, settings.time_limit or TIME_LIMIT, **params)
+    if settings.whole_chords and settings.maxh is None and _splits_chords(ngmesh, boundary.M):
+        ngmesh = _whole_chord_mesh(boundary, settings, C, bent, h, ngmesh)
     _check_triangles(ngmesh)
     mesh = ng.Mesh(ngmesh)
-    if curved:
-        mesh.Curve(int(geometry_order))
-    domain = _meshed_domain(mesh, ngmesh, boundary, int(geometry_order), bent)
-    if curved and fit:
-        object.__setattr__(domain, "deformation", _fit_to_curve(domain, curve))
+    domain = _meshed_domain(mesh, ngmesh, boundary, geometry.order, bent, settings.curve)
+    deformation = geometry.finish(domain, curve)
+    if deformation is not None:
+        domain = replace(domain, deformation=deformation)
     if timings is not None:
         timings["geometry"] = timings.get("geometry", 0.0) + (t1 - t0)
         timings["meshing"] = timings.get("meshing", 0.0) + (time.perf_counter() - t1)
     return domain
+
+
+def _whole_chord_mesh(boundary, settings, C, bent, h, first):
+    """A mesh that keeps every chord whole, or `first` if no try does (see ``MeshSettings.whole_chords``)."""
+    limit = settings.time_limit or TIME_LIMIT
+    n_axis = settings.n_axis
+    n_match = matched_n_axis(boundary, at_most=n_axis)
+    for h_try, n_try in ((h, n_axis), (1.5 * h, n_axis), (h, n_match)):
+        geo = _spline_geometry(boundary, n_try, C, bent)
+        ngmesh = _generate(geo, limit, maxh=h_try, grading=1.0, curvaturesafety=0.01)
+        if not _splits_chords(ngmesh, boundary.M):
+            return ngmesh
+    log.info("Netgen splits chords of Γ1 even with a free grading: the multiplier is tied on the split chords")
+    return first
 
 
 def _splits_chords(ngmesh, M: int) -> bool:
@@ -359,42 +419,35 @@ def _generate(geo, time_limit: float, **params):
 
 def _check_triangles(ngmesh) -> None:
     """MeshingError for no triangles, an inverted one, or one with a smallest angle < MIN_ANGLE."""
-    tri = ngmesh.Elements2D().NumPy()["nodes"][:, :3].astype(np.int64) - 1
+    tri = triangles(ngmesh)
     if len(tri) == 0:
         raise MeshingError("Netgen returned a mesh without triangles")
-    X = ngmesh.Coordinates()[:, :2]
-    a, b, c = X[tri[:, 0]], X[tri[:, 1]], X[tri[:, 2]]
-    area2 = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
-    e2 = np.stack([np.sum((b - c) ** 2, 1), np.sum((c - a) ** 2, 1), np.sum((a - b) ** 2, 1)])
-    # sin of the smallest angle = 2·area / (product of the two longest edges)
-    e2.sort(axis=0)
-    sin_min = np.abs(area2) / np.sqrt(e2[1] * e2[2])
-    bad = np.flatnonzero(sin_min < np.sin(np.radians(MIN_ANGLE)))
+    X = np.asarray(ngmesh.Coordinates())[:, :2]
+    angle, area = triangle_quality(X, tri)
+    bad = np.flatnonzero(angle < np.radians(MIN_ANGLE))
     # Netgen orients all triangles alike; a sign change means an inverted one.
-    sign = np.sign(np.median(area2))
-    flipped = np.flatnonzero(area2 * sign <= 0)
+    flipped = np.flatnonzero(area * np.sign(np.median(area)) <= 0)
     if len(flipped) or len(bad):
         k = int(flipped[0] if len(flipped) else bad[0])
-        x, y = (a[k] + b[k] + c[k]) / 3
+        x, y = X[tri[k]].mean(axis=0)
         what = "an inverted" if len(flipped) else "a degenerate"
         raise MeshingError(
-            f"the mesh has {what} triangle near ({x:.4g}, {y:.4g}) "
-            f"(smallest angle {np.degrees(np.arcsin(min(sin_min[k], 1.0))):.2g}°)"
+            f"the mesh has {what} triangle near ({x:.4g}, {y:.4g}) (smallest angle {np.degrees(angle[k]):.2g}°)"
         )
 
 
-def _meshed_domain(mesh, ngmesh, boundary: Boundary, geometry_order: int = 1, bent=None) -> MeshedDomain:
+def _meshed_domain(mesh, ngmesh, boundary: Boundary, geometry_order: int, bent, curve: str) -> MeshedDomain:
     P = boundary.points
     M = boundary.M
     coords = ngmesh.Coordinates()
     # Netgen numbers the geometry points first, in the order they were appended
     # (control points of curved chords are not mesh vertices).
-    if len(coords) > M and np.array_equal(coords[: M + 1], P):
+    if len(coords) > M and np.array_equal(coords[: M + 1, :2], P):
         vertex_of = np.arange(M + 1)
     else:  # never seen, but cheap to handle: match by position
         from scipy.spatial import cKDTree
 
-        dist, vertex_of = cKDTree(coords).query(P)
+        dist, vertex_of = cKDTree(coords[:, :2]).query(P)
         if dist.max() > 1e-12 * (1 + np.abs(P).max()):
             raise MeshingError("mesh vertices do not contain the boundary points A_i")
     seg = ngmesh.Elements1D().NumPy()
@@ -413,31 +466,9 @@ def _meshed_domain(mesh, ngmesh, boundary: Boundary, geometry_order: int = 1, be
     if len(inserted):
         a, b = P[inserted_chord], P[inserted_chord + 1]
         d = b - a
-        s = np.einsum("ij,ij->i", coords[inserted] - a, d) / np.einsum("ij,ij->i", d, d)
+        s = np.einsum("ij,ij->i", coords[inserted, :2] - a, d) / np.einsum("ij,ij->i", d, d)
         log.debug("Netgen split chords: %d vertices inserted on Γ1", len(inserted))
     else:
         s = np.zeros(0)
-    if bent is None:
-        bent = np.zeros(M, dtype=bool)
-    return MeshedDomain(mesh, boundary, vertex_of, inserted, inserted_chord, s, element_chord, geometry_order, bent)
-
-
-def _fit_to_curve(domain: MeshedDomain, curve):
-    """Deform the curved mesh so that Γ1 follows `curve`: X ↦ X + (C(s(X)) − X) on Γ1.
-
-    C(s) is the curve point that projects to s on the chord (a per-chord polynomial,
-    ``boundary_cf``); the displacement is the order-k interpolant of C − X on Γ1 and
-    zero at all other dofs (it lives in the boundary elements' neighbours only).
-    """
-    import ngsolve as ng
-
-    from .boundary_cf import ChordData, chord_polynomials
-
-    mesh = domain.mesh
-    k = domain.geometry_order
-    cx, cy = ChordData(domain).cfs(chord_polynomials(domain.boundary.points, curve, values=curve.point))
-    D = ng.VectorH1(mesh, order=k)
-    gf = ng.GridFunction(D)
-    gf.Set(ng.CF((cx - ng.x, cy - ng.y)), definedon=mesh.Boundaries("gamma1"))
-    mesh.SetDeformation(gf)
-    return gf
+    return MeshedDomain(mesh, boundary, vertex_of, inserted, inserted_chord, s, element_chord, geometry_order,
+                        np.asarray(bent, dtype=bool), curve=curve)

@@ -2,47 +2,159 @@
 
 The paper builds a new mesh every step (SPEC §3), and on small meshes meshing is the
 largest cost of a step. Here the mesh of the last remesh (the *reference*) is kept
-and its vertices are moved to the new boundary:
+and deformed to each new boundary, for a polygonal or a curved Γ1 alike:
 
-* A0…AM go to the new points; vertices Netgen inserted in a chord keep their
-  position s along it; vertices on the axis Γ2 keep their relative position between
-  the two ends;
-* interior vertices follow the harmonic extension of the boundary displacement
-  (a P1 Laplacian on the reference mesh, factorised once per remesh, so a move is
-  one sparse back-substitution);
-* the moved positions reach NGSolve as a P1 deformation (``Mesh.SetDeformation``),
-  so spaces, forms and the sparsity pattern are reused (see ``StokesSolver``).
+* on Γ1 the displacement takes a point of the reference that projects to s on its
+  chord to the point of the new boundary representation that projects to s on the
+  new chord (for the polygon: the point at s on the new chord). A0…AM go to the new
+  points, vertices Netgen inserted in a chord keep their position s;
+* on the axis Γ2 points keep their relative position between the two ends;
+* inside, the displacement is the harmonic extension of the boundary one, in the
+  continuous space of the geometry order k (a Laplacian on the reference mesh,
+  factorised once per remesh, so a move is one sparse back-substitution per
+  component);
+* the displacement reaches NGSolve as a deformation of order k
+  (``Mesh.SetDeformation``), so spaces, forms and the sparsity pattern are reused
+  (see ``StokesSolver``).
 
 A new mesh is made when the moved one has degraded: a triangle inverted or its
 smallest angle below ``min_angle`` (default: 60 % of the reference's smallest angle,
-and never below 10°), or a triangle whose area changed more than ``max_stretch``
-times. A uniform growth (the semicircle) is a similarity, which the harmonic
-extension reproduces exactly: the mesh is then never rebuilt.
+and never below 10°), a triangle whose area changed more than ``max_stretch`` times,
+or a boundary with another number of points. A uniform growth (the semicircle) is a
+similarity, which the harmonic extension reproduces exactly: the mesh is then never
+rebuilt.
 """
 
 from __future__ import annotations
 
 import logging
+import time
 from dataclasses import replace
 
 import numpy as np
 
 from .boundary import Boundary
 from .errors import ParameterError
-from .meshing import MeshedDomain, mesh_domain
+from .meshing import MeshedDomain, MeshSettings, mesh_domain, set_deformation, triangle_quality
 
 __all__ = ["MovingMesh"]
 
 log = logging.getLogger(__name__)
 
 
-def _angles_and_areas(X: np.ndarray, tri: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Smallest angle (radians) and signed area of each triangle."""
-    a, b, c = X[tri[:, 0]], X[tri[:, 1]], X[tri[:, 2]]
-    area2 = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
-    e2 = np.sort(np.stack([np.sum((b - c) ** 2, 1), np.sum((c - a) ** 2, 1), np.sum((a - b) ** 2, 1)]), axis=0)
-    sin_min = np.clip(np.abs(area2) / np.sqrt(e2[1] * e2[2]), 0, 1)
-    return np.arcsin(sin_min), 0.5 * area2
+class _Reference:
+    """A freshly made mesh and what moving it needs, all computed once."""
+
+    def __init__(self, domain: MeshedDomain, min_angle: float | None):
+        import ngsolve as ng
+        import scipy.sparse as sps
+        import scipy.sparse.linalg as spla
+
+        mesh = domain.mesh
+        self.k = k = domain.geometry_order
+        b = domain.boundary
+        self.X0 = domain.vertex_coordinates()
+        self.tri = domain.triangles()
+        angle, self.area = triangle_quality(self.X0, self.tri)
+        self.min_angle = np.radians(min_angle) if min_angle is not None else max(0.6 * angle.min(), np.radians(10.0))
+        # Vertices on Γ2 (x = 0), besides the corners, and their place between the ends.
+        seg = mesh.ngmesh.Elements1D().NumPy()
+        g2 = np.unique(seg["nodes"][seg["index"] - 1 >= b.M, :2] - 1)
+        self.g2 = g2[np.abs(self.X0[g2, 0]) <= 1e-12 * (1 + np.abs(self.X0).max())]
+        yb, yt = b.points[0, 1], b.points[-1, 1]
+        self.g2_rel = (self.X0[self.g2, 1] - yb) / (yt - yb)
+        # The Laplacian of the scalar space of order k: K_II d_I = −K_IB d_B.
+        V = ng.H1(mesh, order=k, dirichlet="gamma1|gamma2")
+        u, v = V.TnT()
+        lap = ng.BilinearForm(V)
+        lap += ng.grad(u) * ng.grad(v) * ng.dx
+        lap.Assemble()
+        vals, cols, ptr = lap.mat.CSR()
+        K = sps.csr_matrix((np.array(vals), np.array(cols), np.array(ptr)), shape=(V.ndof, V.ndof))
+        free = np.array(list(V.FreeDofs()), dtype=bool)
+        self.ndof = V.ndof
+        self.interior = np.flatnonzero(free)
+        self.bnd = np.flatnonzero(~free)
+        self.K_IB = K[self.interior][:, self.bnd].tocsc()
+        self.lu = spla.splu(K[self.interior][:, self.interior].tocsc()) if len(self.interior) else None
+        self.gf = ng.GridFunction(ng.VectorH1(mesh, order=k))  # the moved states' deformation
+        self.domain = replace(domain, coordinates=self.X0)
+        self._coef_of = (None, None, None)
+        if k > 1:
+            from .boundary_cf import ChordData
+
+            # Edge dofs of the displacement on Γ1 come from an interpolation on the
+            # undeformed mesh; its coefficients are refilled for every new boundary.
+            self.chords = ChordData(domain)
+            self.gf_g1 = ng.GridFunction(ng.VectorH1(mesh, order=k))
+            self._cfs = None
+
+    def vertex_positions(self, boundary: Boundary, curve) -> np.ndarray:
+        """Where the reference's boundary vertices go for `boundary`, the others left at X0."""
+        dom = self.domain
+        X = self.X0.copy()  # interior vertices: moved by `displacement`
+        P = boundary.points
+        X[dom.vertex_of] = P
+        if len(dom.inserted):
+            i, s = dom.inserted_chord, dom.inserted_s
+            if self.k == 1:
+                X[dom.inserted] = (1 - s[:, None]) * P[i] + s[:, None] * P[i + 1]
+            else:
+                X[dom.inserted] = _chord_point(self._coefficients(boundary, curve), i, s)
+        yb, yt = P[0, 1], P[-1, 1]
+        X[self.g2, 0] = 0.0
+        X[self.g2, 1] = yb + self.g2_rel * (yt - yb)
+        return X
+
+    def _coefficients(self, boundary, curve):
+        from .boundary_cf import chord_polynomials
+
+        b, c, coef = self._coef_of
+        if b is not boundary or c is not curve:
+            coef = chord_polynomials(boundary.points, curve, values=curve.point)
+            self._coef_of = (boundary, curve, coef)
+        return coef
+
+    def displacement(self, boundary: Boundary, curve, X: np.ndarray) -> np.ndarray:
+        """The displacement of every dof of the scalar order-k space, shape (2, ndof)."""
+        d = np.zeros((2, self.ndof))
+        nv = len(X)
+        d[:, :nv] = (X - self.X0).T
+        if self.k > 1:
+            import ngsolve as ng
+
+            mesh = self.domain.mesh
+            coef = self._coefficients(boundary, curve)
+            if self._cfs is None:
+                self._cfs = self.chords.cfs(coef)
+            else:
+                self.chords.refill(coef)
+            cx, cy = self._cfs
+            mesh.UnsetDeformation()  # the interpolation is on the reference geometry
+            self.gf_g1.Set(ng.CF((cx - ng.x, cy - ng.y)), definedon=mesh.Boundaries("gamma1"), dual=True)
+            g1 = self.gf_g1.vec.FV().NumPy().reshape(2, self.ndof)
+            edge = np.setdiff1d(self.bnd, np.arange(nv))
+            d[:, edge] = g1[:, edge]  # vertex values stay those above (the same up to round-off)
+        if self.lu is not None:
+            rhs = self.K_IB @ d[:, self.bnd].T
+            d[:, self.interior] = -self.lu.solve(np.asfortranarray(rhs)).T
+        return d
+
+    def degraded(self, X: np.ndarray, max_stretch: float) -> bool:
+        """Whether the moved vertex positions X make a triangle too flat, inverted, or stretched."""
+        angle, area = triangle_quality(X, self.tri)
+        ratio = area / self.area
+        return bool(angle.min() < self.min_angle or np.any(ratio <= 1 / max_stretch) or np.any(ratio >= max_stretch))
+
+
+def _chord_point(coef: np.ndarray, i: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """The point Σ_l c_{il} t^l, t = 2s − 1, of chord polynomials (M, q + 1, 2), shape (k, 2)."""
+    t = 2 * s - 1
+    c = coef[i]  # (k, q + 1, 2)
+    out = c[:, -1]
+    for ell in range(c.shape[1] - 2, -1, -1):
+        out = c[:, ell] + t[:, None] * out
+    return out
 
 
 class MovingMesh:
@@ -50,9 +162,9 @@ class MovingMesh:
 
     Parameters
     ----------
-    mesh_options : dict
-        Keyword arguments of :func:`~ngslimb.meshing.mesh_domain` for a remesh
-        (n_axis, maxh, …). Only the polygonal Γ1 (geometry order 1) is supported.
+    settings : MeshSettings or dict
+        How a remesh is made (a dict: the fields of :class:`MeshSettings`); the same
+        settings as a new mesh every step, any geometry order.
     min_angle : float, optional
         Smallest angle (degrees) a moved triangle may have; default 60 % of the
         reference mesh's smallest angle, at least 10°.
@@ -67,88 +179,18 @@ class MovingMesh:
         Domains produced by moving the reference mesh.
     """
 
-    def __init__(self, mesh_options: dict | None = None, min_angle: float | None = None, max_stretch: float = 4.0):
-        opts = dict(mesh_options or {})
-        if opts.get("geometry_order", 1) != 1:
-            raise ParameterError("the moving mesh supports the polygonal boundary only (numerics.curved = false)")
+    def __init__(self, settings: MeshSettings | dict | None = None, min_angle: float | None = None,
+                 max_stretch: float = 4.0):
+        if not isinstance(settings, MeshSettings):
+            settings = MeshSettings(**dict(settings or {}))
         if not max_stretch > 1:
             raise ParameterError(f"max_stretch must be > 1, got {max_stretch!r}")
-        self.options = opts
+        self.settings = settings
         self.min_angle = min_angle
         self.max_stretch = float(max_stretch)
         self.nremesh = 0
         self.nmoves = 0
-        self._ref = None
-
-    # -- a new reference ----------------------------------------------------------------
-    def _remesh(self, boundary: Boundary, timings=None) -> MeshedDomain:
-        import ngsolve as ng
-        import scipy.sparse as sps
-        import scipy.sparse.linalg as spla
-
-        dom = mesh_domain(boundary, timings=timings, **self.options)
-        mesh = dom.mesh
-        X0 = dom.vertex_coordinates()
-        tri = np.array(mesh.ngmesh.Elements2D().NumPy()["nodes"][:, :3], dtype=np.int64) - 1
-        ang, area = _angles_and_areas(X0, tri)
-        # Vertices on Γ2 (x = 0), besides the corners.
-        seg = mesh.ngmesh.Elements1D().NumPy()
-        M = boundary.M
-        g2 = np.unique(seg["nodes"][seg["index"] - 1 >= M, :2] - 1)
-        on_boundary = np.zeros(len(X0), dtype=bool)
-        on_boundary[np.unique(seg["nodes"][:, :2] - 1)] = True
-        interior = np.flatnonzero(~on_boundary)
-        bnd = np.flatnonzero(on_boundary)
-        # P1 Laplacian on the reference mesh: K_II d_I = −K_IB d_B.
-        V = ng.H1(mesh, order=1)
-        u, v = V.TnT()
-        lap = ng.BilinearForm(V)
-        lap += ng.grad(u) * ng.grad(v) * ng.dx
-        lap.Assemble()
-        vals, cols, ptr = lap.mat.CSR()
-        K = sps.csr_matrix((np.array(vals), np.array(cols), np.array(ptr)), shape=(V.ndof, V.ndof))
-        K_II = K[interior][:, interior].tocsc()
-        K_IB = K[interior][:, bnd].tocsc()
-        lu = spla.splu(K_II) if len(interior) else None
-        D = ng.VectorH1(mesh, order=1)
-        yb, yt = boundary.points[0, 1], boundary.points[-1, 1]
-        self._ref = dict(
-            domain=dom, X0=X0, tri=tri, area=area, boundary=boundary,
-            min_angle=np.radians(self.min_angle) if self.min_angle is not None
-            else max(0.6 * ang.min(), np.radians(10.0)),
-            g2=g2[np.abs(X0[g2, 0]) <= 1e-12 * (1 + np.abs(X0).max())], g2_rel=None,
-            interior=interior, bnd=bnd, K_IB=K_IB, lu=lu,
-            gf=ng.GridFunction(D), yb=yb, yt=yt,
-        )
-        ref = self._ref
-        ref["g2_rel"] = (X0[ref["g2"], 1] - yb) / (yt - yb)
-        self.nremesh += 1
-        return dom
-
-    # -- a moved mesh ---------------------------------------------------------------------
-    def _moved(self, boundary: Boundary) -> np.ndarray | None:
-        """New vertex positions for `boundary`, or None if the reference does not fit it."""
-        ref = self._ref
-        dom0 = ref["domain"]
-        if boundary.M != dom0.boundary.M:
-            return None
-        X = ref["X0"].copy()
-        P = boundary.points
-        X[dom0.vertex_of] = P
-        if len(dom0.inserted):
-            i, s = dom0.inserted_chord, dom0.inserted_s[:, None]
-            X[dom0.inserted] = (1 - s) * P[i] + s * P[i + 1]
-        yb, yt = P[0, 1], P[-1, 1]
-        X[ref["g2"], 0] = 0.0
-        X[ref["g2"], 1] = yb + ref["g2_rel"] * (yt - yb)
-        dB = X[ref["bnd"]] - ref["X0"][ref["bnd"]]
-        if ref["lu"] is not None:
-            X[ref["interior"]] = ref["X0"][ref["interior"]] - ref["lu"].solve(ref["K_IB"] @ dB)
-        ang, area = _angles_and_areas(X, ref["tri"])
-        ratio = area / ref["area"]
-        if ang.min() < ref["min_angle"] or np.any(ratio <= 1 / self.max_stretch) or np.any(ratio >= self.max_stretch):
-            return None
-        return X
+        self._ref: _Reference | None = None
 
     def domain(self, boundary: Boundary, timings: dict | None = None) -> MeshedDomain:
         """A mesh of Ω_h(boundary): the reference moved to it, or a new one.
@@ -165,34 +207,38 @@ class MovingMesh:
             Shares the reference's mesh (deformed to this boundary) when moved; its
             ``coordinates`` are this state's vertex positions.
         """
-        import time
-
         t0 = time.perf_counter()
-        X = self._moved(boundary) if self._ref is not None else None
-        if X is None:
-            if self._ref is not None:
-                log.debug("moving mesh: remesh after %d moves", self.nmoves)
-                self._ref["domain"].mesh.UnsetDeformation()
-            dom = self._remesh(boundary, timings)
-            X = self._ref["X0"]
-            # A fresh reference is its own state (no deformation).
-            return replace(dom, coordinates=X)
+        moved = self._move(boundary) if self._ref is not None else None
+        if moved is not None:
+            self.nmoves += 1
+            if timings is not None:
+                timings["meshing"] = timings.get("meshing", 0.0) + (time.perf_counter() - t0)
+            return moved
+        if self._ref is not None:
+            log.debug("moving mesh: remesh after %d moves", self.nmoves)
+            self._ref.domain.mesh.UnsetDeformation()
+        self._ref = _Reference(mesh_domain(boundary, self.settings, timings=timings), self.min_angle)
+        self.nremesh += 1
+        # A fresh reference is its own state (with the fit of a curved Γ1, if any).
+        return self._ref.domain
+
+    def _move(self, boundary: Boundary) -> MeshedDomain | None:
         ref = self._ref
-        dom0 = ref["domain"]
-        gf = ref["gf"]
-        n = len(X)
-        d = X - ref["X0"]
-        vec = gf.vec.FV().NumPy()
-        vec[:n] = d[:, 0]
-        vec[n:] = d[:, 1]
-        dom0.mesh.SetDeformation(gf)
-        self.nmoves += 1
-        if timings is not None:
-            timings["meshing"] = timings.get("meshing", 0.0) + (time.perf_counter() - t0)
-        return replace(dom0, boundary=boundary, coordinates=X)
+        if boundary.M != ref.domain.boundary.M:
+            return None
+        curve = boundary.curve(self.settings.curve) if ref.k > 1 else None
+        X = ref.vertex_positions(boundary, curve)
+        d = ref.displacement(boundary, curve, X)
+        # The vertex values of the order-k field are the vertices' displacements: the
+        # boundary ones as given, the interior ones from the harmonic extension.
+        X = ref.X0 + d[:, : len(X)].T
+        if ref.degraded(X, self.max_stretch):
+            return None
+        ref.gf.vec.FV().NumPy()[:] = d.ravel()
+        set_deformation(ref.domain.mesh, ref.gf)
+        return ref.domain.moved_to(boundary, X, ref.gf)
 
     @property
     def mesh(self):
         """The current reference mesh (None before the first call)."""
-        return None if self._ref is None else self._ref["domain"].mesh
-
+        return None if self._ref is None else self._ref.domain.mesh

@@ -37,9 +37,11 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from . import io
+from . import io, vtk
+from .vtk import read_pvd
 from .errors import NgslimbError, ParameterError
-from .simulate import Observer
+from .observers import Observer
+from .scenes import FIGURES
 
 __all__ = [
     "RunWriter", "write_figures", "redraw", "merge_boundaries", "read_diagnostics", "read_pvd",
@@ -53,8 +55,6 @@ COLUMNS = (
     "step", "t", "dt", "area", "area_expected", "min_chord", "max_chord", "max_abs_kappa",
     "vertices", "triangles", "ms",
 )
-#: Figures :func:`write_figures` knows, each written as ``NAME.png``.
-FIGURES = ("boundary", "mesh", "velocity", "area")
 
 CSV_NAME = "diagnostics.csv"
 PVD_NAME = "solution.pvd"
@@ -82,7 +82,7 @@ def _row(frame) -> str:
     chords = b.chords
     values = [
         str(frame.step), _num(frame.t), _num(frame.dt), _num(frame.area), _num(frame.area_expected),
-        _num(chords.min()), _num(chords.max()), _num(np.abs(b.spline.kappa).max()),
+        _num(chords.min()), _num(chords.max()), _num(np.abs(frame.kappa).max()),
         # A state that could not be meshed has no mesh size: an empty field reads back as NaN.
         str(dom.nv) if dom is not None else "", str(dom.ntri) if dom is not None else "",
         f"{frame.ms:.3f}",
@@ -184,12 +184,6 @@ def merge_boundaries(old: dict, new: dict) -> dict:
             "npoints": npoints[order].astype(int)}
 
 
-def read_pvd(path) -> list[tuple[float, str]]:
-    """The (time, file) entries of a ``.pvd`` collection, in file order."""
-    root = ET.parse(path).getroot()
-    return [(float(ds.get("timestep")), ds.get("file")) for ds in root.iter("DataSet")]
-
-
 def _vtu_time(path: Path) -> float:
     """The ``time`` field data of a .vtu written by :func:`ngslimb.vtk.write_vtu` (read up to it only)."""
     for _, el in ET.iterparse(path):
@@ -202,29 +196,6 @@ def _pvd_from_files(out: Path) -> list[tuple[float, str]]:
     """Rebuild the index from the .vtu files themselves, when the .pvd is gone."""
     files = sorted((out / VTK_DIR).glob("step_*.vtu"), key=lambda p: int(_VTU_NAME.search(p.name).group(1)))
     return [(_vtu_time(p), f"{VTK_DIR}/{p.name}") for p in files]
-
-
-def _pvd_line(t: float, file: str) -> str:
-    return f'    <DataSet timestep="{float(t)!r}" group="" part="0" file={quoteattr(file)} />\n'
-
-
-def _replace_pvd(path: Path, lines: list[str]) -> None:
-    """Write the .pvd beside itself and rename it over the old one, so it is never half written.
-
-    The same XML as :func:`ngslimb.vtk.write_pvd`, but from lines kept by the caller:
-    rebuilding an ElementTree for every step would make a long run's index cost
-    O(steps²) (12 ms a write at 1800 entries).
-    """
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(_PVD_HEAD + "".join(lines) + _PVD_TAIL, encoding="utf-8")
-    os.replace(tmp, path)
-
-
-_PVD_HEAD = (
-    "<?xml version='1.0' encoding='utf-8'?>\n"
-    '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">\n  <Collection>\n'
-)
-_PVD_TAIL = "  </Collection>\n</VTKFile>\n"
 
 
 # -- figures ----------------------------------------------------------------------
@@ -268,12 +239,12 @@ class _States:
         return self.cache[s]
 
 
-def _boundary_png(path, history, **_):
+def _boundary_png(path, history, curve="spline", **_):
     fig, (ax,) = _figure()
     from .plotting import plot_boundaries
 
     idx = _spread(len(history["t"]), _HISTORY_STATES)
-    plot_boundaries(history, steps=history["step"][idx], ax=ax)
+    plot_boundaries(history, steps=history["step"][idx], ax=ax, curve=curve)
     return _save(fig, path)
 
 
@@ -382,11 +353,13 @@ def write_figures(out_dir, history: dict, diagnostics: dict | None = None, scene
         log.warning("no saved boundary in %s: no figures", out)
         return []
     states = _States(history, scene, solutions)
+    # The run's own boundary representation, as everywhere it needs κ or ν.
+    curve = scene.numerics["curvature"] if scene is not None else "spline"
     written = []
     for name in figures:
         try:
             path = _DRAW[name](out / f"{name}.png", history, diagnostics=diagnostics, states=states,
-                               velocity_times=velocity_times)
+                               velocity_times=velocity_times, curve=curve)
         # Any error at all: a figure is never worth losing the other files of a run for.
         except Exception as exc:  # noqa: BLE001
             log.warning("%s.png not written: %s: %s", name, type(exc).__name__, exc)
@@ -397,7 +370,7 @@ def write_figures(out_dir, history: dict, diagnostics: dict | None = None, scene
         from .plotting import animate_boundaries
 
         try:
-            written.append(animate_boundaries(history, out / GIF_NAME))
+            written.append(animate_boundaries(history, out / GIF_NAME, curve=curve))
         except Exception as exc:  # noqa: BLE001 -- as above
             log.warning("%s not written: %s: %s", GIF_NAME, type(exc).__name__, exc)
     log.info("figures in %s: %s", out, ", ".join(p.name for p in written) or "none")
@@ -521,8 +494,7 @@ class RunWriter(Observer):
                 pvd_entries = read_pvd(pvd)
             elif (out / VTK_DIR).is_dir():
                 pvd_entries = _pvd_from_files(out)
-        self._pvd_lines = [_pvd_line(t, f) for t, f in pvd_entries]
-        self._pvd_files = {f for _, f in pvd_entries}
+        self._pvd = vtk.PVDIndex(out / PVD_NAME, pvd_entries)
 
     def frame(self, frame) -> None:
         """Add the state's CSV row; write its .vtu when it is due."""
@@ -561,17 +533,13 @@ class RunWriter(Observer):
         self._csv.flush()
 
     def _write_vtu(self, frame) -> None:
-        from . import vtk
-
         rel = f"{VTK_DIR}/step_{frame.step:06d}.vtu"
-        if frame.solution is None or rel in self._pvd_files:
+        if frame.solution is None or rel in self._pvd.files:
             return
         (self.out_dir / VTK_DIR).mkdir(exist_ok=True)
         points, triangles, fields = vtk.solution_fields(frame.solution)
         vtk.write_vtu(self.out_dir / rel, points, triangles, fields, time=frame.t)
-        self._pvd_lines.append(_pvd_line(frame.t, rel))
-        self._pvd_files.add(rel)
-        _replace_pvd(self.out_dir / PVD_NAME, self._pvd_lines)
+        self._pvd.add(frame.t, rel)
 
     def _save(self, result) -> dict:
         """summary.json and boundaries.npz; returns the whole boundary history."""

@@ -22,7 +22,7 @@ import numpy as np
 
 from .errors import ParameterError
 
-__all__ = ["Physics"]
+__all__ = ["Physics", "check_physics", "PhysicsInfo"]
 
 
 def _is_number(value) -> bool:
@@ -40,6 +40,46 @@ def _number(name: str, value, positive: bool = False, nonnegative: bool = False)
     if nonnegative and value < 0:
         raise ParameterError(f"{name} must be >= 0, got {value!r}")
     return value
+
+
+@dataclass(frozen=True)
+class PhysicsInfo:
+    """What the numerics need to know of the data, found without NGSolve (:func:`check_physics`)."""
+
+    S_is_constant: bool
+    gamma_uses_s: bool
+
+
+def _check_datum(name: str, value, variables: tuple[str, ...], **checks) -> frozenset:
+    """The variables a scene datum (a number or a formula) uses; ParameterError if it is not valid."""
+    from .expressions import check_formula
+
+    if isinstance(value, str):
+        formula = check_formula(value, variables, name=name)
+        if formula.is_constant:
+            _number(name, formula.value, **checks)
+        return formula.names_used
+    _number(name, value, **checks)
+    return frozenset()
+
+
+def check_physics(mu, S, gamma, f) -> PhysicsInfo:
+    """Check a scene's physics section (numbers and formulas) without building anything.
+
+    μ > 0; S ≥ 0 and γ > 0 where they are numbers (or formulas without variables);
+    every formula compiles (``ngslimb.expressions``). NGSolve is not imported.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``physics.mu``, ``physics.S``, ``physics.gamma`` or ``physics.f[i]``.
+    """
+    _number("physics.mu", mu, positive=True)
+    used_S = _check_datum("physics.S", S, ("x", "y", "t"), nonnegative=True)
+    used_gamma = _check_datum("physics.gamma", gamma, ("x", "y", "t", "s"), positive=True)
+    for i, c in enumerate(f):
+        _check_datum(f"physics.f[{i}]", c, ("x", "y", "t"))
+    return PhysicsInfo(S_is_constant=not used_S, gamma_uses_s="s" in used_gamma)
 
 
 def _is_cf(value) -> bool:

@@ -14,13 +14,30 @@ from __future__ import annotations
 
 import numpy as np
 
-from .boundary import BoundarySpline
 from .errors import ParameterError
 
 __all__ = ["plot_boundaries", "plot_mesh", "plot_velocity", "plot_area", "animate_boundaries"]
 
 # Spline samples per chord of Γ1: smooth at any zoom a figure is looked at.
 _SAMPLES_PER_CHORD = 12
+
+
+def _sampled(P: np.ndarray, curve: str | None) -> np.ndarray:
+    """Γ1 through the points P, shape (M + 1, 2), sampled along the representation `curve`
+    (a key of ``ngslimb.curves.CURVES``), or the polygon itself for None."""
+    if curve is None:
+        return P
+    from .curves import make_curve
+
+    M = len(P) - 1
+    u = np.arange(_SAMPLES_PER_CHORD) / _SAMPLES_PER_CHORD
+    pts = make_curve(curve, P).point(np.arange(M)[:, None], u[None, :]).reshape(-1, 2)
+    return np.vstack([pts, P[-1:]])
+
+
+def _representation(curve, spline) -> str | None:
+    """The `curve` argument of the drawing functions; ``spline=False`` (older scripts) means the polygon."""
+    return None if spline is False else curve
 
 
 def _axes(ax):
@@ -73,7 +90,7 @@ def _select(t, step, steps, times) -> list[int]:
     return sorted({0, (len(t) - 1) // 2, len(t) - 1})
 
 
-def plot_boundaries(result_or_arrays, steps=None, times=None, ax=None, spline: bool = True):
+def plot_boundaries(result_or_arrays, steps=None, times=None, ax=None, curve: str | None = "spline", spline=None):
     """Draw the boundary Γ1 ∪ Γ2 at several saved times (the paper's Figs 3 and 8).
 
     Parameters
@@ -88,9 +105,13 @@ def plot_boundaries(result_or_arrays, steps=None, times=None, ax=None, spline: b
         Times to draw: the nearest saved boundary to each. Default (neither given):
         the first, middle and last saved boundaries.
     ax : matplotlib.axes.Axes, optional
-    spline : bool
-        Draw Γ1 as the paper's cubic spline through A0…AM (SPEC §3; default), or as
-        the polygon A0…AM when False. Γ2 is the axis segment from A_M to A0.
+    curve : str or None
+        Draw Γ1 along this boundary representation through A0…AM (a key of
+        ``ngslimb.curves.CURVES``; default the paper's cubic spline, SPEC §3; a run's
+        figures use its ``numerics.curvature``), or as the polygon A0…AM for None.
+        Γ2 is the axis segment from A_M to A0.
+    spline : bool, optional
+        False: the polygon (the same as ``curve=None``).
 
     Returns
     -------
@@ -98,16 +119,13 @@ def plot_boundaries(result_or_arrays, steps=None, times=None, ax=None, spline: b
         With one legend entry ``t = …`` per boundary.
     """
     t, step, points = _history(result_or_arrays)
+    curve = _representation(curve, spline)
     ax = _axes(ax)
     for k in _select(t, step, steps, times):
         P = points[k][np.isfinite(points[k][:, 0])]  # point management may pad with NaN
-        if spline:
-            M = len(P) - 1
-            curve = BoundarySpline(P)(np.linspace(0.0, 1.0, _SAMPLES_PER_CHORD * M + 1))
-        else:
-            curve = P
+        line = _sampled(P, curve)
         # Γ1 from A0 to A_M, then down Γ2 back to A0: one closed line, one colour per time.
-        closed = np.vstack([curve, curve[:1]])
+        closed = np.vstack([line, line[:1]])
         ax.plot(closed[:, 0], closed[:, 1], lw=1.2, label=f"t = {t[k]:.4g}")
     ax.legend(loc="best")
     _shape_axes(ax)
@@ -211,8 +229,8 @@ def plot_area(result, ax=None):
     return ax
 
 
-def animate_boundaries(result_or_arrays, path, max_frames: int = 60, fps: float = 10.0, spline: bool = True,
-                       dpi: int = 80):
+def animate_boundaries(result_or_arrays, path, max_frames: int = 60, fps: float = 10.0,
+                       curve: str | None = "spline", dpi: int = 80, spline=None):
     """Write a GIF of Γ1 ∪ Γ2 growing over the saved states.
 
     The axes are the same in every frame (they cover all states) so that growth
@@ -229,8 +247,8 @@ def animate_boundaries(result_or_arrays, path, max_frames: int = 60, fps: float 
         first and the last are always shown.
     fps : float
         Frames per second.
-    spline : bool
-        Draw Γ1 as the cubic spline through A0…AM (default) or as the polygon.
+    curve : str or None
+        As for :func:`plot_boundaries`.
     dpi : int
 
     Returns
@@ -250,12 +268,11 @@ def animate_boundaries(result_or_arrays, path, max_frames: int = 60, fps: float 
     if K == 0:
         raise ParameterError("no saved boundary to animate")
     idx = np.unique(np.round(np.linspace(0, K - 1, min(K, max_frames))).astype(int))
-    M = points.shape[1] - 1
-    xi = np.linspace(0.0, 1.0, _SAMPLES_PER_CHORD * M + 1)
+    curve = _representation(curve, spline)
 
     def closed(P):
-        curve = BoundarySpline(P)(xi) if spline else P
-        return np.vstack([curve, curve[:1]])
+        line = _sampled(P, curve)
+        return np.vstack([line, line[:1]])
 
     curves = [closed(points[k][np.isfinite(points[k][:, 0])]) for k in idx]
     allxy = np.vstack(curves)

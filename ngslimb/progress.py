@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 import time
 
-from .simulate import Frame, Observer
+from .observers import Frame, Observer
 
 __all__ = ["ProgressBar"]
 

@@ -37,7 +37,7 @@ import logging
 
 import numpy as np
 
-from .boundary import Boundary
+from .boundary import Boundary, plane_curvature
 from .curves import CURVES, Curve, PaperSpline, QuinticSpline
 from .errors import ParameterError
 
@@ -176,7 +176,7 @@ class _Integrand:
         if not self.curvature:
             return speed * self.scale[i], None
         d2 = self.c._derivative(i, u, 2)
-        kappa = (d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]) / speed**3
+        kappa = plane_curvature(d1, d2)
         return speed * self.scale[i], kappa
 
     def __call__(self, i, u):

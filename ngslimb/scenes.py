@@ -18,6 +18,9 @@ from types import MappingProxyType
 
 from .boundary import Boundary
 from .errors import ParameterError
+from .numerics import compose
+from .physics import check_physics
+from .registry import did_you_mean
 from .shapes import SHAPES
 
 __all__ = ["Scene", "BUILTIN", "load", "parse_value"]
@@ -68,7 +71,7 @@ def _shape_schema(kind: str) -> dict:
     try:
         make = SHAPES[kind]
     except KeyError:
-        raise ParameterError(f"shape.kind must be one of {sorted(SHAPES)}, got {kind!r}") from None
+        raise ParameterError(f"shape.kind must be one of {sorted(SHAPES)}, got {kind!r}" + did_you_mean(kind, SHAPES)) from None
     return {n: (type(p.default), p.default) for n, p in inspect.signature(make).parameters.items()}
 
 
@@ -174,7 +177,8 @@ class Scene:
         for key, (typ, default) in schema.items():
             full[key] = _coerce(f"shape.{key}", typ, shape.pop(key)) if key in shape else default
         if shape:
-            raise ParameterError(f"unknown key shape.{next(iter(shape))} for shape.kind = {kind!r}")
+            key = next(iter(shape))
+            raise ParameterError(f"unknown key shape.{key} for shape.kind = {kind!r}" + did_you_mean(key, schema))
         object.__setattr__(self, "shape", MappingProxyType(full))
         for section, schema in SECTIONS.items():
             given = dict(getattr(self, section))
@@ -182,73 +186,30 @@ class Scene:
             for key, (typ, default) in schema.items():
                 out[key] = _coerce(f"{section}.{key}", typ, given.pop(key)) if key in given else copy.copy(default)
             if given:
-                raise ParameterError(f"unknown key {section}.{next(iter(given))}")
+                key = next(iter(given))
+                raise ParameterError(f"unknown key {section}.{key}" + did_you_mean(key, schema))
             object.__setattr__(self, section, MappingProxyType(out))
         self._check_values()
 
     def _check_values(self):
-        n = self.numerics
-        for key in ("dt", "t_end"):
-            if n[key] <= 0:
-                raise ParameterError(f"numerics.{key} must be positive, got {n[key]!r}")
-        if n["n_axis"] < 1:
-            raise ParameterError(f"numerics.n_axis must be >= 1, got {n['n_axis']!r}")
-        if n["maxh"] != _AUTO and n["maxh"] <= 0:
-            raise ParameterError(f"numerics.maxh must be positive or \"auto\", got {n['maxh']!r}")
-        if n["order"] < 0:
-            raise ParameterError(f"numerics.order must be >= 0, got {n['order']!r}")
-        if self.output["save_every"] < 0:
-            raise ParameterError(f"output.save_every must be >= 0, got {self.output['save_every']!r}")
-        unknown = set(self.output["figures"]) - set(FIGURES)
+        """Values beyond their types: the physics (no NGSolve), then the numerics composed from the registries."""
+        o = self.output
+        for key in ("save_every", "vtk_every"):
+            if o[key] < 0:
+                raise ParameterError(f"output.{key} must be >= 0, got {o[key]!r}")
+        unknown = set(o["figures"]) - set(FIGURES)
         if unknown:
             raise ParameterError(f"output.figures: unknown figure {sorted(unknown)[0]!r} (known: {', '.join(FIGURES)})")
-        if self.output["vtk_every"] < 0:
-            raise ParameterError(f"output.vtk_every must be >= 0, got {self.output['vtk_every']!r}")
-        self.make_physics()  # checks μ > 0, γ > 0, S ≥ 0
-        from .integrators import get_integrator
-        from .spaces import ELEMENTS
-        from .stokes import INVERSES
+        p = self.physics
+        info = check_physics(p["mu"], p["S"], p["gamma"], p["f"])
+        object.__setattr__(self, "_physics_info", info)
+        object.__setattr__(self, "_numerics", compose(self.numerics, gamma_uses_s=info.gamma_uses_s))
 
-        get_integrator(n["integrator"])
-        if n["element"] not in ELEMENTS:
-            raise ParameterError(f"numerics.element must be one of {sorted(ELEMENTS)}, got {n['element']!r}")
-        if n["inverse"] not in INVERSES:
-            raise ParameterError(f"numerics.inverse must be one of {list(INVERSES)}, got {n['inverse']!r}")
-        from .curves import CURVES
-        from .stokes import KAPPA_AT
-
-        if n["curvature"] not in CURVES:
-            raise ParameterError(f"numerics.curvature must be one of {sorted(CURVES)}, got {n['curvature']!r}")
-        if n["kappa_at"] not in KAPPA_AT:
-            raise ParameterError(f"numerics.kappa_at must be one of {list(KAPPA_AT)}, got {n['kappa_at']!r}")
-        if n["redistribute"] not in ("none", "arclength", "curvature"):
-            raise ParameterError(
-                f"numerics.redistribute must be one of ['none', 'arclength', 'curvature'], got {n['redistribute']!r}"
-            )
-        band = n["chord_band"]
-        if band and not (len(band) == 2 and 0 < band[0] < 1 < band[1]):
-            raise ParameterError(f"numerics.chord_band must be [] or [lo, hi] with 0 < lo < 1 < hi, got {band!r}")
-        if n["remesh"] not in ("every-step", "when-needed"):
-            raise ParameterError(f"numerics.remesh must be one of ['every-step', 'when-needed'], got {n['remesh']!r}")
-        if n["remesh"] == "when-needed" and n["curved"]:
-            raise ParameterError("numerics.remesh = \"when-needed\" moves the polygonal mesh: set numerics.curved = false")
-        if n["min_gap"] < 0:
-            raise ParameterError(f"numerics.min_gap must be >= 0 (0 switches the check off), got {n['min_gap']!r}")
-        for key in ("rtol", "atol"):
-            if n[key] <= 0:
-                raise ParameterError(f"numerics.{key} must be positive, got {n[key]!r}")
-        from .stokes import SURFACE_TENSION
-
-        if n["surface_tension"] not in SURFACE_TENSION:
-            raise ParameterError(
-                f"numerics.surface_tension must be one of {list(SURFACE_TENSION)}, got {n['surface_tension']!r}"
-            )
-        if n["surface_tension"] == "semi-implicit" and n["integrator"] != "euler":
-            raise ParameterError(
-                "numerics.surface_tension = \"semi-implicit\" is a one-step scheme: use numerics.integrator = \"euler\""
-            )
-        if n["element"] == "taylor-hood" and n["order"] == 3 and not n["curved"]:
-            raise ParameterError("numerics.order = 3 for Taylor-Hood needs numerics.curved = true")
+    def compose(self, integrator=None):
+        """The scene's :class:`~ngslimb.numerics.Numerics` (with another integrator, if given)."""
+        if integrator is None:
+            return self._numerics
+        return compose(self.numerics, gamma_uses_s=self._physics_info.gamma_uses_s, integrator=integrator)
 
     # -- derived objects -------------------------------------------------------------
     def make_boundary(self) -> Boundary:
@@ -295,7 +256,7 @@ class Scene:
                 continue
             schema = _shape_schema(d["shape"]["kind"]) if section == "shape" else SECTIONS[section]
             if key not in schema:
-                raise ParameterError(f"unknown key {dotted}")
+                raise ParameterError(f"unknown key {dotted}" + did_you_mean(key, schema))
             d[section][key] = value
         return Scene(**d)
 

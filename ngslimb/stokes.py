@@ -1,10 +1,12 @@
 """The hybrid Stokes problem (18)–(25) on one mesh: assemble, solve, read off the velocity.
 
-All of the weak form lives in :meth:`StokesSolver._forms`. The multiplier ω of (20)
-imposes v·τ = 0 on Γ1 weakly; it lives on the M chords of the polygon (P1 hats on
-A0…AM), without dofs at the corners A0, AM (SPEC §3). If Netgen split chords, the
-multiplier's values at the inserted vertices are tied to the chord's end values
-(linear along the chord), so the constraint space does not change with the mesh.
+The weak form lives in :meth:`StokesSolver._bilinear` and :meth:`StokesSolver._linear`;
+the option axes plug into it: the element (``ngslimb.elements``), where κ comes from
+(``ngslimb.kappa``), how surface tension enters (``ngslimb.tension``) and the direct
+solver (``ngslimb.linsolve``). The multiplier ω of (20) imposes v·τ = 0 on Γ1 weakly;
+it lives on the M chords of the polygon, without dofs at the corners A0, AM, and is
+tied to one polynomial per chord where Netgen split chords (SPEC §3,
+``elements.constraint_dofs``).
 """
 
 from __future__ import annotations
@@ -15,25 +17,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .elements import ELEMENTS, Spaces, constraint_dofs
 from .errors import ParameterError, SolverError
+from .kappa import KAPPA
+from .linsolve import linear_solver
 from .meshing import MeshedDomain
-from .boundary_cf import chord_polynomial_cf, chord_polynomials
 from .physics import Physics
-from .spaces import Spaces, make_spaces
+from .tension import TENSION
 from .threads import single_blas_thread
 
 __all__ = ["StokesSolver", "StokesSolution"]
 
 log = logging.getLogger(__name__)
-
-# Direct solvers that factor the symmetric indefinite system (SPEC §3). NGSolve's
-# "sparsecholesky" breaks down on it (NaN) and pardiso is absent from the pip wheels.
-_NGSOLVE_INVERSES = ("umfpack",)
-INVERSES = _NGSOLVE_INVERSES + ("superlu",)
-#: Where the curvature of (24) is taken: the paper's nodal values, or at quadrature points.
-KAPPA_AT = ("nodes", "quadrature")
-#: How surface tension enters: the paper's explicit γκ, or Bänsch's semi-implicit form.
-SURFACE_TENSION = ("explicit", "semi-implicit")
 
 
 @dataclass(eq=False)
@@ -83,42 +78,32 @@ class StokesSolution:
         return np.c_[u[vertices], u[n + vertices]]
 
     def normal_velocity(self, normal: np.ndarray | None = None) -> np.ndarray:
-        """v_h(A_i)·ν_i, shape (M + 1,); ν defaults to the spline normals (27)."""
+        """v_h(A_i)·ν_i, shape (M + 1,); ν defaults to the normals of the run's representation (27)."""
         if normal is None:
-            normal = self.domain.boundary.spline.normal
+            normal = self.domain.boundary.curve(self.domain.curve).normal
         return np.einsum("ij,ij->i", self.vertex_velocity(), normal)
 
 
 class StokesSolver:
-    """Solver of (18)–(25) for given physics and element.
+    """Solver of (18)–(25) for given physics and options.
 
     Parameters
     ----------
     physics : Physics
     element : str
-        Key of ``spaces.ELEMENTS``: "mini" (default, the paper's) or "taylor-hood".
+        Key of ``elements.ELEMENTS``: "mini" (default, the paper's) or "taylor-hood".
     order : int or None
-        Velocity order for Taylor–Hood (2 or 3); None for the element's default.
-    inverse : str
-        Direct solver: "umfpack" (NGSolve's, default) or "superlu" (scipy's).
+        Velocity order (Taylor–Hood: 2 or 3); None or 0 for the element's default.
+    inverse : str or callable
+        Direct solver: a key of ``linsolve.SOLVERS`` ("umfpack", default; "superlu"),
+        or a callable ``solver(K, b) -> x`` on scipy matrices.
     kappa_at : str
-        Where the curvature in (24) comes from: "nodes" (default, the paper's: the
-        P1 interpolant of κ_i along the chords) or "quadrature" (the boundary
-        representation's κ at every quadrature point, see ``boundary_cf``).
+        Key of ``kappa.KAPPA``: "nodes" (default, the paper's P1 interpolant of κ_i
+        along the chords) or "quadrature" (the representation's κ at every quadrature
+        point).
     surface_tension : str
-        "explicit" (default, the paper's (24): γκ of the current boundary) or
-        "semi-implicit": the curvature term of (24) written weakly as the surface
-        tension of the boundary at the new position x = xⁿ + Δt v (Bänsch 2001),
-
-            ∫Γ1 γ κ (w·ν) ds = ∫Γ1 γ ∇Γx : ∇Γw ds + ∫Γ1 w·∇Γγ ds − [γ τ·w]_{A0}^{AM},
-
-        whose first term at xⁿ + Δt v adds γ Δt ∫Γ1 ∇Γv : ∇Γw ds to the matrix. The
-        corner terms vanish for this geometry: at A0 and AM w1 = 0 (w ∈ W) and the
-        tangent is horizontal (Γ1 meets the axis at a right angle, (13)); dropping
-        them imposes (13) weakly on the polygon. Then ∇Γx = I − ν⊗ν and
-        ∇Γx : ∇Γw = divΓ w. It needs the step size (``solve(..., dt=)``) and a γ
-        that does not depend on s. The curvature comes from the (curved) mesh
-        itself, so ``kappa_at`` and the curve's κ do not enter.
+        Key of ``tension.TENSION``: "explicit" (default, the paper's γκ) or
+        "semi-implicit" (Bänsch: needs the step size, ``solve(..., dt=)``).
     condense : bool
         Eliminate the element-interior dofs (MINI's bubbles) before the factorisation
         (static condensation); the same solution to round-off.
@@ -130,35 +115,32 @@ class StokesSolver:
     >>> sol.normal_velocity()                      # ≈ S R / 2 = 1 at every A_i
     """
 
-    def __init__(self, physics: Physics, element: str = "mini", order: int | None = None, inverse: str = "umfpack",
+    def __init__(self, physics: Physics, element: str = "mini", order: int | None = None, inverse="umfpack",
                  kappa_at: str = "nodes", surface_tension: str = "explicit", condense: bool = True):
         if not isinstance(physics, Physics):
             raise ParameterError(f"physics must be a Physics, got {type(physics).__name__}")
-        if inverse not in INVERSES:
-            raise ParameterError(f"numerics.inverse must be one of {list(INVERSES)}, got {inverse!r}")
-        if kappa_at not in KAPPA_AT:
-            raise ParameterError(f"numerics.kappa_at must be one of {list(KAPPA_AT)}, got {kappa_at!r}")
         self.physics = physics
-        self.element = element
-        self.order = order
-        self.inverse = inverse
-        self.kappa_at = kappa_at
-        if surface_tension not in SURFACE_TENSION:
-            raise ParameterError(
-                f"numerics.surface_tension must be one of {list(SURFACE_TENSION)}, got {surface_tension!r}"
-            )
-        if surface_tension == "semi-implicit" and physics.gamma_uses_s:
-            raise ParameterError("numerics.surface_tension = \"semi-implicit\" needs a γ that does not depend on s")
-        self.surface_tension = surface_tension
+        self.element = ELEMENTS.lookup(element)
+        self.order = self.element.order_of(order)
+        self.linear_solver = linear_solver(inverse)
+        self.kappa = KAPPA.lookup(kappa_at)
+        self.tension = TENSION.lookup(surface_tension)
+        if self.tension.implicit and physics.gamma_uses_s:
+            raise ParameterError(self.tension.refuses(None, True))
         self.condense = bool(condense)
         import ngsolve as ng
 
-        self._dt = ng.Parameter(1.0)  # Δt of semi-implicit surface tension, set per solve
+        self._dt = ng.Parameter(1.0)  # Δt of an implicit surface tension, set per solve
         self._cache = None
+
+    @property
+    def inverse(self) -> str:
+        """Name of the direct solver."""
+        return self.linear_solver.name
 
     # -- the weak form -------------------------------------------------------------
     def _bilinear(self, sp: Spaces, condense: bool = False):
-        """The bilinear form of (18)–(23); with semi-implicit surface tension also γΔt ∫ ∇Γv : ∇Γw."""
+        """The bilinear form of (18)–(23), plus the surface-tension treatment's terms."""
         import ngsolve as ng
 
         mu = self.physics.mu
@@ -175,17 +157,11 @@ class StokesSolver:
         # (21) in curl–div form, which makes p = γκ natural on Γ1; (22) twice for symmetry.
         a += (mu * curl(v) * curl(w) + mu * ng.div(v) * ng.div(w) - ng.div(w) * p - ng.div(v) * q) * ng.dx
         a += mu * (cross(w) * om + cross(v) * lam) * ng.ds("gamma1")
-        if self.surface_tension == "semi-implicit":
-            gamma = self.physics.gamma_cf()
-            a += gamma * self._dt * ng.InnerProduct(ng.Grad(v).Trace(), ng.Grad(w).Trace()) * ng.ds("gamma1")
+        self.tension.bilinear(a, sp, self.physics, self._dt)
         return a
 
-    def _linear(self, sp: Spaces, kappa_cf, s_gf=None, semi: bool = False):
-        """The right-hand side (24)–(25); s_gf is the arc length on Γ1.
-
-        With `semi` (semi-implicit surface tension) the curvature term is Bänsch's
-        weak form at xⁿ: −∫ γ divΓ w − ∫ w·∇Γγ.
-        """
+    def _linear(self, sp: Spaces, kappa_cf, s_gf=None):
+        """The right-hand side (24)–(25); s_gf is the arc length on Γ1."""
         import ngsolve as ng
 
         ph = self.physics
@@ -200,17 +176,8 @@ class StokesSolver:
             body = mu / 3 * gradS if body is None else body + mu / 3 * gradS
         if body is not None:
             L += body * w * ng.dx  # (24), volume part
-        if not semi:
-            L += (mu * S - ph.gamma_cf(s_gf) * kappa_cf) * (w * nu) * ng.ds("gamma1")  # (24), Γ1 part
-        else:
-            gamma = ph.gamma_cf()
-            L += mu * S * (w * nu) * ng.ds("gamma1")
-            L += -gamma * ng.Trace(ng.Grad(w).Trace()) * ng.ds("gamma1")  # −∫ γ ∇Γxⁿ : ∇Γw = −∫ γ divΓ w
-            if not isinstance(gamma, (int, float)):
-                gcf = ng.CoefficientFunction(gamma)
-                grad_g = ng.CoefficientFunction((gcf.Diff(ng.x), gcf.Diff(ng.y)))
-                # −∫ w·∇Γγ; the tangential projection of ∇γ
-                L += -(w * grad_g - (w * nu) * (grad_g * nu)) * ng.ds("gamma1")
+        L += mu * S * (w * nu) * ng.ds("gamma1")  # (24), the growth on Γ1
+        self.tension.linear(L, sp, ph, kappa_cf, s_gf)  # (24), surface tension
         L += -S * q * ng.dx  # (25)
         return L
 
@@ -225,15 +192,13 @@ class StokesSolver:
         t : float
             Time, for data that depend on it (sets ``physics.time``).
         kappa : ndarray, shape (M + 1,), optional
-            Curvature at A0…AM for ``kappa_at = "nodes"``; default the nodal curvature
-            of `curve`. Its P1 interpolant along the chords enters (24).
+            Curvature at A0…AM, taken at the nodes whatever ``kappa_at`` says;
+            default the curvature of `curve`.
         curve : Curve, optional
-            The boundary representation (``ngslimb.curves``); default the paper's
-            spline. With ``kappa_at = "quadrature"`` its curvature is taken at the
-            quadrature points of (24).
+            The boundary representation; default the run's (``domain.curve``).
         dt : float, optional
-            The step the solution will be used for; required for semi-implicit
-            surface tension (ignored otherwise).
+            The step the solution will be used for; required by an implicit surface
+            tension (ignored otherwise).
 
         Returns
         -------
@@ -246,170 +211,98 @@ class StokesSolver:
         """
         import ngsolve as ng
 
-        timings = {}
         t0 = _time.perf_counter()
         self.physics.time.Set(t)
-        mesh = domain.mesh
-        semi = self.surface_tension == "semi-implicit"
-        if semi:
+        if self.tension.implicit:
             if dt is None or not np.isfinite(dt) or dt <= 0:
                 raise ParameterError(f"semi-implicit surface tension needs the step size dt > 0, got {dt!r}")
+            self._dt.Set(dt)
         # The spaces, the bilinear form and the factorisation's pattern belong to the
         # mesh: a moved mesh (``ngslimb.moving``) keeps them, a new mesh builds them.
         c = self._cache
-        if c is None or c["mesh"] is not mesh:
+        if c is None or c["mesh"] is not domain.mesh:
             c = self._cache = self._setup(domain)
-        sp = c["sp"]
         if curve is None:
-            curve = domain.boundary.curve("spline")  # the paper's, with κ anywhere on a chord
-        if semi:
-            self._dt.Set(dt)
-            kappa_cf = None  # the curvature comes from the mesh (Bänsch's form)
-        elif self.kappa_at == "quadrature" and kappa is None:
-            kappa_cf = chord_polynomial_cf(domain, chord_polynomials(domain.boundary.points, curve))
-        else:
-            kappa_cf = c["kappa"]
-            kappa_cf.vec.FV().NumPy()[:] = domain.chord_interpolant(curve.kappa if kappa is None else kappa)
-        s_gf = None
-        if self.physics.gamma_uses_s:
-            # Normalised arc length along the polygon: exact as the chord interpolant.
-            arc = np.concatenate([[0.0], np.cumsum(domain.boundary.chords)])
-            s_gf = c["s"]
-            s_gf.vec.FV().NumPy()[:] = domain.chord_interpolant(arc / arc[-1])
+            curve = domain.boundary.curve(domain.curve)
+        kappa_cf = self.kappa.cf(domain, curve, c["kappa"], kappa) if self.tension.needs_kappa else None
         t1 = _time.perf_counter()
-        timings["spaces"] = t1 - t0
-
-        a = c["a"]
-        L = self._linear(sp, kappa_cf, s_gf, semi)
-        a.Assemble()
+        L = self._linear(c["sp"], kappa_cf, self._arc_length(c, domain))
+        c["a"].Assemble()
         L.Assemble()
         t2 = _time.perf_counter()
-        timings["assembly"] = t2 - t1
-
-        gfu = ng.GridFunction(sp.X)  # a new one per solve: earlier solutions stay valid
+        gfu = ng.GridFunction(c["sp"].X)  # a new one per solve: earlier solutions stay valid
         try:
             with single_blas_thread():
-                self._factor_and_solve(c, a, L, gfu)
-        except SolverError:
-            raise
+                self._factor_and_solve(c, c["a"], L, gfu)
         except Exception as exc:
             c["inv"] = None
             raise SolverError(f"the direct solver ({self.inverse}) failed: {exc}") from None
-        u = gfu.vec.FV().NumPy()
-        if not np.all(np.isfinite(u)):
+        if not np.all(np.isfinite(gfu.vec.FV().NumPy())):
             c["inv"] = None
             raise SolverError("the Stokes solution is not finite (NaN or inf)")
-        timings["solve"] = _time.perf_counter() - t2
-        return StokesSolution(domain, sp, gfu, timings)
+        timings = {"spaces": t1 - t0, "assembly": t2 - t1, "solve": _time.perf_counter() - t2}
+        return StokesSolution(domain, c["sp"], gfu, timings)
+
+    def _arc_length(self, c: dict, domain: MeshedDomain):
+        """The normalised arc length s on Γ1 (exact as the chord interpolant), if γ uses it."""
+        if not self.physics.gamma_uses_s:
+            return None
+        arc = np.concatenate([[0.0], np.cumsum(domain.boundary.chords)])
+        c["s"].vec.FV().NumPy()[:] = domain.chord_interpolant(arc / arc[-1])
+        return c["s"]
+
+    def _setup(self, domain: MeshedDomain) -> dict:
+        """Spaces, bilinear form, free dofs, ties and data GridFunctions for `domain`'s mesh."""
+        import ngsolve as ng
+
+        reason = self.element.refuses(self.order, domain.curved)
+        if reason:
+            raise ParameterError(reason)
+        mesh = domain.mesh
+        sp = self.element.spaces(mesh, self.order)
+        # Static condensation of the element-interior dofs (MINI's bubbles, the
+        # interior dofs of P3): the same solution to round-off, a smaller factorisation.
+        a = self._bilinear(sp, self.condense)
+        free, ties = constraint_dofs(sp, domain)
+        if self.condense:
+            free &= sp.X.FreeDofs(coupling=True)
+        K = ng.H1(mesh, order=1, definedon=mesh.Boundaries("gamma1"))
+        return dict(mesh=mesh, sp=sp, a=a, free=free, ties=ties, inv=None, kappa=ng.GridFunction(K),
+                    s=ng.GridFunction(K))
 
     def _factor_and_solve(self, c: dict, a, L, gfu) -> None:
         """Factorise (or refactorise) and solve into gfu."""
-        free, tied = c["free"], c["tied"]
-        if c["condense"]:
-            F = L.vec
+        F = L.vec
+        if self.condense:
             F.data += a.harmonic_extension_trans * F
-            if tied is None and self.inverse in _NGSOLVE_INVERSES:
-                inv = self._inverse(c, a.mat, free)
-                gfu.vec.data = inv * F
-            else:  # scipy on the condensed system (tied multiplier dofs eliminated)
-                gfu.vec.FV().NumPy()[:] = self._scipy_solve(a, F, free, tied)
+        if c["ties"] is None and self.linear_solver.ngsolve:
+            if c["inv"] is None:
+                c["inv"] = self.linear_solver.factor(a.mat, c["free"])
+            else:
+                c["inv"].Update()  # same pattern, new values
+            gfu.vec.data = c["inv"] * F
+        else:
+            gfu.vec.FV().NumPy()[:] = self._scipy_solve(a, F, c["free"], c["ties"])
+        if self.condense:
             gfu.vec.data += a.harmonic_extension * gfu.vec
             gfu.vec.data += a.inner_solve * F
-        elif tied is None and self.inverse in _NGSOLVE_INVERSES:
-            inv = self._inverse(c, a.mat, free)
-            gfu.vec.data = inv * L.vec
-        else:
-            gfu.vec.FV().NumPy()[:] = self._scipy_solve(a, L, free, tied)
 
-    def _setup(self, domain: MeshedDomain) -> dict:
-        """Spaces, bilinear form, free dofs and data GridFunctions for `domain`'s mesh."""
-        import ngsolve as ng
-
-        mesh = domain.mesh
-        sp = make_spaces(mesh, self.element, self.order, curved=domain.curved)
-        if len(domain.inserted) and sp.multiplier_order > 1:
-            raise ParameterError(
-                f"the mesh splits {len(set(domain.inserted_chord.tolist()))} chords of Γ1 (numerics.maxh, or "
-                "Γ2 edges much shorter than the chords: lower numerics.n_axis); a multiplier on split chords is "
-                "implemented for the MINI element only"
-            )
-        # Static condensation of the element-interior dofs (MINI's bubbles, the
-        # interior dofs of P3): the same solution to round-off, a smaller factorisation.
-        condense = self.condense
-        K = ng.H1(mesh, order=1, definedon=mesh.Boundaries("gamma1"))
-        a = self._bilinear(sp, condense)
-        free, tied = self._free_dofs(sp, domain)
-        if condense:
-            free &= sp.X.FreeDofs(coupling=True)
-        return dict(mesh=mesh, sp=sp, a=a, free=free, tied=tied, condense=condense, inv=None,
-                    kappa=ng.GridFunction(K), s=ng.GridFunction(K))
-
-    def _inverse(self, c: dict, mat, free):
-        """The factorisation of `mat`: the cached one refactored (same pattern), or a new one."""
-        if c["inv"] is None:
-            c["inv"] = mat.Inverse(free, inverse=self.inverse)
-        else:
-            c["inv"].Update()
-        return c["inv"]
-
-    def _free_dofs(self, sp: Spaces, domain: MeshedDomain):
-        """Free dofs of X without the corner multipliers, and the tied multiplier dofs.
-
-        Returns
-        -------
-        free : ngsolve.BitArray
-        tied : tuple (dofs, left, right, s) or None
-            Multiplier dofs at vertices Netgen inserted inside a chord, with the
-            dofs at the chord's ends (−1 at a corner, where the multiplier is 0) and
-            the position s: λ = (1 − s) λ_left + s λ_right.
-        """
-        import ngsolve as ng
-
-        free = ng.BitArray(sp.X.FreeDofs())
-        off = sp.V.ndof + sp.Q.ndof
-        M = domain.boundary.M
-
-        def mult_dof(vertex):
-            return off + sp.L.GetDofNrs(ng.NodeId(ng.VERTEX, int(vertex)))[0]
-
-        corners = (domain.vertex_of[0], domain.vertex_of[M])
-        for vtx in corners:
-            free.Clear(mult_dof(vtx))
-        if not len(domain.inserted):
-            return free, None
-        dofs = np.array([mult_dof(v) for v in domain.inserted])
-        vtx = domain.vertex_of
-        ends = np.array([[mult_dof(vtx[i]), mult_dof(vtx[i + 1])] for i in domain.inserted_chord])
-        corner_dofs = [mult_dof(c) for c in corners]
-        ends[np.isin(ends, corner_dofs)] = -1
-        for d in dofs:
-            free.Clear(int(d))
-        return free, (dofs, ends[:, 0], ends[:, 1], domain.inserted_s)
-
-    def _scipy_solve(self, a, L, free, tied) -> np.ndarray:
-        """Solve Eᵀ K E y = Eᵀ F, u = E y, E mapping the kept dofs (and tied ones) into X.
-
-        `L` is the LinearForm or its (condensed) vector.
-        """
+    def _scipy_solve(self, a, F, free, ties) -> np.ndarray:
+        """Solve Eᵀ K E y = Eᵀ F, u = E y: E keeps the free dofs and writes the tied ones through masters."""
         import scipy.sparse as sps
-        import scipy.sparse.linalg as spla
 
         vals, cols, indptr = a.mat.CSR()
         n = a.mat.height
         K = sps.csr_matrix((np.array(vals), np.array(cols), np.array(indptr)), shape=(n, n))
-        F = (L.vec if hasattr(L, "vec") else L).FV().NumPy()
         keep = np.flatnonzero(np.array(list(free), dtype=bool))
         col_of = np.full(n, -1)
         col_of[keep] = np.arange(len(keep))
         rows, cs, ws = [keep], [np.arange(len(keep))], [np.ones(len(keep))]
-        if tied is not None:
-            dofs, left, right, s = tied
-            for end, weight in ((left, 1 - s), (right, s)):
-                ok = end >= 0
-                rows.append(dofs[ok])
-                cs.append(col_of[end[ok]])
-                ws.append(weight[ok])
-        E = sps.csr_matrix((np.concatenate(ws), (np.concatenate(rows), np.concatenate(cs))), shape=(n, len(keep)))
-        Kr = (E.T @ K @ E).tocsc()
-        y = spla.splu(Kr).solve(E.T @ F)
+        width = len(keep)
+        if ties is not None:
+            master = np.where(ties.cols < ties.ndof, col_of[np.minimum(ties.cols, n - 1)], len(keep) + ties.cols - ties.ndof)
+            rows.append(ties.rows), cs.append(master), ws.append(ties.weights)
+            width += ties.nextra
+        E = sps.csr_matrix((np.concatenate(ws), (np.concatenate(rows), np.concatenate(cs))), shape=(n, width))
+        y = self.linear_solver.solve_csc((E.T @ K @ E).tocsc(), E.T @ F.FV().NumPy())
         return E @ y

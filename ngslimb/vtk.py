@@ -19,12 +19,13 @@ import io
 import os
 import xml.etree.ElementTree as ET
 from pathlib import Path
+from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
 from .errors import ParameterError
 
-__all__ = ["mesh_arrays", "write_vtu", "write_pvd", "solution_fields"]
+__all__ = ["mesh_arrays", "write_vtu", "write_pvd", "read_pvd", "PVDIndex", "solution_fields"]
 
 _VTK_TRIANGLE = 5
 
@@ -43,14 +44,14 @@ def mesh_arrays(mesh) -> tuple[np.ndarray, np.ndarray]:
     triangles : ndarray of int, shape (ntri, 3)
         0-based vertex numbers of each triangle (Netgen's are 1-based).
     """
+    from .meshing import triangles
+
     if hasattr(mesh, "vertex_coordinates"):  # a MeshedDomain: its state's positions (a moved mesh)
         points = mesh.vertex_coordinates()
         mesh = mesh.mesh
     else:
         points = np.array(mesh.ngmesh.Coordinates(), dtype=float)[:, :2]
-    ngmesh = mesh.ngmesh
-    triangles = np.array(ngmesh.Elements2D().NumPy()["nodes"][:, :3], dtype=np.int64) - 1
-    return points, triangles
+    return points, triangles(mesh.ngmesh)
 
 
 def _text(values: np.ndarray, fmt: str) -> str:
@@ -154,6 +155,56 @@ def write_vtu(path, points, triangles, point_data: dict | None = None, time: flo
     return path
 
 
+class PVDIndex:
+    """A ParaView ``.pvd`` collection (a time series of ``.vtu`` files), written as it grows.
+
+    Every :meth:`add` rewrites the file beside itself and renames it over the old
+    one, so the index is never half written and only lists complete files; the lines
+    are kept, so a long run's index costs O(entries) per write, not an XML tree
+    rebuilt each time (12 ms a write at 1800 entries).
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.pvd`` file.
+    entries : iterable of (float, str or Path)
+        (time, file) pairs to start with. A relative file name is written as given
+        (ParaView reads it relative to the ``.pvd``); an absolute one is made relative
+        to the ``.pvd``'s folder.
+    """
+
+    _HEAD = ("<?xml version='1.0' encoding='utf-8'?>\n"
+             '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">\n  <Collection>\n')
+    _TAIL = "  </Collection>\n</VTKFile>\n"
+
+    def __init__(self, path, entries=()):
+        self.path = Path(path)
+        self._lines: list[str] = []
+        self.files: set[str] = set()
+        for t, file in entries:
+            self._append(t, file)
+
+    def _append(self, t: float, file) -> None:
+        file = Path(file)
+        if file.is_absolute():
+            file = Path(os.path.relpath(file, self.path.parent.resolve()))
+        name = file.as_posix()
+        self._lines.append(f'    <DataSet timestep="{float(t)!r}" group="" part="0" file={quoteattr(name)} />\n')
+        self.files.add(name)
+
+    def add(self, t: float, file) -> None:
+        """List one more file at time t and rewrite the index."""
+        self._append(t, file)
+        self.write()
+
+    def write(self) -> Path:
+        """Write the index (atomically)."""
+        tmp = self.path.with_name(self.path.name + ".tmp")
+        tmp.write_text(self._HEAD + "".join(self._lines) + self._TAIL, encoding="utf-8")
+        os.replace(tmp, self.path)
+        return self.path
+
+
 def write_pvd(path, entries) -> Path:
     """Write a ParaView ``.pvd`` collection: a time series of ``.vtu`` files.
 
@@ -162,26 +213,20 @@ def write_pvd(path, entries) -> Path:
     path : str or Path
         The ``.pvd`` file.
     entries : iterable of (float, str or Path)
-        (time, file) pairs, in the order to list them. A relative file name is
-        written as given (ParaView reads it relative to the ``.pvd``); an absolute
-        one is made relative to the ``.pvd``'s folder.
+        (time, file) pairs, in the order to list them (see :class:`PVDIndex`).
 
     Returns
     -------
     Path
         `path`.
     """
-    path = Path(path)
-    root = ET.Element("VTKFile", {"type": "Collection", "version": "0.1", "byte_order": "LittleEndian"})
-    coll = ET.SubElement(root, "Collection")
-    for t, file in entries:
-        file = Path(file)
-        if file.is_absolute():
-            file = Path(os.path.relpath(file, path.parent.resolve()))
-        ET.SubElement(coll, "DataSet", {"timestep": repr(float(t)), "group": "", "part": "0", "file": file.as_posix()})
-    ET.indent(root)
-    ET.ElementTree(root).write(path, encoding="utf-8", xml_declaration=True)
-    return path
+    return PVDIndex(path, entries).write()
+
+
+def read_pvd(path) -> list[tuple[float, str]]:
+    """The (time, file) entries of a ``.pvd`` collection, in file order."""
+    root = ET.parse(path).getroot()
+    return [(float(ds.get("timestep")), ds.get("file")) for ds in root.iter("DataSet")]
 
 
 def _vertex_values(gf, points: np.ndarray) -> np.ndarray:

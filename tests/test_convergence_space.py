@@ -3,6 +3,7 @@
 One quick run (M = 16, 32, 64; half-ellipse reference at M = 128) is shared by the
 tests, about 10 s. Thresholds are a little below the orders measured at these sizes
 (in the comments) and above those of the next-lower scheme, so a lost order fails.
+The exact curve and the manufactured solution themselves are tested in test_exact.py.
 """
 
 import csv
@@ -11,6 +12,7 @@ import numpy as np
 import pytest
 
 from conftest import load_example
+from ngslimb import exact
 
 cs = load_example("convergence_space")
 
@@ -90,53 +92,17 @@ def test_reference_is_converged(study):
     assert ref["uncertainty"] < 1e-2 * min(coarsest), (ref["uncertainty"], min(coarsest))
 
 
-def test_manufactured_solution_is_consistent(study):
-    # The data: S = div v, f = −μΔv + ∇p − (μ/3)∇S, v·τ = 0 on the circle, v1 = 0 and
-    # ∂v2/∂x − ∂v1/∂y = 0 on x = 0, by central differences.
-    rng = np.random.default_rng(1)
-    x, y = rng.uniform(-1, 1, (2, 40))
-    e = 1e-4
-
-    def d(f, dx, dy):
-        return (np.array(f(x + dx, y + dy, np)) - np.array(f(x - dx, y - dy, np))) / (2 * e)
-
-    def lap(f):
-        return (np.array(f(x + e, y, np)) + np.array(f(x - e, y, np)) + np.array(f(x, y + e, np))
-                + np.array(f(x, y - e, np)) - 4 * np.array(f(x, y, np))) / e**2
-
-    v = cs.mms_velocity
-    assert np.allclose(d(v, e, 0)[0] + d(v, 0, e)[1], cs.mms_S(x, y, np), atol=1e-7)
-    grad = lambda g: np.array([d(g, e, 0), d(g, 0, e)])  # noqa: E731
-    f = -cs.MU * lap(v) + grad(cs.mms_pressure) - cs.MU / 3 * grad(cs.mms_S)
-    assert np.allclose(f, np.array(cs.mms_force(x, y, np)), atol=1e-5)
-    th = np.linspace(-np.pi / 2, np.pi / 2, 9)
-    v1, v2 = v(np.cos(th), np.sin(th), np)
-    assert np.allclose(-v1 * np.sin(th) + v2 * np.cos(th), 0, atol=1e-15)
-    assert np.allclose(cs.mms_pressure(np.cos(th), np.sin(th), np), cs.GAMMA)
-    y0 = np.linspace(-1, 1, 9)
-    assert np.all(v(0 * y0, y0, np)[0] == 0)
-    z = 0 * y0
-    curl = (v(z + e, y0, np)[1] - v(z - e, y0, np)[1] - v(z, y0 + e, np)[0] + v(z, y0 - e, np)[0]) / (2 * e)
-    assert np.abs(curl).max() < 1e-10
-    # And the solver meets it: TH3 on the fitted mesh at M = 64 (8.0e-8 and 4.9e-8 measured).
+def test_solver_meets_the_manufactured_solution(study):
+    # TH3 on the fitted mesh at M = 64 (8.0e-8 and 4.9e-8 measured).
     r = next(r for r in study["rows"] if r["problem"] == "manufactured" and r["case"] == "th3-fitted-exact-quad"
              and r["M"] == cs.MS_QUICK[-1])
     assert r["err_vn"] < 3e-7 and r["err_l2"] < 2e-7, r
 
 
-def test_exact_ellipse_curve():
-    from ngslimb.shapes import half_ellipse
-
-    M = 12
-    c = cs.ExactEllipse(half_ellipse(M, a=cs.A, b=cs.B).points)
-    th = -np.pi / 2 + np.pi * np.arange(M + 1) / M
-    kappa = cs.A * cs.B / (cs.A**2 * np.sin(th) ** 2 + cs.B**2 * np.cos(th) ** 2) ** 1.5
-    assert np.allclose(c.kappa, kappa, rtol=1e-13)
-    n = np.c_[cs.B * np.cos(th), cs.A * np.sin(th)]
-    assert np.allclose(c.normal, n / np.linalg.norm(n, axis=1)[:, None], atol=1e-14)
-    assert np.array_equal(c.point(np.arange(M), 0.0), c.points[:-1])
-    with pytest.raises(ValueError):
-        cs.ExactEllipse(half_ellipse(M, a=1.0, b=1.0).points)
+def test_example_uses_the_package_solution():
+    # One copy of the exact data: the example's names are ngslimb.exact's.
+    assert cs.ExactEllipse is exact.ExactEllipse and cs.mms_velocity is exact.mms_velocity
+    assert cs.mms_coefficients is exact.mms_coefficients
 
 
 def test_csv_written(study):

@@ -9,9 +9,10 @@ from ngslimb import shapes
 from ngslimb.boundary_cf import chord_polynomial_cf, chord_polynomials
 from ngslimb.curves import Curve
 from ngslimb.errors import ParameterError
-from ngslimb.meshing import control_points, mesh_domain
+from ngslimb.geometry import control_points
+from ngslimb.meshing import matched_n_axis, mesh_domain
 from ngslimb.physics import Physics
-from ngslimb.spaces import ELEMENTS
+from ngslimb.elements import ELEMENTS
 from ngslimb.stokes import StokesSolver
 
 
@@ -113,7 +114,7 @@ SETTINGS = {("mini", 1): dict(go=1, kappa_at="nodes"), ("taylor-hood", 2): dict(
 def _normal_velocity(M, element, order, go, kappa_at, curve_of):
     b = shapes.half_ellipse(M, a=1.5, b=1.0)
     c = curve_of(M, b)
-    dom = mesh_domain(b, n_axis=max(2, round(M * b.axis_length / b.length)), curve=c, geometry_order=go)
+    dom = mesh_domain(b, n_axis=matched_n_axis(b, at_least=2), curve=c, geometry_order=go)
     sol = StokesSolver(Physics(1.0, 2.0, 1.0), element, order, kappa_at=kappa_at).solve(dom, curve=c)
     return sol.normal_velocity(c.normal)
 

@@ -14,7 +14,9 @@ from ngslimb.integrators import (
     INTEGRATORS,
     EmbeddedRungeKutta,
     ExplicitRungeKutta,
+    Extrapolation,
     ForwardEuler,
+    StepControl,
     get_integrator,
     integrator_options,
 )
@@ -22,6 +24,10 @@ from ngslimb.shapes import semicircle
 
 FIXED = sorted(name for name, cls in INTEGRATORS.items() if not cls.adaptive)
 ADAPTIVE = sorted(name for name, cls in INTEGRATORS.items() if cls.adaptive)
+EMBEDDED = sorted(name for name, cls in INTEGRATORS.items() if issubclass(cls, EmbeddedRungeKutta))
+# Schemes made of Euler steps alone: they take a linearly implicit Euler step too.
+IMPLICIT = sorted(name for name, cls in INTEGRATORS.items() if cls.linearly_implicit)
+EXTRAPOLATION = sorted(name for name, cls in INTEGRATORS.items() if issubclass(cls, Extrapolation))
 
 B0 = semicircle(M=16)
 P0 = B0.points
@@ -58,6 +64,26 @@ def relax_rhs(t, b):
     return -LAM * (b.points - (C0 + C1 * t) * P0)
 
 
+class LinearlyImplicitRelaxation:
+    """The relaxation as a linearly implicit Euler step of size dt: (1 + λ dt) k = −λ (A − G(t)).
+
+    What a Stokes solve with semi-implicit surface tension is for the capillary
+    relaxation: the right-hand side of a step depends on its size (``uses_dt``).
+    """
+
+    uses_dt = True
+
+    def __init__(self, lam=LAM):
+        self.lam = lam
+
+    def __call__(self, t, b, dt):
+        return -self.lam * (b.points - (C0 + C1 * t) * P0) / (1 + self.lam * dt)
+
+    def exact(self, t):
+        lam = self.lam
+        return (C0 + C1 * t - C1 / lam) * P0 + (P0 - (C0 - C1 / lam) * P0) * np.exp(-lam * t)
+
+
 def relax_exact(t):
     # Each coordinate: y' = −λ (y − (c0 + c1 t) u)
     #   ⇒  y = (c0 + c1 t − c1/λ) u + (y0 − (c0 − c1/λ) u) e^{−λt}.
@@ -88,9 +114,16 @@ def test_registry_and_class_attributes(name):
         assert cls.stages == s - fsal
         if fsal:
             assert C[-1] == 1 and np.array_equal(A[-1], B)
+    if issubclass(cls, Extrapolation):
+        seq = cls.sequence
+        assert len(seq) == cls.order and seq == tuple(range(1, cls.order + 1)), "harmonic sequence, one row per order"
+        assert cls.stages == 1 + sum(n - 1 for n in seq), "the first solve is shared by all rows"
+        assert cls.linearly_implicit
     if cls.adaptive:
-        assert issubclass(cls, EmbeddedRungeKutta)
-        assert cls.error_order == cls.order - 1 and np.isclose(cls.E.sum(), 0, atol=1e-15)
+        assert issubclass(cls, StepControl)
+        assert cls.error_order == cls.order - 1
+        if issubclass(cls, EmbeddedRungeKutta):
+            assert np.isclose(cls.E.sum(), 0, atol=1e-15)
         assert (cls.rtol, cls.atol) == (1e-5, 1e-7)
 
 
@@ -149,8 +182,41 @@ def test_fixed_step_order(name):
         assert s.nsolves == cls.stages * s.nsteps
         errs.append(np.abs(s.boundary.points - growth_exact(s.t)).max())
     rate = np.polyfit(np.log(dts), np.log(errs), 1)[0]
-    assert rate >= cls.order - 0.2, f"{name}: observed order {rate:.2f} (class order {cls.order}), errors {errs}"
+    assert abs(rate - cls.order) <= 0.2, f"{name}: observed order {rate:.2f} (class order {cls.order}), errors {errs}"
     assert errs[-1] < 2 * dts[-1] ** cls.order, f"{name}: finest error {errs[-1]:.3g}"
+
+
+@pytest.mark.parametrize("name", sorted(set(FIXED) & set(IMPLICIT)))
+def test_linearly_implicit_fixed_step_order(name):
+    # The same scheme on a linearly implicit Euler step (non-stiff here: h λ ≤ 0.2).
+    cls, rhs = INTEGRATORS[name], LinearlyImplicitRelaxation(lam=2.0)
+    dts = np.array([0.1, 0.05, 0.025, 0.0125])
+    errs = []
+    for dt in dts:
+        s = cls(rhs, B0, dt=dt)
+        for _ in range(round(1.0 / dt)):
+            s.step()
+        # Every evaluation is its own solve: the step size enters each.
+        assert s.nsolves == (sum(cls.sequence) if issubclass(cls, Extrapolation) else 1) * s.nsteps
+        errs.append(np.abs(s.boundary.points - rhs.exact(s.t)).max())
+    rate = np.polyfit(np.log(dts), np.log(errs), 1)[0]
+    assert abs(rate - cls.order) <= 0.2, f"{name}: observed order {rate:.2f} (class order {cls.order}), errors {errs}"
+
+
+@pytest.mark.parametrize("name", IMPLICIT)
+def test_linearly_implicit_steps_stay_stable_far_beyond_the_explicit_limit(name):
+    # h λ = 50, 20x the explicit limits (≤ 2.79, test_fixed_step_beyond_stability_limit_fails):
+    # bounded and close to the slow solution, whose lag the schemes keep to O(h |G'|) (Euler)
+    # or O(|G'| / λ) (extrapolation: in the stiff limit its stability function is O(1/(h λ))).
+    rhs = LinearlyImplicitRelaxation()
+    dt = 50 / LAM
+    s = INTEGRATORS[name](rhs, B0, dt=dt, t_end=1.0)
+    while s.t < 1.0:
+        ok, msg = s.step(min(s.dt, 1.0 - s.t))
+        assert ok, msg
+    err = np.abs(s.boundary.points - rhs.exact(1.0)).max()
+    bound = 2 * dt * np.abs(C1 * P0).max() if name == "euler" else 5 * np.abs(C1 * P0).max() / LAM + 5e-5
+    assert err < bound, f"{name}: error {err:.3g} after {s.nsteps} steps (bound {bound:.3g})"
 
 
 # -- adaptive ------------------------------------------------------------------------------
@@ -217,7 +283,7 @@ def test_fixed_step_beyond_stability_limit_fails(name):
             assert np.abs(s.boundary.points - relax_exact(s.t)).max() < 1e3
 
 
-@pytest.mark.parametrize("name", ADAPTIVE)
+@pytest.mark.parametrize("name", EMBEDDED)
 def test_adaptive_stays_bounded_and_smooth_on_stiff_relaxation(name):
     T = 0.3
     s = INTEGRATORS[name](relax_rhs, B0, dt=0.05, t_end=T)  # dt 50x the stability limit
@@ -241,7 +307,36 @@ def test_adaptive_stays_bounded_and_smooth_on_stiff_relaxation(name):
     assert s.nrejected <= 10, f"{name}: {s.nrejected} rejections in {s.nsteps} steps"
 
 
-@pytest.mark.parametrize("name", ADAPTIVE)
+@pytest.mark.parametrize("name", sorted(set(ADAPTIVE) & set(EXTRAPOLATION)))
+def test_explicit_extrapolation_pair_settles_at_its_stability_limit(name):
+    # With an explicit Euler step the pair is an explicit scheme: order 2 has RK2's real
+    # stability interval (h λ ≤ 2), order 3 RK3's (≤ 2.51). Lower-order error control
+    # keeps the steps small for longer in the transient, so look at the last fifth.
+    T = 1.0
+    s = INTEGRATORS[name](relax_rhs, B0, dt=0.05, t_end=T)
+    hs = []
+    while s.t < T:
+        ok, msg = s.step(min(s.dt, T - s.t))
+        assert ok, msg
+        hs.append(s.last_dt)
+    assert np.abs(s.boundary.points - relax_exact(T)).max() < 1e-3
+    hl = np.array(hs[-len(hs) // 5: -1]) * LAM
+    limit = {2: 2.0, 3: 2.5127}[INTEGRATORS[name].order]
+    assert np.all((0.8 * limit < hl) & (hl < 1.05 * limit)), f"{name}: h λ in [{hl.min():.3f}, {hl.max():.3f}]"
+
+
+def test_extrapolation_pairs_on_linearly_implicit_relaxation():
+    # Both pairs finish accurately; the 3(2) pair's estimate is not the Euler lag of
+    # T_{2,1} (see AdaptiveExtrapolation), so it needs several times fewer steps.
+    rhs = LinearlyImplicitRelaxation()
+    runs = {name: drive(INTEGRATORS[name](rhs, B0, dt=0.05, t_end=0.3), 0.3) for name in ("ex12", "ex23")}
+    for name, s in runs.items():
+        assert np.abs(s.boundary.points - rhs.exact(0.3)).max() < 1e-4, name
+        assert s.nrejected <= 10, (name, s.nrejected)
+    assert 3 * runs["ex23"].nsteps < runs["ex12"].nsteps, {n: r.nsteps for n, r in runs.items()}
+
+
+@pytest.mark.parametrize("name", EMBEDDED)
 def test_pi_controller_rejects_less_than_i_controller(name):
     # The controller evidence, pinned. Stiff relaxation: the I controller's step
     # oscillates about the stability limit and is rejected again and again (rk45:
@@ -321,10 +416,11 @@ def test_fsal_cache_only_for_the_same_boundary_object(name):
 
     cls = INTEGRATORS[name]
     s = cls(rhs, B0, dt=1e-3)
-    first = cls.stages + 1 if cls.fsal else cls.stages
+    fsal = getattr(cls, "fsal", False)
+    first = cls.stages + 1 if fsal else cls.stages
     s.step()
     assert s.nsolves == first
-    if cls.fsal:
+    if fsal:
         assert seen[-1] is s.boundary  # the new state is the last stage's object
     s.step()
     assert s.nsolves == first + cls.stages

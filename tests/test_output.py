@@ -96,14 +96,17 @@ def test_vtu_series_and_pvd_index(run):
     assert probe.counts == [1, 1, 2, 2, 3]
 
 
-def test_pvd_is_what_vtk_write_pvd_writes(tmp_path):
-    from ngslimb.vtk import write_pvd
+def test_a_growing_pvd_index_is_what_write_pvd_writes_at_once(tmp_path):
+    from ngslimb.vtk import PVDIndex, write_pvd
 
     entries = [(0.0, "vtk/step_000000.vtu"), (0.015000000000000001, "vtk/a&b.vtu")]
-    output._replace_pvd(tmp_path / "fast.pvd", [output._pvd_line(t, f) for t, f in entries])
+    index = PVDIndex(tmp_path / "grown.pvd")
+    for t, f in entries:
+        index.add(t, f)
+        assert not list(tmp_path.glob("*.tmp"))  # replaced atomically
     write_pvd(tmp_path / "ref.pvd", entries)
-    assert output.read_pvd(tmp_path / "fast.pvd") == output.read_pvd(tmp_path / "ref.pvd") == entries
-    assert ET.tostring(ET.parse(tmp_path / "fast.pvd").getroot()) == ET.tostring(ET.parse(tmp_path / "ref.pvd").getroot())
+    assert output.read_pvd(tmp_path / "grown.pvd") == output.read_pvd(tmp_path / "ref.pvd") == entries
+    assert (tmp_path / "grown.pvd").read_text() == (tmp_path / "ref.pvd").read_text()
 
 
 def test_summary_boundaries_and_figures(run):

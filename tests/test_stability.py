@@ -1,5 +1,8 @@
 """Stability limits (examples/stability.py, SPEC §4.3): the Euler limit scales like μh/γ,
-semi-implicit surface tension lifts it, and an adaptive pair finds it by itself."""
+semi-implicit surface tension lifts it, and an adaptive pair finds it by itself.
+
+The measures, the criterion and the search of ngslimb.stability without a solve:
+test_stability_measures.py."""
 
 import math
 
@@ -7,7 +10,9 @@ import numpy as np
 import pytest
 
 from conftest import load_example
+from ngslimb import stability as measure
 from ngslimb.diagnostics import fitted_order
+from ngslimb.stability import SEMI, trial
 
 # Measured by the full run of examples/stability.py (graded mesh, maxh = 0.25): the
 # explicit Euler limit on the perturbed semicircle at M = 128, γ = 1 (bracket
@@ -47,7 +52,7 @@ def test_quick_euler_limit_scales_like_h(quick, stability):
 def test_quick_semi_implicit_limit(quick, stability):
     res, out = quick
     eu = {c["M"]: c for c in res["rows_M"] if c["integrator"] == "euler"}
-    semi = {c["M"]: c for c in res["rows_M"] if c["integrator"] == stability.SEMI}
+    semi = {c["M"]: c for c in res["rows_M"] if c["integrator"] == SEMI}
     for M in (32, 64):
         # Stable at the cap (100 × the explicit limit) here; the check fails if the
         # semi-implicit scheme is found unstable below 20 × the explicit limit.
@@ -57,7 +62,7 @@ def test_quick_semi_implicit_limit(quick, stability):
         assert res["semi_ratio"][M][0] == pytest.approx(ratio)
     # The stable semi-implicit runs relax the wave and keep the area (S = 0).
     for r in res["runs"]:
-        if r["integrator"] == stability.SEMI and r["stable"]:
+        if r["integrator"] == SEMI and r["stable"]:
             assert r["wave_end"] < 0.01 * r["wave0"]
             assert abs(r["area_change"]) < 0.02, r
 
@@ -71,10 +76,10 @@ def test_quick_files(quick):
     assert len(lines) == 1 + len(res["rows_M"]) + len(res["rows_gamma"])
 
 
-def test_criterion_tells_stable_from_unstable(stability):
+def test_criterion_tells_stable_from_unstable():
     """One step each side of the M = 32 Euler limit (bracket 0.135–0.147): the criterion flips."""
-    below = stability.trial(32, 1.0, "euler", 0.12)
-    above = stability.trial(32, 1.0, "euler", 0.17)
+    below = trial(32, 1.0, "euler", 0.12)
+    above = trial(32, 1.0, "euler", 0.17)
     assert below["stable"] and below["rho_end"] < 0.1 * below["rho0"], below
     assert not above["stable"], above
 
@@ -107,3 +112,9 @@ def test_adaptive_pair_at_M128_stays_smooth(stability):
     ratio = inner / EULER_LIMIT_128
     assert np.all((ratio > 0.5) & (ratio < 2.0)), ratio
     assert a["nsolves"] < 3 * math.ceil(0.6 / (0.5 * EULER_LIMIT_128)), a["nsolves"]
+
+
+def test_example_uses_the_package_measurement(stability):
+    # One copy of the criterion and the search: the example's names are ngslimb.stability's.
+    for name in ("trial", "search", "roughness", "roughness_rms", "wave", "make_scene", "SEMI", "N_STEPS"):
+        assert getattr(stability, name) is getattr(measure, name), name

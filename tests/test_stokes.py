@@ -6,7 +6,7 @@ import pytest
 
 from ngslimb import ParameterError, Physics, StokesSolver, mesh_domain
 from ngslimb.shapes import semicircle, three_bumps
-from ngslimb.spaces import ELEMENTS
+from ngslimb.elements import ELEMENTS
 
 S, GAMMA, R0 = 2.0, 1.0, 1.3
 

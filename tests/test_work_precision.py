@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-import ngslimb as nl
 from conftest import load_example
+from ngslimb import convergence
 
 CASES = ("semicircle", "three-bumps")
 
@@ -70,13 +70,6 @@ def test_targets_reported(run):
     assert 0 < res["reference"]["uncertainty"] < 1e-2
 
 
-def test_hausdorff_of_concentric_semicircles(wp):
-    P = nl.shapes.semicircle(M=32).points
-    assert wp.hausdorff(P, P) == 0.0
-    assert wp.hausdorff(P, 1.01 * nl.shapes.semicircle(M=20).points) == pytest.approx(0.01, abs=1e-5)
-
-
-def test_pareto_front_of_known_points(wp):
-    wall = [1.0, 2.0, 3.0, 0.5, 2.0, 4.0]
-    err = [1e-2, 1e-3, 1e-3, 1e-1, 1e-4, 1e-5]
-    assert list(wp.pareto_front(wall, err)) == [3, 0, 4, 5]
+def test_example_uses_the_package_helpers(wp):
+    # The distance and the front are tested in test_convergence.py; the example must use those.
+    assert wp.hausdorff is convergence.hausdorff and wp.pareto_front is convergence.pareto_front

@@ -1,0 +1,337 @@
+"""Finite element triples (velocity W_h, pressure Q_h, multiplier Λ_h on Γ1) by name.
+
+``ELEMENTS`` is the registry of ``numerics.element``. An entry knows its orders and
+default, which geometry it needs, what it costs (unknowns per triangle), and how to
+build its spaces on a mesh. MINI is the paper's (SPEC §3); Taylor–Hood Pk/Pk−1 with a
+Pk multiplier is ngslimb's own (SPEC §5). Every triple builds w1 = 0 on Γ2 into W_h
+(``dirichletx``).
+
+Two rules hold for every element (SPEC §3) and live here once:
+
+* the multiplier has no dofs at the corners A0, AM (:func:`constraint_dofs`);
+* the multiplier belongs to the M chords, whatever the mesh does. Where Netgen
+  split a chord, the multiplier there is one polynomial of the element's multiplier
+  degree in the chord parameter s, not one per mesh edge: its dofs on the split
+  chord are tied to chord-wise master values (:func:`multiplier_ties`).
+
+This module imports NGSolve only inside the functions that build spaces.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ParameterError
+from .registry import Registry
+
+__all__ = ["Spaces", "Element", "Mini", "TaylorHood", "ELEMENTS", "make_spaces", "constraint_dofs",
+           "multiplier_ties", "Ties"]
+
+
+@dataclass(frozen=True)
+class Spaces:
+    """The three spaces of (18)–(20) and their compound product.
+
+    Attributes
+    ----------
+    V : ngsolve.FESpace
+        Velocity, a VectorH1 space with w1 = 0 on Γ2 (W of SPEC §2).
+    Q : ngsolve.FESpace
+        Pressure.
+    L : ngsolve.FESpace
+        Multiplier on Γ1 only (``definedon`` gamma1).
+    X : ngsolve.FESpace
+        V × Q × L.
+    order : int
+        Polynomial order of the velocity (1 + bubble for MINI).
+    name : str
+    """
+
+    V: object
+    Q: object
+    L: object
+    X: object
+    order: int
+    name: str
+
+    @property
+    def multiplier_order(self) -> int:
+        """Polynomial order of Λ_h."""
+        return self.L.globalorder
+
+    @property
+    def multiplier_offset(self) -> int:
+        """Number of the first multiplier dof in X."""
+        return self.V.ndof + self.Q.ndof
+
+
+class Element:
+    """One velocity/pressure/multiplier triple (a registry entry).
+
+    Attributes
+    ----------
+    name : str
+        Its value of ``numerics.element``.
+    orders : tuple of int
+        Velocity orders it has.
+    default_order : int
+        The order of ``numerics.order = 0``.
+    whole_chords : bool
+        Whether its meshes should keep every chord of Γ1 one mesh edge: the mesher
+        then tries a freer grading before it accepts a mesh that splits chords (whose
+        multiplier is then tied, see :func:`multiplier_ties`).
+    """
+
+    name = ""
+    orders: tuple = ()
+    default_order = 1
+    whole_chords = False
+
+    def order_of(self, order: int | None) -> int:
+        """The velocity order for ``numerics.order`` (0 or None: the default); ParameterError if it has none such."""
+        k = self.default_order if order in (None, 0) else order
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k not in self.orders:
+            raise ParameterError(
+                f"numerics.order must be {' or '.join(map(str, self.orders))} for the {self.name} element "
+                f"(0: {self.default_order}), got {order!r}"
+            )
+        return int(k)
+
+    def refuses(self, order: int, curved: bool) -> str | None:
+        """Why this element cannot run at `order` on this geometry, or None."""
+        return None
+
+    def geometry_order(self, order: int, curved: bool) -> int:
+        """Order of the mesh geometry: 1 for the polygon, else max(velocity order, 2)."""
+        return max(order, 2) if curved else 1
+
+    def unknowns_per_triangle(self, order: int) -> float:
+        """About how many unknowns a triangle brings (a planar mesh has nv ≈ ntri/2, ne ≈ 3 ntri/2)."""
+        raise NotImplementedError
+
+    def spaces(self, mesh, order: int) -> Spaces:
+        """The triple on `mesh`."""
+        raise NotImplementedError
+
+    def __repr__(self) -> str:
+        return f"<element {self.name}>"
+
+
+def _h1_per_triangle(k: int) -> float:
+    """Dofs of a scalar continuous Pk space per triangle: vertices + (k−1) per edge + interior."""
+    return 0.5 + 1.5 * (k - 1) + (k - 1) * (k - 2) / 2 if k >= 1 else 0.0
+
+
+class Mini(Element):
+    """MINI: P1 + cubic bubble velocity, P1 pressure, P1 multiplier (SPEC §3).
+
+    Inf-sup stable on any mesh (Arnold, Brezzi & Fortin 1984); the bubbles are
+    condensed statically before the factorisation.
+    """
+
+    name = "mini"
+    orders = (1,)
+    default_order = 1
+
+    def unknowns_per_triangle(self, order: int) -> float:
+        return 2 * (_h1_per_triangle(1) + 1) + _h1_per_triangle(1)
+
+    def spaces(self, mesh, order: int = 1) -> Spaces:
+        import ngsolve as ng
+
+        V = ng.VectorH1(mesh, order=1, dirichletx="gamma2")
+        V.SetOrder(ng.TRIG, 3)  # adds the cubic bubble on each triangle
+        V.Update()
+        Q = ng.H1(mesh, order=1)
+        L = ng.H1(mesh, order=1, definedon=mesh.Boundaries("gamma1"))
+        return Spaces(V, Q, L, V * Q * L, 1, self.name)
+
+
+class TaylorHood(Element):
+    """Taylor–Hood Pk / Pk−1 with a Pk multiplier on Γ1, k = 2 (default) or 3 (SPEC §5).
+
+    Inf-sup stable on meshes where no triangle has all its vertices on the boundary
+    (Brezzi–Falk; Boffi 1994 for k ≥ 2). k = 3 needs the curved boundary: on the
+    polygon a P3 multiplier has edge functions odd about the chord's midpoint, and
+    ∫ (v·τ_h) λ ds = 0 against them forbids the exact semicircle velocity, whose
+    v·τ_h is odd on every chord (measured: 6e-2 velocity error at M = 32).
+    """
+
+    name = "taylor-hood"
+    orders = (2, 3)
+    default_order = 2
+    whole_chords = True
+
+    def refuses(self, order: int, curved: bool) -> str | None:
+        if order == 3 and not curved:
+            return ("numerics.order = 3 for Taylor-Hood needs numerics.curved = true: on the polygon a P3 multiplier "
+                    "excludes even the exact semicircle velocity")
+        return None
+
+    def geometry_order(self, order: int, curved: bool) -> int:
+        return order if curved else 1
+
+    def unknowns_per_triangle(self, order: int) -> float:
+        return 2 * _h1_per_triangle(order) + _h1_per_triangle(order - 1)
+
+    def spaces(self, mesh, order: int = 2) -> Spaces:
+        import ngsolve as ng
+
+        V = ng.VectorH1(mesh, order=order, dirichletx="gamma2")
+        Q = ng.H1(mesh, order=order - 1)
+        L = ng.H1(mesh, order=order, definedon=mesh.Boundaries("gamma1"))
+        return Spaces(V, Q, L, V * Q * L, order, self.name)
+
+
+#: The elements by name (``numerics.element``).
+ELEMENTS = Registry("numerics.element", [Mini(), TaylorHood()])
+
+
+def make_spaces(mesh, element: str = "mini", order: int | None = None, curved: bool = False) -> Spaces:
+    """Look `element` up in ``ELEMENTS`` and build its spaces on `mesh` (curved: Γ1 is curved)."""
+    el = ELEMENTS.lookup(element)
+    k = el.order_of(order)
+    reason = el.refuses(k, curved)
+    if reason:
+        raise ParameterError(reason)
+    return el.spaces(mesh, k)
+
+
+# -- the multiplier's dofs: corners and split chords -----------------------------------------
+
+
+@dataclass(frozen=True)
+class Ties:
+    """Multiplier dofs of split chords, written through chord-wise master values.
+
+    The solution vector is u = E y with E the identity on the free dofs plus these
+    entries: dof ``rows[j]`` gets ``weights[j]`` times master ``cols[j]``. A master
+    below ``ndof`` is that free dof of X (a chord end A_i); from ``ndof`` on, it is
+    one of ``nextra`` extra unknowns (the interior modes of a split chord).
+    """
+
+    rows: np.ndarray
+    cols: np.ndarray
+    weights: np.ndarray
+    ndof: int
+    nextra: int
+
+
+def _mult_dofs(sp: Spaces, vertices) -> np.ndarray:
+    """X-dof of the multiplier at each mesh vertex (H1 numbers vertex dofs as the vertices)."""
+    return sp.multiplier_offset + np.asarray(vertices, dtype=np.int64)
+
+
+def constraint_dofs(sp: Spaces, domain):
+    """Free dofs of X without the corner multipliers, and the ties of split chords.
+
+    Returns
+    -------
+    free : ngsolve.BitArray
+    ties : Ties or None
+        None when every chord is one mesh edge.
+    """
+    import ngsolve as ng
+
+    free = ng.BitArray(sp.X.FreeDofs())
+    M = domain.boundary.M
+    corners = _mult_dofs(sp, [domain.vertex_of[0], domain.vertex_of[M]])
+    for d in corners:
+        free.Clear(int(d))
+    ties = multiplier_ties(sp, domain, corners) if len(domain.inserted) else None
+    if ties is not None:
+        for d in np.unique(ties.rows):
+            free.Clear(int(d))
+    return free, ties
+
+
+def _chord_modes(k: int, parity: np.ndarray) -> list[np.ndarray]:
+    """Per-chord coefficients in t = 2s − 1 of the functions :func:`multiplier_ties` interpolates.
+
+    First the hats of the chord ends with even index (on chord i: 1 − s if i is even,
+    else s; continuous, 1 at every even A_i and 0 at the odd ones), then those of the
+    odd ends, then the interior modes s(1 − s) (2s − 1)^(l−1), l = 1 … k − 1, which
+    vanish at every A_i. Each is continuous along Γ1, so its interpolant is exact.
+    """
+    M = len(parity)
+    even = np.where(parity[:, None] == 0, [0.5, -0.5], [0.5, 0.5])
+    odd = np.where(parity[:, None] == 0, [0.5, 0.5], [0.5, -0.5])
+    modes = [even, odd]
+    for ell in range(1, k):
+        # s(1 − s) = (1 − t²)/4, times t^(l−1)
+        c = np.zeros(ell + 2)
+        c[ell - 1] += 0.25
+        c[ell + 1] -= 0.25
+        modes.append(np.broadcast_to(c, (M, ell + 2)).copy())
+    return modes
+
+
+def multiplier_ties(sp: Spaces, domain, corners) -> Ties:
+    """Tie the multiplier on split chords to one polynomial per chord (SPEC §3).
+
+    On a chord that Netgen split into several mesh edges, Λ_h is restricted to the
+    continuous functions that are polynomials of the multiplier's degree k in the
+    chord parameter s: the hats of its two ends (linear in s) and k − 1 interior
+    modes s(1 − s)(2s − 1)^(l−1). Their dofs on the split chord are computed once per
+    mesh by interpolating these functions into the multiplier space (``Set`` with
+    ``dual=True``: vertex values exact, exact for polynomials on straight edges), so
+    the constraint space is the one of the unsplit chord. For MINI (k = 1) this is the
+    linear interpolant (1 − s) λ_i + s λ_{i+1} at the inserted vertices.
+
+    Parameters
+    ----------
+    sp : Spaces
+    domain : MeshedDomain
+    corners : ndarray of int
+        X-dofs of the multiplier at A0 and AM (never masters: the multiplier is 0 there).
+
+    Returns
+    -------
+    Ties
+    """
+    import ngsolve as ng
+
+    from .boundary_cf import ChordData
+
+    mesh = domain.mesh
+    M = domain.boundary.M
+    k = sp.multiplier_order
+    off = sp.multiplier_offset
+    split = np.zeros(M, dtype=bool)
+    split[np.unique(domain.inserted_chord)] = True
+    # The multiplier dofs of every boundary element on a split chord.
+    rows_of = {}
+    ends = set(_mult_dofs(sp, domain.vertex_of).tolist())
+    for el, chord in zip(mesh.Elements(ng.BND), domain.element_chord):
+        if chord >= 0 and split[chord]:
+            dofs = {off + d for d in sp.L.GetDofNrs(el) if d >= 0}
+            rows_of.setdefault(int(chord), set()).update(dofs - ends)
+    parity = np.arange(M) % 2
+    cfs = ChordData(domain).cfs(*_chord_modes(k, parity))
+    gf = ng.GridFunction(sp.L)
+    gamma1 = mesh.Boundaries("gamma1")
+    values = []
+    for cf in cfs:
+        gf.Set(cf, definedon=gamma1, dual=True)
+        values.append(gf.vec.FV().NumPy().copy())
+    end_dof = _mult_dofs(sp, domain.vertex_of)
+    rows, cols, weights = [], [], []
+    nextra = 0
+    for i in np.flatnonzero(split):
+        r = np.array(sorted(rows_of.get(int(i), ())), dtype=np.int64)
+        if not len(r):
+            continue
+        local = r - off
+        # The hats of A_i and A_{i+1}: on this chord the even or the odd hat function.
+        for end in (i, i + 1):
+            master = end_dof[end]
+            if master in corners:
+                continue  # the multiplier is 0 at A0 and AM
+            rows.append(r), cols.append(np.full(len(r), master)), weights.append(values[end % 2][local])
+        for ell in range(1, k):
+            rows.append(r), cols.append(np.full(len(r), sp.X.ndof + nextra)), weights.append(values[1 + ell][local])
+            nextra += 1
+    cat = (lambda parts, dtype: np.concatenate(parts).astype(dtype) if parts else np.zeros(0, dtype))
+    return Ties(cat(rows, np.int64), cat(cols, np.int64), cat(weights, float), sp.X.ndof, nextra)

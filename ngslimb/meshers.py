@@ -1,0 +1,54 @@
+"""How a run gets the mesh of each state (``numerics.remesh``).
+
+``MESHERS`` is the registry: ``"every-step"`` builds a new mesh from the points for
+every state (the paper's, SPEC §3); ``"when-needed"`` moves the last mesh with Γ1
+and builds a new one only when the moved one degrades (``ngslimb.moving``). Both
+take the run's :class:`~ngslimb.meshing.MeshSettings` and give
+``domain(boundary, timings=None) -> MeshedDomain`` and a count ``nremesh``.
+"""
+
+from __future__ import annotations
+
+from .boundary import Boundary
+from .meshing import MeshedDomain, MeshSettings, mesh_domain
+from .registry import Registry
+
+__all__ = ["EveryStep", "MESHERS"]
+
+
+class EveryStep:
+    """A new mesh for every boundary (the paper's)."""
+
+    name = "every-step"
+
+    def __init__(self, settings: MeshSettings):
+        self.settings = settings
+        self.nremesh = 0
+
+    def domain(self, boundary: Boundary, timings: dict | None = None) -> MeshedDomain:
+        self.nremesh += 1
+        return mesh_domain(boundary, self.settings, timings=timings)
+
+
+class _Entry:
+    """A registry entry: a name and the class that makes the meshes."""
+
+    def __init__(self, name: str, make):
+        self.name, self._make = name, make
+
+    def make(self, settings: MeshSettings):
+        """The mesher for a run with these settings."""
+        return self._make(settings)
+
+    def __repr__(self) -> str:
+        return f"<mesher {self.name}>"
+
+
+def _moving(settings: MeshSettings):
+    from .moving import MovingMesh
+
+    return MovingMesh(settings)
+
+
+#: Meshers by name (``numerics.remesh``).
+MESHERS = Registry("numerics.remesh", [_Entry("every-step", EveryStep), _Entry("when-needed", _moving)])

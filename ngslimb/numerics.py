@@ -1,0 +1,197 @@
+"""A run's numerics, composed from the option registries and checked together.
+
+:func:`compose` turns a scene's ``[numerics]`` section into a :class:`Numerics`: one
+small object per option axis, each looked up in its registry (which checks the
+name and suggests the closest one), then asked whether it can run with the
+others. Only combinations that cannot work are refused, with the reason:
+
+============================  ===================================================
+element (``ELEMENTS``)        Taylor–Hood P3 needs the curved geometry
+surface tension (``TENSION``) semi-implicit needs an integrator made of Euler steps
+                              (``euler``, ``ex2``, ``ex3``, ``ex12``, ``ex23``) and
+                              a γ that does not depend on s
+============================  ===================================================
+
+Every other combination of element, order, geometry, boundary representation, κ
+source, surface tension, integrator, mesher, point management and linear solver
+runs. This module imports no NGSolve: scenes are validated with it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+from .curves import CURVES
+from .elements import ELEMENTS, Element
+from .errors import ParameterError
+from .geometry import Geometry, geometry_of
+from .guards import Guard, guards_for
+from .integrators import Integrator, get_integrator, integrator_options
+from .kappa import KAPPA, KappaSource
+from .linsolve import LinearSolver, linear_solver
+from .meshers import MESHERS
+from .meshing import MeshSettings
+from .points import POINTS, PointMode, check_band, point_manager
+from .tension import TENSION, SurfaceTension
+
+__all__ = ["Numerics", "compose", "Schedule"]
+
+
+@dataclass(frozen=True)
+class Numerics:
+    """The composed numerics of a run (see :func:`compose`).
+
+    Attributes
+    ----------
+    element : Element
+    order : int
+        The element's velocity order.
+    geometry : Geometry
+        The polygon or curved elements of the geometry order the element asks for.
+    curve : str
+        The boundary representation used wherever the run needs κ or ν.
+    kappa : KappaSource
+    tension : SurfaceTension
+    integrator : type[Integrator]
+    integrator_options : dict
+        Keyword options of the integrator (rtol, atol for the adaptive ones).
+    mesher : registry entry of ``meshers.MESHERS``
+    mesh : MeshSettings
+        The one set of mesh settings both meshers use.
+    points : PointMode
+    chord_band : tuple or None
+    solver : LinearSolver
+    guards : tuple of Guard
+    dt, t_end : float
+    """
+
+    element: Element
+    order: int
+    geometry: Geometry
+    curve: str
+    kappa: KappaSource
+    tension: SurfaceTension
+    integrator: type
+    integrator_options: dict
+    mesher: object
+    mesh: MeshSettings
+    points: PointMode
+    chord_band: tuple | None
+    solver: LinearSolver
+    guards: tuple
+    dt: float
+    t_end: float
+
+    # -- what a run builds from them ----------------------------------------------------
+    def make_mesher(self):
+        """The mesher of a run: ``domain(boundary, timings=None)`` and ``nremesh``."""
+        return self.mesher.make(self.mesh)
+
+    def make_solver(self, physics):
+        """The :class:`~ngslimb.stokes.StokesSolver` of these numerics."""
+        from .stokes import StokesSolver
+
+        return StokesSolver(physics, element=self.element.name, order=self.order, inverse=self.solver,
+                            kappa_at=self.kappa.name, surface_tension=self.tension.name)
+
+    def make_point_manager(self, b_initial):
+        """``manage(b) -> (b, changed)`` after each step, or None (see ``ngslimb.points``)."""
+        return point_manager(self.points, self.chord_band or [], self.curve, b_initial)
+
+    def schedule(self) -> "Schedule":
+        """The steps of a run: fixed (N steps ending exactly at t_end) or adaptive."""
+        return Schedule(self.t_end, self.dt, self.integrator.adaptive)
+
+    def describe(self) -> str:
+        """One line: the choice on every axis."""
+        geo = self.geometry.name + (f" {self.geometry.order}" if self.geometry.curved else "")
+        return (f"{self.element.name} {self.order}, {geo}, {self.curve} curvature at {self.kappa.name}, "
+                f"{self.tension.name} surface tension, {self.integrator.name}, {self.mesher.name} meshing, "
+                f"points {self.points.name}, {self.solver.name}")
+
+
+def compose(numerics: Mapping, *, gamma_uses_s: bool = False, integrator=None) -> Numerics:
+    """The :class:`Numerics` of a scene's numerics section, checked.
+
+    Parameters
+    ----------
+    numerics : mapping
+        The keys of ``[numerics]`` (all present, as a Scene holds them).
+    gamma_uses_s : bool
+        Whether physics.gamma depends on the arc length s.
+    integrator : str or Integrator subclass, optional
+        Overrides ``numerics.integrator`` (a class is used as it is).
+
+    Raises
+    ------
+    ParameterError
+        For an unknown name (with the closest known one), a bad value, or a
+        combination that cannot work (naming the keys and why).
+    """
+    n = numerics
+    element = ELEMENTS.lookup(n["element"])
+    order = element.order_of(n["order"])
+    curved = bool(n["curved"])
+    CURVES.lookup(n["curvature"])
+    integ = get_integrator(n["integrator"] if integrator is None else integrator)
+    tension = TENSION.lookup(n["surface_tension"])
+    for reason in (element.refuses(order, curved), tension.refuses(integ, gamma_uses_s)):
+        if reason:
+            raise ParameterError(reason)
+    geometry = geometry_of(element.geometry_order(order, curved))
+    maxh = None if n["maxh"] == "auto" else n["maxh"]
+    mesh = MeshSettings(n_axis=n["n_axis"], maxh=maxh, geometry_order=geometry.order, curve=n["curvature"],
+                        whole_chords=element.whole_chords)
+    for key in ("dt", "t_end"):
+        if not (isinstance(n[key], (int, float)) and math.isfinite(n[key]) and n[key] > 0):
+            raise ParameterError(f"numerics.{key} must be positive, got {n[key]!r}")
+    if n["min_gap"] < 0:
+        raise ParameterError(f"numerics.min_gap must be >= 0 (0 switches the check off), got {n['min_gap']!r}")
+    return Numerics(
+        element=element, order=order, geometry=geometry, curve=n["curvature"], kappa=KAPPA.lookup(n["kappa_at"]),
+        tension=tension, integrator=integ, integrator_options=integrator_options(integ, rtol=n["rtol"], atol=n["atol"]),
+        mesher=MESHERS.lookup(n["remesh"]), mesh=mesh, points=POINTS.lookup(n["redistribute"]),
+        chord_band=check_band(n["chord_band"]), solver=linear_solver(n["inverse"]), guards=guards_for(n),
+        dt=float(n["dt"]), t_end=float(n["t_end"]),
+    )
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """The steps of a run.
+
+    Fixed step: ``N`` steps of ``dt``, the last one shortened so that the run ends
+    exactly at t_end. Adaptive: until t_end, ``N`` is None.
+    """
+
+    t_end: float
+    dt: float
+    adaptive: bool
+
+    @property
+    def N(self) -> int | None:
+        """The number of steps (None for an adaptive run)."""
+        return None if self.adaptive else step_count(self.t_end, self.dt)[0]
+
+    def step_size(self, n: int) -> float | None:
+        """The size of step n + 1 (None for an adaptive run: the integrator proposes it)."""
+        if self.adaptive:
+            return None
+        N, last = step_count(self.t_end, self.dt)
+        return last if n == N - 1 else self.dt
+
+    def done(self, n: int, t: float) -> bool:
+        """Whether the run has arrived after n steps at time t."""
+        return t >= self.t_end if self.adaptive else n >= self.N
+
+
+def step_count(t_end: float, dt: float) -> tuple[int, float]:
+    """Number of steps and the last step's size, so that N steps end exactly at t_end."""
+    ratio = t_end / dt
+    N = round(ratio)
+    if N >= 1 and abs(ratio - N) <= 1e-9 * ratio:
+        return N, dt
+    N = math.ceil(ratio)
+    return N, t_end - (N - 1) * dt

@@ -1,0 +1,83 @@
+"""What a run hands to the code that watches it: :class:`Frame`, :class:`Observer`, :class:`Checkpoint`.
+
+Writers of files, progress lines and checkpoints are observers: they receive one
+:class:`Frame` per state of a run, the initial and the last included. This module
+is what they import; it does not import the loop, nor NGSolve.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .boundary import Boundary
+
+__all__ = ["Frame", "Observer", "Checkpoint"]
+
+
+@dataclass(frozen=True, eq=False)
+class Frame:
+    """One state of a run, handed to observers (output writers, progress bars).
+
+    Attributes
+    ----------
+    step : int
+        Step number n of this state (0 = the initial boundary).
+    t : float
+        Time tⁿ.
+    dt : float
+        Size of the step taken from this state (0 for the last state).
+    boundary : Boundary
+        Γ1(tⁿ).
+    domain : MeshedDomain or None
+        Its mesh (None if it could not be meshed).
+    solution : StokesSolution or None
+        The Stokes solution at this state (None if not computed).
+    area, area_expected : float
+        |Ω_h(tⁿ)| and the mass-balance prediction.
+    ms : float
+        Wall time of the step taken from this state, milliseconds (0 for the last state).
+    curve : str
+        The run's boundary representation (``numerics.curvature``).
+    """
+
+    step: int
+    t: float
+    dt: float
+    boundary: Boundary
+    domain: object
+    solution: object
+    area: float
+    area_expected: float
+    ms: float
+    curve: str = "spline"
+
+    @property
+    def kappa(self) -> np.ndarray:
+        """κ_i at A0…AM of the run's representation, shape (M + 1,)."""
+        return self.boundary.curve(self.curve).kappa
+
+
+@dataclass(frozen=True)
+class Checkpoint:
+    """Where a stopped run can go on from: step, time, points and the expected area then."""
+
+    step: int
+    t: float
+    points: np.ndarray
+    area_expected: float
+    area0: float
+
+
+class Observer:
+    """Receives the states of a run. Subclasses override what they need."""
+
+    def start(self, scene, checkpoint: Checkpoint | None) -> None:
+        """Called once before the first step."""
+
+    def frame(self, frame: Frame) -> None:
+        """Called for every state, the initial and the last included."""
+
+    def finish(self, result) -> None:
+        """Called once at the end, whatever the status."""

@@ -1,0 +1,88 @@
+"""Point management along Γ1 (``numerics.redistribute``, ``numerics.chord_band``).
+
+``POINTS`` is the registry of ``numerics.redistribute``: ``"none"`` (the paper's: the
+points move by (27) only), ``"arclength"`` and ``"curvature"`` (re-place the points
+along the run's boundary representation every step, see ``ngslimb.redistribute``).
+``numerics.chord_band = [lo, hi]`` adds refinement and coarsening to any of them:
+when a chord leaves [lo h0, hi h0] (h0 the initial mean chord), M = L/h0 points are
+placed anew (by arc length for "none"). :func:`point_manager` builds the callable a
+run uses after each step.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+from .boundary import Boundary
+from .errors import ParameterError
+from .registry import Registry
+
+__all__ = ["PointMode", "POINTS", "point_manager", "check_band"]
+
+
+class PointMode:
+    """One way of moving the points along Γ1 (a registry entry).
+
+    Attributes
+    ----------
+    name : str
+        Its value of ``numerics.redistribute``.
+    every_step : bool
+        Whether the points are re-placed after every step.
+    spacing : str
+        The spacing of re-placed points (a mode of ``redistribute.redistribute``).
+    """
+
+    name = ""
+    every_step = True
+    spacing = "arclength"
+
+    def __init__(self, name: str, every_step: bool, spacing: str):
+        self.name, self.every_step, self.spacing = name, every_step, spacing
+
+    def __repr__(self) -> str:
+        return f"<points {self.name}>"
+
+
+#: Point management by name (``numerics.redistribute``).
+POINTS = Registry("numerics.redistribute", [
+    PointMode("none", False, "arclength"),
+    PointMode("arclength", True, "arclength"),
+    PointMode("curvature", True, "curvature"),
+])
+
+
+def check_band(band) -> tuple[float, float] | None:
+    """``numerics.chord_band``: [] (off) or [lo, hi] with 0 < lo < 1 < hi."""
+    if not band:
+        return None
+    if not (len(band) == 2 and 0 < band[0] < 1 < band[1]):
+        raise ParameterError(f"numerics.chord_band must be [] or [lo, hi] with 0 < lo < 1 < hi, got {list(band)!r}")
+    return float(band[0]), float(band[1])
+
+
+def point_manager(mode: PointMode, band, curve: str, b_initial: Boundary) -> Callable | None:
+    """``manage(b) -> (b, changed)`` after each step, or None when the points move by (27) only.
+
+    Parameters
+    ----------
+    mode : PointMode
+    band : [] or [lo, hi]
+    curve : str
+        The run's boundary representation: the new points lie on it.
+    b_initial : Boundary
+        Γ1(0); its mean chord is the target spacing h0.
+    """
+    band = check_band(band)
+    if not mode.every_step and band is None:
+        return None
+    from .redistribute import manage_points, redistribute
+
+    h0 = b_initial.length / b_initial.M
+
+    def manage(b: Boundary):
+        if band is not None:
+            return manage_points(b, h0, band=band, mode=mode.spacing, curve=curve, every_step=mode.every_step)
+        return redistribute(b, mode=mode.spacing, curve=curve), True
+
+    return manage

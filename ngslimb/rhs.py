@@ -1,0 +1,117 @@
+"""The right-hand side of the boundary motion (12), (27): mesh, Stokes solve, normal velocity.
+
+A :class:`RightHandSide` is what the integrators call, ``rhs(t, boundary[, dt])``:
+it meshes the boundary (with the run's mesher), solves (18)–(25) and returns the
+point velocities (v_h(A_i)·ν_i) ν_i along the run's boundary representation. It
+keeps the first solve on each boundary object of the current step
+(:meth:`RightHandSide.solved`), so the loop hands a state's mesh, solution and growth
+integral to the observers without solving again, and an FSAL pair's last stage is
+its next step's first.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .boundary import Boundary
+
+__all__ = ["Solve", "RightHandSide"]
+
+
+@dataclass(frozen=True, eq=False)
+class Solve:
+    """One solve of a run: the state it was on and what it gave.
+
+    Attributes
+    ----------
+    boundary : Boundary
+    t : float
+    domain : MeshedDomain
+    solution : StokesSolution or None
+    growth : float
+        ∫Ω S dx on this state (the growth integral of the mass balance).
+    """
+
+    boundary: Boundary
+    t: float
+    domain: object
+    solution: object
+    growth: float
+
+
+class RightHandSide:
+    """Point velocities of a boundary, one mesh and one Stokes solve per call.
+
+    Parameters
+    ----------
+    physics : Physics
+    numerics : Numerics
+        The run's composed numerics (mesher, solver, representation).
+    timings : dict, optional
+        Seconds per phase are added here ("spline", "geometry", "meshing", "spaces",
+        "assembly", "solve").
+
+    Attributes
+    ----------
+    uses_dt : bool
+        True when a solve depends on the step it is taken for (semi-implicit surface
+        tension); the integrators then call ``rhs(t, boundary, dt)``.
+    mesher
+        The run's mesher (``nremesh`` counts its meshes).
+    """
+
+    def __init__(self, physics, numerics, timings: dict | None = None):
+        self.physics = physics
+        self.curve = numerics.curve
+        self.mesher = numerics.make_mesher()
+        self.solver = numerics.make_solver(physics)
+        self.uses_dt = numerics.tension.implicit
+        self.dt = numerics.dt  # the step size of a solve that is not part of a step
+        self.timings = {} if timings is None else timings
+        self._solves: list[Solve] = []
+
+    def __call__(self, t: float, boundary: Boundary, dt: float | None = None) -> np.ndarray:
+        """(v_h(A_i)·ν_i) ν_i, shape (M + 1, 2): the velocity of each point in (27)."""
+        solve = self.solve(t, boundary, dt)
+        normal = boundary.curve(self.curve).normal
+        return solve.solution.normal_velocity(normal)[:, None] * normal
+
+    def solve(self, t: float, boundary: Boundary, dt: float | None = None, mesh_only: bool = False) -> Solve:
+        """Mesh and solve one state (or only mesh it); the first solve of each boundary is kept."""
+        tm = self.timings
+        t0 = time.perf_counter()
+        curve = boundary.curve(self.curve)
+        tm["spline"] = tm.get("spline", 0.0) + time.perf_counter() - t0
+        domain = self.mesher.domain(boundary, timings=tm)
+        sol = None
+        if not mesh_only:
+            sol = self.solver.solve(domain, t, curve=curve, dt=self.dt if dt is None else dt)
+            for k, v in sol.timings.items():
+                tm[k] = tm.get(k, 0.0) + v
+        first = self.solved(boundary) is None
+        # The growth integral now, while a moving mesh is in this state's position.
+        record = Solve(boundary, t, domain, sol, self.growth_integral(boundary, domain, t) if first else np.nan)
+        if first:
+            self._solves.append(record)
+        return record
+
+    def solved(self, boundary: Boundary) -> Solve | None:
+        """The first solve on this very boundary object in the current step, or None."""
+        return next((s for s in self._solves if s.boundary is boundary), None)
+
+    def keep_only(self, boundary: Boundary) -> None:
+        """Forget the solves of the step just taken, except the one on `boundary` (the new state)."""
+        self._solves = [s for s in self._solves if s.boundary is boundary][:1]
+
+    def growth_integral(self, boundary: Boundary, domain, t: float) -> float:
+        """∫Ω S dx: S |Ω_h| for a constant S, else a quadrature on the state's mesh."""
+        ph = self.physics
+        if ph.S_is_constant:
+            return ph.S * boundary.area
+        import ngsolve
+
+        ph.time.Set(t)
+        return float(ngsolve.Integrate(ph.S_cf(), domain.mesh))

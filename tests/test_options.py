@@ -1,0 +1,150 @@
+"""Options compose: every axis is a registry, every combination that can run does, and gets the semicircle right.
+
+The axes come from the registries (``ngslimb.combinations.option_axes``), so an
+option added to a registry is in these tests the day it is added.
+"""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from ngslimb import ParameterError, scenes
+from ngslimb.boundary import Boundary
+from ngslimb.combinations import as_values, combinations, option_axes, pairwise, valid
+from ngslimb.integrators import INTEGRATORS
+from ngslimb.shapes import semicircle
+
+AXES = option_axes()
+# The tiny case: M = 8, two steps of the paper's Δt; chords stay whole with 5 axis edges.
+TINY = {"shape.M": 8, "numerics.t_end": 0.01, "numerics.n_axis": 5}
+S = 2.0
+
+
+@pytest.fixture(scope="module")
+def tiny():
+    return scenes.load("semicircle").with_values(TINY)
+
+
+@pytest.fixture(scope="module")
+def verdicts(tiny):
+    """Every combination of the product with its refusal (None: it composes)."""
+    return [(c, valid(tiny, as_values(AXES, c))) for c in combinations(AXES)]
+
+
+def test_loading_and_validating_a_scene_imports_no_ngsolve():
+    code = ("import sys; from ngslimb import scenes; "
+            "sc = scenes.load('three-bumps').with_values({'numerics.element': 'taylor-hood', 'physics.S': '1 + x'}); "
+            "sc.compose(); print('ngsolve' in sys.modules, 'netgen' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.split() == ["False", "False"], out
+
+
+@pytest.mark.parametrize("key, wrong, right", [
+    ("numerics.element", "taylor_hood", "taylor-hood"), ("numerics.integrator", "rk455", "rk45"),
+    ("numerics.remesh", "when_needed", "when-needed"), ("numerics.kappa_at", "node", "nodes"),
+    ("numerics.surface_tension", "semiimplicit", "semi-implicit"), ("numerics.curvature", "quintc", "quintic"),
+    ("numerics.redistribute", "arclenght", "arclength"), ("numerics.inverse", "umfpak", "umfpack"),
+])
+def test_a_misspelt_option_names_the_key_and_the_closest_value(tiny, key, wrong, right):
+    with pytest.raises(ParameterError, match=rf"{key} must be one of .* \(did you mean '{right}'\?\)"):
+        tiny.with_values({key: wrong})
+
+
+def test_a_misspelt_key_suggests_the_key(tiny):
+    with pytest.raises(ParameterError, match=r"unknown key numerics\.intergrator \(did you mean 'integrator'\?\)"):
+        tiny.with_values({"numerics.intergrator": "rk4"})
+
+
+def test_refused_are_exactly_the_combinations_that_cannot_work(verdicts):
+    refused = [(as_values(AXES, c), why) for c, why in verdicts if why]
+    euler_steps = {n for n, cls in INTEGRATORS.items() if cls.linearly_implicit}
+    for v, why in refused:
+        p3_polygon = v["numerics.order"] == 3 and not v["numerics.curved"]
+        semi_rk = v["numerics.surface_tension"] == "semi-implicit" and v["numerics.integrator"] not in euler_steps
+        assert p3_polygon or semi_rk, (v, why)
+        # One line naming the keys and the reason.
+        if p3_polygon:
+            assert "numerics.order = 3" in why and "numerics.curved = true" in why and "P3 multiplier" in why
+        else:
+            assert "numerics.surface_tension" in why and "numerics.integrator" in why and "use one of" in why
+        assert "\n" not in why
+    n_semi_rk = sum(1 for c, _ in verdicts if as_values(AXES, c)["numerics.surface_tension"] == "semi-implicit"
+                    and as_values(AXES, c)["numerics.integrator"] not in euler_steps
+                    and not (as_values(AXES, c)["numerics.order"] == 3 and not as_values(AXES, c)["numerics.curved"]))
+    n_p3 = sum(1 for c, _ in verdicts if as_values(AXES, c)["numerics.order"] == 3
+               and not as_values(AXES, c)["numerics.curved"])
+    assert len(refused) == n_p3 + n_semi_rk
+
+
+def _toy_radius(integrator: str, dt: float, t_end: float, rtol: float, atol: float) -> float:
+    """The radius the integrator gives on dR/dt = S R / 2, stepped as simulate steps (the exact
+    velocity of the semicircle is in every velocity space, SPEC §4.3)."""
+    from ngslimb.numerics import Schedule
+
+    cls = INTEGRATORS[integrator]
+    opts = {"rtol": rtol, "atol": atol} if cls.adaptive else {}
+    s = cls(lambda t, b: S / 2 * b.points, semicircle(M=8), dt=dt, t_end=t_end, **opts)
+    sched, n = Schedule(t_end, dt, cls.adaptive), 0
+    while not sched.done(n, s.t):
+        assert s.step(sched.step_size(n))[0]
+        n += 1
+    return float(np.linalg.norm(s.boundary.points, axis=1).mean())
+
+
+def _check_on_the_semicircle(sc, values):
+    """Run one combination; its end radius against the exact R0 e^{St/2} and the integrator's own."""
+    from ngslimb import simulate
+
+    res = simulate(sc.with_values(values))
+    assert res.status == "finished", (values, res.message)
+    r = np.linalg.norm(res.final_boundary, axis=1)
+    num = sc.with_values(values).numerics
+    r_toy = _toy_radius(num["integrator"], num["dt"], num["t_end"], num["rtol"], num["atol"])
+    exact = np.exp(S * res.t_all[-1] / 2)
+    polygon_exact = not values["numerics.curved"] and (values["numerics.surface_tension"] == "explicit"
+                                                       or values["numerics.element"] == "mini")
+    if polygon_exact and values["numerics.redistribute"] == "none":
+        # The velocity is exact: the run is the integrator on dR/dt = S R/2, to round-off.
+        assert np.abs(r - r_toy).max() < 1e-10, (values, np.abs(r - r_toy).max())
+    elif polygon_exact:
+        # Points re-placed on the representation every step: its position error (the
+        # paper's spline at M = 8, measured 3.8e-6 after two steps), not more.
+        assert np.abs(r - r_toy).max() < 2e-5, (values, np.abs(r - r_toy).max())
+    else:
+        # Curved Γ1 (its geometry error at M = 8), or the polygon's own curvature in
+        # Bänsch's form with a P2 trace (first order in space): measured 1.9e-4 and 1.5e-3.
+        bound = 5e-4 if values["numerics.curved"] else 3e-3
+        assert np.abs(r - exact).max() < abs(r_toy - exact) + bound, (values, np.abs(r - exact).max())
+    return res
+
+
+def test_pairwise_option_matrix_on_the_semicircle(tiny, verdicts):
+    candidates = [c for c, why in verdicts if why is None]
+    rows = pairwise(AXES, candidates)
+    assert 25 <= len(rows) <= 60
+    for c in rows:
+        _check_on_the_semicircle(tiny, as_values(AXES, c))
+
+
+@pytest.mark.slow
+def test_full_option_matrix_on_the_semicircle(tiny, verdicts):
+    for c, why in verdicts:
+        if why is None:
+            _check_on_the_semicircle(tiny, as_values(AXES, c))
+
+
+def test_every_combination_that_composes_also_builds_its_parts(verdicts, tiny):
+    # Composition is cheap and complete: each valid combination's parts exist and agree.
+    for c, why in verdicts[:: 37]:
+        if why:
+            continue
+        v = as_values(AXES, c)
+        num = tiny.with_values(v).compose()
+        assert num.element.name == v["numerics.element"] and num.order == v["numerics.order"]
+        assert num.geometry.curved == v["numerics.curved"]
+        assert num.mesh.geometry_order == num.geometry.order and num.mesh.curve == v["numerics.curvature"]
+        assert num.mesh.whole_chords == num.element.whole_chords
+        assert num.integrator.name == v["numerics.integrator"] and num.mesher.name == v["numerics.remesh"]
+        assert isinstance(num.describe(), str) and Boundary  # noqa: B015 -- the import is used
