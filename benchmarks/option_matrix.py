@@ -144,7 +144,7 @@ def pairwise(axes) -> list[tuple[int, ...]]:
 def combination_values(axes, combo) -> tuple[dict, dict]:
     """(labels by axis name, merged scene values) of a combination."""
     labels, values = {}, {}
-    for (name, choices), k in zip(axes, combo):
+    for (name, choices), k in zip(axes, combo, strict=True):
         label, vals = choices[k]
         labels[name] = label
         values.update(vals)
@@ -256,7 +256,7 @@ def summarize(rows: list[dict], axes, cases, out=sys.stdout, elapsed: float | No
     p = lambda *a: print(*a, file=out)  # noqa: E731
     names = [name for name, _ in axes]
     p(f"# ngslimb option matrix: {nl.__file__}")
-    p(f"axes: " + "; ".join(f"{name} = {{{', '.join(label for label, _ in ch)}}}" for name, ch in axes))
+    p("axes: " + "; ".join(f"{name} = {{{', '.join(label for label, _ in ch)}}}" for name, ch in axes))
     if total is not None:
         p(f"runs: {len(rows)} of {total}" + ("" if len(rows) == total else " (interrupted: partial summary)"))
     if elapsed is not None:
@@ -280,7 +280,7 @@ def summarize(rows: list[dict], axes, cases, out=sys.stdout, elapsed: float | No
             p(f"\nfinished runs: wall s per run median {np.median(w):.3f}, max {w.max():.3f}; "
               f"steps median {np.median([r['steps'] for r in fin]):g}")
 
-        def grouped(title, outcome, key, example=False):
+        def grouped(title, outcome, key, example=False, rs=rs):
             sel = [r for r in rs if r["outcome"] == outcome]
             if not sel:
                 return
@@ -322,7 +322,8 @@ def summarize(rows: list[dict], axes, cases, out=sys.stdout, elapsed: float | No
                 p("| error | " + " | ".join(names) + " | wall s | steps |")
                 p("|---|" + "---|" * len(names) + "---|---|")
                 for r in sorted(errs, key=lambda r: -r["error"])[:5]:
-                    p(f"| {r['error']:.3e} | " + " | ".join(r[n] for n in names) + f" | {r['wall_s']:.3f} | {r['steps']} |")
+                    p(f"| {r['error']:.3e} | " + " | ".join(r[n] for n in names)
+                      + f" | {r['wall_s']:.3f} | {r['steps']} |")
 
 
 # -- main ------------------------------------------------------------------------------

@@ -112,7 +112,7 @@ def segment_intersections(P: np.ndarray, closed: bool = True) -> list[tuple[int,
     # both invalid for a Jordan curve; the box test above already ensured overlap
     # of the extents, which settles the collinear case.
     hit = (o1 * o2 <= area_eps**2) & (o3 * o4 <= area_eps**2)
-    return [(int(k), int(l)) for k, l in zip(i[hit], j[hit])]
+    return [(int(k), int(m)) for k, m in zip(i[hit], j[hit], strict=True)]
 
 
 @dataclass(frozen=True, eq=False)
@@ -294,10 +294,13 @@ def _check_points(P: np.ndarray) -> None:
         raise BoundaryError(f"boundary is degenerate: it folds back on itself at A{k}")
     hits = segment_intersections(Pc, closed=True)
     if hits:
-        k, l = hits[0]
+        k, m = hits[0]
         M = len(P) - 1
-        name = lambda s: "Γ2 (the axis)" if s == M else f"chord A{s}A{s + 1}"
-        raise BoundaryError(f"boundary intersects itself: {name(k)} meets {name(l)} ({len(hits)} crossing pairs)")
+
+        def name(s):
+            return "Γ2 (the axis)" if s == M else f"chord A{s}A{s + 1}"
+
+        raise BoundaryError(f"boundary intersects itself: {name(k)} meets {name(m)} ({len(hits)} crossing pairs)")
 
 
 @dataclass(frozen=True)
@@ -312,7 +315,9 @@ class Gap:
 
     def describe(self, M: int) -> str:
         """One line: which parts approach, where, how close."""
-        name = lambda k: "the axis Γ2" if k == M else f"chord A{k}A{k + 1}"
+        def name(k):
+            return "the axis Γ2" if k == M else f"chord A{k}A{k + 1}"
+
         x, y = self.where
         return (f"{name(self.i)} and {name(self.j)} are {self.distance:.3g} apart near ({x:.4g}, {y:.4g}), "
                 f"{self.relative:.2g} chord lengths")

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["chord_polynomials", "ChordData", "chord_polynomial_cf", "DEFAULT_DEGREE"]
+__all__ = ["chord_polynomials", "chord_values", "ChordData", "chord_polynomial_cf", "DEFAULT_DEGREE"]
 
 #: Degree q of the per-chord polynomial: its interpolation error, O(h^{q+1}), stays
 #: far below the representation's own curvature error.
@@ -63,6 +63,26 @@ def chord_polynomials(points: np.ndarray, curve, degree: int = DEFAULT_DEGREE, v
     rhs = vals if vals.ndim == 3 else vals[:, :, None]
     c = np.linalg.solve(V, rhs)
     return c if vals.ndim == 3 else c[:, :, 0]
+
+
+def chord_values(coefficients: np.ndarray, i: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Σ_l c_{il} t^l at t = 2s − 1 (Horner), for chord numbers `i` and positions `s`, shape (k,) or (k, d).
+
+    Parameters
+    ----------
+    coefficients : ndarray, shape (M, q + 1) or (M, q + 1, d)
+        From :func:`chord_polynomials`.
+    i : ndarray of int, shape (k,)
+    s : ndarray, shape (k,)
+    """
+    c = np.asarray(coefficients)[np.asarray(i)]
+    t = 2 * np.asarray(s, dtype=float) - 1
+    if c.ndim == 3:
+        t = t[:, None]
+    out = c[:, -1]
+    for ell in range(c.shape[1] - 2, -1, -1):
+        out = c[:, ell] + t * out
+    return out
 
 
 class ChordData:
@@ -121,8 +141,8 @@ class ChordData:
         for c in polys:
             q = c.shape[1] - 1
             cf = comp[k + q]
-            for l in range(q - 1, -1, -1):  # Horner
-                cf = comp[k + l] + t * cf
+            for ell in range(q - 1, -1, -1):  # Horner
+                cf = comp[k + ell] + t * cf
             out.append(cf)
             k += q + 1
         return out

@@ -6,7 +6,8 @@ such representation behind one interface, :class:`Curve`, so that a solver can a
 for κ, ν and τ anywhere on the curve: at A_i, or at the quadrature points of the
 piece between A_i and A_{i+1}.
 
-``CURVES`` maps names (for a scene's ``numerics.curvature``) to the classes; :func:`make_curve` looks one up. Two are built in:
+``CURVES`` maps names (for a scene's ``numerics.curvature``) to the classes; :func:`make_curve` looks
+one up. Two are built in:
 
 ``"spline"`` — :class:`PaperSpline`
     The paper's cubic spline, exactly the numbers of

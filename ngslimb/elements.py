@@ -304,7 +304,7 @@ def multiplier_ties(sp: Spaces, domain, corners) -> Ties:
     # The multiplier dofs of every boundary element on a split chord.
     rows_of = {}
     ends = set(_mult_dofs(sp, domain.vertex_of).tolist())
-    for el, chord in zip(mesh.Elements(ng.BND), domain.element_chord):
+    for el, chord in zip(mesh.Elements(ng.BND), domain.element_chord, strict=True):
         if chord >= 0 and split[chord]:
             dofs = {off + d for d in sp.L.GetDofNrs(el) if d >= 0}
             rows_of.setdefault(int(chord), set()).update(dofs - ends)
@@ -333,5 +333,8 @@ def multiplier_ties(sp: Spaces, domain, corners) -> Ties:
         for ell in range(1, k):
             rows.append(r), cols.append(np.full(len(r), sp.X.ndof + nextra)), weights.append(values[1 + ell][local])
             nextra += 1
-    cat = (lambda parts, dtype: np.concatenate(parts).astype(dtype) if parts else np.zeros(0, dtype))
-    return Ties(cat(rows, np.int64), cat(cols, np.int64), cat(weights, float), sp.X.ndof, nextra)
+    return Ties(_cat(rows, np.int64), _cat(cols, np.int64), _cat(weights, float), sp.X.ndof, nextra)
+
+
+def _cat(parts: list, dtype) -> np.ndarray:
+    return np.concatenate(parts).astype(dtype) if parts else np.zeros(0, dtype)

@@ -235,7 +235,7 @@ def mms_force(x, y, lib=np, mu: float = 1.0):
     w = 1 - x**2 - y**2
     grad_p = (-2 * x * g + w * dg, -2 * y * g + 2 * w * dg)
     grad_S = (E * (-(3 + y / 2) * s - x * c), E * ((1.5 + y / 4) * c - 0.5 * x * s))
-    return tuple(-mu * L + P - mu / 3 * G for L, P, G in zip(lap, grad_p, grad_S))
+    return tuple(-mu * L + P - mu / 3 * G for L, P, G in zip(lap, grad_p, grad_S, strict=True))
 
 
 def mms_coefficients(mu: float = 1.0, gamma: float = 1.0) -> dict:

@@ -148,18 +148,43 @@ def fit_to_curve(domain, curve):
     """Deform the curved mesh so that Γ1 follows `curve`: X ↦ X + (C(s(X)) − X) on Γ1.
 
     C(s) is the curve point that projects to s on the chord (a per-chord polynomial,
-    ``boundary_cf``); the displacement is the order-k interpolant of C − X on Γ1 and
-    zero at all other dofs (it lives in the boundary elements' neighbours only).
+    ``boundary_cf``); the displacement is :func:`curve_displacement` (order k on Γ1,
+    zero at all other dofs: it lives in the boundary elements' neighbours only).
     """
     import ngsolve as ng
 
     from .boundary_cf import ChordData, chord_polynomials
     from .meshing import set_deformation
 
-    mesh = domain.mesh
-    cx, cy = ChordData(domain).cfs(chord_polynomials(domain.boundary.points, curve, values=curve.point))
-    D = ng.VectorH1(mesh, order=domain.geometry_order)
-    gf = ng.GridFunction(D)
-    gf.Set(ng.CF((cx - ng.x, cy - ng.y)), definedon=mesh.Boundaries("gamma1"))
-    set_deformation(mesh, gf)
+    coefficients = chord_polynomials(domain.boundary.points, curve, values=curve.point)
+    gf = ng.GridFunction(ng.VectorH1(domain.mesh, order=domain.geometry_order))
+    curve_displacement(domain, ChordData(domain).cfs(coefficients), gf)
+    set_deformation(domain.mesh, gf)
     return gf
+
+
+def curve_displacement(domain, cfs, gf) -> None:
+    """Set `gf` on Γ1 to the interpolant of C(s(X)) − X; both meshers' curved Γ1 come from it.
+
+    s(X) is the position of the (undeformed) mesh point X along its chord of
+    ``domain.boundary``, C(s) the point of a curve's chord polynomials (`cfs`, from
+    ``ChordData(domain).cfs(chord_polynomials(points, curve, values=curve.point))``;
+    the curve may be another state's, for a moved mesh). The interpolant is NGSolve's
+    ``Set`` on Γ1 (a local L2 projection): measured on the semicircle (M = 16, order 3)
+    its area is 1e-7 off and ∫κ ds 1e-8, where vertex values forced onto the tracked
+    points (``Set`` misses them by ~5e-6) give 8e-6 and 1.5e-6, and ``dual=True`` a
+    P3 normal velocity 1e-4 off.
+
+    Parameters
+    ----------
+    domain : MeshedDomain
+        Its mesh must not be deformed when this is called (X is the curved geometry).
+    cfs : (CoefficientFunction, CoefficientFunction)
+        The chord polynomials of the curve, x and y.
+    gf : ngsolve.GridFunction
+        On ``VectorH1(mesh, order=k)``; its dofs off Γ1 are left as they are.
+    """
+    import ngsolve as ng
+
+    cx, cy = cfs
+    gf.Set(ng.CF((cx - ng.x, cy - ng.y)), definedon=domain.mesh.Boundaries("gamma1"))

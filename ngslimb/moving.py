@@ -79,7 +79,6 @@ class _Reference:
         self.lu = spla.splu(K[self.interior][:, self.interior].tocsc()) if len(self.interior) else None
         self.gf = ng.GridFunction(ng.VectorH1(mesh, order=k))  # the moved states' deformation
         self.domain = replace(domain, coordinates=self.X0)
-        self._coef_of = (None, None, None)
         if k > 1:
             from .boundary_cf import ChordData
 
@@ -88,53 +87,41 @@ class _Reference:
             self.chords = ChordData(domain)
             self.gf_g1 = ng.GridFunction(ng.VectorH1(mesh, order=k))
             self._cfs = None
+            g1 = ng.H1(mesh, order=k, dirichlet="gamma1")
+            self.g1 = np.flatnonzero(~np.array(list(g1.FreeDofs()), dtype=bool))  # the dofs on Γ1
 
-    def vertex_positions(self, boundary: Boundary, curve) -> np.ndarray:
-        """Where the reference's boundary vertices go for `boundary`, the others left at X0."""
+    def displacement(self, boundary: Boundary, curve) -> np.ndarray:
+        """The displacement of every dof of the scalar order-k space for `boundary`, shape (2, ndof).
+
+        On Γ2 the affine map between the ends; on Γ1 the chord-linear map (the polygon)
+        or ``geometry.curve_displacement`` of the new representation (curved, the same
+        interpolation as a fresh mesh's fit); inside, the harmonic extension.
+        """
         dom = self.domain
-        X = self.X0.copy()  # interior vertices: moved by `displacement`
         P = boundary.points
-        X[dom.vertex_of] = P
-        if len(dom.inserted):
-            i, s = dom.inserted_chord, dom.inserted_s
-            if self.k == 1:
-                X[dom.inserted] = (1 - s[:, None]) * P[i] + s[:, None] * P[i + 1]
-            else:
-                X[dom.inserted] = _chord_point(self._coefficients(boundary, curve), i, s)
+        X = self.X0.copy()
         yb, yt = P[0, 1], P[-1, 1]
         X[self.g2, 0] = 0.0
         X[self.g2, 1] = yb + self.g2_rel * (yt - yb)
-        return X
-
-    def _coefficients(self, boundary, curve):
-        from .boundary_cf import chord_polynomials
-
-        b, c, coef = self._coef_of
-        if b is not boundary or c is not curve:
-            coef = chord_polynomials(boundary.points, curve, values=curve.point)
-            self._coef_of = (boundary, curve, coef)
-        return coef
-
-    def displacement(self, boundary: Boundary, curve, X: np.ndarray) -> np.ndarray:
-        """The displacement of every dof of the scalar order-k space, shape (2, ndof)."""
+        X[dom.vertex_of] = P
+        if len(dom.inserted) and self.k == 1:
+            i, s = dom.inserted_chord, dom.inserted_s[:, None]
+            X[dom.inserted] = (1 - s) * P[i] + s * P[i + 1]
         d = np.zeros((2, self.ndof))
-        nv = len(X)
-        d[:, :nv] = (X - self.X0).T
+        d[:, : len(X)] = (X - self.X0).T
         if self.k > 1:
-            import ngsolve as ng
+            from .boundary_cf import chord_polynomials
+            from .geometry import curve_displacement
 
-            mesh = self.domain.mesh
-            coef = self._coefficients(boundary, curve)
+            coef = chord_polynomials(P, curve, values=curve.point)
             if self._cfs is None:
                 self._cfs = self.chords.cfs(coef)
             else:
                 self.chords.refill(coef)
-            cx, cy = self._cfs
-            mesh.UnsetDeformation()  # the interpolation is on the reference geometry
-            self.gf_g1.Set(ng.CF((cx - ng.x, cy - ng.y)), definedon=mesh.Boundaries("gamma1"), dual=True)
-            g1 = self.gf_g1.vec.FV().NumPy().reshape(2, self.ndof)
-            edge = np.setdiff1d(self.bnd, np.arange(nv))
-            d[:, edge] = g1[:, edge]  # vertex values stay those above (the same up to round-off)
+            dom.mesh.UnsetDeformation()  # the interpolation is on the reference geometry
+            curve_displacement(dom, self._cfs, self.gf_g1)
+            # All of Γ1 from it, its vertices too, exactly as a fresh mesh's fit.
+            d[:, self.g1] = self.gf_g1.vec.FV().NumPy().reshape(2, self.ndof)[:, self.g1]
         if self.lu is not None:
             rhs = self.K_IB @ d[:, self.bnd].T
             d[:, self.interior] = -self.lu.solve(np.asfortranarray(rhs)).T
@@ -145,16 +132,6 @@ class _Reference:
         angle, area = triangle_quality(X, self.tri)
         ratio = area / self.area
         return bool(angle.min() < self.min_angle or np.any(ratio <= 1 / max_stretch) or np.any(ratio >= max_stretch))
-
-
-def _chord_point(coef: np.ndarray, i: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """The point Σ_l c_{il} t^l, t = 2s − 1, of chord polynomials (M, q + 1, 2), shape (k, 2)."""
-    t = 2 * s - 1
-    c = coef[i]  # (k, q + 1, 2)
-    out = c[:, -1]
-    for ell in range(c.shape[1] - 2, -1, -1):
-        out = c[:, ell] + t[:, None] * out
-    return out
 
 
 class MovingMesh:
@@ -227,11 +204,9 @@ class MovingMesh:
         if boundary.M != ref.domain.boundary.M:
             return None
         curve = boundary.curve(self.settings.curve) if ref.k > 1 else None
-        X = ref.vertex_positions(boundary, curve)
-        d = ref.displacement(boundary, curve, X)
-        # The vertex values of the order-k field are the vertices' displacements: the
-        # boundary ones as given, the interior ones from the harmonic extension.
-        X = ref.X0 + d[:, : len(X)].T
+        d = ref.displacement(boundary, curve)
+        # The vertex values of the order-k field are the vertices' displacements.
+        X = ref.X0 + d[:, : len(ref.X0)].T
         if ref.degraded(X, self.max_stretch):
             return None
         ref.gf.vec.FV().NumPy()[:] = d.ravel()

@@ -27,8 +27,8 @@ from .curves import CURVES
 from .elements import ELEMENTS, Element
 from .errors import ParameterError
 from .geometry import Geometry, geometry_of
-from .guards import Guard, guards_for
-from .integrators import Integrator, get_integrator, integrator_options
+from .guards import guards_for
+from .integrators import get_integrator, integrator_options
 from .kappa import KAPPA, KappaSource
 from .linsolve import LinearSolver, linear_solver
 from .meshers import MESHERS

@@ -28,10 +28,8 @@ from __future__ import annotations
 import csv
 import json
 import logging
-import os
 import re
 import xml.etree.ElementTree as ET
-from xml.sax.saxutils import quoteattr
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -267,7 +265,7 @@ def _solved_panels(path, states: _States, idx: list[int], draw) -> Path | None:
         log.info("%s not drawn: no scene to solve saved states with, and no solution kept for them", path.name)
         return None
     fig, axes = _figure(len(idx))
-    for k, sol, ax in zip(idx, sols, axes):
+    for k, sol, ax in zip(idx, sols, axes, strict=True):
         title = draw(sol, ax)
         ax.set_title(f"step {int(states.step[k])}, t = {states.t[k]:.4g}" + (f": {title}" if title else ""))
     return _save(fig, path)

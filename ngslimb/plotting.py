@@ -293,7 +293,7 @@ def animate_boundaries(result_or_arrays, path, max_frames: int = 60, fps: float 
     path = Path(path)
     writer = PillowWriter(fps=fps)
     with writer.saving(fig, str(path), dpi):
-        for k, curve in zip(idx, curves):
+        for k, curve in zip(idx, curves, strict=True):
             line.set_data(curve[:, 0], curve[:, 1])
             ax.set_title(f"t = {t[k]:.4g}")
             writer.grab_frame()

@@ -71,7 +71,8 @@ def _shape_schema(kind: str) -> dict:
     try:
         make = SHAPES[kind]
     except KeyError:
-        raise ParameterError(f"shape.kind must be one of {sorted(SHAPES)}, got {kind!r}" + did_you_mean(kind, SHAPES)) from None
+        raise ParameterError(f"shape.kind must be one of {sorted(SHAPES)}, got {kind!r}"
+                             + did_you_mean(kind, SHAPES)) from None
     return {n: (type(p.default), p.default) for n, p in inspect.signature(make).parameters.items()}
 
 
@@ -153,7 +154,8 @@ class Scene:
         mu, S, gamma (numbers), f (two numbers).
     numerics : dict
         dt, t_end, n_axis, maxh ("auto" or a number), element, order (0 = default),
-        integrator, rtol, atol, curved, curvature, kappa_at, surface_tension, redistribute, chord_band, remesh, min_gap, inverse.
+        integrator, rtol, atol, curved, curvature, kappa_at, surface_tension, redistribute,
+        chord_band, remesh, min_gap, inverse.
     output : dict
         save_every (0: every step, thinned to 2000 saved steps for longer runs).
 
@@ -250,7 +252,8 @@ class Scene:
         for dotted, value in values.items():
             section, _, key = dotted.partition(".")
             if section not in ("shape",) + tuple(SECTIONS) or not key:
-                raise ParameterError(f"unknown key {dotted!r}: use SECTION.KEY with SECTION one of shape, physics, numerics, output")
+                raise ParameterError(
+                    f"unknown key {dotted!r}: use SECTION.KEY with SECTION one of shape, physics, numerics, output")
             if section == "shape" and key == "kind":
                 d["shape"] = {"kind": value}
                 continue
@@ -289,7 +292,8 @@ class Scene:
                 raise ParameterError(f"name: expected a string, got {name!r}")
             unknown = set(data) - ({"shape"} | set(SECTIONS))
             if unknown:
-                raise ParameterError(f"unknown section [{sorted(unknown)[0]}] (known: shape, physics, numerics, output)")
+                raise ParameterError(
+                    f"unknown section [{sorted(unknown)[0]}] (known: shape, physics, numerics, output)")
             if "shape" not in data:
                 raise ParameterError("missing section [shape]")
             for section, table in data.items():

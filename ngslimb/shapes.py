@@ -18,7 +18,8 @@ import numpy as np
 from .boundary import Boundary
 from .errors import BoundaryError, ParameterError
 
-__all__ = ["semicircle", "perturbed_semicircle", "three_bumps", "half_ellipse", "points", "right_angle_defect", "SHAPES"]
+__all__ = ["semicircle", "perturbed_semicircle", "three_bumps", "half_ellipse", "points", "right_angle_defect",
+           "SHAPES"]
 
 log = logging.getLogger(__name__)
 
@@ -141,7 +142,7 @@ def three_bumps(M: int = 48, reading: str = "out-in-out") -> Boundary:
         raise ParameterError(f"shape.reading must be one of {sorted(_READINGS)}, got {reading!r}")
     nb, *narcs, nt = _split_counts(M)
     pieces = [np.c_[np.linspace(0.0, 1.0, nb + 1), -np.ones(nb + 1)]]
-    for (yc, r, side), n in zip(_READINGS[reading], narcs):
+    for (yc, r, side), n in zip(_READINGS[reading], narcs, strict=True):
         # From the bottom of the diameter (angle −π/2) to its top, through angle 0
         # (outwards, x = 1 + r) or through angle −π (inwards, x = 1 − r).
         theta = -np.pi / 2 + side * np.pi * np.arange(n + 1) / n
@@ -287,7 +288,7 @@ def _end_deviations(boundary) -> tuple[float, float]:
 
 def _warn_if_not_right_angle(boundary: Boundary, source: str = "") -> Boundary:
     """Warn for each end of `boundary` whose chord is far from horizontal; return `boundary`."""
-    for end, dev in zip(("bottom", "top"), _end_deviations(boundary)):
+    for end, dev in zip(("bottom", "top"), _end_deviations(boundary), strict=True):
         if dev > _RIGHT_ANGLE_TOL_DEG:
             warnings.warn(
                 f"{source}Γ1 meets the axis at {90 - dev:.0f}° at its {end} end, not at a right angle "

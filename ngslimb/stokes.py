@@ -300,7 +300,8 @@ class StokesSolver:
         rows, cs, ws = [keep], [np.arange(len(keep))], [np.ones(len(keep))]
         width = len(keep)
         if ties is not None:
-            master = np.where(ties.cols < ties.ndof, col_of[np.minimum(ties.cols, n - 1)], len(keep) + ties.cols - ties.ndof)
+            extra = len(keep) + ties.cols - ties.ndof  # the chords' interior modes, after the kept dofs
+            master = np.where(ties.cols < ties.ndof, col_of[np.minimum(ties.cols, n - 1)], extra)
             rows.append(ties.rows), cs.append(master), ws.append(ties.weights)
             width += ties.nextra
         E = sps.csr_matrix((np.concatenate(ws), (np.concatenate(rows), np.concatenate(cs))), shape=(n, width))
