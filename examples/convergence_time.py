@@ -39,8 +39,12 @@ Run::
 
     python examples/convergence_time.py [--quick] [--out DIR]
 
-About 2 minutes on 2 cores (110 s, 4700 Stokes solves); ``--quick`` (three Δt levels
-on the semicircle, two on the bud to T = 0.004) about 17 s.
+About 2 minutes on 2 cores (110 s, 4700 Stokes solves). ``--quick`` (for the tests,
+about 5 s): the semicircle at M = 16 on the moving mesh (its velocity is exact on any
+mesh, so the errors are those of M = 32 remeshed every step, to all printed digits, at
+a seventh of the cost of a solve), three Δt levels and three tolerances per pair (a
+decade looser for the order-2 pair, so that it takes tens of steps like the others,
+not a thousand); the bud to T = 0.002 at one Δt.
 """
 
 import argparse
@@ -60,10 +64,12 @@ SEMI_T = 0.5
 SEMI_DTS = (0.1, 0.05, 0.025, 0.0125)
 SEMI_DTS_QUICK = (0.1, 0.05, 0.025)
 SEMI_RTOLS = (1e-4, 1e-5, 1e-6, 1e-7, 1e-8)
-SEMI_RTOLS_QUICK = (1e-5, 1e-7)
-BUMPS_T, BUMPS_T_QUICK = 0.02, 0.004
+SEMI_RTOLS_QUICK = (1e-4, 1e-5, 1e-6)
+SEMI_RTOLS_QUICK_LOW = (1e-3, 1e-4, 1e-5)  # pairs of order <= 2 (ex12: 1000 steps at rtol 1e-7)
+SEMI_QUICK = {"shape.M": 16, "numerics.n_axis": 10, "numerics.remesh": "when-needed"}
+BUMPS_T, BUMPS_T_QUICK = 0.02, 0.002
 BUMPS_DTS = (2e-3, 1e-3, 5e-4, 2.5e-4)
-BUMPS_DTS_QUICK = (1e-3, 5e-4)
+BUMPS_DTS_QUICK = (1e-3,)
 BUMPS_RTOLS = (1e-3, 1e-4, 1e-5, 1e-6)
 BUMPS_RTOLS_QUICK = (1e-4,)
 REF_INTEGRATOR, REF_FACTOR = "rk4", 4  # reference: RK4 at min(Δt) / REF_FACTOR
@@ -77,10 +83,14 @@ def _run(scene, name, dt, rtol=None):
 
 
 def _sweep(case, scene, dts, rtols, error, dt_first):
-    """Every integrator of the registry on `scene`; ``error(result) -> (error, radial or nan)``."""
+    """Every integrator of the registry on `scene`; ``error(result) -> (error, radial or nan)``.
+
+    `rtols`: the tolerances of the adaptive pairs, or ``rtols(cls)`` giving them per pair.
+    """
     rows = []
     for name, cls in INTEGRATORS.items():
-        levels = [(dt_first, r) for r in rtols] if cls.adaptive else [(dt, None) for dt in dts]
+        tols = rtols(cls) if callable(rtols) else rtols
+        levels = [(dt_first, r) for r in tols] if cls.adaptive else [(dt, None) for dt in dts]
         for dt, rtol in levels:
             res = _run(scene, name, dt, rtol)
             err, rad = error(res) if res.success else (np.nan, np.nan)
@@ -132,7 +142,7 @@ def _table(rows, orders, case, title):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--quick", action="store_true", help="fewer levels, the bud to T = 0.004 (for the tests)")
+    ap.add_argument("--quick", action="store_true", help="fewer, cheaper levels, the bud to T = 0.002 (for the tests)")
     ap.add_argument("--out", default="out/convergence_time")
     args = ap.parse_args(argv)
     quick = args.quick
@@ -140,6 +150,8 @@ def main(argv=None):
 
     # (a) The semicircle, exact
     semi = nl.scenes.load("semicircle").replace(t_end=SEMI_T)
+    if quick:
+        semi = semi.with_values(SEMI_QUICK)
     R0, S = semi.shape["R0"], semi.physics["S"]
     R_T = float(semicircle_exact(SEMI_T, R0, S)["R"])
 
@@ -147,8 +159,11 @@ def main(argv=None):
         b = res.final_boundary
         return abs(max(abs(b[0, 1]), abs(b[-1, 1])) - R_T), radial_error(b, R_T)
 
+    def quick_rtols(cls):
+        return SEMI_RTOLS_QUICK_LOW if cls.order <= 2 else SEMI_RTOLS_QUICK
+
     rows = _sweep("semicircle", semi, SEMI_DTS_QUICK if quick else SEMI_DTS,
-                  SEMI_RTOLS_QUICK if quick else SEMI_RTOLS, semi_error, dt_first=0.05)
+                  quick_rtols if quick else SEMI_RTOLS, semi_error, dt_first=0.05)
 
     # Check: forward Euler on the semicircle is R0 (1 + SΔt/2)^N exactly (SPEC §4.3)
     euler_dev = max(radial_error(r["final_boundary"], euler_semicircle_radius(R0, S, r["dt"], r["nsteps"]))
@@ -177,7 +192,8 @@ def main(argv=None):
     # Report
     print(f"# Time convergence, integrators {', '.join(INTEGRATORS)}")
     _table(rows, orders, "semicircle",
-           f"(a) semicircle, MINI, M = {semi.shape['M']}, T = {SEMI_T}: error |max(|y0|, |yM|) − R0 e^(ST/2)|")
+           f"(a) semicircle, MINI, M = {semi.shape['M']}{', moving mesh' if quick else ''}, T = {SEMI_T}: "
+           f"error |max(|y0|, |yM|) − R0 e^(ST/2)|")
     print(f"\nforward Euler against R0 (1 + SΔt/2)^N: max deviation {euler_dev:.1e} (SPEC §4.3: round-off)")
     _table(rows, orders, "three-bumps",
            f"(b) three-bumps, MINI, M = {bumps.shape['M']}, T = {T_b}: error max_i |A_i − A_i^ref|, "

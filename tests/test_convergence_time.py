@@ -1,4 +1,9 @@
-"""examples/convergence_time.py in quick mode: the time orders of every integrator, fitted."""
+"""examples/convergence_time.py in quick mode: the time orders of every integrator, fitted.
+
+The quick semicircle is M = 16 on the moving mesh: its velocity is exact on any mesh
+(SPEC §4.3), so the error at T is the integrator's alone, the same as at the paper's
+M = 32 remeshed every step, at a seventh of the cost per solve.
+"""
 
 import numpy as np
 import pytest
@@ -9,6 +14,18 @@ from ngslimb.integrators import INTEGRATORS
 
 FIXED = sorted(n for n, c in INTEGRATORS.items() if not c.adaptive)
 ADAPTIVE = sorted(n for n, c in INTEGRATORS.items() if c.adaptive)
+ORDER_TOL = 0.2
+
+# Adaptive pairs, error against Stokes solves (err ∝ solves^−p). rk45 takes only 3–10
+# steps on this smooth case at any tolerance from 1e-3 to 1e-9 (its first try and the
+# step-size granularity dominate the count of solves), so its fit is far from the
+# asymptotic 5: measured 6.05 at rtol 1e-4…1e-6 (6.0–9.0 over other triples of
+# tolerances; 6.5 in the full run). Not within ORDER_TOL of theory: an expected failure,
+# its accuracy is checked by test_semicircle_adaptive_tighter_tolerance_is_more_accurate.
+ADAPTIVE_PARAMS = [
+    pytest.param(n, marks=pytest.mark.xfail(strict=True, reason="rk45 against solves: 6.05 measured, theory 5"))
+    if n == "rk45" else n for n in ADAPTIVE
+]
 
 
 @pytest.fixture(scope="module")
@@ -22,7 +39,7 @@ def _rows(res, case, name):
 
 
 def _table(rows):
-    return ", ".join(f"(dt={r['dt']:g}, rtol={r['rtol']:g}: {r['error']:.2e})" for r in rows)
+    return ", ".join(f"(dt={r['dt']:g}, rtol={r['rtol']:g}, solves={r['nsolves']}: {r['error']:.2e})" for r in rows)
 
 
 @pytest.mark.parametrize("name", FIXED)
@@ -30,19 +47,33 @@ def test_semicircle_fitted_order(run, name):
     res, _ = run
     observed, expected = res["orders"]["semicircle"][name], INTEGRATORS[name].order
     rows = _rows(res, "semicircle", name)
-    assert len(rows) >= 3
-    assert observed >= expected - 0.3, (
-        f"{name}: observed order {observed:.2f}, expected {expected}; errors {_table(rows)}")
+    msg = f"{name}: observed order {observed:.2f}, expected {expected}; errors {_table(rows)}"
+    assert len(rows) >= 3 and all(r["status"] == "finished" for r in rows), msg
+    assert abs(observed - expected) <= ORDER_TOL, msg
+    err = [r["error"] for r in rows]
+    assert all(a > b for a, b in zip(err, err[1:])), msg
+
+
+@pytest.mark.parametrize("name", ADAPTIVE_PARAMS)
+def test_semicircle_adaptive_order_against_solves(run, name):
+    res, _ = run
+    observed, expected = res["orders"]["semicircle"][name], INTEGRATORS[name].order
+    rows = _rows(res, "semicircle", name)
+    msg = f"{name}: observed order {observed:.2f} against solves, expected {expected}; errors {_table(rows)}"
+    assert len(rows) >= 3, msg
+    assert abs(observed - expected) <= ORDER_TOL, msg
 
 
 @pytest.mark.parametrize("name", ADAPTIVE)
 def test_semicircle_adaptive_tighter_tolerance_is_more_accurate(run, name):
     res, _ = run
     rows = sorted(_rows(res, "semicircle", name), key=lambda r: -r["rtol"])
-    assert len(rows) >= 2 and all(r["status"] == "finished" for r in rows)
+    assert len(rows) >= 3 and all(r["status"] == "finished" for r in rows)
     err = [r["error"] for r in rows]
     assert all(a > b for a, b in zip(err, err[1:])), f"{name}: errors {_table(rows)}"
-    assert err[-1] < 1e-6, f"{name}: errors {_table(rows)}"
+    # The global error stays at the tolerance level (measured 0.008–0.9 × rtol).
+    assert all(r["error"] < r["rtol"] for r in rows), f"{name}: errors {_table(rows)}"
+    assert all(a["nsolves"] < b["nsolves"] for a, b in zip(rows, rows[1:])), f"{name}: {_table(rows)}"
 
 
 def test_euler_mini_semicircle_is_the_discrete_exact_growth(run):
@@ -62,7 +93,7 @@ def test_three_bumps_against_its_reference(run):
     assert {r["integrator"] for r in rows} == set(INTEGRATORS)
     assert all(r["status"] == "finished" for r in rows)
     err = np.array([r["error"] for r in rows])
-    # The time error at T = 0.004 is small, but not zero: the runs differ from the reference.
+    # The time error at T = 0.002 is small, but not zero: the runs differ from the reference.
     assert np.all(np.isfinite(err)) and np.all(err > 0) and err.max() < 1e-2
 
 
