@@ -61,15 +61,15 @@ def measure(name: str, M: int, element: str = "mini", path: str = "remesh", step
     """Time `steps` steps; ms per step by phase, plus sizes of the system."""
     scene = _scene(name, M, element, path, steps)
     if path == "plain":
-        sim = sys.modules["ngslimb.simulate"]  # the module (ngslimb.simulate is also the function)
+        from ngslimb.numerics import Numerics
 
-        orig = sim._solver
-        sim._solver = lambda sc, ph: nl.StokesSolver(ph, element=sc.numerics["element"], order=sc.order,
-                                                      condense=False)
+        orig = Numerics.make_solver
+        Numerics.make_solver = lambda num, ph: nl.StokesSolver(ph, element=num.element.name, order=num.order,
+                                                               condense=False)
         try:
             res = nl.simulate(scene)
         finally:
-            sim._solver = orig
+            Numerics.make_solver = orig
     else:
         res = nl.simulate(scene)
     row = {"scene": name, "M": M, "element": element, "path": path, "steps": res.nsteps, "status": res.status}

@@ -11,12 +11,15 @@ geometry a run has.
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 
 from .errors import ParameterError
 from .registry import Registry
 
-__all__ = ["Geometry", "Polygon", "Curved", "GEOMETRIES", "geometry_of", "control_points", "fit_to_curve"]
+__all__ = ["Geometry", "Polygon", "Curved", "GEOMETRIES", "geometry_of", "control_points", "fit_to_curve",
+           "curve_displacement", "set_deformation"]
 
 
 class Geometry:
@@ -144,6 +147,26 @@ def control_points(points: np.ndarray, tangent: np.ndarray) -> tuple[np.ndarray,
     return C, ok
 
 
+def _unset_deformation(space) -> None:
+    space.mesh.UnsetDeformation()
+
+
+def set_deformation(mesh, gf) -> None:
+    """``mesh.SetDeformation(gf)``, undone when the Python `mesh` object is collected.
+
+    NGSolve keeps the deformation in the C++ mesh, and `gf`'s space keeps the mesh: a
+    cycle of shared pointers that Python's collector cannot see, so a deformed mesh
+    (with its spaces, forms and factorisation, ~0.3 MB at M = 32) would never be
+    freed. The finaliser breaks the cycle; it holds the space, not the mesh, so it does
+    not keep the Python mesh alive itself. Registered once per mesh (the moving mesh
+    sets its deformation every step).
+    """
+    mesh.SetDeformation(gf)
+    if getattr(mesh, "_ngslimb_unset", None) is None:
+        fin = mesh._ngslimb_unset = weakref.finalize(mesh, _unset_deformation, gf.space)
+        fin.atexit = False  # nothing to free at exit; keep NGSolve out of the shutdown
+
+
 def fit_to_curve(domain, curve):
     """Deform the curved mesh so that Γ1 follows `curve`: X ↦ X + (C(s(X)) − X) on Γ1.
 
@@ -154,7 +177,6 @@ def fit_to_curve(domain, curve):
     import ngsolve as ng
 
     from .boundary_cf import ChordData, chord_polynomials
-    from .meshing import set_deformation
 
     coefficients = chord_polynomials(domain.boundary.points, curve, values=curve.point)
     gf = ng.GridFunction(ng.VectorH1(domain.mesh, order=domain.geometry_order))

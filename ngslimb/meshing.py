@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import logging
 import time
-import weakref
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -27,7 +26,7 @@ from .errors import MeshingError, ParameterError
 from .geometry import Geometry, geometry_of
 
 __all__ = ["MeshSettings", "MeshedDomain", "mesh_domain", "check_mesh_size", "matched_n_axis", "triangles",
-           "triangle_quality", "set_deformation"]
+           "triangle_quality"]
 
 log = logging.getLogger(__name__)
 
@@ -122,26 +121,6 @@ class MeshSettings:
             h = float(self.maxh)
         check_mesh_size(boundary, h)
         return h
-
-
-def _unset_deformation(space) -> None:
-    space.mesh.UnsetDeformation()
-
-
-def set_deformation(mesh, gf) -> None:
-    """``mesh.SetDeformation(gf)``, undone when the Python `mesh` object is collected.
-
-    NGSolve keeps the deformation in the C++ mesh, and `gf`'s space keeps the mesh: a
-    cycle of shared pointers that Python's collector cannot see, so a deformed mesh
-    (with its spaces, forms and factorisation, ~0.3 MB at M = 32) would never be
-    freed. The finaliser breaks the cycle; it holds the space, not the mesh, so it does
-    not keep the Python mesh alive itself. Registered once per mesh (the moving mesh
-    sets its deformation every step).
-    """
-    mesh.SetDeformation(gf)
-    if getattr(mesh, "_ngslimb_unset", None) is None:
-        fin = mesh._ngslimb_unset = weakref.finalize(mesh, _unset_deformation, gf.space)
-        fin.atexit = False  # nothing to free at exit; keep NGSolve out of the shutdown
 
 
 @dataclass(frozen=True, eq=False)

@@ -35,7 +35,8 @@ import numpy as np
 
 from .boundary import Boundary
 from .errors import ParameterError
-from .meshing import MeshedDomain, MeshSettings, mesh_domain, set_deformation, triangle_quality
+from .geometry import set_deformation
+from .meshing import MeshedDomain, MeshSettings, mesh_domain, triangle_quality
 
 __all__ = ["MovingMesh"]
 

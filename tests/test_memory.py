@@ -2,7 +2,7 @@
 
 A mesh with a deformation (the fit of a curved Γ1, a moved mesh) and its
 deformation refer to each other inside NGSolve, where Python's collector cannot see
-it (``meshing.set_deformation``); unbroken, every curved mesh of the semicircle at
+it (``geometry.set_deformation``); unbroken, every curved mesh of the semicircle at
 M = 32 stays in memory (about 0.3 MB each: +12 MB over 40 steps). The noise of these
 readings, with a collection and ``malloc_trim`` before each, is below 1 MB.
 """
