@@ -44,14 +44,21 @@ def test_boundary_elements_are_numbered_as_netgen_segments():
     assert len(dom.inserted) == 0
 
 
+# Area error of the curved semicircle mesh at M = 16, geometry order 3 (measured at
+# M = 8, 16, 32). Not fitted: spline3 is exact for circular arcs and Curve(3)
+# interpolates it, O(h^4): 1.7e-5, 1.4e-6, 8.7e-8. Fitted: Γ1 is then moved onto the
+# quintic, whose position error on a circle is O(h^6) (3.8e-9 radially at M = 16), and
+# the area error follows it: 5.5e-6, 9.6e-8, 1.5e-9 — the fit keeps the accuracy of the
+# interpolated arcs and does better still.
+CURVED_AREA_BOUND = {False: 2e-6, True: 2e-7}
+
+
 @pytest.mark.parametrize("fit", [False, True])
 def test_curved_semicircle_area(fit):
     b = shapes.semicircle(M=16)
     dom = mesh_domain(b, n_axis=10, curve=b.curve("quintic"), geometry_order=3, fit=fit)
     err = abs(ng.Integrate(1, dom.mesh) - np.pi / 2)
-    # spline3 is exact for circular arcs; Curve(3) interpolates it (O(h^4)); the fit
-    # onto the quintic (which is O(h^6) in position here) keeps that accuracy.
-    assert err < (2e-6 if not fit else 2e-6), err
+    assert err < CURVED_AREA_BOUND[fit], err
 
 
 def test_curvature_at_quadrature_points_integrates_the_turning_angle():
@@ -104,9 +111,19 @@ class _Ellipse(Curve):
         return np.stack(np.broadcast_arrays(x, y), axis=-1)
 
 
-# Expected fitted order of the nodal normal velocity on the half-ellipse, per element
-# and order, with the geometry and curvature that order needs (measured: 1.9, 3.0, 4.1).
-EXPECTED = {("mini", 1): 1.6, ("taylor-hood", 2): 2.6, ("taylor-hood", 3): 3.4}
+# Fitted order of the nodal normal velocity on the half-ellipse, M = 12, 24, 48 against
+# TH3 at M = 96 on the exact ellipse, per element and order, with the geometry and
+# curvature that order needs. Theory: the velocity order + 1 (2, 3, 4).
+EXPECTED = {("mini", 1): 2, ("taylor-hood", 2): 3, ("taylor-hood", 3): 4}
+ORDER_TOL = 0.2
+# Where the fit at these M is not within ORDER_TOL of theory, the measured value is
+# pinned (to ORDER_TOL) so that a change either way fails. Measured: MINI 2.00, TH2
+# 3.28, TH3 5.13. TH2 and TH3 are pre-asymptotic here: their rates between successive
+# levels, against a reference at M = 192, are 3.64, 2.92, 2.75 and 5.34, 4.89, 3.47
+# for M = 12 → 24 → 48 → 96, coming down towards 3 and 4.
+MEASURED = {("taylor-hood", 2): 3.28, ("taylor-hood", 3): 5.13}
+# Error at M = 48, about twice the measured 8.7e-4, 1.6e-5, 2.3e-7.
+FINEST = {("mini", 1): 2e-3, ("taylor-hood", 2): 3e-5, ("taylor-hood", 3): 5e-7}
 SETTINGS = {("mini", 1): dict(go=1, kappa_at="nodes"), ("taylor-hood", 2): dict(go=2, kappa_at="quadrature"),
             ("taylor-hood", 3): dict(go=3, kappa_at="quadrature")}
 
@@ -139,7 +156,11 @@ def test_spatial_order_of_the_normal_velocity(key, ellipse_reference):
         vn = _normal_velocity(M, element, order, st["go"], st["kappa_at"], lambda M, b: b.curve("quintic"))
         errs.append(np.abs(vn - ellipse_reference[:: 96 // M]).max())
     p = -np.polyfit(np.log(Ms), np.log(errs), 1)[0]
-    assert p >= EXPECTED[key], f"{element} order {order}: observed order {p:.2f} < {EXPECTED[key]} (errors {errs})"
+    target = MEASURED.get(key, EXPECTED[key])
+    assert abs(p - target) <= ORDER_TOL, (
+        f"{element} order {order}: observed order {p:.2f}, expected {target} (theory {EXPECTED[key]}); "
+        f"errors {', '.join(f'M={M}: {e:.2e}' for M, e in zip(Ms, errs))}")
+    assert errs[-1] < FINEST[key], (key, errs)
 
 
 def test_taylor_hood_mesh_keeps_chords_whole_by_remeshing():

@@ -12,10 +12,24 @@ from ngslimb.meshing import mesh_domain
 
 
 def _failed(res, *words):
+    """A failed run that kept everything up to its last valid state (README: a failure keeps
+    what it reached): the message names the step and the time, every saved boundary is
+    finite, and the saved history, the per-step arrays and the checkpoint end at that state."""
     assert res.status == "failed", res.message
     for w in words:
         assert w in res.message, res.message
-    assert np.all(np.isfinite(res.boundaries)) and len(res.boundaries) == res.nsteps + 1 or res.nsteps >= 0
+    n, t = res.nsteps, res.t_all[-1]
+    # A step that fails names itself and the time it started from; a guard names the
+    # step whose state it stopped at.
+    assert res.message.startswith((f"step {n + 1}, from t = {t:.6g}: ", f"step {n}, t = {t:.6g}: ")), res.message
+    assert len(res.t_all) == len(res.area) == len(res.area_expected) == n + 1
+    assert np.all(np.isfinite(res.area)) and np.all(np.isfinite(res.area_expected))
+    assert len(res.t) == len(res.steps) == len(res.boundaries) == len(res.npoints) >= 1
+    assert res.steps[0] == 0 and res.steps[-1] == n and res.t[-1] == t
+    for k in range(len(res.boundaries)):
+        assert np.all(np.isfinite(res.boundary_at(k))), f"saved boundary {k} (step {res.steps[k]})"
+    assert res.checkpoint.step == n and res.checkpoint.t == t
+    assert np.array_equal(res.checkpoint.points, res.final_boundary)
 
 
 def test_self_intersection_stops_the_run():
