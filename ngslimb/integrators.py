@@ -395,6 +395,12 @@ class StepControl:
     # Factor applied after an invalid stage or non-finite velocities: "halve or more".
     invalid_factor = 0.5
 
+    def __init__(self, rhs: RHS, boundary: Boundary, t0: float = 0.0, dt: float = 1e-3, *,
+                 t_end: float | None = None, rtol: float | None = None, atol: float | None = None,
+                 max_dt: float | None = None, controller: str | None = None):
+        super().__init__(rhs, boundary, t0, dt, t_end=t_end)
+        self._init_control(rtol, atol, max_dt, controller)
+
     def _init_control(self, rtol, atol, max_dt, controller) -> None:
         self.rtol = _positive("numerics.rtol", self.rtol if rtol is None else rtol)
         self.atol = _positive("numerics.atol", self.atol if atol is None else atol)
@@ -494,13 +500,8 @@ class EmbeddedRungeKutta(StepControl, ExplicitRungeKutta):
 
     fsal: bool = False
     E: np.ndarray  # error weights b − b̂ (length of B)
-
-    def __init__(self, rhs: RHS, boundary: Boundary, t0: float = 0.0, dt: float = 1e-3, *,
-                 t_end: float | None = None, rtol: float | None = None, atol: float | None = None,
-                 max_dt: float | None = None, controller: str | None = None):
-        super().__init__(rhs, boundary, t0, dt, t_end=t_end)
-        self._init_control(rtol, atol, max_dt, controller)
-        self._cache: tuple[Boundary, float, np.ndarray] | None = None
+    # (boundary, t, derivative) of the last stage of an FSAL step, or of a failed step's start.
+    _cache: tuple[Boundary, float, np.ndarray] | None = None
 
     def _step_impl(self, h_max):
         b, t = self.boundary, self.t
@@ -634,6 +635,12 @@ class Extrapolation(Integrator):
     linearly_implicit = True
     sequence: tuple = (1, 2)
 
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        # The order is the number of rows; the first solve is shared by all rows.
+        cls.order = len(cls.sequence)
+        cls.stages = 1 + sum(n - 1 for n in cls.sequence)
+
     def _euler_row(self, h: float, n: int, k0: np.ndarray | None) -> np.ndarray:
         """The points after n Euler steps of size h/n from the current state; k0: the first velocity."""
         b, H = self.boundary, h / n
@@ -667,8 +674,6 @@ class Extrapolation2(Extrapolation):
     """Extrapolated Euler of order 2: 2 T_{2,1} − T_{1,1} (two half steps against one step)."""
 
     name = "ex2"
-    order = 2
-    stages = 2
     sequence = (1, 2)
 
 
@@ -676,8 +681,6 @@ class Extrapolation3(Extrapolation):
     """Extrapolated Euler of order 3, sequence 1, 2, 3."""
 
     name = "ex3"
-    order = 3
-    stages = 4
     sequence = (1, 2, 3)
 
 
@@ -702,12 +705,6 @@ class AdaptiveExtrapolation(StepControl, Extrapolation):
         As for :class:`StepControl`.
     """
 
-    def __init__(self, rhs: RHS, boundary: Boundary, t0: float = 0.0, dt: float = 1e-3, *,
-                 t_end: float | None = None, rtol: float | None = None, atol: float | None = None,
-                 max_dt: float | None = None, controller: str | None = None):
-        super().__init__(rhs, boundary, t0, dt, t_end=t_end)
-        self._init_control(rtol, atol, max_dt, controller)
-
     def _step_impl(self, h_max):
         b = self.boundary
         k0 = self._first(min(self.dt, h_max))
@@ -727,9 +724,7 @@ class AdaptiveExtrapolation12(AdaptiveExtrapolation):
     """Extrapolated Euler 2(1): order 2, error estimate T_{2,2} − T_{2,1}."""
 
     name = "ex12"
-    order = 2
     error_order = 1
-    stages = 2
     sequence = (1, 2)
 
 
@@ -737,9 +732,7 @@ class AdaptiveExtrapolation23(AdaptiveExtrapolation):
     """Extrapolated Euler 3(2): order 3, error estimate T_{3,3} − T_{3,2}."""
 
     name = "ex23"
-    order = 3
     error_order = 2
-    stages = 4
     sequence = (1, 2, 3)
 
 

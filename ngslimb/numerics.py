@@ -104,6 +104,22 @@ class Numerics:
         """The steps of a run: fixed (N steps ending exactly at t_end) or adaptive."""
         return Schedule(self.t_end, self.dt, self.integrator.adaptive)
 
+    def estimate(self, boundary) -> dict:
+        """About how big a run's solves are, from the cost models of the element and integrator.
+
+        Returns ``triangles`` (an equilateral mesh of the settings' size), ``unknowns``
+        (the element's unknowns per triangle times that) and ``solves_per_step`` (the
+        integrator's stages; with semi-implicit surface tension an extrapolation scheme
+        solves once per Euler sub-step).
+        """
+        h = self.mesh.size(boundary)
+        triangles = boundary.area / (math.sqrt(3) / 4 * h * h)
+        stages = self.integrator.stages
+        if self.tension.implicit and hasattr(self.integrator, "sequence"):
+            stages = sum(self.integrator.sequence)
+        return {"triangles": triangles, "unknowns": triangles * self.element.unknowns_per_triangle(self.order),
+                "solves_per_step": stages}
+
     def describe(self) -> str:
         """One line: the choice on every axis."""
         geo = self.geometry.name + (f" {self.geometry.order}" if self.geometry.curved else "")
@@ -112,7 +128,7 @@ class Numerics:
                 f"points {self.points.name}, {self.solver.name}")
 
 
-def compose(numerics: Mapping, *, gamma_uses_s: bool = False, integrator=None) -> Numerics:
+def compose(numerics: Mapping, *, gamma_uses_s: bool = False, integrator=None, solver=None) -> Numerics:
     """The :class:`Numerics` of a scene's numerics section, checked.
 
     Parameters
@@ -123,6 +139,8 @@ def compose(numerics: Mapping, *, gamma_uses_s: bool = False, integrator=None) -
         Whether physics.gamma depends on the arc length s.
     integrator : str or Integrator subclass, optional
         Overrides ``numerics.integrator`` (a class is used as it is).
+    solver : str, LinearSolver or callable ``solver(K, b) -> x``, optional
+        Overrides ``numerics.inverse`` (``ngslimb.linsolve.linear_solver``).
 
     Raises
     ------
@@ -153,7 +171,8 @@ def compose(numerics: Mapping, *, gamma_uses_s: bool = False, integrator=None) -
         element=element, order=order, geometry=geometry, curve=n["curvature"], kappa=KAPPA.lookup(n["kappa_at"]),
         tension=tension, integrator=integ, integrator_options=integrator_options(integ, rtol=n["rtol"], atol=n["atol"]),
         mesher=MESHERS.lookup(n["remesh"]), mesh=mesh, points=POINTS.lookup(n["redistribute"]),
-        chord_band=check_band(n["chord_band"]), solver=linear_solver(n["inverse"]), guards=guards_for(n),
+        chord_band=check_band(n["chord_band"]), solver=linear_solver(n["inverse"] if solver is None else solver),
+        guards=guards_for(n),
         dt=float(n["dt"]), t_end=float(n["t_end"]),
     )
 

@@ -207,11 +207,12 @@ class Scene:
         object.__setattr__(self, "_physics_info", info)
         object.__setattr__(self, "_numerics", compose(self.numerics, gamma_uses_s=info.gamma_uses_s))
 
-    def compose(self, integrator=None):
-        """The scene's :class:`~ngslimb.numerics.Numerics` (with another integrator, if given)."""
-        if integrator is None:
+    def compose(self, integrator=None, solver=None):
+        """The scene's :class:`~ngslimb.numerics.Numerics` (with another integrator or solver, if given)."""
+        if integrator is None and solver is None:
             return self._numerics
-        return compose(self.numerics, gamma_uses_s=self._physics_info.gamma_uses_s, integrator=integrator)
+        return compose(self.numerics, gamma_uses_s=self._physics_info.gamma_uses_s, integrator=integrator,
+                       solver=solver)
 
     # -- derived objects -------------------------------------------------------------
     def make_boundary(self) -> Boundary:

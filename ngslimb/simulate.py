@@ -33,7 +33,7 @@ __all__ = ["simulate", "solve_state", "Result", "Frame", "Observer", "Checkpoint
 log = logging.getLogger(__name__)
 
 
-def simulate(scene, *, integrator=None, callback=None, observers=(), resume: Checkpoint | None = None,
+def simulate(scene, *, integrator=None, solver=None, callback=None, observers=(), resume: Checkpoint | None = None,
              **numerics) -> Result:
     """Run a scene: a mesh and a Stokes solve per stage, the boundary moved by (27).
 
@@ -42,6 +42,9 @@ def simulate(scene, *, integrator=None, callback=None, observers=(), resume: Che
     scene : Scene
     integrator : str or Integrator subclass, optional
         Overrides ``numerics.integrator``; a class is used as it is.
+    solver : str or callable ``solver(K, b) -> x``, optional
+        Overrides ``numerics.inverse``; a callable gets the system as a scipy CSC
+        matrix and a right-hand side (scikit-fem's ``solver=``).
     callback : callable ``callback(integrator) -> bool | None``, optional
         Called after every step; returning False stops the run (status "stopped").
     observers : sequence of Observer
@@ -61,7 +64,7 @@ def simulate(scene, *, integrator=None, callback=None, observers=(), resume: Che
     wall0 = time.perf_counter()
     if numerics:
         scene = scene.replace(**numerics)
-    run = _Run(scene, scene.compose(integrator=integrator), resume, observers, callback)
+    run = _Run(scene, scene.compose(integrator=integrator, solver=solver), resume, observers, callback)
     res = run.execute()
     res.wall_time = time.perf_counter() - wall0
     (log.info if res.status == "finished" else log.warning)(
@@ -81,7 +84,10 @@ class _Run:
         self.res = Result(scene=scene, timings=dict.fromkeys(PHASES, 0.0), numerics=num.describe())
         self.physics = scene.make_physics()
         start = Start.of(scene, resume)
-        num.mesh.size(start.boundary)  # a mesh far too fine is bad input: say so before the run
+        # A mesh far too fine is bad input: say so before the run (ParameterError).
+        size = num.estimate(start.boundary)
+        log.info("about %.3g triangles, %.3g unknowns, %d solves per step", size["triangles"], size["unknowns"],
+                 size["solves_per_step"])
         self.rhs = RightHandSide(self.physics, num, timings=self.res.timings)
         self.stepper = num.integrator(self.rhs, start.boundary, t0=start.t, dt=num.dt, t_end=num.t_end,
                                       **num.integrator_options)

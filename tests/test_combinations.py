@@ -139,3 +139,30 @@ def test_adaptive_semi_implicit_extrapolation_takes_steps_the_explicit_pair_cann
     assert h_semi.max() > 5 * 0.14 and h_expl.max() < 3 * 0.14, (h_semi, h_expl)
     assert 3 * semi.nsteps < expl.nsteps, (semi.nsteps, expl.nsteps)
     assert spread_semi < 1e-3 < spread_expl, (spread_semi, spread_expl)
+
+
+# -- the open doors: a callable solver, an integrator class ------------------------------------------
+def test_a_callable_linear_solver_is_used_and_gives_umfpacks_result():
+    import scipy.sparse.linalg as spla
+
+    calls = []
+
+    def solver(K, b):
+        calls.append(K.shape)
+        return spla.spsolve(K, b)
+
+    sc = scenes.load("semicircle").with_values({"shape.M": 12, "numerics.t_end": 0.01})
+    a, b = simulate(sc), simulate(sc, solver=solver)
+    assert len(calls) == b.nsolves  # every solve (the last state is only meshed: no observer wants it)
+    assert np.abs(a.final_boundary - b.final_boundary).max() < 1e-12
+
+
+def test_the_cost_model_estimates_the_size_of_a_run():
+    sc = scenes.load("semicircle")
+    est = sc.compose().estimate(sc.make_boundary())
+    res = simulate(sc.with_values({"numerics.t_end": 0.005}))
+    # The paper's mesh: 346 triangles; an equilateral estimate of the same size is close.
+    assert 0.7 < est["triangles"] / res.mesh_triangles[0] < 1.5, (est, res.mesh_triangles[0])
+    assert est["solves_per_step"] == 1
+    th3 = sc.with_values({"numerics.element": "taylor-hood", "numerics.order": 3, "numerics.curved": True})
+    assert th3.compose().estimate(sc.make_boundary())["unknowns"] > 3 * est["unknowns"]
