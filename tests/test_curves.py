@@ -10,15 +10,21 @@ from ngslimb import Boundary, BoundarySpline, ParameterError
 from ngslimb.curves import CURVES, Curve, PaperSpline, QuinticSpline, make_curve
 from ngslimb.shapes import half_ellipse, semicircle, three_bumps
 
-# Curvature order on the half-ellipse a = 1.5, b = 1, M = 16…256, measured by
-# examples/curvature_order.py (nodes and interior points give the same to ±0.2).
-# "jittered" (chords alternating 5 : 3) is absent for "spline": with the uniform ξ
-# the paper's κ does not converge at all there (error ≈ 1.2 at every M).
+# Curvature order on the half-ellipse a = 1.5, b = 1, M = 16…256 (as in
+# examples/curvature_order.py), at the nodes and at interior points: the theory's 2 for
+# the paper's cubic spline and 4 for the quintic. "jittered" (chords alternating 5 : 3)
+# is absent for "spline": with the uniform ξ the paper's κ does not converge at all
+# there (error ≈ 1.2 at every M). Measured fits: spline 2.00 everywhere; quintic 4.20 /
+# 4.18 (equal-angle), 4.09 / 4.12 (smooth), 3.82 / 3.65 (jittered, nodes / interior).
 EXPECTED_ORDER = {
     "spline": {"equal-angle": 2.0, "smooth": 2.0},
-    "quintic": {"equal-angle": 4.2, "smooth": 4.1, "jittered": 3.65},
+    "quintic": {"equal-angle": 4.0, "smooth": 4.0, "jittered": 4.0},
 }
-ORDER_TOL = 0.3
+ORDER_TOL = 0.2
+# Not within ORDER_TOL of theory, so the measured value is pinned: the quintic's
+# interior curvature on jittered chords is pre-asymptotic at M = 16 (rates between
+# successive M 3.22, 3.56, 3.82, 3.95, reaching 4 only at the finest levels).
+MEASURED_ORDER = {("quintic", "jittered", "interior points"): 3.65}
 A, B = 1.5, 1.0
 MS = np.array([16, 32, 64, 128, 256])
 
@@ -66,8 +72,10 @@ def test_curvature_order_on_half_ellipse(name, case):
     expected = EXPECTED_ORDER[name][case]
     for where, e in zip(("nodes", "interior points"), errs.T):
         rate = _rate(e)
-        assert rate > expected - ORDER_TOL, (
-            f"{name}, {case} spacing: curvature order at {where} {rate:.2f}, expected {expected}; errors {e}"
+        target = MEASURED_ORDER.get((name, case, where), expected)
+        assert abs(rate - target) <= ORDER_TOL, (
+            f"{name}, {case} spacing: curvature order at {where} {rate:.2f}, expected {target} "
+            f"(theory {expected}); errors {e}"
         )
 
 

@@ -203,11 +203,14 @@ def test_linearly_implicit_fixed_step_order(name):
     assert abs(rate - cls.order) <= 0.2, f"{name}: observed order {rate:.2f} (class order {cls.order}), errors {errs}"
 
 
-@pytest.mark.parametrize("name", IMPLICIT)
+@pytest.mark.parametrize("name", sorted(set(FIXED) & set(IMPLICIT)))
 def test_linearly_implicit_steps_stay_stable_far_beyond_the_explicit_limit(name):
     # h λ = 50, 20x the explicit limits (≤ 2.79, test_fixed_step_beyond_stability_limit_fails):
     # bounded and close to the slow solution, whose lag the schemes keep to O(h |G'|) (Euler)
     # or O(|G'| / λ) (extrapolation: in the stiff limit its stability function is O(1/(h λ))).
+    # Fixed steps only: from the same first try the adaptive pairs choose h λ ≈ 0.2 (ex12)
+    # and 0.9 (ex23), inside the explicit limit; they are
+    # test_extrapolation_pairs_on_linearly_implicit_relaxation.
     rhs = LinearlyImplicitRelaxation()
     dt = 50 / LAM
     s = INTEGRATORS[name](rhs, B0, dt=dt, t_end=1.0)
@@ -220,11 +223,22 @@ def test_linearly_implicit_steps_stay_stable_far_beyond_the_explicit_limit(name)
 
 
 # -- adaptive ------------------------------------------------------------------------------
+# Tolerances of the proportionality test, by the pair's order: each pair takes some
+# tens to hundreds of steps over the range (fewer and its error at T scatters by a
+# factor 20 about the trend; rk45 takes 10–18 steps from 1e-2 to 1e-4). ex12 85–850,
+# rk23 and ex23 34–301, rk45 18–84 steps.
+PROPORTIONALITY_RTOLS = {
+    2: 10.0 ** -np.arange(2.5, 4.75, 0.5),
+    3: 10.0 ** -np.arange(3.0, 6.5, 1.0),
+    5: 10.0 ** -np.arange(4.0, 8.25, 0.5),
+}
+
+
 @pytest.mark.parametrize("name", ADAPTIVE)
 def test_adaptive_tolerance_proportionality(name):
     cls = INTEGRATORS[name]
     T = 2.0
-    rtols = np.array([1e-3, 1e-4, 1e-5, 1e-6])
+    rtols = PROPORTIONALITY_RTOLS[cls.order]
     errs, rejected = [], []
     for rtol in rtols:
         s = drive(cls(breathing_rhs, B0, dt=0.01, rtol=rtol, atol=1e-2 * rtol, t_end=T), T)
@@ -232,11 +246,14 @@ def test_adaptive_tolerance_proportionality(name):
         errs.append(np.abs(s.boundary.points - breathing_exact(T)).max())
         rejected.append(s.nrejected)
     slope = np.polyfit(np.log(rtols), np.log(errs), 1)[0]
-    assert np.all(np.diff(errs) < 0), f"{name}: errors {errs}"
-    # Local extrapolation keeps the higher-order solution while the error of the lower
-    # one is controlled, so the global error falls somewhat faster than rtol (rk45: ~1.4).
-    assert 0.7 <= slope <= 1.6, f"{name}: error ~ rtol^{slope:.2f}, errors {errs}"
-    assert np.all(np.array(errs) < 10 * rtols), f"{name}: errors {errs}"
+    table = ", ".join(f"{r:.1e}: {e:.2e}" for r, e in zip(rtols, errs))
+    assert np.all(np.diff(errs) < 0), f"{name}: errors {table}"
+    # The controller equalises the local error h^(q+1) of the order-q solution while the
+    # order-p = q + 1 one is kept (local extrapolation): h ∝ rtol^(1/(q+1)) and the global
+    # error ∝ h^p ∝ rtol, slope 1 (a controller with the wrong exponent 1/q gives
+    # (q+1)/q: 1.25–2). Measured: rk23 0.87, ex23 0.94, ex12 1.03, rk45 1.11.
+    assert abs(slope - 1) <= 0.2, f"{name}: error ~ rtol^{slope:.2f}, errors {table}"
+    assert np.all(np.array(errs) < 10 * rtols), f"{name}: errors {table}"
     assert max(rejected) <= 5, f"{name}: rejections {rejected}"
 
 
@@ -253,11 +270,12 @@ def test_adaptive_smooth_problem_few_rejections(name):
 @pytest.mark.parametrize("T", [1.0, 0.7, 2 / 3, 1.3, 1.9])
 def test_adaptive_lands_exactly_on_t_end(name, T):
     cls = INTEGRATORS[name]
-    s = drive(cls(growth_rhs, B0, dt=0.05, t_end=T, max_dt=0.3), T)
+    tol = {"rtol": 1e-4, "atol": 1e-6}  # looser than the defaults: ex12 takes a third of the steps
+    s = drive(cls(growth_rhs, B0, dt=0.05, t_end=T, max_dt=0.3, **tol), T)
     assert s.t == T and s.last_dt <= 0.3
     assert np.allclose(s.boundary.points, growth_exact(T), rtol=1e-3, atol=0)
     # Without t_end the same loop succeeds too and misses T by at most a rounding error.
-    s = drive(cls(growth_rhs, B0, dt=0.05, max_dt=0.3), T)
+    s = drive(cls(growth_rhs, B0, dt=0.05, max_dt=0.3, **tol), T)
     assert abs(s.t - T) <= 4 * np.spacing(T)
 
 
@@ -328,10 +346,12 @@ def test_explicit_extrapolation_pair_settles_at_its_stability_limit(name):
 def test_extrapolation_pairs_on_linearly_implicit_relaxation():
     # Both pairs finish accurately; the 3(2) pair's estimate is not the Euler lag of
     # T_{2,1} (see AdaptiveExtrapolation), so it needs several times fewer steps.
-    rhs = LinearlyImplicitRelaxation()
-    runs = {name: drive(INTEGRATORS[name](rhs, B0, dt=0.05, t_end=0.3), 0.3) for name in ("ex12", "ex23")}
+    # From the first try h λ = 50 of the fixed-step test above, to T = 0.15 (905 and
+    # 213 steps; 4.2 times fewer for ex23 over the transient and after it alike).
+    rhs, T = LinearlyImplicitRelaxation(), 0.15
+    runs = {name: drive(INTEGRATORS[name](rhs, B0, dt=50 / LAM, t_end=T), T) for name in ("ex12", "ex23")}
     for name, s in runs.items():
-        assert np.abs(s.boundary.points - rhs.exact(0.3)).max() < 1e-4, name
+        assert np.abs(s.boundary.points - rhs.exact(T)).max() < 1e-4, name
         assert s.nrejected <= 10, (name, s.nrejected)
     assert 3 * runs["ex23"].nsteps < runs["ex12"].nsteps, {n: r.nsteps for n, r in runs.items()}
 

@@ -40,7 +40,7 @@ def test_pressure_error_is_second_order_in_M():
         sol = StokesSolver(Physics(mu=1.0, S=S, gamma=GAMMA)).solve(mesh_domain(b))
         errs.append(_errors(sol, R0)[1])
     rate = -np.polyfit(np.log(Ms), np.log(errs), 1)[0]
-    assert abs(rate - 2) < 0.25, f"pressure order {rate:.2f}, errors {errs}"
+    assert abs(rate - 2) <= 0.2, f"pressure order {rate:.2f}, errors {errs}"  # measured 2.00
 
 
 def test_split_chords_keep_semicircle_exact_and_data_on_inserted_vertices():
