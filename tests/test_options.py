@@ -102,21 +102,29 @@ def _check_on_the_semicircle(sc, values):
     r = np.linalg.norm(res.final_boundary, axis=1)
     num = sc.with_values(values).numerics
     r_toy = _toy_radius(num["integrator"], num["dt"], num["t_end"], num["rtol"], num["atol"])
-    exact = np.exp(S * res.t_all[-1] / 2)
-    polygon_exact = not values["numerics.curved"] and (values["numerics.surface_tension"] == "explicit"
-                                                       or values["numerics.element"] == "mini")
-    if polygon_exact and values["numerics.redistribute"] == "none":
-        # The velocity is exact: the run is the integrator on dR/dt = S R/2, to round-off.
+    exact_R = np.exp(S * res.t_all[-1] / 2)
+    on_polygon = not values["numerics.curved"]
+    # On the polygon the exact (linear) velocity is the discrete one when the load γκ_h of
+    # (24) is one the pressure can take up: always for MINI (P1 traces), and for
+    # Taylor–Hood when κ is the P1 interpolant of the nodes, not the representation's
+    # κ at quadrature points (it varies along each chord: 1e-3 for the paper's spline at
+    # M = 8, which a P2 velocity trace sees: measured 3.8e-6).
+    balanced = values["numerics.element"] == "mini" or values["numerics.kappa_at"] == "nodes"
+    exact = on_polygon and balanced and values["numerics.surface_tension"] == "explicit"
+    exact |= on_polygon and values["numerics.element"] == "mini"  # Bänsch's form too, on whole chords
+    if exact and values["numerics.redistribute"] == "none":
+        # The run is the integrator on dR/dt = S R/2, to round-off.
         assert np.abs(r - r_toy).max() < 1e-10, (values, np.abs(r - r_toy).max())
-    elif polygon_exact:
+    elif exact:
         # Points re-placed on the representation every step: its position error (the
         # paper's spline at M = 8, measured 3.8e-6 after two steps), not more.
         assert np.abs(r - r_toy).max() < 2e-5, (values, np.abs(r - r_toy).max())
     else:
-        # Curved Γ1 (its geometry error at M = 8), or the polygon's own curvature in
-        # Bänsch's form with a P2 trace (first order in space): measured 1.9e-4 and 1.5e-3.
+        # Curved Γ1 (its geometry error at M = 8: measured 1.9e-4), the polygon's own
+        # curvature in Bänsch's form with a P2 trace (first order in space: 1.5e-3), or a
+        # varying κ against a P2 trace (above).
         bound = 5e-4 if values["numerics.curved"] else 3e-3
-        assert np.abs(r - exact).max() < abs(r_toy - exact) + bound, (values, np.abs(r - exact).max())
+        assert np.abs(r - exact_R).max() < abs(r_toy - exact_R) + bound, (values, np.abs(r - exact_R).max())
     return res
 
 
