@@ -55,7 +55,8 @@ Run::
     python examples/work_precision.py [--quick] [--out DIR] [--reuse-reference]
 
 About 7 minutes on 2 cores (2.3 of them the reference levels, 1.3 the paper's
-1800-step bud run); ``--quick`` (fewer settings, the bud to T = 0.004) about 10 s.
+1800-step bud run); ``--quick`` (fewer settings, the semicircle to t = 0.1 and the bud to
+T = 0.002, for the tests) about 4 s.
 """
 
 import argparse
@@ -76,8 +77,8 @@ from ngslimb.integrators import INTEGRATORS
 from ngslimb.io import write_csv
 
 # Parameters
-SEMI_T = 0.5
-BUMPS_T, BUMPS_T_QUICK = 0.18, 0.004
+SEMI_T, SEMI_T_QUICK = 0.5, 0.1
+BUMPS_T, BUMPS_T_QUICK = 0.18, 0.002
 SEMI_TARGET, BUMPS_TARGET = 1e-8, 5e-3
 
 CQ = {"curved": True, "curvature": "quintic", "kappa_at": "quadrature"}
@@ -334,7 +335,7 @@ FIELDS = ["case", "setting", "paper", "pareto", "element", "order", "curved", "c
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--quick", action="store_true", help="fewer settings, the bud to T = 0.004 (for the tests)")
+    ap.add_argument("--quick", action="store_true", help="fewer settings, the semicircle to t = 0.1, the bud to T = 0.002 (for the tests)")
     ap.add_argument("--out", default="out/work_precision")
     ap.add_argument("--reuse-reference", action="store_true",
                     help="read the bud's reference from OUT/reference_three_bumps.npz if it has the same definition")
@@ -345,14 +346,15 @@ def main(argv=None):
     wall0 = time.perf_counter()
 
     # (a) The semicircle against its exact radius
-    semi = nl.scenes.load("semicircle").replace(t_end=SEMI_T)
-    R_T = float(semicircle_exact(SEMI_T, semi.shape["R0"], semi.physics["S"])["R"])
+    T_a = SEMI_T_QUICK if quick else SEMI_T
+    semi = nl.scenes.load("semicircle").replace(t_end=T_a)
+    R_T = float(semicircle_exact(T_a, semi.shape["R0"], semi.physics["S"])["R"])
 
     def semi_error(res):
         b = res.final_boundary
         return float(abs(max(abs(b[0, 1]), abs(b[-1, 1])) - R_T))
 
-    print(f"(a) semicircle to t = {SEMI_T}")
+    print(f"(a) semicircle to t = {T_a}")
     rows_a = _sweep("semicircle", semi, semicircle_settings(quick), semi_error)
 
     # (b) The non-convex bud against the reference
@@ -383,7 +385,7 @@ def main(argv=None):
     # Report
     front_a, front_b = _mark_front(rows_a), _mark_front(rows_b)
     paper_a, paper_b = rows_a[0], rows_b[0]
-    _print_rows(f"(a) semicircle, t = {SEMI_T}: end-point error against R0 e^(St/2)", rows_a)
+    _print_rows(f"(a) semicircle, t = {T_a}: end-point error against R0 e^(St/2)", rows_a)
     _print_front("semicircle", front_a, paper_a)
     _print_rows(f"(b) three-bumps, T = {T_b}: Hausdorff distance to the reference "
                 f"(uncertainty {ref_unc:.1e})", rows_b)
@@ -415,7 +417,7 @@ def main(argv=None):
               + "; ".join(f"{r['setting']} ({r['message'].split(' (')[0]})" for r in failed))
 
     # Files
-    plot([(f"(a) semicircle, t = {SEMI_T}: end-point error", rows_a, front_a, None),
+    plot([(f"(a) semicircle, t = {T_a}: end-point error", rows_a, front_a, None),
           (f"(b) three-bumps, T = {T_b}: Hausdorff distance to reference", rows_b, front_b, ref_unc)],
          out / "work_precision.png")
     write_csv(out / "work_precision.csv", rows_a + rows_b, FIELDS)

@@ -54,12 +54,15 @@ def test_front_is_non_empty_and_non_dominated(run, case):
     assert walls == sorted(walls) and errs == sorted(errs, reverse=True)
 
 
-def test_paper_setting_is_marked_and_exact(run):
+def test_paper_setting_is_marked_and_exact(run, wp):
     res, _ = run
     paper = [r for r in res["semicircle"] if r["paper"]]
     assert len(paper) == 1 and paper[0]["integrator"] == "euler" and paper[0]["dt"] == 5e-3
     # MINI + Euler on the semicircle: R0 (1 + SΔt/2)^N exactly, so its error is known (SPEC §4.3).
-    assert paper[0]["error"] == pytest.approx(np.exp(0.5) - 1.005**100, abs=1e-12)
+    T = wp.SEMI_T_QUICK
+    N = round(T / 5e-3)
+    assert paper[0]["nsteps"] == N
+    assert paper[0]["error"] == pytest.approx(np.exp(T) - 1.005**N, abs=1e-12)
     assert sum(r["paper"] for r in res["three-bumps"]) == 1
 
 
