@@ -335,7 +335,8 @@ FIELDS = ["case", "setting", "paper", "pareto", "element", "order", "curved", "c
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--quick", action="store_true", help="fewer settings, the semicircle to t = 0.1, the bud to T = 0.002 (for the tests)")
+    ap.add_argument("--quick", action="store_true",
+                    help="fewer settings, the semicircle to t = 0.1, the bud to T = 0.002 (for the tests)")
     ap.add_argument("--out", default="out/work_precision")
     ap.add_argument("--reuse-reference", action="store_true",
                     help="read the bud's reference from OUT/reference_three_bumps.npz if it has the same definition")

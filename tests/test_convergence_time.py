@@ -51,7 +51,7 @@ def test_semicircle_fitted_order(run, name):
     assert len(rows) >= 3 and all(r["status"] == "finished" for r in rows), msg
     assert abs(observed - expected) <= ORDER_TOL, msg
     err = [r["error"] for r in rows]
-    assert all(a > b for a, b in zip(err, err[1:])), msg
+    assert np.all(np.diff(err) < 0), msg
 
 
 @pytest.mark.parametrize("name", ADAPTIVE_PARAMS)
@@ -70,10 +70,10 @@ def test_semicircle_adaptive_tighter_tolerance_is_more_accurate(run, name):
     rows = sorted(_rows(res, "semicircle", name), key=lambda r: -r["rtol"])
     assert len(rows) >= 3 and all(r["status"] == "finished" for r in rows)
     err = [r["error"] for r in rows]
-    assert all(a > b for a, b in zip(err, err[1:])), f"{name}: errors {_table(rows)}"
+    assert np.all(np.diff(err) < 0), f"{name}: errors {_table(rows)}"
     # The global error stays at the tolerance level (measured 0.008–0.9 × rtol).
     assert all(r["error"] < r["rtol"] for r in rows), f"{name}: errors {_table(rows)}"
-    assert all(a["nsolves"] < b["nsolves"] for a, b in zip(rows, rows[1:])), f"{name}: {_table(rows)}"
+    assert np.all(np.diff([r["nsolves"] for r in rows]) > 0), f"{name}: {_table(rows)}"
 
 
 def test_euler_mini_semicircle_is_the_discrete_exact_growth(run):

@@ -159,7 +159,7 @@ def test_spatial_order_of_the_normal_velocity(key, ellipse_reference):
     target = MEASURED.get(key, EXPECTED[key])
     assert abs(p - target) <= ORDER_TOL, (
         f"{element} order {order}: observed order {p:.2f}, expected {target} (theory {EXPECTED[key]}); "
-        f"errors {', '.join(f'M={M}: {e:.2e}' for M, e in zip(Ms, errs))}")
+        f"errors {', '.join(f'M={M}: {e:.2e}' for M, e in zip(Ms, errs, strict=True))}")
     assert errs[-1] < FINEST[key], (key, errs)
 
 

@@ -246,7 +246,7 @@ def test_adaptive_tolerance_proportionality(name):
         errs.append(np.abs(s.boundary.points - breathing_exact(T)).max())
         rejected.append(s.nrejected)
     slope = np.polyfit(np.log(rtols), np.log(errs), 1)[0]
-    table = ", ".join(f"{r:.1e}: {e:.2e}" for r, e in zip(rtols, errs))
+    table = ", ".join(f"{r:.1e}: {e:.2e}" for r, e in zip(rtols, errs, strict=True))
     assert np.all(np.diff(errs) < 0), f"{name}: errors {table}"
     # The controller equalises the local error h^(q+1) of the order-q solution while the
     # order-p = q + 1 one is kept (local extrapolation): h ∝ rtol^(1/(q+1)) and the global
