@@ -1,8 +1,11 @@
-"""Shared test set-up: ``--runslow`` opts in to paper-scale runs (NGSolve's pattern)."""
+"""Shared test set-up: ``--runslow`` opts in to paper-scale runs (NGSolve's pattern), and the
+runs that several test modules look at, each made once per session."""
 
+import importlib
 import importlib.util
 import os
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
@@ -30,3 +33,68 @@ def load_example(name: str):
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
+
+
+def run_cli(args, out):
+    """``ngslimb run ARGS --out OUT --quiet`` through ``cli.main``: (exit code, the Result it ran).
+
+    The Result is caught on its way out of ``ngslimb.simulate.simulate`` (the CLI returns only
+    its exit code), so a test can look at the CLI's files and at the run behind them.
+    """
+    from ngslimb import cli
+
+    sim = importlib.import_module("ngslimb.simulate")
+    results, real = [], sim.simulate
+
+    def spy(*a, **kw):
+        res = real(*a, **kw)
+        results.append(res)
+        return res
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(sim, "simulate", spy)
+        code = cli.main(["run", *args, "--out", str(out), "--quiet"])
+    assert len(results) <= 1
+    return code, (results[0] if results else None)
+
+
+#: dt far too large for the neck between the bumps: Γ1 crosses itself at step 3 (t = 0.1).
+#: vtk_every = 3, so that the last state reached (step 2) is not on the VTU cadence.
+FAILING_SETS = ("--set", "numerics.dt=0.05", "--set", "numerics.t_end=0.5", "--set", "output.vtk_every=3")
+
+
+@pytest.fixture(scope="session")
+def failing_run(tmp_path_factory):
+    """The three-bumps run that fails at step 3 ("intersects itself"), run once through the CLI.
+
+    ``out``: its output folder; ``code``: the CLI's exit code; ``result``: the Result.
+    test_cli looks at the exit code and the files, test_guards and test_simulate at the
+    Result, test_output at the diagnostics, VTU series and figures.
+    """
+    out = tmp_path_factory.mktemp("failing-three-bumps")
+    code, res = run_cli(["three-bumps", *FAILING_SETS], out)
+    return SimpleNamespace(out=out, code=code, result=res)
+
+
+#: A short semicircle run through the CLI: M = 16, 10 Euler steps of 0.005, and a growth
+#: rate other than the built-in's, so that a changed value must reach scene.toml. No
+#: figures (test_output checks those): the run is about summary.json, boundaries.npz,
+#: scene.toml and resuming.
+SEMICIRCLE_SETS = ("--set", "shape.M=16", "--set", "numerics.t_end=0.05", "--set", "physics.S=1.5",
+                   "--set", "output.figures=[]", "--set", "output.animation=false")
+
+
+@pytest.fixture(scope="session")
+def semicircle_cli_run(tmp_path_factory):
+    """``ngslimb run semicircle`` with SEMICIRCLE_SETS: ``out``, ``code``, ``result``."""
+    out = tmp_path_factory.mktemp("semicircle-cli")
+    code, res = run_cli(["semicircle", *SEMICIRCLE_SETS], out)
+    return SimpleNamespace(out=out, code=code, result=res)
+
+
+@pytest.fixture(scope="session")
+def three_bumps_short():
+    """The paper's non-convex bud with Δt = 1e-3 to t = 0.02 (20 steps, every step remeshed)."""
+    from ngslimb import scenes, simulate
+
+    return simulate(scenes.load("three-bumps").with_values({"numerics.dt": 1e-3, "numerics.t_end": 0.02}))

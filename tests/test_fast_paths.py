@@ -48,11 +48,12 @@ def test_moving_mesh_keeps_the_semicircle_exact_without_remeshing():
     assert simulate(sc, remesh="every-step", t_end=0.01).meshes == 3  # two steps and the last state
 
 
-def test_moving_mesh_three_bumps_within_the_discretisation_error():
-    sc = scenes.load("three-bumps").with_values({"numerics.t_end": 0.02})
-    a = simulate(sc)
-    b = simulate(sc, remesh="when-needed")
-    assert a.success and b.success
+def test_moving_mesh_three_bumps_within_the_discretisation_error(three_bumps_short):
+    # conftest.three_bumps_short: Δt = 1e-3 to t = 0.02, a new mesh every step. At the
+    # paper's Δt = 1e-4 the two runs differ by the same 1.5e-3: a spatial difference.
+    a = three_bumps_short
+    b = simulate(a.scene, remesh="when-needed")
+    assert a.success and b.success and a.meshes == 21 and b.meshes < a.meshes
     # Two different meshes of the same resolution: they differ by the spatial error of
     # the paper's setting, which is 5e-2 at t = 0.18 (SPEC §4.3); at t = 0.02, 1e-2.
     d = np.abs(a.final_boundary - b.final_boundary).max()

@@ -7,7 +7,7 @@ ng = pytest.importorskip("ngsolve")
 
 from ngslimb import Boundary, scenes, shapes, simulate
 from ngslimb import meshing
-from ngslimb.errors import MeshingError, ParameterError
+from ngslimb.errors import MeshingError
 from ngslimb.meshing import mesh_domain
 
 
@@ -32,8 +32,9 @@ def _failed(res, *words):
     assert np.array_equal(res.checkpoint.points, res.final_boundary)
 
 
-def test_self_intersection_stops_the_run():
-    res = simulate(scenes.load("three-bumps"), dt=0.05, t_end=0.5)
+def test_self_intersection_stops_the_run(failing_run):
+    # conftest.failing_run: three-bumps with Δt = 0.05 (through the CLI).
+    res = failing_run.result
     _failed(res, "intersects itself", "step 3", "t = 0.1")
     assert res.nsteps == 2 and np.all(np.isfinite(res.boundaries))
 
@@ -120,24 +121,4 @@ def test_non_finite_solution_stops_the_run():
     _failed(res, "not finite", "step 1")
 
 
-@pytest.mark.parametrize(
-    "values, words",
-    [
-        ({"numerics.maxh": 1e-5}, "would make about"),
-        ({"physics.S": -1.0}, "physics.S"),
-        ({"numerics.rtol": 0.0}, "numerics.rtol"),
-        ({"numerics.atol": -1.0}, "numerics.atol"),
-        ({"numerics.min_gap": -0.1}, "numerics.min_gap"),
-        ({"numerics.curvature": "bezier"}, "numerics.curvature"),
-        ({"numerics.kappa_at": "edges"}, "numerics.kappa_at"),
-        ({"numerics.surface_tension": "implicit"}, "numerics.surface_tension"),
-        ({"numerics.surface_tension": "semi-implicit", "numerics.integrator": "rk4"}, "euler"),
-        ({"numerics.element": "taylor-hood", "numerics.order": 3}, "numerics.curved"),
-        ({"numerics.integrator": "rk7"}, "numerics.integrator"),
-    ],
-)
-def test_bad_numerics_are_one_line_errors(values, words):
-    with pytest.raises(ParameterError, match=words) as info:
-        sc = scenes.load("semicircle").with_values(values)
-        simulate(sc, t_end=0.005)
-    assert "\n" not in str(info.value)
+# Bad numerics values (one-line ParameterErrors): test_scenes.BAD_VALUES.

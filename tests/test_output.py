@@ -23,11 +23,6 @@ def tiny_scene():
     return nl.scenes.load("semicircle").with_values({"shape.M": 12, "numerics.t_end": 0.02, "numerics.dt": 0.005})
 
 
-def failing_scene():
-    # dt far too large for the neck between the bumps: Γ1 crosses itself at step 3.
-    return nl.scenes.load("three-bumps").with_values({"numerics.dt": 0.05, "numerics.t_end": 0.5})
-
-
 class PvdProbe(Observer):
     """Reads the index after the writer has seen each state: it must parse at any moment."""
 
@@ -47,10 +42,10 @@ def run(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def failed(tmp_path_factory):
-    out = tmp_path_factory.mktemp("failed")
-    res = nl.simulate(failing_scene(), observers=[RunWriter(out, vtk_every=2)])
-    return out, res
+def failed(failing_run):
+    # conftest.failing_run: Δt far too large for the neck between the bumps, Γ1 crosses
+    # itself at step 3; written by the CLI's RunWriter with vtk_every = 3.
+    return failing_run.out, failing_run.result
 
 
 def assert_files(out, names, magic):
@@ -133,8 +128,10 @@ def test_failed_run_keeps_everything_it_reached(failed):
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == "failed" and s["message"] == res.message
     np.testing.assert_array_equal(io.read_boundaries(out / "boundaries.npz")["step"], [0, 1, 2])
-    # the last state is due in the VTU series even though it is not a multiple of vtk_every
+    # the last state is due in the VTU series even though it is not a multiple of vtk_every (3)
+    assert res.scene.output["vtk_every"] == 3
     assert [f for _, f in output.read_pvd(out / "solution.pvd")] == ["vtk/step_000000.vtu", "vtk/step_000002.vtu"]
+    assert sorted(p.name for p in (out / "vtk").iterdir()) == ["step_000000.vtu", "step_000002.vtu"]
     assert_files(out, PNGS, b"\x89PNG\r\n\x1a\n")
     assert_files(out, ["growth.gif"], b"GIF89a")
 

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from ngslimb import ParameterError, scenes, simulate
+from ngslimb import scenes, simulate
+from ngslimb.meshing import mesh_domain
 from ngslimb.diagnostics import euler_semicircle_radius
 
 
@@ -18,10 +19,9 @@ def test_euler_semicircle_is_the_exact_discrete_growth():
     assert np.all(res.boundaries[:, [0, -1], 0] == 0.0)
 
 
-def test_area_follows_exponential_law():
+def test_area_follows_exponential_law(three_bumps_short):
     # |Ω(t)| = |Ω(0)| e^{St}: forward Euler is first order, so the relative error is about SΔt·St/2... small.
-    sc = scenes.load("three-bumps").with_values({"numerics.dt": 1e-3, "numerics.t_end": 0.02})
-    res = simulate(sc)
+    res = three_bumps_short  # Δt = 1e-3 to t = 0.02
     assert res.success, res.message
     law = res.area[0] * np.exp(2.0 * res.t_all)
     rel = np.abs(res.area - law) / law
@@ -31,9 +31,9 @@ def test_area_follows_exponential_law():
     assert len(res.t) == res.nsteps + 1 and len(res.mesh_vertices) == res.nsteps + 1
 
 
-def test_unstable_step_fails_cleanly_and_keeps_what_it_computed():
-    sc = scenes.load("three-bumps").with_values({"numerics.dt": 0.05, "numerics.t_end": 0.5})
-    res = simulate(sc)
+def test_unstable_step_fails_cleanly_and_keeps_what_it_computed(failing_run):
+    res = failing_run.result  # three-bumps with Δt = 0.05 to t = 0.5
+    assert res.scene.numerics["dt"] == 0.05 and res.scene.numerics["t_end"] == 0.5
     assert res.status == "failed"
     assert "intersects itself" in res.message and "step 3" in res.message
     assert res.nsteps == 2 and len(res.boundaries) == 3
@@ -46,27 +46,16 @@ def test_steps_end_exactly_at_t_end():
     assert res.nsteps == 3 and res.t_all[-1] == pytest.approx(0.012, abs=1e-15)
 
 
-@pytest.mark.parametrize(
-    "values, key",
-    [
-        ({"numerics.dt": 0.0}, "numerics.dt"),
-        ({"numerics.dt": -1e-3}, "numerics.dt"),
-        ({"numerics.t_end": 0}, "numerics.t_end"),
-        ({"physics.mu": 0}, "physics.mu"),
-        ({"physics.gamma": -1.0}, "physics.gamma"),
-        ({"physics.gamma": 0.0}, "physics.gamma"),
-        ({"shape.M": 2}, "shape.M"),
-        ({"shape.R0": 0.0}, "shape.R0"),
-        ({"numerics.bogus": 1}, "numerics.bogus"),
-        ({"numerics.dt": "fast"}, "numerics.dt"),
-        ({"numerics.element": "p7"}, "numerics.element"),
-    ],
-)
-def test_bad_scene_values_are_rejected_before_running(values, key):
-    with pytest.raises(ParameterError, match=key.replace(".", r"\.")):
-        scenes.load("semicircle").with_values(values).make_boundary()
+# Bad scene values, rejected before running: test_scenes.BAD_VALUES.
 
 
+def test_paper_semicircle_initial_mesh():
+    # SPEC §4.1: the paper's initial mesh, 200 vertices and 346 triangles (M = 32, 20 edges on Γ2).
+    dom = mesh_domain(scenes.load("semicircle").make_boundary(), n_axis=20)
+    assert (dom.nv, dom.ntri) == (200, 346)
+
+
+@pytest.mark.slow
 def test_paper_semicircle_endpoints():
     res = simulate(scenes.load("semicircle"))
     R = euler_semicircle_radius(1.0, 2.0, 0.005, 100)
