@@ -74,7 +74,8 @@ Run::
 
 About 10 minutes on 2 cores shared with another job (582 s measured: 102 trial runs,
 5200 Stokes solves, 210 s of it in the M = 256 row, 65 s in the adaptive runs);
-``--quick`` (Euler and semi-implicit Euler, M = 32, 64, γ = 1, no adaptive runs) about 10 s.
+``--quick`` (Euler and semi-implicit Euler, M = 16, 32, 64 — three levels for the slope in h,
+the largest with one bisection — γ = 1, no adaptive runs) about 6 s.
 """
 
 import os
@@ -106,7 +107,7 @@ SEMI_TARGET = 20.0  # the target: stable at ≥ 20 × the explicit limit at the 
 C_GUESS = 1.5  # first guess Δt = C μh/γ (measured: Euler's limit ≈ 1.55 μh/γ at M = 64)
 EXPLICIT = ("euler", "heun", "ssprk3", "rk4")
 COLUMNS = EXPLICIT + (SEMI,)
-MS, MS_QUICK = (32, 64, 128, 256), (32, 64)
+MS, MS_QUICK = (32, 64, 128, 256), (16, 32, 64)
 GAMMAS, GAMMAS_QUICK = (0.1, 1.0, 10.0), (1.0,)
 M_GAMMA = 64  # the γ rows are at this M
 # Real stability interval |z| of each scheme's stability polynomial (z = −Δt λ).
@@ -339,7 +340,7 @@ def _plot(cells, columns, path):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true",
-                    help="Euler and semi-implicit Euler at M = 32, 64, γ = 1, no adaptive runs (for the tests)")
+                    help="Euler and semi-implicit Euler at M = 16, 32, 64, γ = 1, no adaptive runs (for the tests)")
     ap.add_argument("--out", default="out/stability")
     args = ap.parse_args(argv)
     # Runs beyond the limit fail by design; the criterion reports them, not the log.

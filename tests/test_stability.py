@@ -34,17 +34,20 @@ def quick(stability, tmp_path_factory):
 def test_quick_euler_limit_scales_like_h(quick, stability):
     res, out = quick
     eu = {c["M"]: c for c in res["rows_M"] if c["integrator"] == "euler"}
-    assert set(eu) == {32, 64}
-    for c in eu.values():  # a closed bracket, resolved to ≈ 9 %
+    Ms = sorted(eu)
+    assert Ms == [16, 32, 64]
+    for M, c in eu.items():  # a closed bracket, resolved to ≈ 9 % (≈ 18 % at the largest M: one bisection)
         assert c["dt_stable"] is not None and c["dt_unstable"] is not None
-        assert c["dt_unstable"] / c["dt_stable"] < 1.2, c
+        assert c["dt_unstable"] / c["dt_stable"] < (1.2 if M < max(Ms) else 1.19), c
     # Finer h, smaller step: even the brackets do not overlap.
-    assert eu[64]["dt_unstable"] <= eu[32]["dt_stable"], eu
-    p = fitted_order([eu[M]["h"] for M in (32, 64)], [eu[M]["dt_max"] for M in (32, 64)])
-    # Law (SPEC §4.3): p = 1; measured 0.94. The band allows the ≈ 9 % bracket at each M
-    # (±0.13 in p) and excludes h² and h^0.5 behaviour.
-    assert 0.7 < p < 1.3, f"Euler limit ∝ h^{p:.2f}: {[(M, c['dt_stable'], c['dt_unstable']) for M, c in eu.items()]}"
-    # Δt_max ≈ C μh/γ with C ≈ 1.5 (measured 1.47 at M = 32, 64)
+    for coarse, fine in zip(Ms, Ms[1:]):
+        assert eu[fine]["dt_unstable"] <= eu[coarse]["dt_stable"], eu
+    p = fitted_order([eu[M]["h"] for M in Ms], [eu[M]["dt_max"] for M in Ms])
+    # Law (SPEC §4.3): p = 1; measured 1.00 (the full run: 0.93 on M = 32…256). Each
+    # level's estimate is within its bracket (±4.5 %, ±9 % at M = 64): ±0.07 in p.
+    brackets = [(M, eu[M]["dt_stable"], eu[M]["dt_unstable"]) for M in Ms]
+    assert abs(p - 1) <= 0.2, f"Euler limit ∝ h^{p:.2f}: {brackets}"
+    # Δt_max ≈ C μh/γ with C ≈ 1.5 (measured 1.46 at M = 16…64, 1.47 at M = 32, 64)
     C = eu[64]["dt_max"] / eu[64]["h"]
     assert 1.2 < C < 1.8, C
 
@@ -53,7 +56,8 @@ def test_quick_semi_implicit_limit(quick, stability):
     res, out = quick
     eu = {c["M"]: c for c in res["rows_M"] if c["integrator"] == "euler"}
     semi = {c["M"]: c for c in res["rows_M"] if c["integrator"] == SEMI}
-    for M in (32, 64):
+    assert set(semi) == set(eu) == {16, 32, 64}
+    for M in sorted(semi):
         # Stable at the cap (100 × the explicit limit) here; the check fails if the
         # semi-implicit scheme is found unstable below 20 × the explicit limit.
         assert semi[M]["dt_stable"] is not None
@@ -84,6 +88,31 @@ def test_criterion_tells_stable_from_unstable():
     assert not above["stable"], above
 
 
+def test_adaptive_pair_stays_smooth_and_finds_the_euler_limit(quick, stability):
+    """rk23 on the perturbed semicircle at M = 64 with the default tolerances, from a first
+    try Δt = 1 (~14 × the explicit Euler limit) to T = 0.6 (~8 Euler limits).
+
+    Measured: 9 steps, 2 rejected, 34 solves; steps 0.067–0.089 after the first, 0.95–1.26 ×
+    the Euler limit of the quick run at the same M (its rk23 stability interval is 1.26 ×
+    Euler's); the wave decays to 0.13 of its start; the roughness ends at 0.14 × its start.
+    The paper-scale version at M = 128: test_adaptive_pair_at_M128_stays_smooth (slow).
+    """
+    res, _ = quick
+    euler_limit = next(c["dt_max"] for c in res["rows_M"] if c["integrator"] == "euler" and c["M"] == 64)
+    a = stability.adaptive_run(64, "rk23", T=0.6, dt_first=1.0)  # the default tolerances
+    assert a["status"] == "finished", a["message"]
+    assert a["wave_decay"] < 0.3, a["wave_decay"]
+    assert a["rho_rms_end"] < a["rho_rms0"], (a["rho_rms_end"], a["rho_rms0"])
+    assert a["rho_end"] < a["rho0"], (a["rho_end"], a["rho0"])
+    assert a["rho_max"] < 4 * a["rho0"], (a["rho_max"], a["rho0"])
+    inner = a["steps"][1:-1]
+    assert len(inner) >= 5
+    ratio = inner / euler_limit
+    assert np.all((ratio > 0.5) & (ratio < 2.0)), ratio
+    assert a["nsolves"] < 3 * math.ceil(0.6 / (0.5 * euler_limit)), a["nsolves"]
+
+
+@pytest.mark.slow
 def test_adaptive_pair_at_M128_stays_smooth(stability):
     """The adaptive integrator on a perturbed semicircle at M = 128 with default tolerances stays smooth.
 
