@@ -38,22 +38,25 @@ def test_needs_a_step_size():
 
 
 def _wave(dt, steps, surface_tension):
-    sc = scenes.Scene("wave", shape={"kind": "perturbed-semicircle", "M": 64, "amplitude": 0.02, "mode": 8},
+    sc = scenes.Scene("wave", shape={"kind": "perturbed-semicircle", "M": 32, "amplitude": 0.02, "mode": 8},
                       physics={"mu": 1.0, "S": 0.0, "gamma": 1.0},
-                      numerics={"dt": dt, "t_end": steps * dt, "n_axis": 41, "surface_tension": surface_tension})
+                      numerics={"dt": dt, "t_end": steps * dt, "n_axis": 20, "surface_tension": surface_tension})
     res = simulate(sc)
     r = np.linalg.norm(res.final_boundary, axis=1)
     return res, r.max() - r.min()
 
 
 def test_stable_where_explicit_fails():
-    # A 2 % wave on a semicircle at M = 64 relaxes under surface tension (S = 0). The
-    # explicit scheme is stable at Δt = 0.05 and breaks up at 0.2; the semi-implicit
-    # one relaxes the wave at Δt = 1, twenty times the stable explicit step.
-    res, spread = _wave(0.05, 10, "explicit")
+    # A 2 % wave on a semicircle at M = 32 relaxes under surface tension (S = 0). The
+    # explicit scheme's limit is Δt ≈ 0.14 here (examples/stability.py): it is stable at
+    # Δt = 0.1 and breaks up at 0.3; the semi-implicit one relaxes the wave at Δt = 2,
+    # twenty times the stable explicit step. (Measured: spread 8.4e-4 after 10 explicit
+    # steps of 0.1, self-intersection at step 7 with 0.3, spread 3.9e-5 and area kept to
+    # 9e-5 after 10 semi-implicit steps of 2; at M = 64 the same holds with Δt 0.05, 0.2, 1.)
+    res, spread = _wave(0.1, 10, "explicit")
     assert res.success and spread < 0.04
-    res, _ = _wave(0.2, 10, "explicit")
+    res, _ = _wave(0.3, 10, "explicit")
     assert res.status == "failed" and "intersects itself" in res.message
-    res, spread = _wave(1.0, 10, "semi-implicit")
+    res, spread = _wave(2.0, 10, "semi-implicit")
     assert res.success and spread < 1e-3, (res.message, spread)
     assert abs(res.area[-1] - res.area[0]) / res.area[0] < 1e-3  # S = 0: the area is kept
