@@ -41,10 +41,11 @@ Run::
 
 About 2 minutes on 2 cores (110 s, 4700 Stokes solves). ``--quick`` (for the tests,
 about 5 s): the semicircle at M = 16 on the moving mesh (its velocity is exact on any
-mesh, so the errors are those of M = 32 remeshed every step, to all printed digits, at
-a seventh of the cost of a solve), three Δt levels and three tolerances per pair (a
+mesh, so the fixed-step errors are those of M = 32 remeshed every step, to all printed
+digits, at a seventh of the cost of a solve; the adaptive pairs' steps depend a little
+on M through their error norm), three Δt levels and three tolerances per pair (a
 decade looser for the order-2 pair, so that it takes tens of steps like the others,
-not a thousand); the bud to T = 0.002 at one Δt.
+not a thousand); the bud to T = 0.001, two steps of 5e-4.
 """
 
 import argparse
@@ -67,9 +68,9 @@ SEMI_RTOLS = (1e-4, 1e-5, 1e-6, 1e-7, 1e-8)
 SEMI_RTOLS_QUICK = (1e-4, 1e-5, 1e-6)
 SEMI_RTOLS_QUICK_LOW = (1e-3, 1e-4, 1e-5)  # pairs of order <= 2 (ex12: 1000 steps at rtol 1e-7)
 SEMI_QUICK = {"shape.M": 16, "numerics.n_axis": 10, "numerics.remesh": "when-needed"}
-BUMPS_T, BUMPS_T_QUICK = 0.02, 0.002
+BUMPS_T, BUMPS_T_QUICK = 0.02, 0.001
 BUMPS_DTS = (2e-3, 1e-3, 5e-4, 2.5e-4)
-BUMPS_DTS_QUICK = (1e-3,)
+BUMPS_DTS_QUICK = (5e-4,)
 BUMPS_RTOLS = (1e-3, 1e-4, 1e-5, 1e-6)
 BUMPS_RTOLS_QUICK = (1e-4,)
 REF_INTEGRATOR, REF_FACTOR = "rk4", 4  # reference: RK4 at min(Δt) / REF_FACTOR
@@ -142,7 +143,7 @@ def _table(rows, orders, case, title):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--quick", action="store_true", help="fewer, cheaper levels, the bud to T = 0.002 (for the tests)")
+    ap.add_argument("--quick", action="store_true", help="fewer, cheaper levels, the bud to T = 0.001 (for the tests)")
     ap.add_argument("--out", default="out/convergence_time")
     args = ap.parse_args(argv)
     quick = args.quick

@@ -16,7 +16,7 @@ Run::
 
     python examples/three_bumps.py [--quick] [--out DIR]
 
-About 40–70 s (1800 remesh-and-solve steps); ``--quick`` (20 steps) about 2 s.
+About 40–70 s (1800 remesh-and-solve steps); ``--quick`` (10 steps) about 1 s.
 """
 
 import argparse
@@ -32,14 +32,14 @@ from ngslimb import io, plotting
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--quick", action="store_true", help="20 steps only")
+    ap.add_argument("--quick", action="store_true", help="10 steps only")
     ap.add_argument("--out", default="out/three-bumps")
     args = ap.parse_args(argv)
 
     # Parameters: the paper's run (SPEC §4.2)
     scene = nl.scenes.load("three-bumps")
     if args.quick:
-        scene = scene.with_values({"numerics.t_end": 20 * scene.numerics["dt"]})
+        scene = scene.with_values({"numerics.t_end": 10 * scene.numerics["dt"]})
     t_end = scene.numerics["t_end"]
 
     # Run

@@ -1,8 +1,8 @@
 """examples/convergence_time.py in quick mode: the time orders of every integrator, fitted.
 
 The quick semicircle is M = 16 on the moving mesh: its velocity is exact on any mesh
-(SPEC §4.3), so the error at T is the integrator's alone, the same as at the paper's
-M = 32 remeshed every step, at a seventh of the cost per solve.
+(SPEC §4.3), so the error at T is the integrator's alone (for the fixed steps the same
+as at the paper's M = 32 remeshed every step), at a seventh of the cost per solve.
 """
 
 import numpy as np
@@ -93,7 +93,7 @@ def test_three_bumps_against_its_reference(run):
     assert {r["integrator"] for r in rows} == set(INTEGRATORS)
     assert all(r["status"] == "finished" for r in rows)
     err = np.array([r["error"] for r in rows])
-    # The time error at T = 0.002 is small, but not zero: the runs differ from the reference.
+    # The time error at T = 0.001 is small, but not zero: the runs differ from the reference.
     assert np.all(np.isfinite(err)) and np.all(err > 0) and err.max() < 1e-2
 
 

@@ -19,7 +19,7 @@ def test_semicircle_example(tmp_path):
 
 def test_three_bumps_example(tmp_path):
     res = load_example("three_bumps").main(["--quick", "--out", str(tmp_path)])
-    assert res.success and res.nsteps == 20
+    assert res.success and res.nsteps == 10
     assert (tmp_path / "three_bumps_velocity.png").stat().st_size > 1000
     assert (tmp_path / "summary.json").exists()
 

@@ -12,7 +12,7 @@ import pytest
 from conftest import load_example
 from ngslimb import stability as measure
 from ngslimb.diagnostics import fitted_order
-from ngslimb.stability import SEMI, trial
+from ngslimb.stability import SEMI
 
 # Measured by the full run of examples/stability.py (graded mesh, maxh = 0.25): the
 # explicit Euler limit on the perturbed semicircle at M = 128, γ = 1 (bracket
@@ -80,12 +80,20 @@ def test_quick_files(quick):
     assert len(lines) == 1 + len(res["rows_M"]) + len(res["rows_gamma"])
 
 
-def test_criterion_tells_stable_from_unstable():
-    """One step each side of the M = 32 Euler limit (bracket 0.135–0.147): the criterion flips."""
-    below = trial(32, 1.0, "euler", 0.12)
-    above = trial(32, 1.0, "euler", 0.17)
-    assert below["stable"] and below["rho_end"] < 0.1 * below["rho0"], below
-    assert not above["stable"], above
+def test_criterion_tells_stable_from_unstable(quick):
+    """Runs of the quick search each side of the M = 32 Euler limit (bracket 0.141–0.154):
+    the criterion flips between runs that all reach T, on the roughness alone."""
+    res, _ = quick
+    runs = [r for r in res["runs"] if r["M"] == 32 and r["integrator"] == "euler"]
+    below = max((r for r in runs if r["stable"]), key=lambda r: r["dt"])
+    above = [r for r in runs if not r["stable"] and r["status"] == "finished"]
+    assert below["status"] == "finished" and below["rho_end"] < 0.1 * below["rho0"], below
+    assert above and all(r["dt"] > below["dt"] for r in above), above
+    # Measured: Δt = 0.167 ends at ρ = 3.7 ρ_0; Δt = 0.154, 1.09 × the stable 0.141, ends
+    # below ρ_0 but growing over the last steps (the criterion's second condition).
+    nearest = min(above, key=lambda r: r["dt"])
+    assert nearest["dt"] / below["dt"] < 1.2 and nearest["rho_end"] > nearest["rho_before"], nearest
+    assert any(r["rho_end"] > r["rho0"] for r in above), above
 
 
 def test_adaptive_pair_stays_smooth_and_finds_the_euler_limit(quick, stability):
