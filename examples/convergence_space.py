@@ -65,7 +65,7 @@ Run::
     python examples/convergence_space.py [--quick] [--out DIR]
 
 About 1 minute on 2 cores (M = 16, 32, 64, 128, reference M = 256, 16 s of it);
-``--quick`` (M = 16, 32, 64, reference M = 128) about 10 s.
+``--quick`` (M = 16, 32, 64, reference M = 128, the 8 cases of ``QUICK_CASES``) about 5 s.
 """
 
 import argparse
@@ -142,6 +142,13 @@ CASES = (
     Case("taylor-hood", 3, "fitted", "exact", "quadrature"),
 )
 PAPER = CASES[0]
+#: ``--quick`` (the tests' run): the cases whose orders tests/test_convergence_space.py
+#: checks, 8 of the 16: the paper's MINI, Taylor–Hood P2 on the polygon and fitted, and
+#: every P3 variant (conic, fitted with the spline, the quintic at nodes and at quadrature
+#: points, the exact curve).
+QUICK_CASES = tuple(c for c in CASES if c.label in {
+    "mini-polygon-spline-nodes", "th2-polygon-quintic-quad", "th2-fitted-quintic-quad", "th3-conic-quintic-quad",
+    "th3-fitted-spline-quad", "th3-fitted-quintic-nodes", "th3-fitted-quintic-quad", "th3-fitted-exact-quad"})
 REFERENCE = Case("taylor-hood", 3, "fitted", "exact", "quadrature")
 
 
@@ -219,10 +226,10 @@ def errors(problem: Problem, case: Case, M: int, ref: dict | None) -> dict:
     return row
 
 
-def _error_table(rows, problem, key, Ms):
+def _error_table(rows, problem, key, Ms, cases=CASES):
     header = ["case", *(f"M = {M}" for M in Ms), f"dofs, M = {Ms[-1]}", f"solve s, M = {Ms[-1]}"]
     cells = []
-    for case in CASES:
+    for case in cases:
         rs = [r for r in rows if r["problem"] == problem and r["case"] == case.label]
         cells.append([case.label, *(f"{r[key]:.2e}" for r in rs), str(rs[-1]["dofs"]),
                       f"{rs[-1]['solve_seconds']:.2f}"])
@@ -235,7 +242,7 @@ def main(argv=None):
     Parameters
     ----------
     argv : list of str, optional
-        Command line: ``--quick`` (M = 16, 32, 64, reference M = 128), ``--out DIR``
+        Command line: ``--quick`` (M = 16, 32, 64, reference M = 128, ``QUICK_CASES``), ``--out DIR``
         (default ``out/convergence_space``). None: ``sys.argv``.
 
     Returns
@@ -250,11 +257,13 @@ def main(argv=None):
         ``seconds``: wall time of the computations.
     """
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--quick", action="store_true", help=f"M = {MS_QUICK}, reference M = {M_REF_QUICK}")
+    ap.add_argument("--quick", action="store_true",
+                    help=f"M = {MS_QUICK}, reference M = {M_REF_QUICK}, {len(QUICK_CASES)} of the {len(CASES)} cases")
     ap.add_argument("--out", default="out/convergence_space")
     args = ap.parse_args(argv)
     Ms = MS_QUICK if args.quick else MS
     M_ref = M_REF_QUICK if args.quick else M_REF
+    cases = QUICK_CASES if args.quick else CASES
     t_start = time.perf_counter()
 
     # Run
@@ -263,12 +272,12 @@ def main(argv=None):
         ref = reference(ell, M_ref)
         rows = []
         for problem, r in ((ell, ref), (mms, None)):
-            for case in CASES:
+            for case in cases:
                 rows += [errors(problem, case, M, r) for M in Ms]
 
     orders = {}
     for problem in (ell, mms):
-        for case in CASES:
+        for case in cases:
             rs = [r for r in rows if r["problem"] == problem.name and r["case"] == case.label]
             h = [r["h"] for r in rs]
             orders[problem.name, case.label] = {
@@ -284,18 +293,18 @@ def main(argv=None):
           f"ellipse, exact κ at quadrature points) at M = {M_ref}: {ref['dofs']} dofs, {ref['seconds']:.1f} s. "
           f"Uncertainty (max difference to M = {M_ref // 2} at its points): {ref['uncertainty']:.1e}.\n")
     print("max_i |v_h(A_i)·ν_i − v_ref(A_i)·ν_ref(A_i)|:\n")
-    print(_error_table(rows, ell.name, "err_vn", Ms))
+    print(_error_table(rows, ell.name, "err_vn", Ms, cases))
     print(f"\n## 2. Manufactured solution on the unit semicircle, μ = {MU}, γ = {GAMMA}; M = {Mlist}\n")
     print("v = cos(x) e^{y/2} (x, y);  S = div v = e^{y/2} [(2 + y/2) cos x − x sin x];")
     print("p = γ + (1 − x² − y²) sin(x + 2y)  (= γκ on Γ1);  f = −μΔv + ∇p − (μ/3)∇S.\n")
     print("max_i |v_h(A_i)·ν_i − v(A_i)·ν(A_i)|:\n")
-    print(_error_table(rows, mms.name, "err_vn", Ms))
+    print(_error_table(rows, mms.name, "err_vn", Ms, cases))
     print("\n‖v_h − v‖_L2(Ω_h):\n")
-    print(_error_table(rows, mms.name, "err_l2", Ms))
+    print(_error_table(rows, mms.name, "err_l2", Ms, cases))
     print("\n## Fitted orders (slope of log error against log h, h = |Γ1| / M)\n")
     cells = [[case.label, case.element, str(case.order), case.geometry, case.curvature, case.kappa_at,
               f"{orders[ell.name, case.label]['vn']:.2f}", f"{orders[mms.name, case.label]['vn']:.2f}",
-              f"{orders[mms.name, case.label]['l2']:.2f}"] for case in CASES]
+              f"{orders[mms.name, case.label]['l2']:.2f}"] for case in cases]
     print(markdown_table(["case", "element", "order", "geometry", "curvature", "κ at", "half-ellipse v·ν",
                           "manufactured v·ν", "manufactured L2"], cells))
 
