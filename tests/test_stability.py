@@ -40,7 +40,7 @@ def test_quick_euler_limit_scales_like_h(quick, stability):
         assert c["dt_stable"] is not None and c["dt_unstable"] is not None
         assert c["dt_unstable"] / c["dt_stable"] < (1.2 if M < max(Ms) else 1.19), c
     # Finer h, smaller step: even the brackets do not overlap.
-    for coarse, fine in zip(Ms, Ms[1:]):
+    for coarse, fine in zip(Ms[:-1], Ms[1:], strict=True):
         assert eu[fine]["dt_unstable"] <= eu[coarse]["dt_stable"], eu
     p = fitted_order([eu[M]["h"] for M in Ms], [eu[M]["dt_max"] for M in Ms])
     # Law (SPEC §4.3): p = 1; measured 1.00 (the full run: 0.93 on M = 32…256). Each
