@@ -45,7 +45,7 @@ mesh, so the fixed-step errors are those of M = 32 remeshed every step, to all p
 digits, at a seventh of the cost of a solve; the adaptive pairs' steps depend a little
 on M through their error norm), three Δt levels and three tolerances per pair (a
 decade looser for the order-2 pair, so that it takes tens of steps like the others,
-not a thousand); the bud to T = 0.001, two steps of 5e-4.
+not a thousand); the bud to T = 0.001, two steps of 5e-4, against RK4 at half that step.
 """
 
 import argparse
@@ -74,6 +74,7 @@ BUMPS_DTS_QUICK = (5e-4,)
 BUMPS_RTOLS = (1e-3, 1e-4, 1e-5, 1e-6)
 BUMPS_RTOLS_QUICK = (1e-4,)
 REF_INTEGRATOR, REF_FACTOR = "rk4", 4  # reference: RK4 at min(Δt) / REF_FACTOR
+REF_FACTOR_QUICK = 2
 FIELDS = ["case", "integrator", "order", "adaptive", "dt", "rtol", "atol", "nsteps", "nsolves", "wall_s",
           "status", "error", "radial_error"]
 
@@ -174,7 +175,7 @@ def main(argv=None):
     T_b = BUMPS_T_QUICK if quick else BUMPS_T
     dts_b = BUMPS_DTS_QUICK if quick else BUMPS_DTS
     bumps = nl.scenes.load("three-bumps").replace(t_end=T_b)
-    dt_ref = min(dts_b) / REF_FACTOR
+    dt_ref = min(dts_b) / (REF_FACTOR_QUICK if quick else REF_FACTOR)
     ref = _run(bumps, REF_INTEGRATOR, dt_ref)
     if not ref.success:
         raise RuntimeError(f"reference run failed: {ref.message}")

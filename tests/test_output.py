@@ -205,7 +205,7 @@ def test_merge_boundaries_drops_duplicate_steps():
 
 def test_resumed_run_appends(tmp_path):
     scene = tiny_scene()
-    first = nl.simulate(scene, observers=[RunWriter(tmp_path, vtk_every=2, animation=False)],
+    first = nl.simulate(scene, observers=[RunWriter(tmp_path, vtk_every=2, figures=(), animation=False)],
                         callback=lambda stepper: stepper.nsteps < 2)
     assert first.status == "stopped" and first.nsteps == 2
     initial_mesh = json.loads((tmp_path / "summary.json").read_text())["mesh"]["initial"]
@@ -223,6 +223,9 @@ def test_resumed_run_appends(tmp_path):
     assert s["steps"] == 4 and s["mesh"]["initial"] == initial_mesh and s["resumed_from_step"] == 2
     assert [f for _, f in output.read_pvd(tmp_path / "solution.pvd")] == [
         "vtk/step_000000.vtu", "vtk/step_000002.vtu", "vtk/step_000004.vtu"]
+    # The figures of the resumed run are drawn from the whole history, the first run drew none.
+    assert_files(tmp_path, ["boundary.png", "mesh.png"], b"\x89PNG\r\n\x1a\n")
+    assert not (tmp_path / "velocity.png").exists()
 
 
 def test_append_drops_a_half_written_row(tmp_path):

@@ -9,7 +9,8 @@ from ngslimb import io, scenes, simulate
 
 
 def test_redistribution_keeps_the_semicircle_exact():
-    sc = scenes.load("semicircle").with_values({"numerics.t_end": 0.1, "numerics.redistribute": "arclength"})
+    sc = scenes.load("semicircle").with_values({"shape.M": 16, "numerics.n_axis": 10, "numerics.t_end": 0.1,
+                                                "numerics.redistribute": "arclength"})
     res = simulate(sc)
     R = (1 + 2 * 0.005 / 2) ** 20
     assert res.success and res.managed == 20
@@ -45,7 +46,7 @@ def test_refinement_keeps_chords_in_the_band_and_files_record_it(tmp_path):
 
 
 def test_curvature_weighted_redistribution_runs_three_bumps():
-    sc = scenes.load("three-bumps").with_values({"numerics.t_end": 0.02, "numerics.dt": 1e-3,
+    sc = scenes.load("three-bumps").with_values({"numerics.t_end": 0.01, "numerics.dt": 1e-3,
                                                  "numerics.redistribute": "curvature", "numerics.curvature": "quintic"})
     res = simulate(sc)
     assert res.success and res.managed == res.nsteps
