@@ -63,7 +63,7 @@ from ngslimb.io import write_csv
 # Parameters
 SEMI_T = 0.5
 SEMI_DTS = (0.1, 0.05, 0.025, 0.0125)
-SEMI_DTS_QUICK = (0.1, 0.05, 0.025)
+SEMI_DTS_QUICK = (0.125, 0.0625, 0.03125)  # 4, 8, 16 steps to T = 0.5
 SEMI_RTOLS = (1e-4, 1e-5, 1e-6, 1e-7, 1e-8)
 SEMI_RTOLS_QUICK = (1e-4, 1e-5, 1e-6)
 SEMI_RTOLS_QUICK_LOW = (1e-3, 1e-4, 1e-5)  # pairs of order <= 2 (ex12: 1000 steps at rtol 1e-7)
