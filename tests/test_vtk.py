@@ -10,8 +10,31 @@ from ngslimb.errors import ParameterError
 from ngslimb.vtk import mesh_arrays, solution_fields, write_pvd, write_vtu
 
 
+_DTYPES = {"Float64": "<f8", "Float32": "<f4", "Int64": "<i8", "Int32": "<i4", "UInt8": "u1"}
+
+
+def _decode_binary(text, dtype, root):
+    """A base64 ``DataArray`` of a VTK XML file: a UInt64 header [blocks, block size, last
+    block size, compressed sizes...] and the zlib-compressed blocks, each base64-encoded."""
+    import base64
+    import zlib
+
+    assert root.get("header_type") == "UInt64" and root.get("compressor") == "vtkZLibDataCompressor"
+    text = "".join(text.split())
+    nblocks = int(np.frombuffer(base64.b64decode(text[:32]), "<u8")[0])
+    head_len = 4 * -(-(3 + nblocks) * 8 // 3)  # base64 length of the whole header
+    sizes = np.frombuffer(base64.b64decode(text[:head_len]), "<u8")[3:]
+    data = base64.b64decode(text[head_len:])
+    raw, at = b"", 0
+    for size in sizes:
+        raw += zlib.decompress(data[at: at + int(size)])
+        at += int(size)
+    return np.frombuffer(raw, dtype)
+
+
 def read_vtu(path):
-    """(piece attributes, {name: array (n, ncomp) or (n,)}, field data) of an ASCII .vtu."""
+    """(piece attributes, {name: array (n, ncomp) or (n,)}, field data) of a .vtu, its arrays
+    ASCII or zlib-compressed binary."""
     root = ET.parse(path).getroot()
     assert root.get("type") == "UnstructuredGrid"
     grid = root.find("UnstructuredGrid")
@@ -20,8 +43,12 @@ def read_vtu(path):
     def arrays(parent):
         out = {}
         for da in parent.findall("DataArray"):
-            assert da.get("format") == "ascii"
-            a = np.array(da.text.split(), dtype=float)
+            fmt = da.get("format")
+            if fmt == "ascii":
+                a = np.array(da.text.split(), dtype=float)
+            else:
+                assert fmt == "binary", fmt
+                a = _decode_binary(da.text, _DTYPES[da.get("type")], root).astype(float)
             k = int(da.get("NumberOfComponents", "1"))
             out[da.get("Name")] = a.reshape(-1, k) if k > 1 else a
         return out
