@@ -30,10 +30,10 @@ def test_formulas_and_lists_round_trip(tmp_path):
 
 
 # -- bad values: one table for the Python API, the command line and scene files -----------
-# (values changed in the semicircle scene, words the one-line error must contain, when it is
-# found: "scene" by the Scene itself, so with_values and Scene.from_toml raise; "run" when
-# the run is set up, before its first step: the shape's own checks and the mesh-size
-# estimate).
+# (values changed in the semicircle scene, words the one-line error must contain, when it
+# is found at the latest: "scene" by the Scene itself, so with_values and Scene.from_toml
+# raise; "run" when the run is set up, before its first step — the shape's own checks and
+# the mesh-size estimate; a Scene that checks these itself is fine too).
 BAD_VALUES = [
     ({"numerics.dt": 0.0}, "numerics.dt", "scene"),
     ({"numerics.dt": -1e-3}, "numerics.dt", "scene"),
@@ -98,7 +98,7 @@ class _StartProbe(Observer):
         self.started = True
 
 
-def _raises_before_the_run(scene, words):
+def _raises_before_the_run(scene):
     probe = _StartProbe()
     with pytest.raises(ParameterError) as err:
         nl.simulate(scene, t_end=0.005, observers=[probe])
@@ -108,34 +108,32 @@ def _raises_before_the_run(scene, words):
 
 @pytest.mark.parametrize("via, values, words, when", list(_bad_value_cases()))
 def test_bad_value_is_a_one_line_error(tmp_path, capsys, via, values, words, when):
-    if via == "api":
-        if when == "scene":
-            with pytest.raises(ParameterError) as err:
-                scenes.load("semicircle").with_values(values)
-            msg = str(err.value)
-        else:
-            msg = _raises_before_the_run(scenes.load("semicircle").with_values(values), words)
-    elif via == "cli":
+    if via == "cli":
         # As typed: strings bare (a value that is not a TOML literal is a string), the rest as TOML.
         sets = [a for k, v in values.items() for a in ("--set", f"{k}={v if isinstance(v, str) else _toml(v)}")]
         assert main(["run", "semicircle", *sets, "--out", str(tmp_path), "--quiet"]) == 2
         msg = capsys.readouterr().err.strip()
         assert not (tmp_path / "summary.json").exists()
     else:
-        sections = {"shape": {"kind": "semicircle"}}
-        for k, v in values.items():
-            section, key = k.split(".")
-            sections.setdefault(section, {})[key] = v
-        path = tmp_path / "bad.toml"
-        path.write_text("".join(f"[{sec}]\n" + "".join(f"{k} = {_toml(v)}\n" for k, v in kv.items())
-                                for sec, kv in sections.items()))
-        if when == "scene":
-            with pytest.raises(ParameterError) as err:
-                Scene.from_toml(path)
-            msg = str(err.value)
-            assert str(path) in msg, msg  # a scene file's error names the file
+        if via == "api":
+            path, make = None, lambda: scenes.load("semicircle").with_values(values)
         else:
-            msg = _raises_before_the_run(Scene.from_toml(path), words)
+            sections = {"shape": {"kind": "semicircle"}}
+            for k, v in values.items():
+                section, key = k.split(".")
+                sections.setdefault(section, {})[key] = v
+            path = tmp_path / "bad.toml"
+            path.write_text("".join(f"[{sec}]\n" + "".join(f"{k} = {_toml(v)}\n" for k, v in kv.items())
+                                    for sec, kv in sections.items()))
+            make = lambda: Scene.from_toml(path)  # noqa: E731
+        try:
+            scene = make()
+        except ParameterError as err:
+            msg = str(err)
+            assert path is None or str(path) in msg, msg  # a scene file's error names the file
+        else:
+            assert when == "run", f"the Scene accepted {values}"
+            msg = _raises_before_the_run(scene)
     assert words in msg and "\n" not in msg, msg
 
 
