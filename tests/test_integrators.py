@@ -360,9 +360,10 @@ def test_extrapolation_pairs_on_linearly_implicit_relaxation():
 def test_pi_controller_rejects_less_than_i_controller(name):
     # The controller evidence, pinned. Stiff relaxation: the I controller's step
     # oscillates about the stability limit and is rejected again and again (rk45:
-    # 41 rejections against 5, 2079 solves against 1875); rk23 ties. Breathing: the
-    # error estimate passes through zero twice a period, the I controller then grows
-    # the step by up to max_factor and is rejected (rk23: 10 against 2).
+    # 55 rejections against 6, 2181 solves against 1917); rk23 about ties (13 against
+    # 8 rejections, 1295 against 1313 solves: within the 2 %). Breathing: the error
+    # estimate passes through zero twice a period, the I controller then grows the step
+    # by up to max_factor and is rejected (rk23: 15 against 2, rk45: 3 against 0).
     runs = {c: drive(INTEGRATORS[name](relax_rhs, B0, dt=0.05, t_end=1.0, controller=c), 1.0) for c in ("i", "pi")}
     i, pi = runs["i"], runs["pi"]
     assert pi.nrejected <= i.nrejected, f"{name}: rejections PI {pi.nrejected}, I {i.nrejected}"
