@@ -56,7 +56,7 @@ Run::
 
 About 7 minutes on 2 cores (2.3 of them the reference levels, 1.3 the paper's
 1800-step bud run); ``--quick`` (fewer settings, the semicircle to t = 0.1 and the bud to
-T = 0.002, for the tests) about 4 s.
+T = 0.001, for the tests) about 4 s.
 """
 
 import argparse
@@ -78,7 +78,7 @@ from ngslimb.io import write_csv
 
 # Parameters
 SEMI_T, SEMI_T_QUICK = 0.5, 0.1
-BUMPS_T, BUMPS_T_QUICK = 0.18, 0.002
+BUMPS_T, BUMPS_T_QUICK = 0.18, 0.001
 SEMI_TARGET, BUMPS_TARGET = 1e-8, 5e-3
 
 CQ = {"curved": True, "curvature": "quintic", "kappa_at": "quadrature"}
@@ -336,7 +336,7 @@ FIELDS = ["case", "setting", "paper", "pareto", "element", "order", "curved", "c
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true",
-                    help="fewer settings, the semicircle to t = 0.1, the bud to T = 0.002 (for the tests)")
+                    help="fewer settings, the semicircle to t = 0.1, the bud to T = 0.001 (for the tests)")
     ap.add_argument("--out", default="out/work_precision")
     ap.add_argument("--reuse-reference", action="store_true",
                     help="read the bud's reference from OUT/reference_three_bumps.npz if it has the same definition")

@@ -16,6 +16,7 @@ import pytest
 
 from conftest import load_example
 from ngslimb import exact
+from ngslimb.elements import ELEMENTS
 
 cs = load_example("convergence_space")
 ORDER_TOL = 0.2
@@ -79,6 +80,15 @@ def _table(study, problem, label, key="err_vn"):
 def test_every_quick_case_has_an_expected_order():
     labels = {c.label for c in cs.QUICK_CASES}
     assert {label for _, label, _ in EXPECTED} == labels, "give every quick case an expected order"
+
+
+def test_every_element_order_has_a_convergence_test():
+    # Registry-driven: each velocity order of each element has a quick case whose order on
+    # the half-ellipse is checked.
+    checked = {(c.element, c.order) for c in cs.QUICK_CASES if ("half-ellipse", c.label, "vn") in EXPECTED}
+    for name, element in ELEMENTS.items():
+        for order in element.orders:
+            assert (name, order) in checked, f"element {name!r} order {order} has no convergence test"
 
 
 @pytest.mark.parametrize("problem, label, key", sorted(EXPECTED), ids=lambda v: str(v))

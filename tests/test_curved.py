@@ -1,4 +1,4 @@
-"""Curved boundaries and higher-order elements: geometry, exactness, fitted orders."""
+"""Curved boundaries and higher-order elements: geometry and exactness (the orders: test_convergence_space.py)."""
 
 import numpy as np
 import pytest
@@ -7,12 +7,10 @@ ng = pytest.importorskip("ngsolve")
 
 from ngslimb import shapes
 from ngslimb.boundary_cf import chord_polynomial_cf, chord_polynomials
-from ngslimb.curves import Curve
 from ngslimb.errors import ParameterError
 from ngslimb.geometry import control_points
-from ngslimb.meshing import matched_n_axis, mesh_domain
+from ngslimb.meshing import mesh_domain
 from ngslimb.physics import Physics
-from ngslimb.elements import ELEMENTS
 from ngslimb.stokes import StokesSolver
 
 
@@ -88,79 +86,8 @@ def test_taylor_hood_three_on_the_curved_semicircle_is_nearly_exact():
     assert np.abs(vn - 1.0).max() < 5 * kerr + 1e-10, (np.abs(vn - 1.0).max(), kerr)
 
 
-class _Ellipse(Curve):
-    """The exact half-ellipse a cos θ, b sin θ with the points of shapes.half_ellipse."""
-
-    name = "exact-ellipse"
-    a, b = 1.5, 1.0
-
-    def __init__(self, M):
-        self.M_ = M
-        super().__init__(shapes.half_ellipse(M, a=self.a, b=self.b).points)
-
-    def _fit(self):
-        pass
-
-    def _derivative(self, i, u, nu):
-        th = -np.pi / 2 + np.pi * (np.asarray(i) + np.asarray(u)) / self.M_
-        w = np.pi / self.M_  # dθ/du
-        a, b = self.a, self.b
-        c, s = np.cos(th), np.sin(th)
-        x = [a * c, -a * s * w, -a * c * w**2][nu]
-        y = [b * s, b * c * w, -b * s * w**2][nu]
-        return np.stack(np.broadcast_arrays(x, y), axis=-1)
-
-
-# Fitted order of the nodal normal velocity on the half-ellipse, M = 12, 24, 48 against
-# TH3 at M = 96 on the exact ellipse, per element and order, with the geometry and
-# curvature that order needs. Theory: the velocity order + 1 (2, 3, 4).
-EXPECTED = {("mini", 1): 2, ("taylor-hood", 2): 3, ("taylor-hood", 3): 4}
-ORDER_TOL = 0.2
-# Where the fit at these M is not within ORDER_TOL of theory, the measured value is
-# pinned (to ORDER_TOL) so that a change either way fails. Measured: MINI 2.00, TH2
-# 3.28, TH3 5.13. TH2 and TH3 are pre-asymptotic here: their rates between successive
-# levels, against a reference at M = 192, are 3.64, 2.92, 2.75 and 5.34, 4.89, 3.47
-# for M = 12 → 24 → 48 → 96, coming down towards 3 and 4.
-MEASURED = {("taylor-hood", 2): 3.28, ("taylor-hood", 3): 5.13}
-# Error at M = 48, about twice the measured 8.7e-4, 1.6e-5, 2.3e-7.
-FINEST = {("mini", 1): 2e-3, ("taylor-hood", 2): 3e-5, ("taylor-hood", 3): 5e-7}
-SETTINGS = {("mini", 1): dict(go=1, kappa_at="nodes"), ("taylor-hood", 2): dict(go=2, kappa_at="quadrature"),
-            ("taylor-hood", 3): dict(go=3, kappa_at="quadrature")}
-
-
-def _normal_velocity(M, element, order, go, kappa_at, curve_of):
-    b = shapes.half_ellipse(M, a=1.5, b=1.0)
-    c = curve_of(M, b)
-    dom = mesh_domain(b, n_axis=matched_n_axis(b, at_least=2), curve=c, geometry_order=go)
-    sol = StokesSolver(Physics(1.0, 2.0, 1.0), element, order, kappa_at=kappa_at).solve(dom, curve=c)
-    return sol.normal_velocity(c.normal)
-
-
-@pytest.fixture(scope="module")
-def ellipse_reference():
-    return _normal_velocity(96, "taylor-hood", 3, 3, "quadrature", lambda M, b: _Ellipse(M))
-
-
-def test_every_element_order_has_an_expected_order():
-    for name in ELEMENTS:
-        assert any(k[0] == name for k in EXPECTED), f"element {name!r} has no convergence test"
-
-
-@pytest.mark.parametrize("key", sorted(EXPECTED))
-def test_spatial_order_of_the_normal_velocity(key, ellipse_reference):
-    element, order = key
-    st = SETTINGS[key]
-    Ms = (12, 24, 48)
-    errs = []
-    for M in Ms:
-        vn = _normal_velocity(M, element, order, st["go"], st["kappa_at"], lambda M, b: b.curve("quintic"))
-        errs.append(np.abs(vn - ellipse_reference[:: 96 // M]).max())
-    p = -np.polyfit(np.log(Ms), np.log(errs), 1)[0]
-    target = MEASURED.get(key, EXPECTED[key])
-    assert abs(p - target) <= ORDER_TOL, (
-        f"{element} order {order}: observed order {p:.2f}, expected {target} (theory {EXPECTED[key]}); "
-        f"errors {', '.join(f'M={M}: {e:.2e}' for M, e in zip(Ms, errs, strict=True))}")
-    assert errs[-1] < FINEST[key], (key, errs)
+# The spatial order of every element (MINI, Taylor–Hood P2, P3) on the half-ellipse against a
+# converged reference: tests/test_convergence_space.py (examples/convergence_space.py --quick).
 
 
 def test_taylor_hood_mesh_keeps_chords_whole_by_remeshing():
