@@ -329,8 +329,9 @@ def test_adaptive_stays_bounded_and_smooth_on_stiff_relaxation(name):
 def test_explicit_extrapolation_pair_settles_at_its_stability_limit(name):
     # With an explicit Euler step the pair is an explicit scheme: order 2 has RK2's real
     # stability interval (h λ ≤ 2), order 3 RK3's (≤ 2.51). Lower-order error control
-    # keeps the steps small for longer in the transient, so look at the last fifth.
-    T = 1.0
+    # keeps the steps small for longer in the transient, so look at the last fifth (of
+    # 495 and 250 steps; h λ = 2.001 and 2.513 there, as at T = 1).
+    T = 0.5
     s = INTEGRATORS[name](relax_rhs, B0, dt=0.05, t_end=T)
     hs = []
     while s.t < T:
