@@ -194,20 +194,33 @@ def solve_case(problem: Problem, case: Case, M: int):
     return sol, curve, t1 - t0, time.perf_counter() - t1
 
 
-def reference(problem: Problem, M_ref: int) -> dict:
+def _solved_once(solve):
+    """`solve` remembering its results by (problem, case, M)."""
+    done = {}
+
+    def once(problem, case, M):
+        key = (problem.name, case, M)
+        if key not in done:
+            done[key] = solve(problem, case, M)
+        return done[key]
+
+    return once
+
+
+def reference(problem: Problem, M_ref: int, solve=solve_case) -> dict:
     """Normal velocity v_ref(A_j)·ν_ref(A_j) at level M_ref, and its difference to level M_ref / 2."""
     levels = {}
     for M in (M_ref // 2, M_ref):
-        sol, curve, tm, ts = solve_case(problem, REFERENCE, M)
+        sol, curve, tm, ts = solve(problem, REFERENCE, M)
         levels[M] = (sol.normal_velocity(curve.normal), tm + ts, sol.spaces.X.ndof)
     vn, seconds, dofs = levels[M_ref]
     uncertainty = np.abs(vn[::2] - levels[M_ref // 2][0]).max()
     return {"M": M_ref, "vn": vn, "uncertainty": float(uncertainty), "seconds": seconds, "dofs": dofs}
 
 
-def errors(problem: Problem, case: Case, M: int, ref: dict | None) -> dict:
+def errors(problem: Problem, case: Case, M: int, ref: dict | None, solve=solve_case) -> dict:
     """One row: the errors of `case` at level M (ref: the reference for the half-ellipse)."""
-    sol, curve, tm, ts = solve_case(problem, case, M)
+    sol, curve, tm, ts = solve(problem, case, M)
     vn = sol.normal_velocity(curve.normal)
     b = sol.domain.boundary
     row = {"problem": problem.name, "case": case.label, "element": case.element, "order": case.order,
@@ -264,16 +277,19 @@ def main(argv=None):
     Ms = MS_QUICK if args.quick else MS
     M_ref = M_REF_QUICK if args.quick else M_REF
     cases = QUICK_CASES if args.quick else CASES
+    # --quick: the reference's coarser level (REFERENCE at M_ref / 2 = 64) is also a row of
+    # the table; solve it once.
+    solve = _solved_once(solve_case) if args.quick else solve_case
     t_start = time.perf_counter()
 
     # Run
     ell, mms = ellipse_problem(), manufactured_problem()
     with single_blas_thread():
-        ref = reference(ell, M_ref)
+        ref = reference(ell, M_ref, solve)
         rows = []
         for problem, r in ((ell, ref), (mms, None)):
             for case in cases:
-                rows += [errors(problem, case, M, r) for M in Ms]
+                rows += [errors(problem, case, M, r, solve) for M in Ms]
 
     orders = {}
     for problem in (ell, mms):

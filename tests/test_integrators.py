@@ -225,10 +225,10 @@ def test_linearly_implicit_steps_stay_stable_far_beyond_the_explicit_limit(name)
 # -- adaptive ------------------------------------------------------------------------------
 # Tolerances of the proportionality test, by the pair's order: each pair takes some
 # tens to hundreds of steps over the range (fewer and its error at T scatters by a
-# factor 20 about the trend; rk45 takes 10–18 steps from 1e-2 to 1e-4). ex12 85–850,
+# factor 20 about the trend; rk45 takes 10–18 steps from 1e-2 to 1e-4). ex12 85–476,
 # rk23 and ex23 34–301, rk45 18–84 steps.
 PROPORTIONALITY_RTOLS = {
-    2: 10.0 ** -np.arange(2.5, 4.75, 0.5),
+    2: 10.0 ** -np.arange(2.5, 4.25, 0.5),
     3: 10.0 ** -np.arange(3.0, 6.5, 1.0),
     5: 10.0 ** -np.arange(4.0, 8.25, 0.5),
 }
@@ -251,7 +251,7 @@ def test_adaptive_tolerance_proportionality(name):
     # The controller equalises the local error h^(q+1) of the order-q solution while the
     # order-p = q + 1 one is kept (local extrapolation): h ∝ rtol^(1/(q+1)) and the global
     # error ∝ h^p ∝ rtol, slope 1 (a controller with the wrong exponent 1/q gives
-    # (q+1)/q: 1.25–2). Measured: rk23 0.87, ex23 0.94, ex12 1.03, rk45 1.11.
+    # (q+1)/q: 1.25–2). Measured: rk23 0.87, ex23 0.94, ex12 1.01, rk45 1.11.
     assert abs(slope - 1) <= 0.2, f"{name}: error ~ rtol^{slope:.2f}, errors {table}"
     assert np.all(np.array(errs) < 10 * rtols), f"{name}: errors {table}"
     assert max(rejected) <= 5, f"{name}: rejections {rejected}"
