@@ -24,7 +24,7 @@ from .linsolve import linear_solver
 from .meshing import MeshedDomain
 from .physics import Physics
 from .tension import TENSION
-from .threads import single_blas_thread
+from .threads import quiet_profiler, single_blas_thread
 
 __all__ = ["StokesSolver", "StokesSolution"]
 
@@ -128,6 +128,7 @@ class StokesSolver:
         if self.tension.implicit and physics.gamma_uses_s:
             raise ParameterError(self.tension.refuses(None, True))
         self.condense = bool(condense)
+        quiet_profiler()
         import ngsolve as ng
 
         self._dt = ng.Parameter(1.0)  # Δt of an implicit surface tension, set per solve
@@ -176,8 +177,10 @@ class StokesSolver:
             body = mu / 3 * gradS if body is None else body + mu / 3 * gradS
         if body is not None:
             L += body * w * ng.dx  # (24), volume part
-        L += mu * S * (w * nu) * ng.ds("gamma1")  # (24), the growth on Γ1
-        self.tension.linear(L, sp, ph, kappa_cf, s_gf)  # (24), surface tension
+        skin = self.tension.normal_pressure(ph, kappa_cf, s_gf)
+        # (24) on Γ1: the growth term and the skin's pressure γκ in one integrand.
+        L += (mu * S if skin is None else mu * S - skin) * (w * nu) * ng.ds("gamma1")
+        self.tension.linear(L, sp, ph, kappa_cf, s_gf)  # (24), the rest of a surface-tension treatment
         L += -S * q * ng.dx  # (25)
         return L
 

@@ -47,9 +47,15 @@ class SurfaceTension:
     def bilinear(self, a, sp, physics, dt) -> None:
         """Add the treatment's matrix terms to the BilinearForm `a` (`dt`: an ngsolve.Parameter)."""
 
+    def normal_pressure(self, physics, kappa_cf, s_gf):
+        """The pressure the skin puts on Γ1 in the term −∫Γ1 (·)(w·ν) ds of (24), or None.
+
+        The solver subtracts it from the growth term μS in one integrand.
+        """
+        return None
+
     def linear(self, L, sp, physics, kappa_cf, s_gf) -> None:
-        """Add the treatment's right-hand-side terms to the LinearForm `L`."""
-        raise NotImplementedError
+        """Add the treatment's other right-hand-side terms to the LinearForm `L`."""
 
     def __repr__(self) -> str:
         return f"<surface tension {self.name}>"
@@ -60,12 +66,8 @@ class Explicit(SurfaceTension):
 
     name = "explicit"
 
-    def linear(self, L, sp, physics, kappa_cf, s_gf):
-        import ngsolve as ng
-
-        w = sp.X.TestFunction()[0]
-        nu = ng.specialcf.normal(2)
-        L += -physics.gamma_cf(s_gf) * kappa_cf * (w * nu) * ng.ds("gamma1")
+    def normal_pressure(self, physics, kappa_cf, s_gf):
+        return physics.gamma_cf(s_gf) * kappa_cf
 
 
 class SemiImplicit(SurfaceTension):
