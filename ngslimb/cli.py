@@ -1,14 +1,19 @@
-"""Command line: ``ngslimb run SCENE [--set SECTION.KEY=VALUE ...] [--out DIR]``, ``scenes``, ``plot``.
+"""Command line: ``ngslimb run SCENE [--set SECTION.KEY=VALUE ...] [--out DIR]``, ``scenes``, ``keys``, ``plot``.
 
 The only module that prints. Exit codes: 0 the run finished, 1 it failed (the
-files are written all the same), 2 the input was wrong (a one-line message).
+files are written all the same), 2 the input was wrong (a one-line message, the file
+named where it came from a file), 130 the user interrupted it (Ctrl-C: the run's
+files and checkpoint are written, the figures are not; ``ngslimb run --resume DIR``
+goes on).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import logging
+import signal
 import sys
 from pathlib import Path
 
@@ -16,6 +21,8 @@ from . import __version__
 from .errors import NgslimbError, ParameterError
 
 __all__ = ["main"]
+
+INTERRUPTED = 130  # 128 + SIGINT, the shell's code for a command stopped by Ctrl-C
 
 
 def _parse_sets(items: list[str]) -> dict:
@@ -30,89 +37,109 @@ def _parse_sets(items: list[str]) -> dict:
     return values
 
 
-def _load_scene(spec: str):
-    """A built-in scene by name, or a scene file (``*.toml``, or any existing path)."""
-    from . import scenes
-    from .scenes import Scene
-
-    if spec.endswith(".toml") or Path(spec).is_file():
-        return Scene.from_toml(spec)
-    return scenes.load(spec)
-
-
-def _observers(scene, out: Path, args, append: bool):
-    import math
-
-    from .checkpoint import Checkpointer
-    from .output import RunWriter
-    from .progress import ProgressBar
-    from .numerics import step_count
-
-    o = scene.output
-    N, _ = step_count(scene.numerics["t_end"], scene.numerics["dt"])
-    vtk_every = 0 if not o["vtk"] else (o["vtk_every"] or max(1, math.ceil(N / 20)))
-    obs = [
-        RunWriter(out, vtk_every=vtk_every, figures=o["figures"], velocity_times=o["velocity_times"] or None,
-                  animation=o["animation"], append=append),
-        Checkpointer(out, every=max(1, min(100, N // 10 or 1))),
-    ]
-    if not args.quiet and sys.stderr.isatty():
-        obs.append(ProgressBar(scene.numerics["t_end"]))
-    return obs
-
-
-def _cmd_run(args) -> int:
+def _scene_and_folder(args):
+    """(scene, output folder, checkpoint or None) of ``ngslimb run``'s arguments."""
     from .checkpoint import FILENAME, read_checkpoint
+    from .runner import as_scene
     from .scenes import Scene
-    from .simulate import simulate
 
-    checkpoint = None
     if args.resume:
         out = Path(args.resume)
         if args.scene or args.set or args.out:
             raise ParameterError("--resume DIR takes no scene, --set or --out: it goes on with DIR/scene.toml")
-        scene = Scene.from_toml(out / "scene.toml")
-        checkpoint = read_checkpoint(out / FILENAME)
-    else:
-        if not args.scene:
-            raise ParameterError("run needs a SCENE (a built-in name or a .toml file), or --resume DIR")
-        scene = _load_scene(args.scene).with_values(_parse_sets(args.set))
-        out = Path(args.out if args.out else Path("out") / scene.name)
+        return Scene.from_toml(out / "scene.toml"), out, read_checkpoint(out / FILENAME)
+    if not args.scene:
+        raise ParameterError("run needs a SCENE (a built-in name or a .toml file), or --resume DIR")
+    scene = as_scene(args.scene).with_values(_parse_sets(args.set))
+    return scene, Path(args.out if args.out else Path("out") / scene.name), None
+
+
+def _cmd_run(args) -> int:
+    from .runner import attach, clear_run
+    from .simulate import simulate
+
+    scene, out, checkpoint = _scene_and_folder(args)
+    say = (lambda *a, **k: None) if args.quiet else print
+    for w in scene.warnings:
+        say(f"ngslimb: warning: {w}", file=sys.stderr)
     out.mkdir(parents=True, exist_ok=True)
     if checkpoint is None:
+        if clear_run(out):
+            say(f"ngslimb: {out}/ held an earlier run: its files are replaced", file=sys.stderr)
         scene.write_toml(out / "scene.toml")
-    if not args.quiet:
-        n = scene.numerics
-        start = f", resuming at step {checkpoint.step} (t = {checkpoint.t:.6g})" if checkpoint else ""
-        print(f"ngslimb {__version__}: {scene.name}, M = {len(scene.make_boundary().points) - 1}, "
-              f"dt = {n['dt']:g}, t_end = {n['t_end']:g}{start}")
-    res = simulate(scene, observers=_observers(scene, out, args, append=checkpoint is not None), resume=checkpoint)
-    data = json.loads((out / "summary.json").read_text())
-    if not args.quiet:
-        print(f"{res.status}: {res.message}")
-        (x0, y0), (xM, yM) = data["endpoints"]
-        expected = data["area_expected"]
-        print(f"  end points ({x0:.6g}, {y0:.7g}), ({xM:.6g}, {yM:.7g}); area {data['area']:.7g}"
-              + (f" (expected {expected:.7g})" if expected is not None else ""))
-        if "radius_exact" in data:
-            print(f"  exact radius {data['radius_exact']:.7g}, max radial error {data['max_radial_error']:.3g}")
-        mi, mf = data["mesh"]["initial"], data["mesh"]["final"]
-        if mi and mf:
-            print(f"  mesh {mi['vertices']}/{mi['triangles']} -> {mf['vertices']}/{mf['triangles']} vertices/triangles")
-        print(f"  {data['steps']} steps, {res.nsolves} solves, {data['ms_per_step']:.2f} ms/step, "
-              f"{data['wall_time_s']:.2f} s; results in {out}/")
+    n = scene.numerics
+    start = f", resuming at step {checkpoint.step} (t = {checkpoint.t:.6g})" if checkpoint else ""
+    say(f"ngslimb {__version__}: {scene.name}, M = {scene.make_boundary().M}, dt = {n['dt']:g}, "
+        f"t_end = {n['t_end']:g}{start}")
+    observers = attach(scene, out, progress=False if args.quiet else True, append=checkpoint is not None)
+    with _one_interrupt():
+        res = simulate(scene, observers=observers, resume=checkpoint)
+    say(f"{res.status}: {res.message}")
+    _report(json.loads((out / "summary.json").read_text()), res, out, say)
+    if res.interrupted:
+        return INTERRUPTED
     return 0 if res.success else 1
+
+
+@contextlib.contextmanager
+def _one_interrupt():
+    """The first Ctrl-C stops the run (KeyboardInterrupt); later ones, while it writes its files and
+    the command ends, are ignored, so the files are whole and the exit code is 130."""
+    seen = []
+
+    def handler(signum, frame):
+        if not seen:
+            seen.append(signum)
+            raise KeyboardInterrupt
+
+    try:
+        previous = signal.signal(signal.SIGINT, handler)
+    except ValueError:  # not the main thread: leave Python's own handling
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, signal.SIG_IGN if seen else previous)
+
+
+def _report(data: dict, res, out: Path, say) -> None:
+    """The few numbers of a run worth a glance, from its summary.json."""
+    (x0, y0), (xM, yM) = data["endpoints"]
+    expected = data["area_expected"]
+    say(f"  end points ({x0:.6g}, {y0:.7g}), ({xM:.6g}, {yM:.7g}); area {data['area']:.7g}"
+        + (f" (expected {expected:.7g})" if expected is not None else ""))
+    if "radius_exact" in data:
+        say(f"  exact radius {data['radius_exact']:.7g}, max radial error {data['max_radial_error']:.3g}")
+    mi, mf = data["mesh"]["initial"], data["mesh"]["final"]
+    if mi and mf:
+        say(f"  mesh {mi['vertices']}/{mi['triangles']} -> {mf['vertices']}/{mf['triangles']} vertices/triangles")
+    say(f"  {data['steps']} steps, {res.nsolves} solves, {data['ms_per_step']:.2f} ms/step, "
+        f"{data['wall_time_s']:.2f} s; results in {out}/")
 
 
 def _cmd_scenes(args) -> int:
     from . import scenes
+    from .keys import commented_toml
+    from .runner import as_scene
 
     if args.name:
-        print(_load_scene(args.name).to_toml(), end="")
+        print(commented_toml(as_scene(args.name)), end="")
         return 0
     width = max(map(len, scenes.BUILTIN))
     for name in sorted(scenes.BUILTIN):
         print(f"{name:<{width}}  {scenes.DESCRIPTIONS.get(name, '')}")
+    return 0
+
+
+def _cmd_keys(args) -> int:
+    from .keys import key_table
+
+    rows = key_table()
+    width = max(len(k) for k, _, _ in rows)
+    dw = max(len(d) for _, d, _ in rows)
+    for key, default, meaning in rows:
+        print(f"{key:<{width}}  {default:<{dw}}  {meaning}")
     return 0
 
 
@@ -133,18 +160,22 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="ngslimb", description="Free-boundary Stokes growth of a 2D limb bud.")
     p.add_argument("--version", action="version", version=f"ngslimb {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
-    r = sub.add_parser("run", help="run a scene and write its results into a folder")
+    r = sub.add_parser("run", help="run a scene and write its results into a folder",
+                       epilog="Every key, its default and meaning: ngslimb keys. A template: ngslimb scenes NAME.")
     r.add_argument("scene", nargs="?", help="a built-in scene (see 'ngslimb scenes') or a scene file .toml")
     r.add_argument("--resume", metavar="DIR", help="go on with a stopped run from DIR/checkpoint.npz")
     r.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
-                   help="change a scene value, e.g. --set numerics.dt=1e-3 (repeatable)")
-    r.add_argument("--out", metavar="DIR", help="output folder (default out/SCENE)")
+                   help="change a scene value, e.g. --set numerics.dt=1e-3 (repeatable; see 'ngslimb keys')")
+    r.add_argument("--out", metavar="DIR",
+                   help="output folder (default out/SCENE); an earlier run's files there are replaced")
     r.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     r.add_argument("-v", "--verbose", action="store_true", help="show the library's log")
     r.set_defaults(func=_cmd_run)
-    sc = sub.add_parser("scenes", help="list the built-in scenes, or print one as TOML")
+    sc = sub.add_parser("scenes", help="list the built-in scenes, or print one as a commented TOML template")
     sc.add_argument("name", nargs="?", help="a built-in scene (or a scene file) to print as TOML")
     sc.set_defaults(func=_cmd_scenes, quiet=False)
+    k = sub.add_parser("keys", help="list every scene key with its default and meaning")
+    k.set_defaults(func=_cmd_keys, quiet=False)
     pl = sub.add_parser("plot", help="redraw the figures of an output folder")
     pl.add_argument("dir", metavar="DIR")
     pl.add_argument("-q", "--quiet", action="store_true")
@@ -155,7 +186,7 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``ngslimb`` command; returns the exit code."""
     args = _parser().parse_args(argv)
-    # The CLI prints its own summary; the library's log shows with -v.
+    # The CLI prints its own summary and warnings; the library's log shows with -v.
     level = logging.INFO if getattr(args, "verbose", False) else logging.ERROR
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
     try:
@@ -166,3 +197,7 @@ def main(argv: list[str] | None = None) -> int:
     except NgslimbError as exc:
         print(f"ngslimb: error: {exc}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:
+        # A second Ctrl-C while the run writes its files: the checkpoint is written first.
+        print("ngslimb: interrupted", file=sys.stderr)
+        return INTERRUPTED

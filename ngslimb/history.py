@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .boundary import Boundary
-from .observers import Checkpoint, Frame
+from .observers import COLUMNS, Checkpoint, Frame
 
 __all__ = ["Result", "History", "Start", "PHASES", "MAX_SAVED"]
 
@@ -32,7 +32,7 @@ class Result:
     scene : Scene
         The scene that was run.
     status : str
-        "finished" (t_end reached), "stopped" (by the callback) or "failed".
+        "finished" (t_end reached), "stopped" (by the callback or the user) or "failed".
     message : str
         Why it ended; for a failure: the step, the time and the reason.
     t : ndarray, shape (K,)
@@ -69,6 +69,11 @@ class Result:
         Meshes Netgen built (one per solve by default; fewer with a moving mesh).
     numerics : str
         The composed numerics, one line (``Numerics.describe``).
+    diagnostics : dict
+        Column (``observers.COLUMNS``) -> array over the states of the run: what
+        ``diagnostics.csv`` holds.
+    interrupted : bool
+        The user stopped the run (Ctrl-C); writers then skip what takes long (figures).
     """
 
     scene: object
@@ -92,6 +97,8 @@ class Result:
     managed: int = 0
     meshes: int = 0
     numerics: str = ""
+    diagnostics: dict = field(default_factory=dict)
+    interrupted: bool = False
 
     @property
     def success(self) -> bool:
@@ -111,6 +118,26 @@ class Result:
     def boundary_at(self, k: int) -> np.ndarray:
         """Saved boundary k without padding, shape (M_k + 1, 2)."""
         return self.boundaries[k][: self.npoints[k]]
+
+    def save(self, out_dir, *, vtk: bool | None = None, figures=None, animation: bool | None = None):
+        """Write everything ``ngslimb run`` writes into `out_dir` (see ``output.save_result``).
+
+        The ParaView series and the figures solve the saved states they show again
+        (the run kept no solutions); by default they follow the scene's ``[output]``.
+        Returns the folder.
+        """
+        from .output import save_result
+
+        return save_result(self, out_dir, vtk=vtk, figures=figures, animation=animation)
+
+    def _repr_html_(self) -> str:
+        from .display import result_html
+
+        return result_html(self)
+
+    def __repr__(self) -> str:
+        return (f"Result({self.scene.name!r}, status={self.status!r}, steps={self.nsteps}, "
+                f"t={self.t_all[-1] if self.t_all is not None else 0.0:.6g})")
 
 
 @dataclass(frozen=True)
@@ -154,6 +181,7 @@ class History:
         self.nv, self.ntri = [], []
         self.saved_t, self.saved_steps, self.saved_b = [start.t], [start.step], [b0.points]
         self.managed = 0
+        self.rows: list[tuple] = []  # Frame.diagnostics of every state
 
     @property
     def booked(self) -> int:
@@ -176,7 +204,10 @@ class History:
         if len(self.rates) > 1:
             self.expected.append(self.expected[-1] + 0.5 * self.steps_h[-1] * (self.rates[-2] + self.rates[-1]))
         dom, sol = (None, None) if solve is None else (solve.domain, solve.solution)
-        return Frame(n, t, dt, boundary, dom, sol, self.areas[-1], self.expected[-1], ms, self.curve)
+        frame = Frame(n, t, dt, boundary, dom, sol, self.areas[-1], self.expected[-1], ms, self.curve,
+                      saved=self.saved_steps[-1] == n)
+        self.rows.append(frame.diagnostics())
+        return frame
 
     def step(self, n: int, t: float, boundary: Boundary, h: float, last: bool = False) -> None:
         """Step n (counted from 1) reached time t with `boundary`, after a step of size h."""
@@ -204,6 +235,9 @@ class History:
         res.t_all, res.area, res.area_expected = np.array(self.t_all), np.array(self.areas), np.array(self.expected)
         res.mesh_vertices, res.mesh_triangles = np.array(self.nv, dtype=int), np.array(self.ntri, dtype=int)
         res.nsteps, res.nsolves = stepper.nsteps, stepper.nsolves
+        table = np.array(self.rows, dtype=float).reshape(-1, len(COLUMNS))
+        res.diagnostics = {c: table[:, k] for k, c in enumerate(COLUMNS)}
+        res.diagnostics["step"] = table[:, 0].astype(int)
         b_end = stepper.boundary
         res.checkpoint = Checkpoint(stepper.nsteps, stepper.t, b_end.points, float(self.expected[-1]),
                                     float(self.start.area0))

@@ -15,7 +15,7 @@ import numpy as np
 from .diagnostics import radial_error, semicircle_exact
 from .history import Result
 
-__all__ = ["summary", "write_summary", "write_boundaries", "read_boundaries", "save", "write_csv"]
+__all__ = ["summary", "write_summary", "write_boundaries", "write_history", "read_boundaries", "save", "write_csv"]
 
 
 def _mesh_counts(res: Result, k: int):
@@ -84,7 +84,16 @@ def write_boundaries(res: Result, path) -> None:
     rows after its ``npoints[k]`` points.
     """
     npoints = res.npoints if res.npoints is not None else np.full(len(res.t), res.boundaries.shape[1])
-    np.savez_compressed(path, t=res.t, step=res.steps, points=res.boundaries, npoints=npoints)
+    write_history(path, {"t": res.t, "step": res.steps, "points": res.boundaries, "npoints": npoints})
+
+
+def write_history(path, history: dict) -> None:
+    """Write a boundary history (the arrays of ``boundaries.npz``) beside `path`, then rename it over:
+    the file is never half written, whenever the process dies."""
+    path = Path(path)
+    tmp = path.with_name(path.stem + ".tmp.npz")
+    np.savez_compressed(tmp, **history)
+    tmp.replace(path)
 
 
 def read_boundaries(path) -> dict:

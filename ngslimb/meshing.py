@@ -15,6 +15,7 @@ their quality are computed here too (:func:`triangles`, :func:`triangle_quality`
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import time
 from dataclasses import dataclass, replace
@@ -157,6 +158,9 @@ class MeshedDomain:
         (``ngslimb.moving``); None: Netgen's own coordinates.
     curve : str
         The boundary representation of the run (κ, ν), a key of ``ngslimb.curves.CURVES``.
+    displacement : ndarray or None
+        This state's values of `deformation`, when the GridFunction is shared with
+        later states (a moved mesh); see :meth:`in_place`.
     """
 
     mesh: object
@@ -171,6 +175,7 @@ class MeshedDomain:
     deformation: object = None
     coordinates: np.ndarray = None
     curve: str = "spline"
+    displacement: np.ndarray = None
 
     def vertex_coordinates(self) -> np.ndarray:
         """Vertex positions of this state, shape (nv, 2)."""
@@ -179,8 +184,40 @@ class MeshedDomain:
         return np.array(self.mesh.ngmesh.Coordinates(), dtype=float)[:, :2]
 
     def moved_to(self, boundary: Boundary, coordinates: np.ndarray, deformation) -> "MeshedDomain":
-        """The same mesh as the domain of another state (a moved mesh)."""
-        return replace(self, boundary=boundary, coordinates=coordinates, deformation=deformation)
+        """The same mesh as the domain of another state (a moved mesh), its deformation's values kept."""
+        return replace(self, boundary=boundary, coordinates=coordinates, deformation=deformation,
+                       displacement=deformation.vec.FV().NumPy().copy())
+
+    @contextlib.contextmanager
+    def in_place(self):
+        """The mesh in this state's position while the block runs.
+
+        A moved mesh is shared by the states of a run and holds the latest one's
+        deformation; evaluating an earlier state's fields between its elements (files,
+        figures) needs its own geometry back. Restored afterwards.
+        """
+        from .geometry import set_deformation
+
+        mesh, gf = self.mesh, self.deformation
+        current = mesh.deformation
+        vec = saved = None
+        if gf is not None and self.displacement is not None:
+            vec = gf.vec.FV().NumPy()
+            saved = vec.copy()
+            vec[:] = self.displacement
+        if gf is None:
+            mesh.UnsetDeformation()
+        else:
+            set_deformation(mesh, gf)
+        try:
+            yield self
+        finally:
+            if saved is not None:
+                vec[:] = saved
+            if current is None:
+                mesh.UnsetDeformation()
+            else:
+                mesh.SetDeformation(current)
 
     @property
     def curved(self) -> bool:

@@ -5,12 +5,10 @@ small object per option axis, each looked up in its registry (which checks the
 name and suggests the closest one), then asked whether it can run with the
 others. Only combinations that cannot work are refused, with the reason:
 
-============================  ===================================================
-element (``ELEMENTS``)        Taylor–Hood P3 needs the curved geometry
-surface tension (``TENSION``) semi-implicit needs an integrator made of Euler steps
-                              (``euler``, ``ex2``, ``ex3``, ``ex12``, ``ex23``) and
-                              a γ that does not depend on s
-============================  ===================================================
+* the element (``ELEMENTS``): Taylor–Hood P3 needs the curved geometry;
+* the surface tension (``TENSION``): semi-implicit needs an integrator made of Euler
+  steps (``euler``, ``ex2``, ``ex3``, ``ex12``, ``ex23``) and a γ that does not depend
+  on s.
 
 Every other combination of element, order, geometry, boundary representation, κ
 source, surface tension, integrator, mesher, point management and linear solver

@@ -13,7 +13,13 @@ import numpy as np
 
 from .boundary import Boundary
 
-__all__ = ["Frame", "Observer", "Checkpoint"]
+__all__ = ["Frame", "Observer", "Checkpoint", "COLUMNS"]
+
+#: What a run records of every state (``diagnostics.csv``, ``Result.diagnostics``), in order.
+COLUMNS = (
+    "step", "t", "dt", "area", "area_expected", "min_chord", "max_chord", "max_abs_kappa",
+    "vertices", "triangles", "ms",
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -40,6 +46,8 @@ class Frame:
         Wall time of the step taken from this state, milliseconds (0 for the last state).
     curve : str
         The run's boundary representation (``numerics.curvature``).
+    saved : bool
+        Whether the run's history (``Result.boundaries``) holds this state.
     """
 
     step: int
@@ -52,11 +60,19 @@ class Frame:
     area_expected: float
     ms: float
     curve: str = "spline"
+    saved: bool = False
 
     @property
     def kappa(self) -> np.ndarray:
         """κ_i at A0…AM of the run's representation, shape (M + 1,)."""
         return self.boundary.curve(self.curve).kappa
+
+    def diagnostics(self) -> tuple:
+        """This state's values of :data:`COLUMNS` (NaN mesh sizes for a state without a mesh)."""
+        chords = self.boundary.chords
+        nv, ntri = (self.domain.nv, self.domain.ntri) if self.domain is not None else (np.nan, np.nan)
+        return (self.step, self.t, self.dt, self.area, self.area_expected, float(chords.min()), float(chords.max()),
+                float(np.abs(self.kappa).max()), nv, ntri, self.ms)
 
 
 @dataclass(frozen=True)

@@ -1,19 +1,23 @@
 """The files a run leaves in its folder, written while it runs: :class:`RunWriter`.
 
-A :class:`RunWriter` is an :class:`~ngslimb.simulate.Observer`. Pass it to
+A :class:`RunWriter` is an :class:`~ngslimb.observers.Observer`. Pass it to
 :func:`~ngslimb.simulate.simulate` and the output folder fills up as the run goes:
 
-=====================  ==========================================================
-``diagnostics.csv``    one row per state (:data:`COLUMNS`), flushed as it arrives
-``vtk/step_NNNNNN.vtu`` v_h and p_h on that step's mesh (with ``vtk_every > 0``)
-``solution.pvd``       ParaView index of the ``.vtu`` files, rewritten after each
-``summary.json``       :func:`ngslimb.io.summary`, at the end
-``boundaries.npz``     the saved boundaries (``t``, ``step``, ``points``), at the end
-``*.png``, ``growth.gif``  figures of :data:`FIGURES` and an animation, at the end
-=====================  ==========================================================
+===========================  ===========================================================
+``diagnostics.csv``          one row per state (:data:`COLUMNS`), flushed as it arrives
+``vtk/step_NNNNNN.vtu``      v_h and p_h on that step's mesh (with ``vtk_every > 0``)
+``solution.pvd``             ParaView index of the ``.vtu`` files, rewritten after each
+``summary.json``             :func:`ngslimb.io.summary`, at the end
+``boundaries.npz``           the saved boundaries (``t``, ``step``, ``points``), every few
+                             seconds while it runs (atomically) and at the end
+``*.png``, ``growth.gif``    figures of :data:`FIGURES` and an animation, at the end
+===========================  ===========================================================
 
 Nothing written during the run is lost if the run dies: the CSV is flushed row by
-row and the ``.pvd`` is replaced atomically, so it only ever lists complete files.
+row, the ``.pvd`` and ``boundaries.npz`` are replaced atomically, so the index only
+ever lists complete files and a hard kill costs at most the last few seconds of the
+boundary history. A run the user interrupts (Ctrl-C) gets its files but no figures,
+so it ends at once.
 :func:`redraw` makes the figures again from the files alone (``ngslimb plot DIR``);
 both it and the writer draw through :func:`write_figures`.
 
@@ -28,7 +32,10 @@ from __future__ import annotations
 import csv
 import json
 import logging
+import math
+import os
 import re
+import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
 from types import SimpleNamespace
@@ -38,21 +45,16 @@ import numpy as np
 from . import io, vtk
 from .vtk import read_pvd
 from .errors import NgslimbError, ParameterError
-from .observers import Observer
+from .observers import COLUMNS, Observer
 from .scenes import FIGURES
 
 __all__ = [
-    "RunWriter", "write_figures", "redraw", "merge_boundaries", "read_diagnostics", "read_pvd",
+    "RunWriter", "write_figures", "redraw", "save_result", "merge_boundaries", "read_diagnostics",
+    "write_diagnostics", "read_pvd",
     "COLUMNS", "FIGURES",
 ]
 
 log = logging.getLogger(__name__)
-
-#: Columns of ``diagnostics.csv``, in order.
-COLUMNS = (
-    "step", "t", "dt", "area", "area_expected", "min_chord", "max_chord", "max_abs_kappa",
-    "vertices", "triangles", "ms",
-)
 
 CSV_NAME = "diagnostics.csv"
 PVD_NAME = "solution.pvd"
@@ -75,17 +77,22 @@ def _num(x) -> str:
     return repr(float(x))
 
 
-def _row(frame) -> str:
-    b, dom = frame.boundary, frame.domain
-    chords = b.chords
-    values = [
-        str(frame.step), _num(frame.t), _num(frame.dt), _num(frame.area), _num(frame.area_expected),
-        _num(chords.min()), _num(chords.max()), _num(np.abs(frame.kappa).max()),
-        # A state that could not be meshed has no mesh size: an empty field reads back as NaN.
-        str(dom.nv) if dom is not None else "", str(dom.ntri) if dom is not None else "",
-        f"{frame.ms:.3f}",
-    ]
-    return ",".join(values) + "\n"
+def _row(values) -> str:
+    """One line of ``diagnostics.csv`` from the values of :data:`COLUMNS` (``Frame.diagnostics``)."""
+    step, *floats, nv, ntri, ms = values
+
+    def count(n):  # a state that could not be meshed has no mesh size: an empty field reads back as NaN
+        return "" if not np.isfinite(n) else str(int(n))
+
+    return ",".join([str(int(step)), *map(_num, floats), count(nv), count(ntri), f"{ms:.3f}"]) + "\n"
+
+
+def write_diagnostics(path, diagnostics: dict) -> Path:
+    """Write ``diagnostics.csv`` from columns (``Result.diagnostics``), the format :class:`RunWriter` writes."""
+    path = Path(path)
+    rows = zip(*(diagnostics[c] for c in COLUMNS), strict=True)
+    path.write_text(",".join(COLUMNS) + "\n" + "".join(_row(r) for r in rows))
+    return path
 
 
 def read_diagnostics(path) -> dict:
@@ -390,6 +397,63 @@ def _load_scene(out: Path):
         return None
 
 
+def save_result(res, out_dir, *, vtk: bool | None = None, figures=None, animation: bool | None = None) -> Path:
+    """Write a finished :class:`~ngslimb.history.Result` as ``ngslimb run`` would have: the same files.
+
+    ``scene.toml``, ``summary.json``, ``boundaries.npz``, ``diagnostics.csv``,
+    ``checkpoint.npz``, the ParaView series (``solution.pvd``, ``vtk/``; the states
+    solved again from the saved boundaries, at the scene's ``vtk_every`` cadence or
+    about 20 of them) and the figures. An earlier run's files in `out_dir` are
+    removed first.
+
+    Parameters
+    ----------
+    res : Result
+    out_dir : str or Path
+        Created if missing.
+    vtk, figures, animation : optional
+        Override the scene's ``output.vtk``, ``output.figures``, ``output.animation``.
+
+    Returns
+    -------
+    Path
+        `out_dir`.
+    """
+    from .checkpoint import write_checkpoint
+    from .runner import clear_run
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    clear_run(out)
+    sc, o = res.scene, res.scene.output
+    sc.write_toml(out / "scene.toml")
+    io.save(res, out)
+    write_diagnostics(out / CSV_NAME, res.diagnostics)
+    write_checkpoint(res.checkpoint, out / "checkpoint.npz")
+    if o["vtk"] if vtk is None else vtk:
+        _series_from(res, out)
+    history = {"t": res.t, "step": res.steps, "points": res.boundaries}
+    write_figures(out, history, res.diagnostics, sc, figures=o["figures"] if figures is None else figures,
+                  velocity_times=o["velocity_times"] or None,
+                  animation=o["animation"] if animation is None else animation)
+    return out
+
+
+def _series_from(res, out: Path) -> None:
+    """The ParaView series of the saved states at the scene's cadence, each solved again."""
+    from .simulate import solve_state
+
+    every = res.scene.output["vtk_every"] or max(1, math.ceil(max(res.nsteps, 1) / 20))
+    picks = [k for k, s in enumerate(res.steps) if s % every == 0 or k == len(res.steps) - 1]
+    (out / VTK_DIR).mkdir(exist_ok=True)
+    index = vtk.PVDIndex(out / PVD_NAME)
+    for k in picks:
+        rel = f"{VTK_DIR}/step_{int(res.steps[k]):06d}.vtu"
+        sol = solve_state(res.scene, res.boundary_at(k), float(res.t[k]))
+        vtk.write_solution_vtu(out / rel, sol, time=float(res.t[k]))
+        index.add(float(res.t[k]), rel)
+
+
 def redraw(out_dir, scene=None, *, figures=FIGURES, velocity_times=None, animation: bool = True) -> list[Path]:
     """Draw a finished run's figures again from its files (``ngslimb plot DIR``).
 
@@ -458,6 +522,10 @@ class RunWriter(Observer):
     velocity figures; other states are solved again at the end if a figure needs them.
     """
 
+    #: Seconds between rewrites of boundaries.npz during a run (the environment variable
+    #: NGSLIMB_FLUSH_SECONDS sets another).
+    flush_seconds = 5.0
+
     def __init__(self, out_dir, *, vtk_every: int = 0, figures=FIGURES, velocity_times=None,
                  animation: bool = True, append: bool = False):
         if isinstance(vtk_every, bool) or not isinstance(vtk_every, int) or vtk_every < 0:
@@ -468,6 +536,7 @@ class RunWriter(Observer):
         self.velocity_times = velocity_times
         self.animation = animation
         self.append = append
+        self.flush_seconds = float(os.environ.get("NGSLIMB_FLUSH_SECONDS", type(self).flush_seconds))
         self._csv = None
 
     # -- Observer ----------------------------------------------------------------
@@ -493,11 +562,15 @@ class RunWriter(Observer):
             elif (out / VTK_DIR).is_dir():
                 pvd_entries = _pvd_from_files(out)
         self._pvd = vtk.PVDIndex(out / PVD_NAME, pvd_entries)
+        npz = out / "boundaries.npz"
+        self._old = io.read_boundaries(npz) if self.append and npz.exists() else None
+        self._saved: list = []  # (t, step, points) of the states the run's history keeps
+        self._flushed = time.monotonic()
 
     def frame(self, frame) -> None:
         """Add the state's CSV row; write its .vtu when it is due."""
         if frame.step not in self._csv_steps:
-            self._write(_row(frame))
+            self._write(_row(frame.diagnostics()))
             self._csv_steps.add(frame.step)
         if self._first is None:
             self._first = frame
@@ -505,16 +578,35 @@ class RunWriter(Observer):
         # dt = 0 marks the last state of a run that got to its end (finished or stopped).
         if self.vtk_every and (frame.step % self.vtk_every == 0 or frame.dt == 0):
             self._write_vtu(frame)
+        if frame.saved:
+            self._saved.append((frame.t, frame.step, frame.boundary.points))
+            if time.monotonic() - self._flushed > self.flush_seconds:
+                self._flush_boundaries()
+
+    def _flush_boundaries(self) -> None:
+        """boundaries.npz of the states so far (merged with a resumed run's), replaced atomically."""
+        from .history import _stack
+
+        t, step, points = zip(*self._saved, strict=True)
+        P, npoints = _stack(list(points))
+        history = {"t": np.array(t), "step": np.array(step), "points": P, "npoints": npoints}
+        if self._old is not None:
+            history = merge_boundaries(self._old, history)
+        io.write_history(self.out_dir / "boundaries.npz", history)
+        self._flushed = time.monotonic()
 
     def finish(self, result) -> None:
-        """Close the CSV; write summary.json, boundaries.npz and the figures."""
+        """Close the CSV; write summary.json, boundaries.npz and (unless interrupted) the figures."""
         if self._csv is not None:
             self._csv.close()
             self._csv = None
+        history = self._save(result)
+        if result.interrupted:
+            log.info("interrupted: no figures drawn (ngslimb plot %s draws them)", self.out_dir)
+            return
         # A failed run's last state came with the step that failed (dt ≠ 0): it is due too.
         if self.vtk_every and self._last is not None:
             self._write_vtu(self._last)
-        history = self._save(result)
         try:
             diag = read_diagnostics(self.out_dir / CSV_NAME)
             solutions = {f.step: f.solution for f in (self._first, self._last) if f is not None}
@@ -535,8 +627,7 @@ class RunWriter(Observer):
         if frame.solution is None or rel in self._pvd.files:
             return
         (self.out_dir / VTK_DIR).mkdir(exist_ok=True)
-        points, triangles, fields = vtk.solution_fields(frame.solution)
-        vtk.write_vtu(self.out_dir / rel, points, triangles, fields, time=frame.t)
+        vtk.write_solution_vtu(self.out_dir / rel, frame.solution, time=frame.t)
         self._pvd.add(frame.t, rel)
 
     def _save(self, result) -> dict:
@@ -547,8 +638,8 @@ class RunWriter(Observer):
         if not self.append:
             io.save(result, out)
             return new
-        history = merge_boundaries(io.read_boundaries(npz), new) if npz.exists() else new
-        np.savez_compressed(npz, **history)
+        history = merge_boundaries(self._old, new) if self._old is not None else new
+        io.write_history(npz, history)
         data = io.summary(result)
         if js.exists():
             # The resumed result starts at the checkpoint: the first mesh is the earlier run's.

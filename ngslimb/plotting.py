@@ -4,6 +4,11 @@ Every function draws into `ax` (a new figure when None) and returns the Axes; no
 calls ``plt.show()``. Shapes are drawn with equal aspect, x and y in the paper's
 units. Batch scripts should select the Agg backend themselves (``MPLBACKEND=Agg``).
 
+The fields of one solution (speed, components, pressure, vorticity on a subdivided
+mesh; streamlines; the multiplier along Γ1) are drawn by ``ngslimb.fieldplot``, whose
+functions are here too; convergence tables and work–precision charts by
+:func:`plot_convergence` and :func:`plot_work_precision`.
+
 Examples
 --------
 >>> ax = plot_boundaries(result, steps=[0, 50, 100])       # Fig. 3
@@ -15,8 +20,10 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import ParameterError
+from .fieldplot import plot_field, plot_multiplier, plot_streamlines
 
-__all__ = ["plot_boundaries", "plot_mesh", "plot_velocity", "plot_area", "animate_boundaries"]
+__all__ = ["plot_boundaries", "plot_mesh", "plot_velocity", "plot_area", "animate_boundaries", "plot_field",
+           "plot_streamlines", "plot_multiplier", "plot_convergence", "plot_work_precision"]
 
 # Spline samples per chord of Γ1: smooth at any zoom a figure is looked at.
 _SAMPLES_PER_CHORD = 12
@@ -298,3 +305,72 @@ def animate_boundaries(result_or_arrays, path, max_frames: int = 60, fps: float 
             ax.set_title(f"t = {t[k]:.4g}")
             writer.grab_frame()
     return path
+
+
+def plot_convergence(h, errors, ax=None, label: str | None = None, marker: str = "o"):
+    """Draw errors against a step or mesh size on log–log axes, the fitted order in the legend.
+
+    Parameters
+    ----------
+    h : array_like, shape (n,)
+        Mesh sizes, step sizes, or numbers of points or solves (a decreasing error
+        against an increasing count has a negative slope: the order is minus it).
+    errors : array_like, shape (n,)
+    ax : matplotlib.axes.Axes, optional
+    label : str, optional
+        Prefix of the legend entry ``label: order p``.
+    marker : str
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+    """
+    from .diagnostics import fitted_order
+
+    h, errors = np.asarray(h, float), np.asarray(errors, float)
+    if h.shape != errors.shape or h.ndim != 1 or len(h) < 2:
+        raise ParameterError(f"h and errors must be 1-D of the same length >= 2, got {h.shape} and {errors.shape}")
+    p = fitted_order(h, errors)
+    ax = _axes(ax)
+    ax.loglog(h, errors, marker + "-", label=f"{label + ': ' if label else ''}order {abs(p):.2f}")
+    ax.set_ylabel("error")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(loc="best")
+    return ax
+
+
+def plot_work_precision(cost, errors, ax=None, labels=None, front: bool = True):
+    """Draw error against cost for a set of runs, their Pareto front joined (``convergence.pareto_front``).
+
+    Parameters
+    ----------
+    cost : array_like, shape (n,)
+        Wall time (s) or solves of each run.
+    errors : array_like, shape (n,)
+    ax : matplotlib.axes.Axes, optional
+    labels : sequence of str, optional
+        One per run, written beside the points of the front.
+    front : bool
+        Join the runs no other run beats in both cost and error.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+    """
+    from .convergence import pareto_front
+
+    cost, errors = np.asarray(cost, float), np.asarray(errors, float)
+    ax = _axes(ax)
+    ax.loglog(cost, errors, "o", color="0.6", ms=4)
+    if front and len(cost):
+        idx = pareto_front(cost, errors)
+        ax.loglog(cost[idx], errors[idx], "o-", color="C3", label="Pareto front")
+        if labels is not None:
+            for i in idx:
+                ax.annotate(str(labels[i]), (cost[i], errors[i]), fontsize=7, xytext=(3, 3),
+                            textcoords="offset points")
+        ax.legend(loc="best")
+    ax.set_xlabel("cost")
+    ax.set_ylabel("error")
+    ax.grid(True, which="both", alpha=0.3)
+    return ax

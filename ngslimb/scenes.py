@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 
 from .boundary import Boundary
-from .errors import ParameterError
+from .errors import BoundaryError, ParameterError
 from .numerics import compose
 from .physics import check_physics
 from .registry import did_you_mean
@@ -191,6 +191,7 @@ class Scene:
                 key = next(iter(given))
                 raise ParameterError(f"unknown key {section}.{key}" + did_you_mean(key, schema))
             object.__setattr__(self, section, MappingProxyType(out))
+        object.__setattr__(self, "_boundary", self._build_boundary())
         self._check_values()
 
     def _check_values(self):
@@ -207,6 +208,11 @@ class Scene:
         object.__setattr__(self, "_physics_info", info)
         object.__setattr__(self, "_numerics", compose(self.numerics, gamma_uses_s=info.gamma_uses_s))
 
+    def _repr_html_(self) -> str:
+        from .display import scene_html
+
+        return scene_html(self)
+
     def compose(self, integrator=None, solver=None):
         """The scene's :class:`~ngslimb.numerics.Numerics` (with another integrator or solver, if given)."""
         if integrator is None and solver is None:
@@ -216,9 +222,27 @@ class Scene:
 
     # -- derived objects -------------------------------------------------------------
     def make_boundary(self) -> Boundary:
-        """Γ1(0) from the shape section."""
+        """Γ1(0) from the shape section (made and checked once, when the scene is)."""
+        return self._boundary
+
+    def _build_boundary(self) -> Boundary:
+        """Γ1(0); a BoundaryError (a bad outline) becomes a ParameterError naming the key."""
         params = dict(self.shape)
-        return SHAPES[params.pop("kind")](**params)
+        kind = params.pop("kind")
+        try:
+            return SHAPES[kind](**params)
+        except BoundaryError as exc:
+            # The outline's errors name its file already.
+            raise ParameterError(f"{'shape.file' if kind == 'points' else 'shape'}: {exc}") from None
+
+    @property
+    def warnings(self) -> list[str]:
+        """One line per doubtful input, naming the scene and the key (the CLI prints them, runs log them)."""
+        from .shapes import right_angle_warnings
+
+        kind = self.shape["kind"]
+        key = f"shape.file {self.shape['file']}" if kind == "points" else f"shape.kind {kind}"
+        return [f"scene {self.name}: {key}: {w}" for w in right_angle_warnings(self._boundary)]
 
     def make_physics(self):
         """The :class:`~ngslimb.physics.Physics` of the physics section."""
@@ -303,10 +327,7 @@ class Scene:
             shape = dict(data["shape"])
             if shape.get("kind") == "points" and not shape.get("base_dir"):
                 shape["base_dir"] = str(path.parent.resolve())
-            scene = cls(name=name, shape=shape, **{k: v for k, v in data.items() if k != "shape"})
-            if scene.shape["kind"] == "points":
-                scene.make_boundary()  # report a bad outline file now, not at the first step
-            return scene
+            return cls(name=name, shape=shape, **{k: v for k, v in data.items() if k != "shape"})
         except ParameterError as exc:
             raise ParameterError(f"{path}: {exc}") from None
 
@@ -377,5 +398,6 @@ def load(name: str) -> Scene:
     try:
         spec = BUILTIN[name]
     except KeyError:
-        raise ParameterError(f"unknown scene {name!r}; built-in scenes: {', '.join(sorted(BUILTIN))}") from None
+        raise ParameterError(f"unknown scene {name!r}{did_you_mean(name, BUILTIN)}; built-in scenes: "
+                             f"{', '.join(sorted(BUILTIN))} (or a scene file .toml)") from None
     return Scene(name=name, **copy.deepcopy(spec))

@@ -2,15 +2,14 @@
 
 Each function returns a validated :class:`~ngslimb.boundary.Boundary`. ``SHAPES`` maps
 the names used in scenes (``[shape] kind = ...``) to these functions; shapes built
-through it warn when Γ1 does not meet the axis at a right angle (SPEC (13)).
+through it are checked by :func:`right_angle_warnings` (``Scene.warnings``): Γ1 should
+meet the axis at a right angle.
 """
 
 from __future__ import annotations
 
-import functools
 import logging
 import re
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +18,7 @@ from .boundary import Boundary
 from .errors import BoundaryError, ParameterError
 
 __all__ = ["semicircle", "perturbed_semicircle", "three_bumps", "half_ellipse", "points", "right_angle_defect",
-           "SHAPES"]
+           "right_angle_warnings", "SHAPES"]
 
 log = logging.getLogger(__name__)
 
@@ -163,11 +162,6 @@ def half_ellipse(M: int = 32, a: float = 1.0, b: float = 1.0) -> Boundary:
         Semi-axis along x (how far the bud reaches out), > 0.
     b : float
         Semi-axis along y, > 0: Γ2 has length 2b. ``a == b`` gives `semicircle`.
-
-    Warns
-    -----
-    UserWarning
-        If an end chord is more than 10° off the horizontal (see `right_angle_defect`).
     """
     M = _check_M(M)
     a = _check_positive("shape.a", a)
@@ -175,7 +169,7 @@ def half_ellipse(M: int = 32, a: float = 1.0, b: float = 1.0) -> Boundary:
     theta = -np.pi / 2 + np.pi * np.arange(M + 1) / M
     P = np.c_[a * np.cos(theta), b * np.sin(theta)]
     P[[0, -1], 0] = 0.0
-    return _warn_if_not_right_angle(Boundary(P))
+    return Boundary(P)
 
 
 def points(file: str = "", M: int = 0, resample: bool = False, base_dir: str = "") -> Boundary:
@@ -213,10 +207,10 @@ def points(file: str = "", M: int = 0, resample: bool = False, base_dir: str = "
         The points are not a valid Γ1 (an end off the axis, a self-crossing, ...);
         the message names the file.
 
-    Warns
+    Notes
     -----
-    UserWarning
-        If an end chord is more than 10° off the horizontal (see `right_angle_defect`).
+    An outline that does not meet the axis at a right angle is accepted;
+    :func:`right_angle_warnings` (``Scene.warnings``) says so.
     """
     if not isinstance(file, (str, Path)) or not str(file):
         raise ParameterError('shape.file is required for shape.kind = "points" (a CSV or NPZ file of x, y points)')
@@ -240,7 +234,7 @@ def points(file: str = "", M: int = 0, resample: bool = False, base_dir: str = "
         boundary = Boundary(P)
     except BoundaryError as err:
         raise BoundaryError(f"{path}: {err}") from None
-    return _warn_if_not_right_angle(boundary, source=f"{path}: ")
+    return boundary
 
 
 def right_angle_defect(boundary) -> float:
@@ -286,27 +280,17 @@ def _end_deviations(boundary) -> tuple[float, float]:
     return tuple(out)
 
 
-def _warn_if_not_right_angle(boundary: Boundary, source: str = "") -> Boundary:
-    """Warn for each end of `boundary` whose chord is far from horizontal; return `boundary`."""
-    for end, dev in zip(("bottom", "top"), _end_deviations(boundary), strict=True):
-        if dev > _RIGHT_ANGLE_TOL_DEG:
-            warnings.warn(
-                f"{source}Γ1 meets the axis at {90 - dev:.0f}° at its {end} end, not at a right angle "
-                f"(SPEC (13)); the clamped spline will bend it there",
-                UserWarning,
-                stacklevel=3,
-            )
-    return boundary
+def right_angle_warnings(boundary: Boundary) -> list[str]:
+    """A line for each end of `boundary` whose tangent is far from horizontal (none if both are fine).
 
-
-def _checked(make):
-    """`make` with the right-angle warning added; the signature (the scene schema) is kept."""
-
-    @functools.wraps(make)
-    def wrapper(*args, **kwargs):
-        return _warn_if_not_right_angle(make(*args, **kwargs))
-
-    return wrapper
+    Γ1 must meet the axis at a right angle (it follows from v·τ = 0 and v1 = 0 there);
+    the boundary representations enforce it, so an outline that does not is bent
+    over its last chords.
+    """
+    return [f"Γ1 meets the axis at {90 - dev:.0f}° at its {end} end, not at a right angle; the boundary "
+            "representation bends it there to leave the axis horizontally"
+            for end, dev in zip(("bottom", "top"), _end_deviations(boundary), strict=True)
+            if dev > _RIGHT_ANGLE_TOL_DEG]
 
 
 def _resolve(file, base_dir) -> Path:
@@ -404,8 +388,8 @@ def _resample(P: np.ndarray, M: int) -> np.ndarray:
 
 
 SHAPES = {
-    "semicircle": _checked(semicircle),
-    "three-bumps": _checked(three_bumps),
+    "semicircle": semicircle,
+    "three-bumps": three_bumps,
     "half-ellipse": half_ellipse,
     "perturbed-semicircle": perturbed_semicircle,
     "points": points,

@@ -101,6 +101,8 @@ class _Run:
 
     def execute(self) -> Result:
         """The loop: steps until t_end, a failure, a guard or the callback ends it."""
+        for w in self.scene.warnings:
+            log.warning("%s", w)
         for ob in self.observers:
             ob.start(self.scene, self.resume)
         st = self.stepper
@@ -114,12 +116,13 @@ class _Run:
         except NgslimbError as exc:
             status, message = "failed", f"step {st.nsteps + 1}, from t = {st.t:.6g}: {exc}"
         except KeyboardInterrupt:
-            status, message = "failed", f"interrupted at step {st.nsteps + 1} (t = {st.t:.6g})"
+            status, message = "stopped", f"interrupted at step {st.nsteps + 1} (t = {st.t:.6g})"
+            self.res.interrupted = True
         if status == "running":
             status, message = "finished", self._finished_message()
         self.res.loop_time = time.perf_counter() - loop0
-        status, message = self._last_state(status, message)
         self.history.save_last(st.nsteps, st.t, st.boundary)
+        status, message = self._last_state(status, message)
         self.history.result(self.res, st)
         self.res.status, self.res.message = status, message
         self.res.meshes = self.rhs.mesher.nremesh
@@ -180,7 +183,10 @@ class _Run:
             return status, message  # a failed step already booked it
         b_end = st.boundary
         solve, rate = self.rhs.solved(b_end), None
-        if solve is None:
+        if self.res.interrupted and solve is None:
+            # The user is waiting: no more meshing or solving; a constant S needs neither.
+            rate = self.physics.S * b_end.area if self.physics.S_is_constant else None
+        elif solve is None:
             try:
                 solve = self.rhs.solve(st.t, b_end, mesh_only=not self.observers)
             except NgslimbError as exc:

@@ -1,4 +1,4 @@
-"""One BLAS thread for the small direct solves of a growth step.
+"""NGSolve's process settings for the small solves of a growth step: one BLAS thread, a quiet profiler.
 
 Each step factorises a system of a few thousand unknowns. NGSolve's OpenBLAS
 (the ``ngsolve_openblas`` wheel) starts a thread per core for the dense blocks of
@@ -14,7 +14,7 @@ import contextlib
 import ctypes
 import os
 
-__all__ = ["single_blas_thread"]
+__all__ = ["single_blas_thread", "quiet_profiler"]
 
 _LIBS = None
 
@@ -50,3 +50,26 @@ def single_blas_thread():
         for lib, n in saved:
             if n != 1:
                 lib.openblas_set_num_threads(n)
+
+
+_QUIET = False
+
+
+def quiet_profiler() -> None:
+    """Silence NGSolve's "no more timer available (FESpace), reusing last one".
+
+    Every FESpace takes a slot in NGSolve's profiler table; a run that builds a
+    mesh and its spaces for each of a few thousand solves fills it, and the profiler's
+    logger ("Profiler", ngcore) then warns once on stderr, even under ``--quiet``. Its
+    level is set to errors only; nothing else of NGSolve's output changes.
+    """
+    global _QUIET
+    if _QUIET:
+        return
+    try:
+        import pyngcore
+
+        pyngcore.SetLoggingLevel(pyngcore.LOG_LEVEL.Error, "Profiler")
+    except (ImportError, AttributeError):  # another NGSolve build: nothing to silence
+        pass
+    _QUIET = True

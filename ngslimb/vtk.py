@@ -1,23 +1,33 @@
-"""ParaView-readable output without meshio: one ``.vtu`` per saved step, a ``.pvd`` index.
+"""ParaView-readable output: one ``.vtu`` per saved step, a ``.pvd`` index.
 
 The mesh changes every step (SPEC §3), so a time series is a ``.pvd`` collection of
 separate VTK XML UnstructuredGrid files (NGSolve's ``VTKOutput`` and Firedrake's
-``adaptive=True`` do the same). Everything is ASCII XML written with numpy and
-``xml.etree``; points are padded to 3D and 2-vectors to 3 components, as ParaView
-expects.
+``adaptive=True`` do the same). The data arrays are binary: zlib-compressed blocks,
+base64-encoded inline (VTK's ``vtkZLibDataCompressor`` format, which ParaView, the
+``vtk`` package and meshio read); ``encoding="ascii"`` writes them as text. Points
+are padded to 3D and 2-vectors to 3 components, as ParaView expects.
+
+A solution on P1 (the paper's MINI on the polygon) is written on the mesh's own
+triangles with vertex values. Higher orders and curved elements are written as VTK
+Lagrange triangles of the solution's order (:func:`write_solution_vtu`): positions and
+fields at the element's Lagrange nodes, from the (curved, possibly deformed) element
+map, so ParaView draws P2/P3 fields on curved cells at their order.
 
 Examples
 --------
 >>> sol = StokesSolver(Physics(mu=1, S=2, gamma=1)).solve(mesh_domain(b))
->>> write_vtu("out/step_0000.vtu", *solution_fields(sol), time=0.0)
+>>> write_solution_vtu("out/step_0000.vtu", sol, time=0.0)
 >>> write_pvd("out/run.pvd", [(0.0, "step_0000.vtu")])
 """
 
 from __future__ import annotations
 
+import base64
 import io
 import os
+import struct
 import xml.etree.ElementTree as ET
+import zlib
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
@@ -25,9 +35,12 @@ import numpy as np
 
 from .errors import ParameterError
 
-__all__ = ["mesh_arrays", "write_vtu", "write_pvd", "read_pvd", "PVDIndex", "solution_fields"]
+__all__ = ["mesh_arrays", "write_vtu", "write_pvd", "read_pvd", "PVDIndex", "solution_fields",
+           "write_solution_vtu", "lagrange_nodes"]
 
 _VTK_TRIANGLE = 5
+_VTK_LAGRANGE_TRIANGLE = 69
+_ENCODINGS = ("binary", "ascii")
 
 
 def mesh_arrays(mesh) -> tuple[np.ndarray, np.ndarray]:
@@ -61,18 +74,32 @@ def _text(values: np.ndarray, fmt: str) -> str:
     return "\n" + buf.getvalue()
 
 
-def _data_array(parent, name, values: np.ndarray, ncomp: int | None = None):
-    """Append a ``DataArray`` of Float64 or Int64 values to `parent`."""
+def _binary(values: np.ndarray) -> str:
+    """`values` as one zlib block behind a UInt64 header [1, size, size, compressed size], base64."""
+    raw = np.ascontiguousarray(values).tobytes()
+    packed = zlib.compress(raw, 6)
+    header = struct.pack("<4Q", 1, len(raw), len(raw), len(packed))
+    return base64.b64encode(header).decode() + base64.b64encode(packed).decode()
+
+
+def _data_array(parent, name, values: np.ndarray, ncomp: int | None = None, encoding: str = "binary",
+                vtk_type: str | None = None):
+    """Append a ``DataArray`` of Float64 or Int64 values (or `vtk_type`) to `parent`."""
     is_int = np.issubdtype(values.dtype, np.integer)
-    attrs = {"type": "Int64" if is_int else "Float64"}
+    vtk_type = vtk_type or ("Int64" if is_int else "Float64")
+    attrs = {"type": vtk_type}
     if name is not None:
         attrs["Name"] = name
     if ncomp is not None:
         attrs["NumberOfComponents"] = str(ncomp)
-    attrs["format"] = "ascii"
+    attrs["format"] = encoding
     el = ET.SubElement(parent, "DataArray", attrs)
-    # %.17g round-trips every float64 exactly.
-    el.text = _text(values, "%d" if is_int else "%.17g")
+    if encoding == "ascii":
+        # %.17g round-trips every float64 exactly.
+        el.text = _text(values, "%d" if is_int else "%.17g")
+    else:
+        dtype = {"Int64": "<i8", "Float64": "<f8", "UInt8": "u1"}[vtk_type]
+        el.text = _binary(np.asarray(values).astype(dtype))
     return el
 
 
@@ -81,8 +108,9 @@ def _pad3(a: np.ndarray) -> np.ndarray:
     return a if a.shape[1] == 3 else np.c_[a, np.zeros(len(a))]
 
 
-def write_vtu(path, points, triangles, point_data: dict | None = None, time: float | None = None) -> Path:
-    """Write a triangle mesh and vertex fields as an ASCII VTK XML UnstructuredGrid.
+def write_vtu(path, points, triangles, point_data: dict | None = None, time: float | None = None,
+              encoding: str = "binary") -> Path:
+    """Write a triangle mesh and vertex fields as a VTK XML UnstructuredGrid.
 
     Parameters
     ----------
@@ -97,6 +125,8 @@ def write_vtu(path, points, triangles, point_data: dict | None = None, time: flo
         (a vector, e.g. "velocity", written with 3 components).
     time : float, optional
         Written as the field data array ``time`` (one value).
+    encoding : {"binary", "ascii"}
+        Compressed binary (default) or text.
 
     Returns
     -------
@@ -108,12 +138,20 @@ def write_vtu(path, points, triangles, point_data: dict | None = None, time: flo
     ParameterError
         If the shapes do not fit together or a triangle names a missing vertex.
     """
-    P = np.asarray(points, dtype=float)
     T = np.asarray(triangles)
-    if P.ndim != 2 or P.shape[1] not in (2, 3):
-        raise ParameterError(f"points must have shape (n, 2) or (n, 3), got {P.shape}")
     if T.ndim != 2 or T.shape[1] != 3 or (T.size and not np.issubdtype(T.dtype, np.integer)):
         raise ParameterError(f"triangles must be integers of shape (m, 3), got {T.dtype} {T.shape}")
+    return _write_grid(path, points, T, _VTK_TRIANGLE, point_data, time, encoding)
+
+
+def _write_grid(path, points, cells: np.ndarray, cell_type: int, point_data, time, encoding) -> Path:
+    """The UnstructuredGrid of `cells` (m, nodes per cell) of one VTK type over `points`."""
+    if encoding not in _ENCODINGS:
+        raise ParameterError(f"encoding must be one of {list(_ENCODINGS)}, got {encoding!r}")
+    P = np.asarray(points, dtype=float)
+    T = np.asarray(cells)
+    if P.ndim != 2 or P.shape[1] not in (2, 3):
+        raise ParameterError(f"points must have shape (n, 2) or (n, 3), got {P.shape}")
     T = T.astype(np.int64)
     n, m = len(P), len(T)
     if T.size and (T.min() < 0 or T.max() >= n):
@@ -127,9 +165,13 @@ def write_vtu(path, points, triangles, point_data: dict | None = None, time: flo
 
     root = ET.Element("VTKFile", {"type": "UnstructuredGrid", "version": "0.1", "byte_order": "LittleEndian"})
     grid = ET.SubElement(root, "UnstructuredGrid")
+    if encoding == "binary":
+        root.set("header_type", "UInt64")
+        root.set("compressor", "vtkZLibDataCompressor")
     if time is not None:
         fd = ET.SubElement(grid, "FieldData")
-        el = _data_array(fd, "time", np.array([float(time)]))
+        # Text, always: one number, and readers look for it without decoding anything.
+        el = _data_array(fd, "time", np.array([float(time)]), encoding="ascii")
         el.set("NumberOfTuples", "1")
     piece = ET.SubElement(grid, "Piece", {"NumberOfPoints": str(n), "NumberOfCells": str(m)})
     pd_attrs = {}
@@ -141,14 +183,14 @@ def write_vtu(path, points, triangles, point_data: dict | None = None, time: flo
         pd_attrs["Vectors"] = vectors[0]
     pd = ET.SubElement(piece, "PointData", pd_attrs)
     for name, a in fields.items():
-        _data_array(pd, name, a, 3 if a.ndim == 2 else None)
+        _data_array(pd, name, a, 3 if a.ndim == 2 else None, encoding)
     pts = ET.SubElement(piece, "Points")
-    _data_array(pts, "Points", _pad3(P), 3)
+    _data_array(pts, "Points", _pad3(P), 3, encoding)
     cells = ET.SubElement(piece, "Cells")
-    _data_array(cells, "connectivity", T)
-    _data_array(cells, "offsets", 3 * np.arange(1, m + 1, dtype=np.int64))
-    types = _data_array(cells, "types", np.full(m, _VTK_TRIANGLE, dtype=np.int64))
-    types.set("type", "UInt8")
+    k = T.shape[1]
+    _data_array(cells, "connectivity", T, encoding=encoding)
+    _data_array(cells, "offsets", k * np.arange(1, m + 1, dtype=np.int64), encoding=encoding)
+    _data_array(cells, "types", np.full(m, cell_type, dtype=np.int64), encoding=encoding, vtk_type="UInt8")
     ET.indent(root)
     path = Path(path)
     ET.ElementTree(root).write(path, encoding="utf-8", xml_declaration=True)
@@ -265,3 +307,73 @@ def solution_fields(solution) -> tuple[np.ndarray, np.ndarray, dict]:
     velocity = solution.vertex_velocity(np.arange(len(points)))
     pressure = _vertex_values(solution.pressure, points)
     return points, triangles, {"velocity": velocity, "pressure": pressure}
+
+
+def lagrange_nodes(n: int) -> np.ndarray:
+    """Barycentric coordinates of the nodes of a VTK Lagrange triangle of order n, shape (N, 3).
+
+    VTK's order: the three vertices, then n − 1 points on each edge (v0→v1, v1→v2,
+    v2→v0), then the interior points as a Lagrange triangle of order n − 3 (recursively).
+    """
+    if n < 1:
+        raise ParameterError(f"Lagrange order must be >= 1, got {n!r}")
+    corners = np.eye(3)
+    out = [corners[0], corners[1], corners[2]]
+    for a, b in ((0, 1), (1, 2), (2, 0)):
+        for k in range(1, n):
+            out.append((n - k) / n * corners[a] + k / n * corners[b])
+    if n >= 3:
+        inner = lagrange_nodes(n - 3) if n > 3 else np.array([[1 / 3, 1 / 3, 1 / 3]])
+        if n > 3:
+            # The inner triangle's corners are (n−2, 1, 1)/n and its rotations.
+            sub = (np.ones((3, 3)) + (n - 3) * np.eye(3)) / n
+            inner = inner @ sub
+        out.extend(inner)
+    return np.array(out)
+
+
+def _field_order(solution) -> int:
+    """The Lagrange order a solution's files need: its velocity order and its geometry's."""
+    order = solution.spaces.order if solution.spaces.name != "mini" else 1
+    return max(order, solution.domain.geometry_order)
+
+
+def write_solution_vtu(path, solution, time: float | None = None, encoding: str = "binary",
+                       order: int | None = None) -> Path:
+    """Write v_h and p_h of a solution as a ``.vtu``, at their polynomial order.
+
+    Order 1 (the paper's MINI on the polygon): the mesh's triangles and vertex values,
+    as :func:`write_vtu`. Order n ≥ 2 (Taylor–Hood, or a curved Γ1): each triangle a VTK
+    Lagrange triangle of order n, its nodes placed by the element map (curved and
+    deformed meshes included) and the fields evaluated there.
+
+    Parameters
+    ----------
+    path : str or Path
+    solution : StokesSolution
+    time : float, optional
+    encoding : {"binary", "ascii"}
+    order : int, optional
+        The Lagrange order; default the larger of the velocity's and the geometry's.
+
+    Returns
+    -------
+    Path
+    """
+    n = _field_order(solution) if order is None else int(order)
+    if n == 1:
+        points, triangles, fields = solution_fields(solution)
+        return write_vtu(path, points, triangles, fields, time=time, encoding=encoding)
+    import ngsolve as ng
+
+    mesh = solution.domain.mesh
+    lam = lagrange_nodes(n)
+    # NGSolve's reference triangle has its vertices at (1, 0), (0, 1), (0, 0).
+    ir = ng.IntegrationRule([(float(a), float(b)) for a, b, _ in lam], [0.0] * len(lam))
+    with solution.domain.in_place():  # a moving mesh may be at a later state by now
+        mp = mesh.MapToAllElements(ir, ng.VOL)
+        X = np.asarray(ng.CF((ng.x, ng.y))(mp)).reshape(-1, 2)
+        v = np.asarray(solution.velocity(mp)).reshape(-1, 2)
+        p = np.asarray(solution.pressure(mp)).reshape(-1)
+    cells = np.arange(len(X), dtype=np.int64).reshape(-1, len(lam))
+    return _write_grid(path, X, cells, _VTK_LAGRANGE_TRIANGLE, {"velocity": v, "pressure": p}, time, encoding)

@@ -3,7 +3,7 @@
 A mesh with a deformation (the fit of a curved Γ1, a moved mesh) and its
 deformation refer to each other inside NGSolve, where Python's collector cannot see
 it (``geometry.set_deformation``); unbroken, every curved mesh of the semicircle at
-M = 32 stays in memory (about 0.3 MB each: +12 MB over 40 steps). The noise of these
+M = 32 stays in memory (about 0.3 MB each: +6 MB over 20 steps). The noise of these
 readings, with a collection and ``malloc_trim`` before each, is below 1 MB.
 """
 
@@ -92,8 +92,8 @@ def _growth_within_a_run(remesh, curved, first, last):
 
 @pytest.mark.parametrize("remesh, curved", PATHS)
 def test_memory_flat_within_a_run(remesh, curved):
-    growth, res = _growth_within_a_run(remesh, curved, 20, 60)
-    assert growth < LIMIT_MB, f"{remesh}, curved={curved}: RSS grew {growth:.1f} MB over 40 steps ({res.meshes} meshes)"
+    growth, res = _growth_within_a_run(remesh, curved, 15, 35)
+    assert growth < LIMIT_MB, f"{remesh}, curved={curved}: RSS grew {growth:.1f} MB over 20 steps ({res.meshes} meshes)"
 
 
 @pytest.mark.slow

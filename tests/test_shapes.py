@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from ngslimb import BoundaryError, ParameterError
-from ngslimb.shapes import SHAPES, half_ellipse, points, right_angle_defect, semicircle, three_bumps
+from ngslimb.scenes import Scene
+from ngslimb.shapes import SHAPES, half_ellipse, points, right_angle_defect, right_angle_warnings, semicircle, three_bumps
 
 # A quarter-circle-ish outline, bottom end first, ends on the axis, chords leaving the axis flat.
 OUTLINE = np.array([[0.0, -1.0], [0.5, -1.0], [1.0, -0.5], [1.0, 0.5], [0.5, 1.0], [0.0, 1.0]])
@@ -193,28 +194,30 @@ def test_warns_for_a_45_degree_outline(tmp_path):
     P = np.array([[0.0, -1.0], [1.0, 0.0], [1.0, 0.5], [0.5, 1.0], [0.0, 1.0]])
     path = _write_csv(tmp_path / "diag.csv", P)
     # End chord 45° off; extrapolated with the next chord, 22.5°: the smaller counts.
-    with pytest.warns(UserWarning, match=r"68° at its bottom end") as caught:
-        b = points(file=str(path))
+    b = _no_warnings(points, file=str(path))  # a shape warns through the scene, not with Python warnings
     assert right_angle_defect(b) == pytest.approx(22.5)
-    assert len(caught) == 1 and "diag.csv" in str(caught[0].message)
+    (w,) = right_angle_warnings(b)
+    assert w.startswith("Γ1 meets the axis at 68° at its bottom end, not at a right angle") and "\n" not in w
+    (tmp_path / "s.toml").write_text('name = "diag"\n[shape]\nkind = "points"\nfile = "diag.csv"\n')
+    assert Scene.from_toml(tmp_path / "s.toml").warnings == [f"scene diag: shape.file diag.csv: {w}"]
 
 
 def test_warns_for_a_tall_half_ellipse():
-    with pytest.warns(UserWarning) as caught:
-        half_ellipse(M=8, a=0.2, b=2.0)
-    assert ["bottom end" in str(w.message) for w in caught] == [True, False]
-    assert "top end" in str(caught[1].message)
+    ws = right_angle_warnings(half_ellipse(M=8, a=0.2, b=2.0))
+    assert ["bottom end" in w for w in ws] == [True, False] and "top end" in ws[1]
+    sc = Scene("tall", shape={"kind": "half-ellipse", "M": 8, "a": 0.2, "b": 2.0})
+    assert [w.split(": ", 2)[:2] for w in sc.warnings] == [["scene tall", "shape.kind half-ellipse"]] * 2
 
 
 @pytest.mark.parametrize("kind", ["semicircle", "three-bumps", "half-ellipse"])
 def test_no_warning_for_the_defaults(kind):
-    _no_warnings(SHAPES[kind])
+    assert right_angle_warnings(_no_warnings(SHAPES[kind])) == []
 
 
 def test_registry_does_not_warn_for_a_coarse_semicircle():
     # Its first chord is 30° off the horizontal, but the curve meets the axis at 90°.
-    _no_warnings(SHAPES["semicircle"], M=3)
-    _no_warnings(semicircle, M=3)
+    assert right_angle_warnings(_no_warnings(SHAPES["semicircle"], M=3)) == []
+    assert right_angle_warnings(_no_warnings(semicircle, M=3)) == []
 
 
 # -- registry / scene schema ------------------------------------------------------------

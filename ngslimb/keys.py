@@ -1,0 +1,103 @@
+"""What every scene key means, in one place: ``ngslimb keys``, the commented scene templates
+(``ngslimb scenes NAME``) and the README's key table are read from it (a test checks that
+every key of every section has its line here)."""
+
+from __future__ import annotations
+
+__all__ = ["MEANING", "SHAPE_MEANING", "meaning", "key_table", "commented_toml"]
+
+#: ``section.key`` -> what it is (one line).
+MEANING = {
+    "physics.mu": "viscosity μ > 0",
+    "physics.S": "growth rate S ≥ 0: a number or a formula in x, y, t",
+    "physics.gamma": "surface tension γ > 0: a number or a formula in x, y, t, s (arc length along Γ1, 0..1)",
+    "physics.f": "body force [fx, fy]: numbers or formulas in x, y, t",
+    "numerics.dt": "time step (for an adaptive integrator: the first try)",
+    "numerics.t_end": "final time",
+    "numerics.n_axis": "edges on the axis Γ2 (the paper: 20)",
+    "numerics.maxh": "interior mesh size; \"auto\": follows the boundary, one mesh edge per chord",
+    "numerics.element": "velocity/pressure element: mini (the paper's P1+bubble/P1) or taylor-hood (Pk/Pk−1)",
+    "numerics.order": "element order: taylor-hood 2 or 3 (3 needs curved = true); 0: the element's default",
+    "numerics.integrator": ("time integrator: euler (27), heun, ssprk3, rk4, ex2, ex3; adaptive: rk23, rk45, "
+                            "ex12, ex23"),
+    "numerics.rtol": "relative tolerance of the adaptive integrators on the point positions",
+    "numerics.atol": "absolute tolerance of the adaptive integrators on the point positions",
+    "numerics.curved": "curved Γ1: spline3 per chord, mesh.Curve(k), fitted onto the boundary representation",
+    "numerics.curvature": ("boundary representation for κ, ν and a curved Γ1: spline (the paper's, order 2) or "
+                           "quintic (order 4)"),
+    "numerics.kappa_at": "κ in (24): nodes (the paper's P1 interpolant) or quadrature (at every quadrature point)",
+    "numerics.surface_tension": ("explicit (the paper's γκ) or semi-implicit (a linearly implicit Euler step; with "
+                                 "euler, ex2, ex3, ex12, ex23)"),
+    "numerics.redistribute": "move the points along Γ1 every step: none, arclength, curvature",
+    "numerics.chord_band": "[lo, hi]: when a chord leaves [lo h0, hi h0], re-place M = L/h0 points; []: off",
+    "numerics.remesh": "every-step (the paper's) or when-needed (move the mesh with Γ1, remesh when it degrades)",
+    "numerics.min_gap": "stop when two parts of Γ1 come closer than this many chord lengths (a cut forming); 0: off",
+    "numerics.inverse": "direct solver: umfpack or superlu",
+    "output.save_every": "boundaries.npz cadence in steps; 0: every step, thinned to 2000 saved states",
+    "output.vtk": "write the ParaView series (solution.pvd, vtk/*.vtu)",
+    "output.vtk_every": "steps between .vtu snapshots; 0: about 20 over the run",
+    "output.figures": "figures to draw: boundary, mesh, velocity, area",
+    "output.velocity_times": "times of velocity.png's panels; []: the first and the last state",
+    "output.animation": "draw growth.gif",
+}
+
+#: Shape parameters (of the functions in ``shapes.SHAPES``) -> what they are.
+SHAPE_MEANING = {
+    "kind": "starting curve: semicircle, half-ellipse, three-bumps, perturbed-semicircle, points",
+    "M": "number of chords of Γ1 (points: 0 keeps the file's)",
+    "R0": "radius",
+    "a": "semi-axis along x",
+    "b": "semi-axis along y",
+    "reading": "three-bumps arcs: out-in-out (the documented reading) or out-out-out",
+    "amplitude": "relative amplitude ε of the radial wave",
+    "mode": "number of half-waves along Γ1",
+    "file": "traced outline (CSV x, y per line, or NPZ), bottom end first, both ends on x = 0",
+    "resample": "resample the outline to M chords of equal arc length",
+    "base_dir": "folder a relative file is read from (the scene file's)",
+}
+
+
+def meaning(dotted: str) -> str:
+    """The one-line meaning of ``section.key``."""
+    section, _, key = dotted.partition(".")
+    return SHAPE_MEANING[key] if section == "shape" else MEANING[dotted]
+
+
+def key_table(scene=None) -> list[tuple[str, str, str]]:
+    """(key, default, meaning) of every key; shape keys of `scene`'s kind (all kinds without one)."""
+    from .scenes import SECTIONS, _shape_schema
+    from .shapes import SHAPES
+
+    rows = [("shape.kind", "", SHAPE_MEANING["kind"])]
+    kinds = [scene.shape["kind"]] if scene is not None else list(SHAPES)
+    seen = set()
+    for kind in kinds:
+        for key, (_, default) in _shape_schema(kind).items():
+            if key not in seen:
+                seen.add(key)
+                rows.append((f"shape.{key}", _show(default), SHAPE_MEANING[key]))
+    for section, schema in SECTIONS.items():
+        rows += [(f"{section}.{key}", _show(default), MEANING[f"{section}.{key}"])
+                 for key, (_, default) in schema.items()]
+    return rows
+
+
+def _show(v) -> str:
+    from .scenes import _toml_value
+
+    return _toml_value(v)
+
+
+def commented_toml(scene) -> str:
+    """The scene as TOML with every key, each after a comment saying what it is."""
+    from .scenes import DESCRIPTIONS, _toml_value
+
+    d = scene.to_dict()
+    lines = [f"# {scene.name}: {DESCRIPTIONS[scene.name]}" if scene.name in DESCRIPTIONS else f"# {scene.name}",
+             "# Run it with  ngslimb run FILE.toml ;  ngslimb keys  lists every key with its default.",
+             f"name = {_toml_value(d.pop('name'))}  # the scene's name: ngslimb run writes into out/NAME"]
+    for section in ("shape", "physics", "numerics", "output"):
+        lines += ["", f"[{section}]"]
+        for k, v in d[section].items():
+            lines.append(f"{k} = {_toml_value(v)}  # {meaning(f'{section}.{k}')}")
+    return "\n".join(lines) + "\n"

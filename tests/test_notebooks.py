@@ -1,0 +1,68 @@
+"""The notebooks of examples/notebooks: committed without outputs, and they run (nbclient, a real kernel).
+
+The test suite runs them with NGSLIMB_QUICK=1 (the same cells, shorter runs); the
+default suite runs the first one, ``--runslow`` all of them.
+"""
+
+import ast
+import os
+from pathlib import Path
+
+import pytest
+
+nbformat = pytest.importorskip("nbformat")
+
+NOTEBOOKS = sorted((Path(__file__).resolve().parent.parent / "examples" / "notebooks").glob("*.ipynb"))
+NAMES = [p.stem for p in NOTEBOOKS]
+
+
+def test_the_four_notebooks_are_there_without_outputs():
+    assert NAMES == ["convergence", "custom_growth", "paper_cases", "speed_accuracy"]
+    for path in NOTEBOOKS:
+        nb = nbformat.read(path, as_version=4)
+        nbformat.validate(nb)
+        code = [c for c in nb.cells if c.cell_type == "code"]
+        assert code and all(not c.outputs and c.execution_count is None for c in code), path.name
+        for c in code:
+            ast.parse(c.source)  # plain Python: no magics that need IPython
+        assert nb.cells[0].cell_type == "markdown" and nb.cells[0].source.startswith("# ")
+
+
+def _execute(path: Path):
+    pytest.importorskip("nbclient")
+    pytest.importorskip("ipykernel")
+    from nbclient import NotebookClient
+
+    nb = nbformat.read(path, as_version=4)
+    env = {"NGSLIMB_QUICK": "1", "MPLBACKEND": "module://matplotlib_inline.backend_inline"}
+    saved = {k: os.environ.get(k) for k in env}
+    os.environ.update(env)
+    try:
+        NotebookClient(nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(path.parent)}}
+                       ).execute()
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+    outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
+    assert not [o for o in outputs if o.output_type == "error"]
+    images = [o for o in outputs if "image/png" in o.get("data", {})]
+    assert images, f"{path.name} drew no figure inline"
+    return nb, outputs
+
+
+def test_paper_cases_notebook_runs_with_its_figures_inline():
+    nb, outputs = _execute(NOTEBOOKS[NAMES.index("paper_cases")])
+    html = [o for o in outputs if "text/html" in o.get("data", {})]
+    assert any("ngslimb scene: semicircle" in o["data"]["text/html"] for o in html)
+    assert any("ngslimb result: three-bumps" in o["data"]["text/html"] for o in html)
+    text = "".join(o.get("text", "") for o in outputs if o.output_type == "stream")
+    assert "|radius - R0 (1 + S dt/2)^N| = " in text
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", [n for n in NAMES if n != "paper_cases"])
+def test_every_notebook_runs(name):
+    _execute(NOTEBOOKS[NAMES.index(name)])
