@@ -105,7 +105,7 @@ def main(argv=None):
                 "errors": errs,
             })
             per_M += [{"curve": name, "case": case, "M": int(M), "err_nodes": e[0], "err_interior": e[1]}
-                      for M, e in zip(Ms, errs)]
+                      for M, e in zip(Ms, errs, strict=False)]
 
     # Check: the table
     print(f"Curvature order on the half-ellipse a = {A}, b = {B}, M = {', '.join(map(str, Ms))}\n")

@@ -55,7 +55,8 @@ def main(argv=None):
     print(f"{res.status}: {res.message}")
     print(f"initial mesh {summary['mesh']['initial']['vertices']} vertices / "
           f"{summary['mesh']['initial']['triangles']} triangles (paper: 200 / 346)")
-    print(f"end points at t = {res.t[-1]:.3g}: ({ends[0, 0]:.0f}, {ends[0, 1]:.7f}), ({ends[1, 0]:.0f}, {ends[1, 1]:.7f})")
+    print(f"end points at t = {res.t[-1]:.3g}: ({ends[0, 0]:.0f}, {ends[0, 1]:.7f}), "
+          f"({ends[1, 0]:.0f}, {ends[1, 1]:.7f})")
     print(f"  forward Euler exactly: ±{R_euler:.7f}  (error {np.abs(np.abs(ends[:, 1]) - R_euler).max():.1e})")
     print(f"  continuum R0 e^(St/2): ±{summary['radius_exact']:.7f}  (paper: -1.63703, 1.64173)")
     print(f"{summary['ms_per_step']:.1f} ms per step, {summary['wall_time_s']:.2f} s in all")
@@ -67,9 +68,10 @@ def main(argv=None):
     ax.figure.savefig(os.path.join(args.out, "semicircle_boundary.png"), dpi=120)
     fig_m, axes_m = plt.subplots(1, 2, figsize=(9, 5))
     fig_v, axes_v = plt.subplots(1, 2, figsize=(9, 5))
-    for k, (am, av) in zip([0, -1], zip(axes_m, axes_v)):
+    for k, (am, av) in zip([0, -1], zip(axes_m, axes_v, strict=False), strict=False):
         sol = nl.solve_state(scene, res.boundaries[k], res.t[k])
-        plotting.plot_mesh(sol.domain, ax=am).set_title(f"step {res.steps[k]}: {sol.domain.nv} vertices, {sol.domain.ntri} triangles")
+        plotting.plot_mesh(sol.domain, ax=am).set_title(
+            f"step {res.steps[k]}: {sol.domain.nv} vertices, {sol.domain.ntri} triangles")
         plotting.plot_velocity(sol, ax=av, scale=0.2).set_title(f"velocity at step {res.steps[k]}")
     fig_m.savefig(os.path.join(args.out, "semicircle_mesh.png"), dpi=120)
     fig_v.savefig(os.path.join(args.out, "semicircle_velocity.png"), dpi=120)

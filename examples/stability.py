@@ -25,7 +25,8 @@ the uniform mesh is measured as well ("mesh check").
 roughness ρ = max_i |r_{i+1} − 2 r_i + r_{i−1}| of the radius r_i = |A_i| is, at the
 end, neither above its initial value nor growing over the last 5 steps:
 ρ_N ≤ ρ_0 and (ρ_N ≤ ρ_{N−5} or ρ_N ≤ 10⁻³ ρ_0; below that floor the shape has relaxed
-and ρ only wanders at its round-off level, ~4e-8 at M = 64). The second condition catches the runs just above the limit, in
+and ρ only wanders at its round-off level, ~4e-8 at M = 64). The second condition catches the runs just above
+the limit, in
 which the decaying k = 8 wave hides the growing saw-tooth for ~10 steps.
 
 **Search.** Per cell (M, γ, integrator): a guess Δt_g (from the cells already done:
@@ -302,7 +303,7 @@ def _plot(cells, columns, path):
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
-    markers = dict(zip(COLUMNS, "osDv^"))  # ^: the semi-implicit points are lower bounds
+    markers = dict(zip(COLUMNS, "osDv^", strict=False))  # ^: the semi-implicit points are lower bounds
     for ax, key, table in ((axes[0], "h", "M"), (axes[1], "gamma", "gamma")):
         for col in columns:
             cs = sorted((c for c in cells if c["table"] == table and c["integrator"] == col), key=lambda c: c[key])
@@ -323,7 +324,8 @@ def _plot(cells, columns, path):
             x = np.array(sorted(c[key] for c in eu))
             ref = eu[len(eu) // 2]
             p = 1 if key == "h" else -1
-            ax.plot(x, ref["dt_max"] * (x / ref[key]) ** p, "k:", label="μh/γ law" + (" (∝ h)" if p == 1 else " (∝ 1/γ)"))
+            law = "μh/γ law" + (" (∝ h)" if p == 1 else " (∝ 1/γ)")
+            ax.plot(x, ref["dt_max"] * (x / ref[key]) ** p, "k:", label=law)
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_ylabel("largest stable Δt")

@@ -51,7 +51,8 @@ def main(argv=None):
     print(f"{res.status}: {res.message}")
     print(f"mesh {s['mesh']['initial']['vertices']}/{s['mesh']['initial']['triangles']} (paper 302/534) -> "
           f"{s['mesh']['final']['vertices']}/{s['mesh']['final']['triangles']} vertices/triangles")
-    print(f"end points at t = {res.t[-1]:.4g}: ({ends[0, 0]:.0f}, {ends[0, 1]:.6f}), ({ends[1, 0]:.0f}, {ends[1, 1]:.6f})")
+    print(f"end points at t = {res.t[-1]:.4g}: ({ends[0, 0]:.0f}, {ends[0, 1]:.6f}), "
+          f"({ends[1, 0]:.0f}, {ends[1, 1]:.6f})")
     print(f"area {s['area']:.6f}, expected {s['area_expected']:.6f}, relative difference {s['area_balance_rel']:.2e}")
     print(f"{s['ms_per_step']:.1f} ms per step, {s['wall_time_s']:.1f} s in all")
 
@@ -61,12 +62,12 @@ def main(argv=None):
     ax.set_title("Boundary history")
     ax.figure.savefig(os.path.join(args.out, "three_bumps_boundary.png"), dpi=120)
     fig_m, axes_m = plt.subplots(1, 2, figsize=(9, 5))
-    for k, am in zip([0, -1], axes_m):
+    for k, am in zip([0, -1], axes_m, strict=False):
         dom = nl.solve_state(scene, res.boundaries[k], res.t[k]).domain
         plotting.plot_mesh(dom, ax=am).set_title(f"step {res.steps[k]}: {dom.nv} vertices, {dom.ntri} triangles")
     fig_m.savefig(os.path.join(args.out, "three_bumps_mesh.png"), dpi=120)
     fig_v, axes_v = plt.subplots(1, 3, figsize=(12, 5))
-    for t, av in zip(times, axes_v):
+    for t, av in zip(times, axes_v, strict=False):
         k = int(abs(res.t - t).argmin())
         sol = nl.solve_state(scene, res.boundaries[k], res.t[k])
         plotting.plot_velocity(sol, ax=av, scale=0.2).set_title(f"velocity at t = {res.t[k]:.3g}")

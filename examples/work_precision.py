@@ -185,7 +185,8 @@ def reference_levels(quick):
     """Settings of the reference levels of case (b): "fine" (the reference), "check" (coarser in
     space, same time control) and "time" (the check level with another time integrator)."""
     fine, check = (REFERENCE_QUICK, REFERENCE_CHECK_QUICK) if quick else (REFERENCE, REFERENCE_CHECK)
-    time_check = {k: v for k, v in check.items() if k != "rtol"} | {"integrator": "rk4", "dt": 1e-3 if quick else 2.5e-3}
+    time_check = ({k: v for k, v in check.items() if k != "rtol"}
+                  | {"integrator": "rk4", "dt": 1e-3 if quick else 2.5e-3})
     return {"fine": fine, "check": check, "time": time_check}
 
 
@@ -292,9 +293,9 @@ def plot(cases, path):
 
     markers = {("mini", False): "o", ("mini", True): "D", ("taylor-hood", False): "v", ("taylor-hood", True): "s"}
     integrators = list(INTEGRATORS)
-    colors = dict(zip(integrators, plt.cm.tab10.colors))
+    colors = dict(zip(integrators, plt.cm.tab10.colors, strict=False))
     fig, axes = plt.subplots(1, len(cases), figsize=(6 * len(cases), 5), squeeze=False)
-    for ax, (title, rows, front, floor) in zip(axes[0], cases):
+    for ax, (title, rows, front, floor) in zip(axes[0], cases, strict=False):
         for r in rows:
             if r["status"] == "finished" and np.isfinite(r["error"]):
                 ax.loglog(r["wall_s"], max(r["error"], 1e-16), markers[(r["element"], r["curved"])], ms=7,
@@ -427,7 +428,8 @@ def main(argv=None):
     print(f"\nwrote {out}/work_precision.png, work_precision.csv, work_precision_pareto.csv; {wall:.0f} s in all")
     return {"semicircle": rows_a, "three-bumps": rows_b, "fronts": {"semicircle": front_a, "three-bumps": front_b},
             "targets": targets,
-            "reference": {"uncertainty": ref_unc, "check_distance": uncertainty, "richardson": richardson, "time_error": time_error,
+            "reference": {"uncertainty": ref_unc, "check_distance": uncertainty, "richardson": richardson,
+                          "time_error": time_error,
                           **{name: describe(st) for name, st in levels.items()},
                           "wall_time": {name: r[1].wall_time for name, r in ref.items()}},
             "wall_time": wall}

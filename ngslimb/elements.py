@@ -268,17 +268,25 @@ def _chord_modes(k: int, parity: np.ndarray) -> list[np.ndarray]:
     return modes
 
 
+def _mode_values(k: int, s: np.ndarray) -> np.ndarray:
+    """The chord functions of :func:`multiplier_ties` at positions s: (start hat, end hat, modes), shape (k + 1, n)."""
+    out = [1 - s, s]
+    out += [s * (1 - s) * (2 * s - 1) ** (ell - 1) for ell in range(1, k)]
+    return np.array(out)
+
+
 def multiplier_ties(sp: Spaces, domain, corners) -> Ties:
     """Tie the multiplier on split chords to one polynomial per chord (SPEC §3).
 
     On a chord that Netgen split into several mesh edges, Λ_h is restricted to the
     continuous functions that are polynomials of the multiplier's degree k in the
     chord parameter s: the hats of its two ends (linear in s) and k − 1 interior
-    modes s(1 − s)(2s − 1)^(l−1). Their dofs on the split chord are computed once per
-    mesh by interpolating these functions into the multiplier space (``Set`` with
-    ``dual=True``: vertex values exact, exact for polynomials on straight edges), so
-    the constraint space is the one of the unsplit chord. For MINI (k = 1) this is the
-    linear interpolant (1 − s) λ_i + s λ_{i+1} at the inserted vertices.
+    modes s(1 − s)(2s − 1)^(l−1), so the constraint space is the one of the unsplit
+    chord. At the vertices Netgen inserted these are their values at the vertex's s;
+    the edge dofs (k ≥ 2) come from interpolating the functions into the multiplier
+    space (``Set`` with ``dual=True``: exact for polynomials on straight edges). For
+    MINI (k = 1) this is the linear interpolant (1 − s) λ_i + s λ_{i+1} at the
+    inserted vertices.
 
     Parameters
     ----------
@@ -291,49 +299,57 @@ def multiplier_ties(sp: Spaces, domain, corners) -> Ties:
     -------
     Ties
     """
+    k = sp.multiplier_order
+    off = sp.multiplier_offset
+    edge_rows, edge_values = _edge_ties(sp, domain, k) if k > 1 else ({}, None)
+    end_dof = _mult_dofs(sp, domain.vertex_of)
+    rows, cols, weights = [], [], []
+    nextra = 0
+    for i in np.unique(domain.inserted_chord):
+        on = domain.inserted_chord == i
+        vr, vw = off + domain.inserted[on], _mode_values(k, domain.inserted_s[on])
+        er = edge_rows.get(int(i), np.zeros(0, dtype=np.int64))
+        r = np.concatenate([vr, er])
+        w = vw if not len(er) else np.hstack([vw, _edge_weights(edge_values, er - off, i)])
+        for m, end in enumerate((i, i + 1)):
+            if end_dof[end] not in corners:  # the multiplier is 0 at A0 and AM
+                rows.append(r), cols.append(np.full(len(r), end_dof[end])), weights.append(w[m])
+        for ell in range(1, k):
+            rows.append(r), cols.append(np.full(len(r), sp.X.ndof + nextra)), weights.append(w[1 + ell])
+            nextra += 1
+    return Ties(_cat(rows, np.int64), _cat(cols, np.int64), _cat(weights, float), sp.X.ndof, nextra)
+
+
+def _edge_ties(sp: Spaces, domain, k: int):
+    """The edge dofs of the multiplier on each split chord, and the chord functions' values at them.
+
+    Returns ``({chord: X-dofs}, values)`` with values[m] the interpolant of chord function m
+    (m = 0, 1: the hats of the even and the odd chord ends; m ≥ 2: the interior modes).
+    """
     import ngsolve as ng
 
     from .boundary_cf import ChordData
 
-    mesh = domain.mesh
-    M = domain.boundary.M
-    k = sp.multiplier_order
-    off = sp.multiplier_offset
-    split = np.zeros(M, dtype=bool)
+    mesh, off, nv = domain.mesh, sp.multiplier_offset, domain.nv
+    split = np.zeros(domain.boundary.M, dtype=bool)
     split[np.unique(domain.inserted_chord)] = True
-    # The multiplier dofs of every boundary element on a split chord.
     rows_of = {}
-    ends = set(_mult_dofs(sp, domain.vertex_of).tolist())
     for el, chord in zip(mesh.Elements(ng.BND), domain.element_chord, strict=True):
         if chord >= 0 and split[chord]:
-            dofs = {off + d for d in sp.L.GetDofNrs(el) if d >= 0}
-            rows_of.setdefault(int(chord), set()).update(dofs - ends)
-    parity = np.arange(M) % 2
-    cfs = ChordData(domain).cfs(*_chord_modes(k, parity))
+            rows_of.setdefault(int(chord), set()).update(off + d for d in sp.L.GetDofNrs(el) if d >= nv)
+    cfs = ChordData(domain).cfs(*_chord_modes(k, np.arange(domain.boundary.M) % 2))
     gf = ng.GridFunction(sp.L)
-    gamma1 = mesh.Boundaries("gamma1")
     values = []
     for cf in cfs:
-        gf.Set(cf, definedon=gamma1, dual=True)
+        gf.Set(cf, definedon=mesh.Boundaries("gamma1"), dual=True)
         values.append(gf.vec.FV().NumPy().copy())
-    end_dof = _mult_dofs(sp, domain.vertex_of)
-    rows, cols, weights = [], [], []
-    nextra = 0
-    for i in np.flatnonzero(split):
-        r = np.array(sorted(rows_of.get(int(i), ())), dtype=np.int64)
-        if not len(r):
-            continue
-        local = r - off
-        # The hats of A_i and A_{i+1}: on this chord the even or the odd hat function.
-        for end in (i, i + 1):
-            master = end_dof[end]
-            if master in corners:
-                continue  # the multiplier is 0 at A0 and AM
-            rows.append(r), cols.append(np.full(len(r), master)), weights.append(values[end % 2][local])
-        for ell in range(1, k):
-            rows.append(r), cols.append(np.full(len(r), sp.X.ndof + nextra)), weights.append(values[1 + ell][local])
-            nextra += 1
-    return Ties(_cat(rows, np.int64), _cat(cols, np.int64), _cat(weights, float), sp.X.ndof, nextra)
+    return {c: np.array(sorted(r), dtype=np.int64) for c, r in rows_of.items()}, values
+
+
+def _edge_weights(values, local: np.ndarray, chord: int) -> np.ndarray:
+    """(start hat, end hat, modes) at the edge dofs `local` of `chord`, from the interpolated chord functions."""
+    start, end = (values[0], values[1]) if chord % 2 == 0 else (values[1], values[0])
+    return np.array([start[local], end[local]] + [v[local] for v in values[2:]])
 
 
 def _cat(parts: list, dtype) -> np.ndarray:

@@ -70,7 +70,7 @@ def test_every_curve_has_an_expected_order():
 def test_curvature_order_on_half_ellipse(name, case):
     errs = np.array([_errors(CURVES[name], case, M) for M in MS])
     expected = EXPECTED_ORDER[name][case]
-    for where, e in zip(("nodes", "interior points"), errs.T):
+    for where, e in zip(("nodes", "interior points"), errs.T, strict=False):
         rate = _rate(e)
         target = MEASURED_ORDER.get((name, case, where), expected)
         assert abs(rate - target) <= ORDER_TOL, (
@@ -227,7 +227,8 @@ def test_make_curve_registry_and_errors():
 
 def test_curvature_order_example(tmp_path):
     rows = load_example("curvature_order").main(["--quick", "--out", str(tmp_path)])
-    assert {(r["curve"], r["case"]) for r in rows} == {(n, c) for n in CURVES for c in ("equal-angle", "smooth", "jittered")}
+    cases = ("equal-angle", "smooth", "jittered")
+    assert {(r["curve"], r["case"]) for r in rows} == {(n, c) for n in CURVES for c in cases}
     row = next(r for r in rows if r["curve"] == "quintic" and r["case"] == "equal-angle")
     assert row["M"] == 64 and row["err_nodes"] == pytest.approx(2.45e-6, rel=0.02)
     assert (tmp_path / "curvature_order.csv").read_text().startswith("curve,case,order_nodes")

@@ -14,7 +14,8 @@ DOCS = Path(__file__).resolve().parent.parent / "docs"
 
 
 def test_every_module_is_in_the_reference_and_has_a_docstring():
-    listed = {line.strip() for line in (DOCS / "api.rst").read_text().splitlines() if line.strip().startswith("ngslimb.")}
+    lines = (DOCS / "api.rst").read_text().splitlines()
+    listed = {line.strip() for line in lines if line.strip().startswith("ngslimb.")}
     modules = {f"ngslimb.{m.name}" for m in pkgutil.iter_modules(ngslimb.__path__) if not m.name.startswith("_")}
     assert modules == listed, (modules - listed, listed - modules)
     for name in sorted(modules):

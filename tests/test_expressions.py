@@ -294,7 +294,8 @@ def test_integer_powers_of_negative_bases_integrate_finitely():
 
     mesh = ng.Mesh(ng.unit_square.GenerateMesh(maxh=0.3))
     leaves = {"x": ng.x, "y": ng.y}
-    for text, exact in [("(y-1)**2", 1 / 3), ("(y-1)**2.0", 1 / 3), ("(x-2)**-2", 0.5), ("exp(-(y-1)**2)", 0.7468241328124271)]:
+    cases = [("(y-1)**2", 1 / 3), ("(y-1)**2.0", 1 / 3), ("(x-2)**-2", 0.5), ("exp(-(y-1)**2)", 0.7468241328124271)]
+    for text, exact in cases:
         e = compile_expression(text, leaves, name="physics.S")
         assert ng.Integrate(e.cf, mesh) == pytest.approx(exact, rel=1e-3), text
         g = ng.Integrate(e.grad(), mesh)

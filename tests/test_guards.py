@@ -44,7 +44,8 @@ def _notch(gap, n=8):
     x = np.linspace(1.2, 0.4, n)
     lower = np.c_[x, np.full(n, -gap / 2)]
     upper = np.c_[x[::-1], np.full(n, gap / 2)]
-    return np.vstack([[(0, -1), (0.8, -0.9), (1.2, -gap / 2 - 0.3)], lower, upper, [(1.2, gap / 2 + 0.3), (0.8, 0.9), (0, 1)]])
+    return np.vstack([[(0, -1), (0.8, -0.9), (1.2, -gap / 2 - 0.3)], lower, upper,
+                      [(1.2, gap / 2 + 0.3), (0.8, 0.9), (0, 1)]])
 
 
 def test_narrowest_gap_finds_the_slot():

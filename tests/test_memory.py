@@ -9,7 +9,6 @@ readings, with a collection and ``malloc_trim`` before each, is below 1 MB.
 
 import ctypes
 import gc
-import os
 
 import pytest
 

@@ -252,7 +252,7 @@ def test_pvd_rebuilt_from_vtu_files_when_missing(run, tmp_path):
     (out / "solution.pvd").unlink()
     entries = output._pvd_from_files(out)
     assert [f for _, f in entries] == ["vtk/step_000000.vtu", "vtk/step_000002.vtu", "vtk/step_000004.vtu"]
-    assert all(math.isclose(t, s, abs_tol=1e-15) for (t, _), s in zip(entries, [0.0, 0.01, 0.02]))
+    assert all(math.isclose(t, s, abs_tol=1e-15) for (t, _), s in zip(entries, [0.0, 0.01, 0.02], strict=False))
 
 
 @pytest.mark.parametrize("kwargs", [{"vtk_every": -1}, {"vtk_every": 1.5}, {"figures": ["boundary", "nope"]}])

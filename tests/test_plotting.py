@@ -96,7 +96,7 @@ def test_plot_mesh(solution, tmp_path):
     assert isinstance(ax, matplotlib.axes.Axes)
     assert ax.get_title() == f"{domain.nv} vertices, {domain.ntri} triangles"
     assert ax.get_aspect() == 1.0 and ax.get_xlabel() == "x"
-    gamma1 = [l for l in ax.get_lines() if l.get_label() == "Γ1"]
+    gamma1 = [line for line in ax.get_lines() if line.get_label() == "Γ1"]
     np.testing.assert_array_equal(gamma1[0].get_xydata(), domain.boundary.points)
     saved_png(ax, tmp_path, "mesh.png")
 

@@ -1,4 +1,5 @@
-"""Every code block of the README runs: the Python as it is, the ngslimb commands on short runs, the scene file.
+"""Every code block of the README and the docs runs: the Python as it is, the ngslimb commands on short runs,
+the scene file.
 
 The two set-up commands (install, tests) are what CI itself runs; the README's
 numbers of the paper's cases are checked against a run (the bud's at --runslow).
@@ -20,6 +21,8 @@ from ngslimb import cli
 ROOT = Path(__file__).resolve().parent.parent
 README = (ROOT / "README.md").read_text()
 BLOCKS = re.findall(r"```(\w+)\n(.*?)```", README, flags=re.S)
+DOC_BLOCKS = [(p.name, code) for p in sorted((ROOT / "docs").glob("*.md"))
+              for lang, code in re.findall(r"```(\w+)\n(.*?)```", p.read_text(), flags=re.S) if lang == "python"]
 # Short runs: two steps, no figures; the commands are otherwise as written.
 SHORT = ["--set", "output.figures=[]", "--set", "output.animation=false", "--set", "output.vtk=false"]
 
@@ -38,6 +41,7 @@ def test_the_readme_has_its_two_set_up_commands_and_code_blocks():
     assert any(".venv/bin/pip install -e \".[test]\"" in t for t in sh)
     assert any(t.strip() == ".venv/bin/python -m pytest" for t in sh)
     assert sum(lang == "python" for lang, _ in BLOCKS) >= 2 and len(list(_commands())) >= 5
+    assert DOC_BLOCKS  # the docs' front page shows a run
 
 
 @pytest.mark.parametrize("k", range(sum(lang == "python" for lang, _ in BLOCKS)))
@@ -45,6 +49,12 @@ def test_python_blocks_run(k, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     code = [t for lang, t in BLOCKS if lang == "python"][k]
     exec(compile(code, f"README python block {k}", "exec"), {})
+
+
+@pytest.mark.parametrize("name, code", DOC_BLOCKS, ids=[n for n, _ in DOC_BLOCKS])
+def test_python_blocks_of_the_docs_run(name, code, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    exec(compile(code, f"docs/{name}", "exec"), {})
 
 
 @pytest.mark.parametrize("argv", list(_commands()), ids=lambda a: " ".join(a)[:60])
@@ -76,6 +86,7 @@ def _row(label):
     return line
 
 
+@pytest.mark.slow
 def test_the_readmes_semicircle_numbers_are_a_run_of_it():
     res = nl.run("semicircle")
     (x0, y0), (xM, yM) = res.final_boundary[[0, -1]]
@@ -90,7 +101,7 @@ def test_the_readmes_semicircle_numbers_are_a_run_of_it():
 def test_the_readmes_three_bumps_numbers_are_a_run_of_it():
     res = nl.run("three-bumps")
     (x0, y0), (xM, yM) = res.final_boundary[[0, -1]]
-    assert f"(0, {y0:.6f}), (0, {yM:.6f})" in _row("end points")
+    assert f"(0, {y0:.6f}), (0, {yM:.6f})".replace("-", "−") in _row("end points")
     assert f"{res.mesh_vertices[0]} / {res.mesh_triangles[0]}" in _row("initial mesh")
     assert f"{res.mesh_vertices[-1]} / {res.mesh_triangles[-1]}" in _row("final mesh")
     bal = abs(res.area[-1] - res.area_expected[-1]) / res.area[-1]

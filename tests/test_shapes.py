@@ -9,7 +9,8 @@ import pytest
 
 from ngslimb import BoundaryError, ParameterError
 from ngslimb.scenes import Scene
-from ngslimb.shapes import SHAPES, half_ellipse, points, right_angle_defect, right_angle_warnings, semicircle, three_bumps
+from ngslimb.shapes import (SHAPES, half_ellipse, points, right_angle_defect, right_angle_warnings, semicircle,
+                            three_bumps)
 
 # A quarter-circle-ish outline, bottom end first, ends on the axis, chords leaving the axis flat.
 OUTLINE = np.array([[0.0, -1.0], [0.5, -1.0], [1.0, -0.5], [1.0, 0.5], [0.5, 1.0], [0.0, 1.0]])
