@@ -236,6 +236,32 @@ def plot_area(result, ax=None):
     return ax
 
 
+def _ink_palette(inks) -> np.ndarray:
+    """256 RGB colours (uint8) running from white to each of `inks` (matplotlib colours)."""
+    from matplotlib.colors import to_rgb
+
+    n = 256 // len(inks)
+    w = np.linspace(0.0, 1.0, n)[:, None]
+    rgb = np.vstack([(1 - w) + w * np.asarray(to_rgb(c)) for c in inks] + [np.ones((256 - n * len(inks), 3))])
+    return np.round(255 * rgb).astype(np.uint8)
+
+
+def _paletted(rgb: np.ndarray, palette: np.ndarray):
+    """A "P" image of an RGB frame, each pixel the nearest colour of `palette`.
+
+    A frame holds a few hundred distinct colours: they are matched, not the pixels
+    (Pillow's own palette lookup rounds white to 252 grey)."""
+    from PIL import Image
+
+    packed = (rgb[..., 0].astype(np.uint32) << 16) | (rgb[..., 1].astype(np.uint32) << 8) | rgb[..., 2]
+    colours, inverse = np.unique(packed.ravel(), return_inverse=True)
+    c = np.stack([colours >> 16, (colours >> 8) & 255, colours & 255], axis=1).astype(float)
+    nearest = np.argmin(((c[:, None, :] - palette[None, :, :].astype(float)) ** 2).sum(axis=-1), axis=1)
+    im = Image.fromarray(nearest.astype(np.uint8)[inverse].reshape(rgb.shape[:2]), "P")
+    im.putpalette(palette.ravel().tolist())
+    return im
+
+
 def animate_boundaries(result_or_arrays, path, max_frames: int = 60, fps: float = 10.0,
                        curve: str | None = "spline", dpi: int = 80, spline=None):
     """Write a GIF of Γ1 ∪ Γ2 growing over the saved states.
@@ -265,7 +291,7 @@ def animate_boundaries(result_or_arrays, path, max_frames: int = 60, fps: float 
     """
     from pathlib import Path
 
-    from matplotlib.animation import PillowWriter
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     if max_frames < 1:
@@ -286,24 +312,35 @@ def animate_boundaries(result_or_arrays, path, max_frames: int = 60, fps: float 
     lo, hi = allxy.min(axis=0), allxy.max(axis=0)
     pad = 0.05 * (hi - lo).max()
     # No pyplot: the figure belongs to no GUI backend, so this works wherever it runs.
-    fig = Figure(figsize=(5, 5), layout="constrained")
+    fig = Figure(figsize=(5, 5), dpi=dpi, layout="constrained")
+    canvas = FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     ax.plot(curves[0][:, 0], curves[0][:, 1], color="0.7", lw=1.0)
-    (line,) = ax.plot([], [], color="C0", lw=1.5)
+    (line,) = ax.plot([], [], color="C0", lw=1.5, animated=True)
     ax.set_xlim(lo[0] - pad, hi[0] + pad)
     ax.set_ylim(lo[1] - pad, hi[1] + pad)
     _shape_axes(ax)
-    # Lay the figure out once: the frames differ only in one line and the title, and
-    # a layout engine re-run on every frame costs as much as drawing it.
-    fig.canvas.draw()
+    title = ax.set_title("t = 0", animated=True)  # laid out with a title, drawn per frame
+    # The frames differ only in one line and the title: lay out and draw the rest once,
+    # then draw those two onto a copy of it per frame (a full redraw costs ~20x more).
+    canvas.draw()
     fig.set_layout_engine("none")
+    canvas.draw()  # the axes' equal aspect is applied within the final layout's box
+    background = canvas.copy_from_bbox(fig.bbox)
+    frames = []
+    for k, xy in zip(idx, curves, strict=True):
+        canvas.restore_region(background)
+        line.set_data(xy[:, 0], xy[:, 1])
+        title.set_text(f"t = {t[k]:.4g}")
+        ax.draw_artist(line)
+        ax.draw_artist(title)
+        frames.append(np.asarray(canvas.buffer_rgba())[..., :3].copy())
+    # One fixed palette: white blended with each ink (the text, the first boundary's grey,
+    # the line's colour) is every colour an antialiased frame holds.
+    palette = _ink_palette(("k", "0.7", line.get_color()))
+    frames = [_paletted(f, palette) for f in frames]
     path = Path(path)
-    writer = PillowWriter(fps=fps)
-    with writer.saving(fig, str(path), dpi):
-        for k, curve in zip(idx, curves, strict=True):
-            line.set_data(curve[:, 0], curve[:, 1])
-            ax.set_title(f"t = {t[k]:.4g}")
-            writer.grab_frame()
+    frames[0].save(path, save_all=True, append_images=frames[1:], duration=round(1000 / fps), loop=0)
     return path
 
 

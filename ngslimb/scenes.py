@@ -9,6 +9,7 @@ takes. ``BUILTIN`` holds the paper's two cases (SPEC §4.1, §4.2).
 from __future__ import annotations
 
 import copy
+import functools
 import inspect
 import math
 import tomllib
@@ -140,6 +141,24 @@ def parse_value(text: str):
         return text
 
 
+def _shape_boundary(kind: str, params: dict) -> Boundary:
+    """Γ1(0) of a shape; built-in shapes are remembered, since sweeps make many scenes of one shape
+    (a Boundary is immutable). An outline file is read every time: it may have changed."""
+    items = tuple(sorted(params.items()))
+    try:
+        hash(items)
+    except TypeError:
+        items = None
+    if kind == "points" or items is None:
+        return SHAPES[kind](**params)
+    return _cached_shape_boundary(kind, items)
+
+
+@functools.lru_cache(maxsize=128)
+def _cached_shape_boundary(kind: str, items: tuple) -> Boundary:
+    return SHAPES[kind](**dict(items))
+
+
 @dataclass(frozen=True, eq=False)
 class Scene:
     """A complete, validated description of a run.
@@ -230,7 +249,7 @@ class Scene:
         params = dict(self.shape)
         kind = params.pop("kind")
         try:
-            return SHAPES[kind](**params)
+            return _shape_boundary(kind, params)
         except BoundaryError as exc:
             # The outline's errors name its file already.
             raise ParameterError(f"{'shape.file' if kind == 'points' else 'shape'}: {exc}") from None

@@ -25,9 +25,12 @@ def test_run_takes_a_name_keys_and_values():
 
 
 def test_result_save_writes_what_the_cli_writes(tmp_path):
-    res = nl.run(nl.scenes.load("semicircle").with_values(QUICK))
+    # One figure and no animation (the default figures: test_output.py); the files are the same set.
+    out = {"output.figures": ["velocity"], "output.animation": False}
+    res = nl.run(nl.scenes.load("semicircle").with_values({**QUICK, **out}))
     saved = res.save(tmp_path / "py")
     assert cli.main(["run", "semicircle", "--set", "shape.M=12", "--set", "numerics.t_end=0.02",
+                     "--set", "output.figures=['velocity']", "--set", "output.animation=false",
                      "--out", str(tmp_path / "cli"), "--quiet"]) == 0
     names = lambda d: sorted(p.relative_to(d).as_posix() for p in d.rglob("*") if p.is_file())  # noqa: E731
     assert names(saved) == names(tmp_path / "cli")

@@ -51,7 +51,8 @@ def test_taylor_hood_on_the_moving_mesh_does_not_fail_for_split_chords():
 
 
 # -- the moving mesh with curved geometry -----------------------------------------------------------
-@pytest.mark.parametrize("element, order", [("mini", None), ("taylor-hood", 2), ("taylor-hood", 3)])
+@pytest.mark.parametrize("element, order", [("mini", None), ("taylor-hood", 2),
+                                            pytest.param("taylor-hood", 3, marks=pytest.mark.slow)])
 def test_curved_moving_mesh_on_the_semicircle(element, order):
     # The growth is a similarity: one mesh for the whole run, and the result of a fresh
     # curved mesh every step within the curved geometry's own error (rk4: no time error).
@@ -99,7 +100,8 @@ def _semicircle_semi(integrator, dt):
 
 @pytest.mark.parametrize("integrator, order", [("euler", 1), ("ex2", 2), ("ex3", 3)])
 def test_semi_implicit_order_on_the_semicircle(integrator, order):
-    dts = np.array([0.1, 0.05, 0.025])
+    # Measured: 0.93, 1.92, 2.91 (errors 5.2e-2…1.4e-2, 3.4e-3…2.4e-4, 1.7e-4…3.0e-6).
+    dts = np.array([0.2, 0.1, 0.05])
     errs = [_semicircle_semi(integrator, dt) for dt in dts]
     p = fitted_order(dts, errs)
     assert abs(p - order) <= 0.2, f"{integrator}: observed order {p:.2f}, errors {errs}"
@@ -116,7 +118,7 @@ def _wave(integrator, dt, steps=6, surface_tension="semi-implicit", rtol=1e-5):
     return res, r.max() - r.min()
 
 
-@pytest.mark.parametrize("integrator", ["ex2", "ex3"])
+@pytest.mark.parametrize("integrator", ["ex2", pytest.param("ex3", marks=pytest.mark.slow)])
 def test_semi_implicit_extrapolation_is_stable_twenty_times_beyond_the_explicit_limit(integrator):
     # At M = 32 explicit Euler is stable below Δt ≈ 0.14 (examples/stability.py); the
     # extrapolation of semi-implicit Euler steps relaxes the wave at 20x that, as Euler's does.
@@ -130,10 +132,10 @@ def test_semi_implicit_extrapolation_is_stable_twenty_times_beyond_the_explicit_
 def test_adaptive_semi_implicit_extrapolation_takes_steps_the_explicit_pair_cannot():
     # Explicit rk23 is held at its stability limit (1.2–1.6x Euler's 0.14 at M = 32); the
     # 3(2) extrapolation of semi-implicit Euler steps is held by its tolerance only:
-    # measured at rtol 1e-3, 3 steps up to 1.6 long against 22 steps of 0.18, and the
-    # wave relaxed to 1.7e-5 against 6.4e-3.
-    semi, spread_semi = _wave("ex23", 1.0, steps=4, rtol=1e-3)
-    expl, spread_expl = _wave("rk23", 1.0, steps=4, surface_tension="explicit", rtol=1e-3)
+    # measured at rtol 1e-3 to T = 2, 2 steps of 1.0 against 11 steps of at most 0.23,
+    # and the wave relaxed to 7.6e-5 against 4.0e-3 (to T = 4: 3 steps, 22; 1.7e-5, 6.4e-3).
+    semi, spread_semi = _wave("ex23", 1.0, steps=2, rtol=1e-3)
+    expl, spread_expl = _wave("rk23", 1.0, steps=2, surface_tension="explicit", rtol=1e-3)
     assert semi.success and expl.success
     h_semi, h_expl = np.diff(semi.t_all), np.diff(expl.t_all)
     assert h_semi.max() > 5 * 0.14 and h_expl.max() < 3 * 0.14, (h_semi, h_expl)

@@ -89,7 +89,8 @@ def _growth_within_a_run(remesh, curved, first, last):
     return rss[last] - rss[first], res
 
 
-@pytest.mark.parametrize("remesh, curved", PATHS)
+# The straight paths never held a deformation; their readings are the slow test's.
+@pytest.mark.parametrize("remesh, curved", [p if p[1] else pytest.param(*p, marks=pytest.mark.slow) for p in PATHS])
 def test_memory_flat_within_a_run(remesh, curved):
     growth, res = _growth_within_a_run(remesh, curved, 15, 35)
     assert growth < LIMIT_MB, f"{remesh}, curved={curved}: RSS grew {growth:.1f} MB over 20 steps ({res.meshes} meshes)"

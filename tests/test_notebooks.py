@@ -1,7 +1,9 @@
-"""The notebooks of examples/notebooks: committed without outputs, and they run (nbclient, a real kernel).
+"""The notebooks of examples/notebooks: committed without outputs, valid, and they run (nbclient, a real kernel).
 
-The test suite runs them with NGSLIMB_QUICK=1 (the same cells, shorter runs); the
-default suite runs the first one, ``--runslow`` all of them.
+The test suite runs them with NGSLIMB_QUICK=1 (the same cells, shorter runs), with
+``--runslow`` (a kernel and its imports cost more than the default suite's minute
+allows); their code is checked here either way, and the README's Python, which uses
+the same calls, runs in the default suite.
 """
 
 import ast
@@ -53,6 +55,7 @@ def _execute(path: Path):
     return nb, outputs
 
 
+@pytest.mark.slow
 def test_paper_cases_notebook_runs_with_its_figures_inline():
     nb, outputs = _execute(NOTEBOOKS[NAMES.index("paper_cases")])
     html = [o for o in outputs if "text/html" in o.get("data", {})]

@@ -72,7 +72,7 @@ def test_ctrl_c_is_exit_130_stopped_quick_and_consistent(tmp_path, presses):
 def test_a_killed_run_keeps_its_boundary_history(tmp_path, monkeypatch):
     monkeypatch.setenv("NGSLIMB_FLUSH_SECONDS", "0.2")
     p, out = _start(tmp_path, "--quiet")
-    time.sleep(0.8)
+    time.sleep(0.4)  # two flushes past the first (NGSLIMB_FLUSH_SECONDS)
     p.kill()
     p.communicate(timeout=30)
     hist = np.load(out / "boundaries.npz")
@@ -80,6 +80,7 @@ def test_a_killed_run_keeps_its_boundary_history(tmp_path, monkeypatch):
     assert np.array_equal(hist["step"], np.arange(len(hist["step"])))
 
 
+@pytest.mark.slow  # two processes that each build 8200 spaces (2 s); the CLI's side: test_quiet_run_prints_nothing
 def test_quiet_silences_ngsolves_timer_message_at_its_source():
     code = ("import ngsolve as ng, sys\n"
             "from ngslimb.threads import quiet_profiler\n"

@@ -8,6 +8,10 @@ from ngslimb import convergence
 
 CASES = ("semicircle", "three-bumps")
 
+# The example's quick run (4 s) is slow for the default suite's minute; its pieces (Hausdorff
+# distance, Pareto front) are tested in milliseconds in test_convergence.py.
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module")
 def wp():
