@@ -86,6 +86,7 @@ import ngsolve as ng
 import numpy as np
 
 from ngslimb import Physics, StokesSolver, mesh_domain
+from ngslimb.elements import ELEMENTS
 from ngslimb.meshing import matched_n_axis
 from ngslimb.convergence import fitted_order, markdown_table
 from ngslimb.exact import ExactEllipse, mms_coefficients, mms_velocity
@@ -102,11 +103,14 @@ MS_QUICK, M_REF_QUICK = (16, 32, 64), 128
 L2_ORDER = 12
 
 
+_SHORT = {"taylor-hood": "th", "crouzeix-raviart": "cr", "scott-vogelius": "sv"}
+
+
 @dataclass(frozen=True)
 class Case:
     """One discretisation: element, geometry of Γ1, boundary representation, where κ is taken."""
 
-    element: str  # "mini" or "taylor-hood"
+    element: str  # a key of ngslimb.elements.ELEMENTS
     order: int  # velocity order (1: MINI)
     geometry: str  # "polygon", "conic" (tangent-matched quadratics) or "fitted"
     curvature: str  # "spline", "quintic" or "exact"
@@ -114,7 +118,7 @@ class Case:
 
     @property
     def label(self) -> str:
-        elem = "mini" if self.element == "mini" else f"th{self.order}"
+        elem = "mini" if self.element == "mini" else f"{_SHORT[self.element]}{self.order}"
         kap = "nodes" if self.kappa_at == "nodes" else "quad"
         return f"{elem}-{self.geometry}-{self.curvature}-{kap}"
 
@@ -140,6 +144,12 @@ CASES = (
     Case("taylor-hood", 3, "fitted", "quintic", "nodes"),
     Case("taylor-hood", 3, "fitted", "quintic", "quadrature"),
     Case("taylor-hood", 3, "fitted", "exact", "quadrature"),
+    # The discontinuous-pressure elements: as Taylor–Hood of the same velocity order.
+    Case("crouzeix-raviart", 2, "polygon", "quintic", "quadrature"),
+    Case("crouzeix-raviart", 2, "fitted", "quintic", "quadrature"),
+    Case("scott-vogelius", 2, "polygon", "quintic", "quadrature"),
+    Case("scott-vogelius", 2, "fitted", "quintic", "quadrature"),
+    Case("scott-vogelius", 3, "fitted", "quintic", "quadrature"),
 )
 PAPER = CASES[0]
 #: ``--quick`` (the tests' run): the cases whose orders tests/test_convergence_space.py
@@ -186,7 +196,7 @@ def solve_case(problem: Problem, case: Case, M: int):
     curve = problem.exact(b.points) if case.curvature == "exact" else b.curve(case.curvature)
     t0 = time.perf_counter()
     dom = mesh_domain(b, n_axis=n_axis_for(b), curve=curve, geometry_order=case.geometry_order,
-                      fit=case.geometry == "fitted")
+                      fit=case.geometry == "fitted", split=ELEMENTS.lookup(case.element).split)
     t1 = time.perf_counter()
     solver = StokesSolver(problem.physics, element=case.element, order=case.order if case.order > 1 else None,
                           kappa_at=case.kappa_at)

@@ -34,9 +34,9 @@ closes the points crowd together and the run converges to a different shape with
 deep cusp. The same MINI run with equal-arc-length points is 0.039 from the
 reference, MINI on the curved boundary 0.033 (M = 96) and 0.012 (M = 144); TH2
 curved reaches 9e−4 at M = 96 in 5 s, 15 times faster than the paper's setting.
-TH2 runs can fail: a multiplier on chords that Netgen splits is implemented for MINI
-only, and some TH2 runs (M = 72; some step sequences at M = 96) meet such a mesh.
-Failed runs are listed and left off the chart.
+The discontinuous-pressure elements (CR2, SV2: mass balanced per triangle) are on the
+chart at the settings of TH2's best runs, to show what that balance costs. Failed runs
+are listed and left off the chart.
 
 Prints, per case, the runs, the Pareto front (the runs no other run beats in both
 wall time and error) as markdown tables, "recommended settings" read off the front,
@@ -84,6 +84,8 @@ SEMI_TARGET, BUMPS_TARGET = 1e-8, 5e-3
 CQ = {"curved": True, "curvature": "quintic", "kappa_at": "quadrature"}
 TH2 = {"element": "taylor-hood", **CQ}
 TH2_AL = {**TH2, "redistribute": "arclength"}
+CR2 = {"element": "crouzeix-raviart"}  # discontinuous P1 pressure: local mass balance
+SV2 = {"element": "scott-vogelius"}  # on the Alfeld split mesh: div v_h = Π S pointwise
 MOVING = {"remesh": "when-needed"}
 SEMI = {"surface_tension": "semi-implicit"}  # Bänsch's; with forward Euler only
 PAPER_SEMI = {"M": 32, "n_axis": 20, "integrator": "euler", "dt": 5e-3}
@@ -104,7 +106,7 @@ def semicircle_settings(quick):
     if quick:
         return ([PAPER_SEMI] + _fixed(m16, "euler", [1e-2]) + _fixed(m16, "rk4", [0.1, 0.05])
                 + _adaptive(m16, "rk45", [1e-7], 0.05) + _fixed({**m16, **TH2}, "rk4", [0.1])
-                + _fixed({**m16, **MOVING}, "rk4", [0.1]))
+                + _fixed({**m16, **MOVING}, "rk4", [0.1]) + _fixed({**m16, **CR2}, "rk4", [0.1]))
     return (
         [PAPER_SEMI]
         + _fixed(m32, "euler", [1e-2, 2.5e-3]) + _fixed(m32, "heun", [0.05, 0.025, 0.0125])
@@ -121,6 +123,8 @@ def semicircle_settings(quick):
         + _fixed({**m32, **MOVING}, "euler", [5e-3]) + _adaptive({**m16, **MOVING}, "rk45", [1e-7, 1e-9], 0.05)
         # Semi-implicit surface tension: a step beyond the capillary limit.
         + _fixed({**m32, **SEMI}, "euler", [5e-3, 0.05])
+        # The discontinuous-pressure elements (exact here too: the velocity is linear).
+        + _adaptive({**m16, **CR2}, "rk45", [1e-7], 0.05) + _adaptive({**m16, **SV2}, "rk45", [1e-7], 0.05)
     )
 
 
@@ -130,7 +134,7 @@ def bumps_settings(quick):
     t96 = {"M": 96, "n_axis": 20, **TH2_AL}
     if quick:
         return ([PAPER_BUMPS] + _fixed(m48, "euler", [1e-3]) + _adaptive(m48, "rk23", [1e-4], 1e-3)
-                + _adaptive(t96, "rk23", [1e-4], 2e-3))
+                + _adaptive(t96, "rk23", [1e-4], 2e-3) + _adaptive({**t96, **CR2}, "rk23", [1e-4], 2e-3))
     return (
         [PAPER_BUMPS]
         + _fixed(m48, "euler", [1e-3]) + _adaptive(m48, "rk23", [1e-4], 1e-3)
@@ -151,6 +155,9 @@ def bumps_settings(quick):
         # Semi-implicit surface tension with Euler, beyond the explicit limit (about 5e-3 here).
         + _fixed({**m48, **SEMI}, "euler", [1e-3, 5e-3, 1e-2])
         + _fixed({**m96, **SEMI, "redistribute": "arclength"}, "euler", [2e-3, 5e-3])
+        # The discontinuous-pressure elements in TH2's best setting.
+        + _adaptive({**t96, **CR2}, "rk23", [1e-4], 2e-3) + _adaptive({**t96, **SV2}, "rk23", [1e-4], 2e-3)
+        + _adaptive({**t96, **CR2, "M": 144, "n_axis": 30}, "rk23", [1e-4], 2e-3)
     )
 
 
@@ -163,7 +170,9 @@ REFERENCE_CHECK_QUICK = {**REFERENCE_QUICK, "M": 72}
 
 def describe(s) -> str:
     """Short name of a setting: element and geometry, resolution, integrator."""
-    el = "MINI" if s.get("element", "mini") == "mini" else f"TH{s.get('order') or 2}"
+    short = {"mini": "MINI", "taylor-hood": "TH", "crouzeix-raviart": "CR", "scott-vogelius": "SV"}
+    name = s.get("element", "mini")
+    el = "MINI" if name == "mini" else f"{short[name]}{s.get('order') or 2}"
     geo = "curved" if s.get("curved") else "polygon"
     rep = "quintic/quad" if s.get("curvature") == "quintic" else "spline/nodes"
     al = " arclength" if s.get("redistribute", "none") != "none" else ""

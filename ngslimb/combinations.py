@@ -13,6 +13,7 @@ from __future__ import annotations
 import itertools
 
 from .errors import ParameterError
+from .numerics import compose
 
 __all__ = ["option_axes", "as_values", "combinations", "valid", "pairwise"]
 
@@ -29,6 +30,7 @@ def option_axes() -> dict[str, list]:
     from .kappa import KAPPA
     from .linsolve import SOLVERS
     from .meshers import MESHERS
+    from .motion import MOTIONS
     from .points import POINTS
     from .tension import TENSION
 
@@ -41,6 +43,7 @@ def option_axes() -> dict[str, list]:
         "numerics.surface_tension": list(TENSION),
         "numerics.remesh": list(MESHERS),
         "numerics.redistribute": list(POINTS),
+        "numerics.motion": list(MOTIONS),
         "numerics.inverse": list(SOLVERS),
     }
 
@@ -62,9 +65,22 @@ def combinations(axes: dict) -> list[tuple]:
 
 
 def valid(scene, values: dict) -> str | None:
-    """None if the scene with these values composes, else the one-line reason it is refused."""
+    """None if the scene with these values composes, else the one-line reason it is refused.
+
+    Values of numerics keys only (as the option axes hold) go straight to the scene's
+    composition, without a new Scene (0.02 ms instead of 0.1 ms: the full product has
+    tens of thousands of combinations); anything else makes the new scene.
+    """
     try:
-        scene.with_values(values)
+        if all(k.startswith("numerics.") for k in values):
+            n = dict(scene.numerics)
+            n.update({k.partition(".")[2]: v for k, v in values.items()})
+            unknown = set(n) - set(scene.numerics)
+            if unknown:
+                scene.with_values(values)  # names the key
+            compose(n, gamma_uses_s=scene.physics_info.gamma_uses_s)
+        else:
+            scene.with_values(values)
     except ParameterError as exc:
         return str(exc)
     return None

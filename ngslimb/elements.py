@@ -3,7 +3,10 @@
 ``ELEMENTS`` is the registry of ``numerics.element``. An entry knows its orders and
 default, which geometry it needs, what it costs (unknowns per triangle), and how to
 build its spaces on a mesh. MINI is the paper's (SPEC §3); Taylor–Hood Pk/Pk−1 with a
-Pk multiplier is ngslimb's own (SPEC §5). Every triple builds w1 = 0 on Γ2 into W_h
+Pk multiplier is ngslimb's own (SPEC §5); both have a continuous pressure. The
+conforming Crouzeix–Raviart element and Scott–Vogelius have a discontinuous (L2)
+pressure, so that (25) holds on every triangle: ∫_K div v_h = ∫_K S, and for
+Scott–Vogelius div v_h = Π S pointwise. Every triple builds w1 = 0 on Γ2 into W_h
 (``dirichletx``).
 
 Two rules hold for every element (SPEC §3) and live here once:
@@ -26,8 +29,19 @@ import numpy as np
 from .errors import ParameterError
 from .registry import Registry
 
-__all__ = ["Spaces", "Element", "Mini", "TaylorHood", "ELEMENTS", "make_spaces", "constraint_dofs",
-           "multiplier_ties", "Ties"]
+__all__ = [
+    "Spaces",
+    "Element",
+    "Mini",
+    "TaylorHood",
+    "CrouzeixRaviart",
+    "ScottVogelius",
+    "ELEMENTS",
+    "make_spaces",
+    "constraint_dofs",
+    "multiplier_ties",
+    "Ties",
+]
 
 
 @dataclass(frozen=True)
@@ -74,6 +88,8 @@ class Element:
     ----------
     name : str
         Its value of ``numerics.element``.
+    title : str
+        Its name in messages.
     orders : tuple of int
         Velocity orders it has.
     default_order : int
@@ -82,12 +98,23 @@ class Element:
         Whether its meshes should keep every chord of Γ1 one mesh edge: the mesher
         then tries a freer grading before it accepts a mesh that splits chords (whose
         multiplier is then tied, see :func:`multiplier_ties`).
+    split : str or None
+        The refinement its meshes need (a key of ``meshing.SPLITS``), or None.
+    discontinuous_pressure : bool
+        Whether Q_h is discontinuous, so that (25) holds triangle by triangle.
+    condense : bool
+        Whether the solver eliminates its element-interior dofs before factorising
+        (static condensation): where that was measured to pay.
     """
 
     name = ""
+    title = ""
     orders: tuple = ()
     default_order = 1
     whole_chords = False
+    split: str | None = None
+    discontinuous_pressure = False
+    condense = True
 
     def order_of(self, order: int | None) -> int:
         """The velocity order for ``numerics.order`` (0 or None: the default); ParameterError if it has none such."""
@@ -132,6 +159,7 @@ class Mini(Element):
     """
 
     name = "mini"
+    title = "MINI"
     orders = (1,)
     default_order = 1
 
@@ -160,15 +188,13 @@ class TaylorHood(Element):
     """
 
     name = "taylor-hood"
+    title = "Taylor-Hood"
     orders = (2, 3)
     default_order = 2
     whole_chords = True
 
     def refuses(self, order: int, curved: bool) -> str | None:
-        if order == 3 and not curved:
-            return ("numerics.order = 3 for Taylor-Hood needs numerics.curved = true: on the polygon a P3 multiplier "
-                    "excludes even the exact semicircle velocity")
-        return None
+        return _p3_multiplier_refusal(self, order, curved)
 
     def geometry_order(self, order: int, curved: bool) -> int:
         return order if curved else 1
@@ -185,8 +211,111 @@ class TaylorHood(Element):
         return Spaces(V, Q, L, V * Q * L, order, self.name)
 
 
+def _p3_multiplier_refusal(element: Element, order: int, curved: bool) -> str | None:
+    """Why a P3 multiplier cannot run on the polygon (see :class:`TaylorHood`), or None."""
+    if order == 3 and not curved:
+        return (
+            f"numerics.order = 3 for {element.title} needs numerics.curved = true: on the polygon a P3 multiplier "
+            "excludes even the exact semicircle velocity"
+        )
+    return None
+
+
+def _global(space):
+    """`space` with every dof coupled globally (none condensed statically), and returned."""
+    import ngsolve as ng
+
+    space.SetCouplingType(ng.IntRange(0, space.ndof), ng.COUPLING_TYPE.WIREBASKET_DOF)
+    return space
+
+
+class CrouzeixRaviart(Element):
+    """Conforming Crouzeix–Raviart: P2 + cubic bubble velocity, discontinuous P1 pressure, P2 multiplier.
+
+    Inf-sup stable on any triangulation (Crouzeix & Raviart 1973; Boffi, Brezzi & Fortin
+    2013, §8.6.2): the bubble of a triangle controls the gradient of its linear
+    pressure, the P2 edge functions the jumps of its mean. As Q_h holds the constant
+    on each triangle, (25) gives ∫_K div v_h = ∫_K S on every triangle K (local mass
+    balance). Velocity order 2 in H1, 3 in L2, as Taylor–Hood P2; the multiplier is
+    the trace's degree 2 (SPEC §3). Nothing is condensed: eliminating the bubbles
+    (with the linear part of the pressure, whose local block with them is
+    invertible) makes UMFPACK's factorisation slower beyond M ≈ 40 (measured on the
+    half-ellipse: 1.6 s against 0.58 s at M = 128; 14 against 19 ms at M = 32).
+    """
+
+    name = "crouzeix-raviart"
+    title = "Crouzeix-Raviart"
+    orders = (2,)
+    default_order = 2
+    whole_chords = True
+    discontinuous_pressure = True
+    condense = False
+
+    def geometry_order(self, order: int, curved: bool) -> int:
+        return 2 if curved else 1
+
+    def unknowns_per_triangle(self, order: int) -> float:
+        return 2 * (_h1_per_triangle(2) + 1) + 3
+
+    def spaces(self, mesh, order: int = 2) -> Spaces:
+        import ngsolve as ng
+
+        V = ng.VectorH1(mesh, order=2, dirichletx="gamma2")
+        V.SetOrder(ng.TRIG, 3)  # adds the cubic bubble on each triangle
+        V.Update()
+        Q = ng.L2(mesh, order=1)
+        L = ng.H1(mesh, order=2, definedon=mesh.Boundaries("gamma1"))
+        return Spaces(V, Q, L, V * Q * L, 2, self.name)
+
+
+class ScottVogelius(Element):
+    """Scott–Vogelius Pk / discontinuous Pk−1 on the Alfeld split mesh, Pk multiplier, k = 2 (default) or 3.
+
+    Each triangle of Netgen's mesh is split at its barycentre into three
+    (``split = "alfeld"``); on such meshes the pair is inf-sup stable for k ≥ 2 in 2D
+    (Arnold & Qin 1992; Qin 1994; Guzmán & Neilan 2018): no vertex is singular, so
+    div maps the velocities onto all of Q_h = the discontinuous Pk−1. Hence
+    div v_h = Π_Q S pointwise on straight triangles (S itself when it lies in Q_h),
+    and on every triangle ∫_K div v_h = ∫_K S. On curved triangles (``curved =
+    true``: the split mesh is curved like any other) div v_h is no longer a
+    polynomial; the local balance ∫_K div v_h = ∫_K S still holds, the pointwise one
+    holds on the straight interior triangles only. The pressure is not condensed
+    (nothing local controls it); P3's interior velocity dofs are. Costs about 4.7×
+    the unknowns of Taylor–Hood P2 on the same macro mesh (k = 2). k = 3 needs the
+    curved geometry, for the multiplier's sake (see :class:`TaylorHood`).
+    """
+
+    name = "scott-vogelius"
+    title = "Scott-Vogelius"
+    orders = (2, 3)
+    default_order = 2
+    whole_chords = True
+    split = "alfeld"
+    discontinuous_pressure = True
+
+    def refuses(self, order: int, curved: bool) -> str | None:
+        return _p3_multiplier_refusal(self, order, curved)
+
+    def geometry_order(self, order: int, curved: bool) -> int:
+        return order if curved else 1
+
+    def unknowns_per_triangle(self, order: int) -> float:
+        # Per triangle of the macro mesh: its split adds a vertex, 3 edges, 2 triangles.
+        k = order
+        v_dofs = 1.5 + (k - 1) * 4.5 + 3 * (k - 1) * (k - 2) / 2
+        return 2 * v_dofs + 3 * k * (k + 1) / 2
+
+    def spaces(self, mesh, order: int = 2) -> Spaces:
+        import ngsolve as ng
+
+        V = ng.VectorH1(mesh, order=order, dirichletx="gamma2")
+        Q = _global(ng.L2(mesh, order=order - 1))
+        L = ng.H1(mesh, order=order, definedon=mesh.Boundaries("gamma1"))
+        return Spaces(V, Q, L, V * Q * L, order, self.name)
+
+
 #: The elements by name (``numerics.element``).
-ELEMENTS = Registry("numerics.element", [Mini(), TaylorHood()])
+ELEMENTS = Registry("numerics.element", [Mini(), TaylorHood(), CrouzeixRaviart(), ScottVogelius()])
 
 
 def make_spaces(mesh, element: str = "mini", order: int | None = None, curved: bool = False) -> Spaces:

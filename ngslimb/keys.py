@@ -16,8 +16,11 @@ MEANING = {
     "numerics.t_end": "final time",
     "numerics.n_axis": "edges on the axis Γ2 (the paper: 20)",
     "numerics.maxh": "interior mesh size; \"auto\": follows the boundary, one mesh edge per chord",
-    "numerics.element": "velocity/pressure element: mini (the paper's P1+bubble/P1) or taylor-hood (Pk/Pk−1)",
-    "numerics.order": "element order: taylor-hood 2 or 3 (3 needs curved = true); 0: the element's default",
+    "numerics.element": ("velocity/pressure element: mini (the paper's P1+bubble/P1), taylor-hood (Pk/Pk−1), "
+                         "crouzeix-raviart (P2+bubble/P1 discontinuous) or scott-vogelius (Pk/Pk−1 discontinuous "
+                         "on the Alfeld split mesh)"),
+    "numerics.order": ("element order: taylor-hood and scott-vogelius 2 or 3 (3 needs curved = true); 0: the "
+                       "element's default"),
     "numerics.integrator": ("time integrator: euler (27), heun, ssprk3, rk4, ex2, ex3; adaptive: rk23, rk45, "
                             "ex12, ex23"),
     "numerics.rtol": "relative tolerance of the adaptive integrators on the point positions",
@@ -29,6 +32,8 @@ MEANING = {
     "numerics.surface_tension": ("explicit (the paper's γκ) or semi-implicit (a linearly implicit Euler step; with "
                                  "euler, ex2, ex3, ex12, ex23)"),
     "numerics.redistribute": "move the points along Γ1 every step: none, arclength, curvature",
+    "numerics.motion": ("how the points follow v_h: nodal ((27), the paper's) or flux (the L2 projection of v_h·n, "
+                        "so that the polygon's area follows ∫S to round-off)"),
     "numerics.chord_band": "[lo, hi]: when a chord leaves [lo h0, hi h0], re-place M = L/h0 points; []: off",
     "numerics.remesh": "every-step (the paper's) or when-needed (move the mesh with Γ1, remesh when it degrades)",
     "numerics.min_gap": "stop when two parts of Γ1 come closer than this many chord lengths (a cut forming); 0: off",

@@ -26,7 +26,7 @@ from .boundary import Boundary
 from .errors import MeshingError, ParameterError
 from .geometry import Geometry, geometry_of
 
-__all__ = ["MeshSettings", "MeshedDomain", "mesh_domain", "check_mesh_size", "matched_n_axis", "triangles",
+__all__ = ["MeshSettings", "MeshedDomain", "SPLITS", "mesh_domain", "check_mesh_size", "matched_n_axis", "triangles",
            "triangle_quality"]
 
 log = logging.getLogger(__name__)
@@ -38,6 +38,11 @@ TIME_LIMIT = 20.0
 MIN_ANGLE = 0.5
 #: Largest number of triangles an automatic or user mesh size may ask for.
 MAX_TRIANGLES = 2_000_000
+
+#: Refinements of Netgen's mesh an element may need (``Element.split``): "alfeld"
+#: splits every triangle at its barycentre into three (Netgen keeps the vertex
+#: numbers and the boundary segments, and appends the barycentres).
+SPLITS = {"alfeld": lambda ngmesh: ngmesh.SplitAlfeld()}
 
 # Netgen rounds a segment's length over the local mesh size to a number of pieces:
 # measured, a chord stays whole up to 1.45 × maxh and splits from 1.5 × maxh on.
@@ -86,6 +91,9 @@ class MeshSettings:
         on the split chords). Elements with a multiplier of degree ≥ 2 ask for it.
     time_limit : float or None
         Seconds one mesh generation may take (None: ``TIME_LIMIT``).
+    split : str or None
+        A refinement of every mesh (a key of :data:`SPLITS`, e.g. "alfeld" for
+        Scott–Vogelius), after the checks of Netgen's mesh; None (default): none.
     """
 
     n_axis: int = 20
@@ -96,6 +104,7 @@ class MeshSettings:
     fit: bool = True
     whole_chords: bool = False
     time_limit: float | None = None
+    split: str | None = None
 
     def __post_init__(self):
         n = self.n_axis
@@ -108,6 +117,8 @@ class MeshSettings:
         if self.time_limit is not None and not (isinstance(self.time_limit, (int, float)) and self.time_limit > 0):
             raise ParameterError(f"the mesher's time limit must be positive, got {self.time_limit!r}")
         geometry_of(self.geometry_order)  # checks the order
+        if self.split is not None and self.split not in SPLITS:
+            raise ParameterError(f"unknown mesh split {self.split!r} (known: {', '.join(SPLITS)})")
 
     @property
     def geometry(self) -> Geometry:
@@ -262,6 +273,30 @@ class MeshedDomain:
         return out
 
 
+    def chord_restrict(self, vertex_values: np.ndarray) -> np.ndarray:
+        """The transpose of :meth:`chord_interpolant`: vertex data gathered onto A0…AM.
+
+        For a load vector b̃ over the mesh's hat functions on Γ1 this is the load over the
+        chord hats: b_i = b̃(A_i) + the inserted vertices' values, weighted 1 − s on
+        chord i and s on chord i − 1.
+
+        Parameters
+        ----------
+        vertex_values : ndarray, shape (nv,)
+
+        Returns
+        -------
+        ndarray, shape (M + 1,)
+        """
+        v = np.asarray(vertex_values, dtype=float)
+        out = v[self.vertex_of].copy()
+        if len(self.inserted):
+            i, s, x = self.inserted_chord, self.inserted_s, v[self.inserted]
+            np.add.at(out, i, (1 - s) * x)
+            np.add.at(out, i + 1, s * x)
+        return out
+
+
 def triangles(ngmesh) -> np.ndarray:
     """0-based vertex numbers of the triangles of a Netgen mesh, shape (ntri, 3)."""
     return np.array(ngmesh.Elements2D().NumPy()["nodes"][:, :3], dtype=np.int64) - 1
@@ -330,7 +365,7 @@ def mesh_domain(boundary: Boundary, settings: MeshSettings | None = None, *, cur
         The opposite of ``whole_chords`` (kept for older scripts).
     **options
         Fields of :class:`MeshSettings` (n_axis, maxh, grading, geometry_order, fit,
-        whole_chords, time_limit), when `settings` is not given.
+        whole_chords, time_limit, split), when `settings` is not given.
 
     Raises
     ------
@@ -367,6 +402,8 @@ def mesh_domain(boundary: Boundary, settings: MeshSettings | None = None, *, cur
     if settings.whole_chords and settings.maxh is None and _splits_chords(ngmesh, boundary.M):
         ngmesh = _whole_chord_mesh(boundary, settings, C, bent, h, ngmesh)
     _check_triangles(ngmesh)
+    if settings.split is not None:
+        SPLITS[settings.split](ngmesh)
     mesh = ng.Mesh(ngmesh)
     domain = _meshed_domain(mesh, ngmesh, boundary, geometry.order, bent, settings.curve)
     deformation = geometry.finish(domain, curve)

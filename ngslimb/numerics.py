@@ -5,10 +5,11 @@ small object per option axis, each looked up in its registry (which checks the
 name and suggests the closest one), then asked whether it can run with the
 others. Only combinations that cannot work are refused, with the reason:
 
-* the element (``ELEMENTS``): Taylor–Hood P3 needs the curved geometry;
+* the element (``ELEMENTS``): Taylor–Hood and Scott–Vogelius P3 need the curved geometry;
 * the surface tension (``TENSION``): semi-implicit needs an integrator made of Euler
   steps (``euler``, ``ex2``, ``ex3``, ``ex12``, ``ex23``) and a γ that does not depend
-  on s.
+  on s;
+* the motion (``MOTIONS``): the flux motion needs the polygon.
 
 Every other combination of element, order, geometry, boundary representation, κ
 source, surface tension, integrator, mesher, point management and linear solver
@@ -31,6 +32,7 @@ from .kappa import KAPPA, KappaSource
 from .linsolve import LinearSolver, linear_solver
 from .meshers import MESHERS
 from .meshing import MeshSettings
+from .motion import MOTIONS, Motion
 from .points import POINTS, PointMode, check_band, point_manager
 from .tension import TENSION, SurfaceTension
 
@@ -59,6 +61,8 @@ class Numerics:
     mesh : MeshSettings
         The one set of mesh settings both meshers use.
     points : PointMode
+    motion : Motion
+        How the points follow the velocity (27).
     chord_band : tuple or None
     solver : LinearSolver
     guards : tuple of Guard
@@ -76,6 +80,7 @@ class Numerics:
     mesher: object
     mesh: MeshSettings
     points: PointMode
+    motion: Motion
     chord_band: tuple | None
     solver: LinearSolver
     guards: tuple
@@ -123,7 +128,7 @@ class Numerics:
         geo = self.geometry.name + (f" {self.geometry.order}" if self.geometry.curved else "")
         return (f"{self.element.name} {self.order}, {geo}, {self.curve} curvature at {self.kappa.name}, "
                 f"{self.tension.name} surface tension, {self.integrator.name}, {self.mesher.name} meshing, "
-                f"points {self.points.name}, {self.solver.name}")
+                f"points {self.points.name}, {self.motion.name} motion, {self.solver.name}")
 
 
 def compose(numerics: Mapping, *, gamma_uses_s: bool = False, integrator=None, solver=None) -> Numerics:
@@ -153,13 +158,14 @@ def compose(numerics: Mapping, *, gamma_uses_s: bool = False, integrator=None, s
     CURVES.lookup(n["curvature"])
     integ = get_integrator(n["integrator"] if integrator is None else integrator)
     tension = TENSION.lookup(n["surface_tension"])
-    for reason in (element.refuses(order, curved), tension.refuses(integ, gamma_uses_s)):
+    motion = MOTIONS.lookup(n["motion"])
+    for reason in (element.refuses(order, curved), tension.refuses(integ, gamma_uses_s), motion.refuses(curved)):
         if reason:
             raise ParameterError(reason)
     geometry = geometry_of(element.geometry_order(order, curved))
     maxh = None if n["maxh"] == "auto" else n["maxh"]
     mesh = MeshSettings(n_axis=n["n_axis"], maxh=maxh, geometry_order=geometry.order, curve=n["curvature"],
-                        whole_chords=element.whole_chords)
+                        whole_chords=element.whole_chords, split=element.split)
     for key in ("dt", "t_end"):
         if not (isinstance(n[key], (int, float)) and math.isfinite(n[key]) and n[key] > 0):
             raise ParameterError(f"numerics.{key} must be positive, got {n[key]!r}")
@@ -169,6 +175,7 @@ def compose(numerics: Mapping, *, gamma_uses_s: bool = False, integrator=None, s
         element=element, order=order, geometry=geometry, curve=n["curvature"], kappa=KAPPA.lookup(n["kappa_at"]),
         tension=tension, integrator=integ, integrator_options=integrator_options(integ, rtol=n["rtol"], atol=n["atol"]),
         mesher=MESHERS.lookup(n["remesh"]), mesh=mesh, points=POINTS.lookup(n["redistribute"]),
+        motion=motion,
         chord_band=check_band(n["chord_band"]), solver=linear_solver(n["inverse"] if solver is None else solver),
         guards=guards_for(n),
         dt=float(n["dt"]), t_end=float(n["t_end"]),

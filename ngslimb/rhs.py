@@ -2,7 +2,7 @@
 
 A :class:`RightHandSide` is what the integrators call, ``rhs(t, boundary[, dt])``:
 it meshes the boundary (with the run's mesher), solves (18)–(25) and returns the
-point velocities (v_h(A_i)·ν_i) ν_i along the run's boundary representation. It
+point velocities of the run's motion (``ngslimb.motion``: (v_h(A_i)·ν_i) ν_i of (27) by default). It
 keeps the first solve on each boundary object of the current step
 (:meth:`RightHandSide.solved`), so the loop hands a state's mesh, solution and growth
 integral to the observers without solving again, and an FSAL pair's last stage is
@@ -66,6 +66,7 @@ class RightHandSide:
     def __init__(self, physics, numerics, timings: dict | None = None):
         self.physics = physics
         self.curve = numerics.curve
+        self.motion = numerics.motion
         self.mesher = numerics.make_mesher()
         self.solver = numerics.make_solver(physics)
         self.uses_dt = numerics.tension.implicit
@@ -74,10 +75,9 @@ class RightHandSide:
         self._solves: list[Solve] = []
 
     def __call__(self, t: float, boundary: Boundary, dt: float | None = None) -> np.ndarray:
-        """(v_h(A_i)·ν_i) ν_i, shape (M + 1, 2): the velocity of each point in (27)."""
+        """The velocity of each point, shape (M + 1, 2): (v_h(A_i)·ν_i) ν_i of (27) by default (``numerics.motion``)."""
         solve = self.solve(t, boundary, dt)
-        normal = boundary.curve(self.curve).normal
-        return solve.solution.normal_velocity(normal)[:, None] * normal
+        return self.motion.velocity(solve.solution, boundary, boundary.curve(self.curve).normal)
 
     def solve(self, t: float, boundary: Boundary, dt: float | None = None, mesh_only: bool = False) -> Solve:
         """Mesh and solve one state (or only mesh it); the first solve of each boundary is kept."""

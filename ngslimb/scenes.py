@@ -51,6 +51,7 @@ NUMERICS = {
     "kappa_at": (str, "nodes"),  # κ in (24): "nodes" (P1 interpolant, the paper's) or "quadrature"
     "surface_tension": (str, "explicit"),  # or "semi-implicit" (Bänsch: γΔt ∫ ∇Γv:∇Γw in the matrix)
     "redistribute": (str, "none"),  # move the points along Γ1 every step: "none", "arclength", "curvature"
+    "motion": (str, "nodal"),  # how the points follow v_h: "nodal" (27, the paper's) or "flux" (area-exact)
     "chord_band": (FLOATS, []),  # [lo, hi]: re-place M = L/h0 points when a chord leaves [lo h0, hi h0]
     "remesh": (str, "every-step"),  # or "when-needed": move the mesh with Γ1, remesh when it degrades
     "min_gap": (float, 0.1),  # stop when two non-neighbouring parts of Γ1 come closer (in chord lengths); 0: off
@@ -173,7 +174,7 @@ class Scene:
         mu, S, gamma (numbers), f (two numbers).
     numerics : dict
         dt, t_end, n_axis, maxh ("auto" or a number), element, order (0 = default),
-        integrator, rtol, atol, curved, curvature, kappa_at, surface_tension, redistribute,
+        integrator, rtol, atol, curved, curvature, kappa_at, surface_tension, redistribute, motion,
         chord_band, remesh, min_gap, inverse.
     output : dict
         save_every (0: every step, thinned to 2000 saved steps for longer runs).
@@ -226,6 +227,11 @@ class Scene:
         info = check_physics(p["mu"], p["S"], p["gamma"], p["f"])
         object.__setattr__(self, "_physics_info", info)
         object.__setattr__(self, "_numerics", compose(self.numerics, gamma_uses_s=info.gamma_uses_s))
+
+    @property
+    def physics_info(self):
+        """What the physics section's data depend on (``physics.PhysicsInfo``: S constant, γ using s)."""
+        return self._physics_info
 
     def _repr_html_(self) -> str:
         from .display import scene_html

@@ -104,9 +104,10 @@ class StokesSolver:
     surface_tension : str
         Key of ``tension.TENSION``: "explicit" (default, the paper's γκ) or
         "semi-implicit" (Bänsch: needs the step size, ``solve(..., dt=)``).
-    condense : bool
+    condense : bool or None
         Eliminate the element-interior dofs (MINI's bubbles) before the factorisation
-        (static condensation); the same solution to round-off.
+        (static condensation); the same solution to round-off. None (default): the
+        element's choice (``Element.condense``, where it was measured to pay).
 
     Examples
     --------
@@ -116,7 +117,7 @@ class StokesSolver:
     """
 
     def __init__(self, physics: Physics, element: str = "mini", order: int | None = None, inverse="umfpack",
-                 kappa_at: str = "nodes", surface_tension: str = "explicit", condense: bool = True):
+                 kappa_at: str = "nodes", surface_tension: str = "explicit", condense: bool | None = None):
         if not isinstance(physics, Physics):
             raise ParameterError(f"physics must be a Physics, got {type(physics).__name__}")
         self.physics = physics
@@ -127,7 +128,7 @@ class StokesSolver:
         self.tension = TENSION.lookup(surface_tension)
         if self.tension.implicit and physics.gamma_uses_s:
             raise ParameterError(self.tension.refuses(None, True))
-        self.condense = bool(condense)
+        self.condense = self.element.condense if condense is None else bool(condense)
         quiet_profiler()
         import ngsolve as ng
 

@@ -27,5 +27,5 @@ def test_three_bumps_example(tmp_path):
 def test_every_example_is_tested():
     # Examples with their own test module (test_curves, test_<name>).
     tested = {"semicircle", "three_bumps", "curvature_order", "random_outlines", "convergence_space", "stability",
-              "convergence_time", "work_precision"}
+              "convergence_time", "work_precision", "pressure_elements"}
     assert {p.stem for p in EXAMPLES.glob("*.py")} <= tested

@@ -60,22 +60,29 @@ def test_a_misspelt_key_suggests_the_key(tiny):
 def test_refused_are_exactly_the_combinations_that_cannot_work(verdicts):
     refused = [(as_values(AXES, c), why) for c, why in verdicts if why]
     euler_steps = {n for n, cls in INTEGRATORS.items() if cls.linearly_implicit}
+    def reasons(v):
+        """The rules a combination breaks, in the order compose checks them."""
+        out = []
+        if v["numerics.order"] == 3 and not v["numerics.curved"]:
+            out.append("p3_polygon")
+        if v["numerics.surface_tension"] == "semi-implicit" and v["numerics.integrator"] not in euler_steps:
+            out.append("semi_rk")
+        if v["numerics.motion"] == "flux" and v["numerics.curved"]:
+            out.append("flux_curved")
+        return out
+
     for v, why in refused:
-        p3_polygon = v["numerics.order"] == 3 and not v["numerics.curved"]
-        semi_rk = v["numerics.surface_tension"] == "semi-implicit" and v["numerics.integrator"] not in euler_steps
-        assert p3_polygon or semi_rk, (v, why)
-        # One line naming the keys and the reason.
-        if p3_polygon:
+        broken = reasons(v)
+        assert broken, (v, why)
+        # One line naming the keys and the reason (the first rule broken).
+        if broken[0] == "p3_polygon":
             assert "numerics.order = 3" in why and "numerics.curved = true" in why and "P3 multiplier" in why
-        else:
+        elif broken[0] == "semi_rk":
             assert "numerics.surface_tension" in why and "numerics.integrator" in why and "use one of" in why
+        else:
+            assert "numerics.motion = flux" in why and "numerics.curved = false" in why
         assert "\n" not in why
-    n_semi_rk = sum(1 for c, _ in verdicts if as_values(AXES, c)["numerics.surface_tension"] == "semi-implicit"
-                    and as_values(AXES, c)["numerics.integrator"] not in euler_steps
-                    and not (as_values(AXES, c)["numerics.order"] == 3 and not as_values(AXES, c)["numerics.curved"]))
-    n_p3 = sum(1 for c, _ in verdicts if as_values(AXES, c)["numerics.order"] == 3
-               and not as_values(AXES, c)["numerics.curved"])
-    assert len(refused) == n_p3 + n_semi_rk
+    assert len(refused) == sum(1 for c, _ in verdicts if reasons(as_values(AXES, c)))
 
 
 def _toy_radius(integrator: str, dt: float, t_end: float, rtol: float, atol: float) -> float:
