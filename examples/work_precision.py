@@ -47,12 +47,15 @@ work_precision.png, work_precision.csv (one row per run), work_precision_pareto.
 and reference_three_bumps.npz (the reference levels; ``--reuse-reference`` reads it
 instead of recomputing, if it holds the same definition).
 
-Wall times are of one process on whatever else the machine runs: compare the points
-of one run of this script, not across machines.
+The runs are one sweep per case (``ngslimb.sweep``): one after another in this process
+by default, or with ``--workers N`` on N Dask processes (one run per core; the numbers
+are the same bit for bit). Wall times are each run's own, on whatever else the machine
+runs: compare the points of one invocation of this script, not across machines (with
+two workers on two cores, each run shares the memory bus with the other).
 
 Run::
 
-    python examples/work_precision.py [--quick] [--out DIR] [--reuse-reference]
+    python examples/work_precision.py [--quick] [--out DIR] [--reuse-reference] [--workers N]
 
 About 7 minutes on 2 cores (2.3 of them the reference levels, 1.3 the paper's
 1800-step bud run); ``--quick`` (fewer settings, the semicircle to t = 0.1 and the bud to
@@ -73,8 +76,10 @@ import numpy as np
 import ngslimb as nl
 from ngslimb.convergence import hausdorff, markdown_table, pareto_front
 from ngslimb.diagnostics import semicircle_exact
+from ngslimb.grid import Grid
 from ngslimb.integrators import INTEGRATORS
 from ngslimb.io import write_csv
+from ngslimb.pointrun import final_boundary
 
 # Parameters
 SEMI_T, SEMI_T_QUICK = 0.5, 0.1
@@ -182,12 +187,20 @@ def describe(s) -> str:
     return f"{el} {geo} {rep}{al}, M={s['M']} n_axis={s['n_axis']}, {s['integrator']} {step}"
 
 
-def run(scene, s):
-    """simulate() with the overrides of setting `s` (atol = rtol / 10 for the adaptive pairs)."""
+def point(scene, s) -> dict:
+    """The sweep point of setting `s`: its keys by section (atol = rtol / 10 for the adaptive pairs)."""
     kw = dict(s)
     if "rtol" in kw:
         kw["atol"] = kw["rtol"] / 10
-    return nl.simulate(scene, **kw)
+    return scene.dotted(**kw)
+
+
+def run_all(scene, settings, workers):
+    """Every setting run once (ngslimb.sweep: one after another, or on `workers` Dask processes): the rows,
+    each with its final boundary."""
+    res = nl.sweep(scene, Grid(table=[point(scene, s) for s in settings]), workers=workers,
+                   collect=final_boundary, progress=False)
+    return res.rows
 
 
 def reference_levels(quick):
@@ -199,7 +212,7 @@ def reference_levels(quick):
     return {"fine": fine, "check": check, "time": time_check}
 
 
-def _reference(scene, levels, out, reuse):
+def _reference(scene, levels, out, reuse, workers=0):
     """Run (or with `reuse`, read back) the reference levels: {name: (points or None, run stats)}."""
     key = repr((scene.numerics["t_end"], [sorted(s.items()) for s in levels.values()]))
     path = out / "reference_three_bumps.npz"
@@ -212,13 +225,16 @@ def _reference(scene, levels, out, reuse):
                            SimpleNamespace(**{k: z[f"{name}_{k}"].item() for k in stats}))
                     for name in levels}
     got, save = {}, {"key": key}
-    for name in ("check", "time", "fine"):
-        res = run(scene, levels[name])
-        if not res.success and name != "time":
-            raise RuntimeError(f"reference level {describe(levels[name])} failed: {res.message}")
-        got[name] = (res.final_boundary if res.success else None, res)
-        save[f"{name}_points"] = res.final_boundary
-        save.update({f"{name}_{k}": getattr(res, k) for k in stats})
+    names = ("fine", "check", "time")  # the longest first: on several workers it ends last anyway
+    for name, r in zip(names, run_all(scene, [levels[n] for n in names], workers), strict=True):
+        ok = r["status"] == "finished"
+        if not ok and name != "time":
+            raise RuntimeError(f"reference level {describe(levels[name])} failed: {r['message']}")
+        st = SimpleNamespace(nsteps=r.get("steps", 0), nsolves=r.get("solves", 0), wall_time=r.get("wall_time_s", 0.0),
+                             status=r["status"], message=r["message"])
+        got[name] = (r["final_boundary"] if ok else None, st)
+        save[f"{name}_points"] = r.get("final_boundary", np.zeros((0, 2)))
+        save.update({f"{name}_{k}": getattr(st, k) for k in stats})
     np.savez(path, **save)
     return got
 
@@ -236,14 +252,21 @@ def _row(case, s, res, err, paper=False):
     }
 
 
-def _sweep(case, scene, settings, error):
+def _stats(r) -> SimpleNamespace:
+    """A sweep row as the few run numbers _row reads."""
+    return SimpleNamespace(nsteps=r.get("steps", 0), nsolves=r.get("solves", 0), wall_time=r.get("wall_time_s", np.nan),
+                           status=r["status"], message=r["message"])
+
+
+def _sweep(case, scene, settings, error, workers=0):
     rows = []
-    for k, s in enumerate(settings):
-        res = run(scene, s)
-        err = error(res) if res.success else np.nan
-        rows.append(_row(case, s, res, err, paper=k == 0))
-        flag = "" if res.success else f"  [{res.status}: {res.message}]"
-        print(f"  {case}: {describe(s):<70s} {res.wall_time:7.2f} s  error {err:.2e}{flag}", flush=True)
+    for k, (s, r) in enumerate(zip(settings, run_all(scene, settings, workers), strict=True)):
+        ok = r["status"] == "finished"
+        err = error(r["final_boundary"]) if ok else np.nan
+        st = _stats(r)
+        rows.append(_row(case, s, st, err, paper=k == 0))
+        flag = "" if ok else f"  [{r['status']}: {r['message']}]"
+        print(f"  {case}: {describe(s):<70s} {st.wall_time:7.2f} s  error {err:.2e}{flag}", flush=True)
     return rows
 
 
@@ -300,7 +323,11 @@ def plot(cases, path):
     reachable within a wall time), the paper's setting as a star; one legend for both panels."""
     from matplotlib.ticker import FuncFormatter
 
-    markers = {("mini", False): "o", ("mini", True): "D", ("taylor-hood", False): "v", ("taylor-hood", True): "s"}
+    markers = {("mini", False): "o", ("mini", True): "D", ("taylor-hood", False): "v", ("taylor-hood", True): "s",
+               ("crouzeix-raviart", False): "^", ("crouzeix-raviart", True): "P",
+               ("scott-vogelius", False): "<", ("scott-vogelius", True): "X"}
+    names = {"mini": "MINI", "taylor-hood": "TH2", "crouzeix-raviart": "CR2", "scott-vogelius": "SV2"}
+    shown = {(r["element"], r["curved"]) for _, rows, _, _ in cases for r in rows}
     integrators = list(INTEGRATORS)
     colors = dict(zip(integrators, plt.cm.tab10.colors, strict=False))
     fig, axes = plt.subplots(1, len(cases), figsize=(6 * len(cases), 5), squeeze=False)
@@ -326,9 +353,8 @@ def plot(cases, path):
         ax.grid(True, which="both", alpha=0.3)
     # Integrators by colour, element and geometry by marker; filled: points kept at equal arc length.
     h = [plt.Line2D([], [], ls="", marker="o", color=colors[n], label=n) for n in integrators]
-    h += [plt.Line2D([], [], ls="", marker=m, color="k", mfc="none",
-                     label=f"{'MINI' if e == 'mini' else 'TH2'} {'curved' if c else 'polygon'}")
-          for (e, c), m in markers.items()]
+    h += [plt.Line2D([], [], ls="", marker=m, color="k", mfc="none", label=f"{names[e]} {'curved' if c else 'polygon'}")
+          for (e, c), m in markers.items() if (e, c) in shown]
     h += [plt.Line2D([], [], ls="", marker="o", color="k", label="filled: arc-length points"),
           plt.Line2D([], [], color="k", lw=0.8, label="Pareto front"),
           plt.Line2D([], [], ls="", marker="*", color="gold", mec="k", ms=12, label="paper's setting"),
@@ -348,6 +374,8 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true",
                     help="fewer settings, the semicircle to t = 0.1, the bud to T = 0.001 (for the tests)")
     ap.add_argument("--out", default="out/work_precision")
+    ap.add_argument("--workers", type=int, default=0,
+                    help="run the settings on N Dask worker processes (ngslimb.sweep; default 0: one after another)")
     ap.add_argument("--reuse-reference", action="store_true",
                     help="read the bud's reference from OUT/reference_three_bumps.npz if it has the same definition")
     args = ap.parse_args(argv)
@@ -361,19 +389,18 @@ def main(argv=None):
     semi = nl.scenes.load("semicircle").replace(t_end=T_a)
     R_T = float(semicircle_exact(T_a, semi.shape["R0"], semi.physics["S"])["R"])
 
-    def semi_error(res):
-        b = res.final_boundary
+    def semi_error(b):
         return float(abs(max(abs(b[0, 1]), abs(b[-1, 1])) - R_T))
 
     print(f"(a) semicircle to t = {T_a}")
-    rows_a = _sweep("semicircle", semi, semicircle_settings(quick), semi_error)
+    rows_a = _sweep("semicircle", semi, semicircle_settings(quick), semi_error, args.workers)
 
     # (b) The non-convex bud against the reference
     T_b = BUMPS_T_QUICK if quick else BUMPS_T
     bumps = nl.scenes.load("three-bumps").replace(t_end=T_b)
     print(f"(b) three-bumps to T = {T_b}: reference levels")
     levels = reference_levels(quick)
-    ref = _reference(bumps, levels, out, args.reuse_reference)
+    ref = _reference(bumps, levels, out, args.reuse_reference, args.workers)
     P_ref = ref["fine"][0]
     uncertainty = hausdorff(ref["check"][0], P_ref)
     # If the levels converge like h² (the quintic curve through the initial points does), the fine
@@ -387,7 +414,7 @@ def main(argv=None):
     print(f"  check level to the reference: {uncertainty:.2e}; the reference's own error if O(h²): "
           f"{richardson:.1e}; time check to check level (the time error): {time_error:.1e}")
 
-    rows_b = _sweep("three-bumps", bumps, bumps_settings(quick), lambda res: hausdorff(res.final_boundary, P_ref))
+    rows_b = _sweep("three-bumps", bumps, bumps_settings(quick), lambda b: hausdorff(b, P_ref), args.workers)
     # The check levels are settings like the others.
     rows_b.append(_row("three-bumps", levels["check"], ref["check"][1], uncertainty))
     rows_b.append(_row("three-bumps", levels["time"], ref["time"][1],

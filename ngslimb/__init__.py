@@ -10,6 +10,7 @@ The pieces, each usable on its own:
 - :mod:`ngslimb.integrators` — moving the boundary (27): Euler, Runge–Kutta, extrapolation, adaptive pairs;
 - :class:`MovingMesh`, :mod:`ngslimb.redistribute` — a mesh moved with Γ1, point management;
 - :func:`run` — a scene (or a built-in's name) run, with its files if asked; :class:`Result`, ``Result.save``;
+- :func:`sweep` — a scene run at every point of a grid, on this machine's cores or a Dask cluster;
 - :class:`Scene`, :func:`simulate` — a whole run, composed by :mod:`ngslimb.numerics` from the option
   registries (``ELEMENTS``, ``INTEGRATORS``, ...).
 """
@@ -28,6 +29,7 @@ from .physics import Physics
 from .runner import run
 from .scenes import Scene
 from .simulate import Result, simulate, solve_state
+from .sweeps import sweep
 from .stokes import StokesSolution, StokesSolver
 from . import curves, diagnostics, io, redistribute, scenes, shapes
 
@@ -47,6 +49,6 @@ __all__ = [
     "Boundary", "BoundarySpline", "BoundaryError", "MeshingError", "NgslimbError", "ParameterError",
     "SolverError", "INTEGRATORS", "ForwardEuler", "Integrator", "CURVES", "make_curve", "MeshedDomain",
     "MeshSettings", "mesh_domain", "MovingMesh", "Numerics", "compose", "Physics", "Scene", "Result", "run", "simulate",
-    "solve_state", "ELEMENTS", "StokesSolution", "StokesSolver", "curves", "diagnostics", "io", "redistribute",
+    "sweep", "solve_state", "ELEMENTS", "StokesSolution", "StokesSolver", "curves", "diagnostics", "io", "redistribute",
     "scenes", "shapes", "__version__",
 ]

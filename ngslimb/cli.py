@@ -1,10 +1,12 @@
-"""Command line: ``ngslimb run SCENE [--set SECTION.KEY=VALUE ...] [--out DIR]``, ``scenes``, ``keys``, ``plot``.
+"""Command line: ``ngslimb run SCENE [--set SECTION.KEY=VALUE ...] [--out DIR]``, ``sweep``, ``scenes``, ``keys``,
+``plot``.
 
 The only module that prints. Exit codes: 0 the run finished, 1 it failed (the
 files are written all the same), 2 the input was wrong (a one-line message, the file
 named where it came from a file), 130 the user interrupted it (Ctrl-C: the run's
 files and checkpoint are written, the figures are not; ``ngslimb run --resume DIR``
-goes on).
+goes on). ``ngslimb sweep`` exits 0 when every point finished, 1 when some failed or
+were refused (their rows say why), 2 and 130 as ``run``.
 """
 
 from __future__ import annotations
@@ -76,6 +78,43 @@ def _cmd_run(args) -> int:
         res = simulate(scene, observers=observers, resume=checkpoint)
     say(f"{res.status}: {res.message}")
     _report(json.loads((out / "summary.json").read_text()), res, out, say)
+    if res.interrupted:
+        return INTERRUPTED
+    return 0 if res.success else 1
+
+
+def _cmd_sweep(args) -> int:
+    from .grid import Grid
+    from .runner import as_scene
+    from .sweeps import resume_sweep, sweep
+
+    if args.workers is not None and args.scheduler:
+        raise ParameterError("give --workers N or --scheduler ADDRESS, not both")
+    engine = {"workers": args.workers, "scheduler": args.scheduler}
+    if args.resume:
+        if args.scene or args.grid or args.zip or args.points or args.set or args.out:
+            raise ParameterError("--resume DIR takes no scene, --grid, --zip, --points, --set or --out")
+        out = Path(args.resume)
+        run = lambda progress: resume_sweep(out, progress=progress, **engine)  # noqa: E731
+    else:
+        if not args.scene:
+            raise ParameterError("sweep needs a SCENE (a built-in name or a .toml file), or --resume DIR")
+        grid = Grid.from_specs(args.grid, args.zip, args.points)
+        if not grid.points() or grid.points() == [{}]:
+            raise ParameterError("sweep needs at least one --grid, --zip or --points")
+        scene = as_scene(args.scene).with_values(_parse_sets(args.set))
+        out = Path(args.out if args.out else Path("out") / f"{scene.name}-sweep")
+        run = lambda progress: sweep(scene, grid, out=out, time_limit=args.time_limit,  # noqa: E731
+                                     outputs=args.outputs, progress=progress, **engine)
+    say = (lambda *a, **k: None) if args.quiet else print
+    with _one_interrupt():
+        res = run(not args.quiet)
+    c = res.counts()
+    say(f"sweep of {len(res.rows)} points ({res.engine}): "
+        + ", ".join(f"{n} {k}" for k, n in c.items()) + f", {res.seconds:.1f} s; table {out / 'sweep.csv'}")
+    for r in res.rows:
+        if r["status"] not in ("finished",):
+            say(f"  {r['id']} {r['status']}: {r['message']}", file=sys.stderr)
     if res.interrupted:
         return INTERRUPTED
     return 0 if res.success else 1
@@ -171,6 +210,27 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     r.add_argument("-v", "--verbose", action="store_true", help="show the library's log")
     r.set_defaults(func=_cmd_run)
+    sw = sub.add_parser("sweep", help="run a scene at every point of a grid of key values, on this machine or Dask",
+                        epilog="One folder per point in DIR/runs/, the table DIR/sweep.csv (and sweep.json). "
+                               "Dask is an extra: pip install 'ngslimb[sweep]'.")
+    sw.add_argument("scene", nargs="?", help="a built-in scene or a scene file .toml")
+    sw.add_argument("--grid", action="append", default=[], metavar="SECTION.KEY=V1,V2,...",
+                    help="an axis of the grid (repeatable): every combination of the axes is a point")
+    sw.add_argument("--zip", action="append", default=[], metavar="SECTION.KEY=V1,V2,...",
+                    help="axes of one length taken together (repeatable), one axis of the product")
+    sw.add_argument("--points", metavar="FILE", help="a table of points: CSV with a header of keys, or TOML [[points]]")
+    sw.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                    help="change the base scene, as for run")
+    sw.add_argument("--out", metavar="DIR", help="the sweep's folder (default out/SCENE-sweep)")
+    sw.add_argument("--workers", type=int, metavar="N",
+                    help="N worker processes on this machine (default: one per core; 0: one after another here)")
+    sw.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler, e.g. tcp://host:8786")
+    sw.add_argument("--time-limit", type=float, metavar="SECONDS", help="wall-time limit of one run")
+    sw.add_argument("--outputs", action="store_true", help="let each run write its figures, VTU and animation")
+    sw.add_argument("--resume", metavar="DIR", help="go on with the sweep in DIR: rerun what did not finish")
+    sw.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+    sw.add_argument("-v", "--verbose", action="store_true", help="show the library's log")
+    sw.set_defaults(func=_cmd_sweep)
     sc = sub.add_parser("scenes", help="list the built-in scenes, or print one as a commented TOML template")
     sc.add_argument("name", nargs="?", help="a built-in scene (or a scene file) to print as TOML")
     sc.set_defaults(func=_cmd_scenes, quiet=False)

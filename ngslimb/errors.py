@@ -11,6 +11,7 @@ __all__ = [
     "BoundaryError",
     "MeshingError",
     "SolverError",
+    "TimeLimitError",
 ]
 
 
@@ -32,3 +33,7 @@ class MeshingError(NgslimbError, RuntimeError):
 
 class SolverError(NgslimbError, RuntimeError):
     """The Stokes system could not be solved, or its solution is not finite."""
+
+
+class TimeLimitError(NgslimbError, RuntimeError):
+    """A run took longer than the wall-time limit it was given (a sweep's ``time_limit``)."""

@@ -373,6 +373,16 @@ class Scene:
 
     def replace(self, **values) -> "Scene":
         """A new scene with keys changed by name, each found in its section (``dt=1e-3``)."""
+        return self.with_values(self.dotted(**values))
+
+    def dotted(self, **values) -> dict:
+        """``{"section.key": value}`` of changes given by name (``dt=1e-3`` → ``{"numerics.dt": 1e-3}``).
+
+        Raises
+        ------
+        ParameterError
+            A name in no section, or in more than one.
+        """
         dotted = {}
         shape_keys = _shape_schema(self.shape["kind"])
         for key, value in values.items():
@@ -380,7 +390,7 @@ class Scene:
             if len(where) != 1:
                 raise ParameterError(f"unknown scene key {key!r}" if not where else f"ambiguous key {key!r}")
             dotted[f"{where[0]}.{key}"] = value
-        return self.with_values(dotted)
+        return dotted
 
 
 BUILTIN = {

@@ -84,8 +84,12 @@ def test_every_quick_case_has_an_expected_order():
 
 def test_every_element_order_has_a_convergence_test():
     # Registry-driven: each velocity order of each element has a quick case whose order on
-    # the half-ellipse is checked.
+    # the half-ellipse is checked here, or (the discontinuous-pressure elements) whose order on
+    # the manufactured solution is checked in test_pressure_elements.py.
+    from test_pressure_elements import EXPECTED as PRESSURE_EXPECTED
+
     checked = {(c.element, c.order) for c in cs.QUICK_CASES if ("half-ellipse", c.label, "vn") in EXPECTED}
+    checked |= {(c.element, c.order) for c in cs.CASES if any(label == c.label for label, _ in PRESSURE_EXPECTED)}
     for name, element in ELEMENTS.items():
         for order in element.orders:
             assert (name, order) in checked, f"element {name!r} order {order} has no convergence test"

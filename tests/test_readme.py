@@ -65,6 +65,12 @@ def test_ngslimb_commands_run(argv, tmp_path, monkeypatch):
         scene = nl.runner.as_scene(argv[1]).with_values(cli._parse_sets(_sets(argv)))
         argv += ["--set", f"numerics.t_end={2 * scene.numerics['dt']!r}", *SHORT, "--out", str(tmp_path / "o"),
                  "--quiet"]
+    elif argv[0] == "sweep":  # the same grid, each point two steps long, here in this process
+        scene = nl.runner.as_scene(argv[1]).with_values(cli._parse_sets(_sets(argv)))
+        argv += ["--set", f"numerics.t_end={2 * scene.numerics['dt']!r}", "--workers", "0", "--out",
+                 str(tmp_path / "s"), "--quiet"]
+        if "--scheduler" in argv:
+            del argv[argv.index("--scheduler"):argv.index("--scheduler") + 2]
     assert cli.main(argv) == 0, argv
 
 
