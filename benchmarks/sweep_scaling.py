@@ -135,7 +135,9 @@ def main():
         print("| " + " | ".join(r) + " |")
     print(f"| same 16, scheduler + 2 workers by hand (`--scheduler`) | {t_serial:.2f} | {t_hand:.2f} (CLI process) "
           f"| – | {t_serial / t_hand:.2f}× | – | {same_hand} |")
-    print(f"\nsum of the 16 runs' own wall times: {run_s:.2f} s; workers of the by-hand cluster: {workers_seen}")
+    run_w = sum(r["wall_time_s"] for r in warm.rows)
+    print(f"\nsum of the 16 runs' own wall times: serial {run_s:.2f} s, on the 2 warm workers {run_w:.2f} s "
+          f"(two runs at once on two cores each run {run_w / run_s:.2f}× slower); by-hand workers: {workers_seen}")
     print(f"overhead per run on Dask: {overhead_ms:.1f} ms (48 one-step runs: serial {t_s:.2f} s, "
           f"1 warm worker {t_d:.2f} s)")
 

@@ -33,7 +33,7 @@ Run::
 
     python examples/pressure_elements.py [--quick] [--out DIR]
 
-About 5 minutes on 2 cores (2 of them SV3's runs); ``--quick`` (the four elements on
+About 11 minutes on 2 cores (7 of them SV3's runs); ``--quick`` (the four elements on
 the polygon, shorter runs, β_h at M = 8, 16, 32) about 15 s.
 """
 

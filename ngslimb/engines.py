@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import logging
 import os
+import time
 import uuid
 
 from .errors import ParameterError
@@ -91,7 +92,7 @@ class DaskEngine:
             import distributed
         except ImportError:
             raise ParameterError(MISSING_DASK) from None
-        self._own, self._level = [], None
+        self._own, self._level, self._asked = [], None, (-1e9, 1)
         if client is not None:
             self.client = client
         elif scheduler is not None:
@@ -122,6 +123,13 @@ class DaskEngine:
         """Runs handed to the cluster at once: its threads (at least one, for a cluster still scaling up)."""
         return max(1, sum(self.client.nthreads().values()))
 
+    def _slots(self) -> int:
+        """:attr:`slots`, asked of the scheduler at most once a second (each ask is a round trip)."""
+        now = time.monotonic()
+        if now - self._asked[0] > 1.0:
+            self._asked = (now, self.slots)
+        return self._asked[1]
+
     def describe(self) -> str:
         n = self.client.nthreads()
         return f"Dask at {self.client.scheduler.address}: {len(n)} workers, {sum(n.values())} threads"
@@ -142,7 +150,8 @@ class DaskEngine:
             done.add(fut)
             return True
 
-        for _ in range(self.slots):
+        # One run per thread in flight: a worker never holds a second run that its death would fail.
+        for _ in range(self._slots()):
             if not submit_next():
                 break
         try:
@@ -157,7 +166,7 @@ class DaskEngine:
                            "message": f"{type(exc).__name__}: {exc}"}
                 fut.release()
                 on_row(job, row)
-                while len(inflight) < self.slots and submit_next():
+                while len(inflight) < self._slots() and submit_next():
                     pass
         finally:  # stopped (Ctrl-C) or an error here: what is still running is cancelled
             if inflight:

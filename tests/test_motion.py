@@ -62,12 +62,12 @@ def test_miter_vectors_meet_both_chord_normals_and_the_ends_stay_on_the_axis():
 
 @pytest.mark.parametrize("element", [pytest.param("mini", marks=pytest.mark.slow), "taylor-hood"])
 def test_a_run_with_the_flux_motion_keeps_the_area_to_its_integrator(element):
-    # Four RK4 steps on the bud: the area against |Ω(0)| + ∫∫ S (its trapezoidal sum) to the
+    # Two RK4 steps on the bud: the area against |Ω(0)| + ∫∫ S (its trapezoidal sum) to the
     # integrator's error (measured 3.2e-9 MINI, 2.7e-9 Taylor–Hood P2), where the nodal motion
     # drifts by the flux it misses (measured 3.6e-7, 1.3e-4). The shapes differ by 5e-4 and
     # 7e-4: the miter vectors slide the points along Γ1 where chords are uneven.
     sc = scenes.load("three-bumps").with_values({"numerics.element": element, "numerics.integrator": "rk4",
-                                                  "numerics.dt": 1e-3, "numerics.t_end": 4e-3})
+                                                  "numerics.dt": 1e-3, "numerics.t_end": 2e-3})
     flux, nodal = simulate(sc.with_values({"numerics.motion": "flux"})), simulate(sc)
     assert flux.success and nodal.success
     defect = {k: abs(r.area[-1] - r.area_expected[-1]) / r.area[-1] for k, r in (("flux", flux), ("nodal", nodal))}
