@@ -37,7 +37,7 @@ Prints a markdown table per case and the fitted orders; writes
 
 Run::
 
-    python examples/convergence_time.py [--quick] [--out DIR]
+    python examples/convergence_time.py [--quick] [--out DIR] [--workers N]
 
 About 2 minutes on 2 cores (110 s, 4700 Stokes solves). ``--quick`` (for the tests,
 about 5 s): the semicircle at M = 16 on the moving mesh (its velocity is exact on any
@@ -51,14 +51,17 @@ not a thousand); the bud to T = 0.001, two steps of 5e-4, against RK4 at half th
 import argparse
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
 import ngslimb as nl
 from ngslimb.convergence import fitted_order_or_nan, markdown_table
 from ngslimb.diagnostics import euler_semicircle_radius, radial_error, semicircle_exact
+from ngslimb.grid import Grid
 from ngslimb.integrators import INTEGRATORS
 from ngslimb.io import write_csv
+from ngslimb.pointrun import final_boundary
 
 # Parameters
 SEMI_T = 0.5
@@ -84,27 +87,33 @@ def _run(scene, name, dt, rtol=None):
     return nl.simulate(scene, integrator=name, dt=dt, **kw)
 
 
-def _sweep(case, scene, dts, rtols, error, dt_first):
+def _sweep(case, scene, dts, rtols, error, dt_first, workers=0):
     """Every integrator of the registry on `scene`; ``error(result) -> (error, radial or nan)``.
 
     `rtols`: the tolerances of the adaptive pairs, or ``rtols(cls)`` giving them per pair.
+    The runs are one sweep (``ngslimb.sweep``): here, or on `workers` Dask processes.
     """
-    rows = []
+    levels = []
     for name, cls in INTEGRATORS.items():
         tols = rtols(cls) if callable(rtols) else rtols
-        levels = [(dt_first, r) for r in tols] if cls.adaptive else [(dt, None) for dt in dts]
-        for dt, rtol in levels:
-            res = _run(scene, name, dt, rtol)
-            err, rad = error(res) if res.success else (np.nan, np.nan)
-            rows.append({
-                "case": case, "integrator": name, "order": cls.order, "adaptive": cls.adaptive,
-                "dt": dt if not cls.adaptive else np.nan, "rtol": rtol if rtol else np.nan,
-                "atol": rtol / 10 if rtol else np.nan, "nsteps": res.nsteps, "nsolves": res.nsolves,
-                "wall_s": res.wall_time, "status": res.status, "error": err, "radial_error": rad,
-                "final_boundary": res.final_boundary,
-            })
-            if not res.success:
-                print(f"  {case} {name} dt={dt:g} rtol={rtol}: {res.status}: {res.message}")
+        levels += [(name, cls, dt_first, r) for r in tols] if cls.adaptive else [(name, cls, dt, None) for dt in dts]
+    points = [{"numerics.integrator": name, "numerics.dt": dt,
+               **({} if rtol is None else {"numerics.rtol": rtol, "numerics.atol": rtol / 10})}
+              for name, _, dt, rtol in levels]
+    runs = nl.sweep(scene, Grid(table=points), workers=workers, collect=final_boundary, progress=False).rows
+    rows = []
+    for (name, cls, dt, rtol), r in zip(levels, runs, strict=True):
+        ok = r["status"] == "finished"
+        err, rad = error(SimpleNamespace(final_boundary=r["final_boundary"])) if ok else (np.nan, np.nan)
+        rows.append({
+            "case": case, "integrator": name, "order": cls.order, "adaptive": cls.adaptive,
+            "dt": dt if not cls.adaptive else np.nan, "rtol": rtol if rtol else np.nan,
+            "atol": rtol / 10 if rtol else np.nan, "nsteps": r.get("steps", 0), "nsolves": r.get("solves", 0),
+            "wall_s": r.get("wall_time_s", np.nan), "status": r["status"], "error": err, "radial_error": rad,
+            "final_boundary": r.get("final_boundary"),
+        })
+        if not ok:
+            print(f"  {case} {name} dt={dt:g} rtol={rtol}: {r['status']}: {r['message']}")
     return rows
 
 
@@ -145,6 +154,8 @@ def _table(rows, orders, case, title):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer, cheaper levels, the bud to T = 0.001 (for the tests)")
+    ap.add_argument("--workers", type=int, default=0,
+                    help="run the levels on N Dask worker processes (ngslimb.sweep; default 0: one after another)")
     ap.add_argument("--out", default="out/convergence_time")
     args = ap.parse_args(argv)
     quick = args.quick
@@ -165,7 +176,7 @@ def main(argv=None):
         return SEMI_RTOLS_QUICK_LOW if cls.order <= 2 else SEMI_RTOLS_QUICK
 
     rows = _sweep("semicircle", semi, SEMI_DTS_QUICK if quick else SEMI_DTS,
-                  quick_rtols if quick else SEMI_RTOLS, semi_error, dt_first=0.05)
+                  quick_rtols if quick else SEMI_RTOLS, semi_error, dt_first=0.05, workers=args.workers)
 
     # Check: forward Euler on the semicircle is R0 (1 + SΔt/2)^N exactly (SPEC §4.3)
     euler_dev = max(radial_error(r["final_boundary"], euler_semicircle_radius(R0, S, r["dt"], r["nsteps"]))
@@ -188,7 +199,7 @@ def main(argv=None):
         return float(np.linalg.norm(res.final_boundary - P_ref, axis=1).max()), np.nan
 
     rows += _sweep("three-bumps", bumps, dts_b, BUMPS_RTOLS_QUICK if quick else BUMPS_RTOLS, bumps_error,
-                   dt_first=1e-3)
+                   dt_first=1e-3, workers=args.workers)
     orders = _orders(rows)
 
     # Report
