@@ -62,9 +62,12 @@ curvature, kappa_at, M, h, dofs, errors, seconds of the mesh and of the solve) a
 
 Run::
 
-    python examples/convergence_space.py [--quick] [--out DIR]
+    python examples/convergence_space.py [--quick] [--out DIR] [--workers N]
 
-About 1 minute on 2 cores (M = 16, 32, 64, 128, reference M = 256, 16 s of it);
+About 2.5 minutes on 2 cores one solve after another (148 s; M = 16, 32, 64, 128,
+reference M = 256), 118 s with ``--workers 2`` (the levels of every case on the sweep
+engine; the same errors; the reference, solved first, and the largest SV3 solves bound
+it);
 ``--quick`` (M = 16, 32, 64, reference M = 128, the 8 cases of ``QUICK_CASES``) about 5 s.
 """
 
@@ -249,6 +252,36 @@ def errors(problem: Problem, case: Case, M: int, ref: dict | None, solve=solve_c
     return row
 
 
+PROBLEMS = {"half-ellipse": ellipse_problem, "manufactured": manufactured_problem}
+
+
+def _errors_job(job: dict) -> dict:
+    """:func:`errors` of one (problem, case, M) where it lands (the problem rebuilt there by name)."""
+    with single_blas_thread():
+        return errors(PROBLEMS[job["problem"]](), job["case"], job["M"], job["ref"])
+
+
+def _errors_on_workers(todo, workers: int) -> list:
+    """The rows of `todo` ((problem, reference, case, M) each) on `workers` Dask processes, in order."""
+    from ngslimb.engines import make_engine
+
+    jobs = [{"id": k, "values": {}, "problem": p.name, "ref": r, "case": c, "M": M}
+            for k, (p, r, c, M) in enumerate(todo)]
+    rows = {}
+
+    def on_row(job, row):
+        if "err_vn" not in row:  # the worker died
+            raise RuntimeError(f"{job['problem']} {job['case'].label} M = {job['M']}: {row.get('message')}")
+        rows[job["id"]] = row
+
+    engine = make_engine(workers)
+    try:
+        engine.run(_errors_job, jobs, on_row)
+    finally:
+        engine.close()
+    return [rows[k] for k in range(len(todo))]
+
+
 def _error_table(rows, problem, key, Ms, cases=CASES):
     header = ["case", *(f"M = {M}" for M in Ms), f"dofs, M = {Ms[-1]}", f"solve s, M = {Ms[-1]}"]
     cells = []
@@ -283,6 +316,8 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true",
                     help=f"M = {MS_QUICK}, reference M = {M_REF_QUICK}, {len(QUICK_CASES)} of the {len(CASES)} cases")
     ap.add_argument("--out", default="out/convergence_space")
+    ap.add_argument("--workers", type=int, default=0,
+                    help="the levels of every case on N Dask worker processes (default 0: one after another here)")
     args = ap.parse_args(argv)
     Ms = MS_QUICK if args.quick else MS
     M_ref = M_REF_QUICK if args.quick else M_REF
@@ -296,10 +331,11 @@ def main(argv=None):
     ell, mms = ellipse_problem(), manufactured_problem()
     with single_blas_thread():
         ref = reference(ell, M_ref, solve)
-        rows = []
-        for problem, r in ((ell, ref), (mms, None)):
-            for case in cases:
-                rows += [errors(problem, case, M, r, solve) for M in Ms]
+        todo = [(problem, r, case, M) for problem, r in ((ell, ref), (mms, None)) for case in cases for M in Ms]
+        if args.workers:
+            rows = _errors_on_workers(todo, args.workers)
+        else:
+            rows = [errors(problem, case, M, r, solve) for problem, r, case, M in todo]
 
     orders = {}
     for problem in (ell, mms):

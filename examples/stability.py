@@ -37,7 +37,11 @@ bracket closes to a ratio 1.4^(1/4) ≈ 1.09 (1.18); about 4 runs per cell. Repo
 the largest Δt found stable and the smallest found unstable; the fits use their
 geometric mean. Forward Euler with Bänsch's semi-implicit surface tension is run
 first at a cap of 100 × the explicit Euler limit of its row; "≥ cap" means it was
-stable there (otherwise it is bracketed downwards by halving).
+stable there (otherwise it is bracketed downwards by halving). A cell's guess reads
+only the cells before it in the tables' order that it depends on (its own column at
+the smaller M, Euler at its M), so the searches of cells that do not depend on each
+other run at once: with ``--workers N`` their trials (and the adaptive runs) go to N
+Dask processes (the sweep engine, ``ngslimb.engines``), with the same brackets.
 
 The linear theory for a spectrum on the negative real axis predicts the explicit
 schemes' limits in the ratio of their real stability intervals: Euler 2, Heun 2,
@@ -71,10 +75,10 @@ Prints markdown tables; writes ``stability.csv`` (one row per cell),
 
 Run::
 
-    python examples/stability.py [--quick] [--out DIR]
+    python examples/stability.py [--quick] [--out DIR] [--workers N]
 
-About 10 minutes on 2 cores shared with another job (582 s measured: 102 trial runs,
-5200 Stokes solves, 210 s of it in the M = 256 row, 65 s in the adaptive runs);
+About 6 minutes on 2 cores one run after another (375 s measured: 102 trial runs, 5233
+Stokes solves, 45 s of it in the adaptive runs), 3.7 minutes with ``--workers 2`` (219 s);
 ``--quick`` (Euler and semi-implicit Euler, M = 16, 32, 64 — three levels for the slope in h,
 the largest with one bisection — γ = 1, no adaptive runs) about 6 s.
 """
@@ -96,8 +100,7 @@ from ngslimb.convergence import fitted_order, fitted_order_or_nan, markdown_tabl
 from ngslimb.io import write_csv
 # The case (perturbed semicircle, S = 0), the measures, the criterion and the search.
 from ngslimb.stability import (
-    DEPTH, EPS, FLOOR, K_LAST, MAXH, MODE, MU, N_STEPS, R0, S, SEMI, make_scene, roughness, roughness_rms, search,
-    trial, wave,
+    DEPTH, EPS, FLOOR, K_LAST, MAXH, MODE, MU, N_STEPS, R0, S, SEMI, make_scene, roughness, roughness_rms, wave,
 )
 
 # Parameters (the case's and the criterion's are in ngslimb.stability)
@@ -136,65 +139,140 @@ def _mid(cell) -> float:
     return lo if hi is None else math.sqrt(lo * hi)
 
 
-def stability_cells(Ms, gammas, columns, *, depth=DEPTH, depth_last=DEPTH_LAST, mesh_check=False, verbose=True):
-    """Every (M, γ = 1) and (M_GAMMA, γ) cell; the run records."""
-    cells, all_runs = [], []
-    done = {}  # (M, gamma, column) -> cell
+def _cell_specs(Ms, gammas, columns, mesh_check):
+    """The cells in the tables' order: (key, table, M, γ, column, maxh, last, copy) each; a γ = 1 cell of
+    the γ table is a copy of the M table's (copy = True), the mesh check is not stored as a result."""
+    specs, keys = [], set()
+    for M in Ms:
+        for column in columns:
+            specs.append(((M, 1.0, column), "M", M, 1.0, column, MAXH, M == max(Ms) and len(Ms) > 2, False))
+            keys.add((M, 1.0, column))
+    for gamma in gammas:
+        for column in columns:
+            key = (M_GAMMA, gamma, column)
+            specs.append((key, "gamma", M_GAMMA, gamma, column, MAXH, False, key in keys))
+            keys.add(key)
+    if mesh_check:
+        specs.append((None, "mesh check (uniform mesh of size h)", M_GAMMA, 1.0, "euler", "auto", False, False))
+    return specs
 
-    def guess_for(M, gamma, column):
+
+def _needs(specs, i):
+    """What the guess of cell i reads: the cells before it in the tables' order that it depends on
+    (so that, run in any order, each cell gets the guess it gets in that order)."""
+    key, _, M, gamma, column, _, _, copy = specs[i]
+    before = [s[0] for s in specs[:i] if s[0] is not None and not s[7]]
+    if column == SEMI:
+        return {(M, gamma, "euler")}
+    if column == "euler":
+        if gamma != 1.0 and (M, 1.0, "euler") in before:
+            return {(M, 1.0, "euler")}
+        return {k for k in before if k[2] == "euler" and k[1] == gamma}
+    same = {k for k in before if k[2] == column}
+    return {(M, gamma, "euler")} | same | {(m, g, "euler") for m, g, _ in same}
+
+
+def stability_cells(Ms, gammas, columns, *, depth=DEPTH, depth_last=DEPTH_LAST, mesh_check=False, verbose=True,
+                    workers=0, engine=None):
+    """Every (M, γ = 1) and (M_GAMMA, γ) cell; the run records.
+
+    Each cell is a search (``stability.search_steps``); the trials of all cells whose
+    guesses are known run at once on the sweep engine (``workers`` Dask processes, or
+    here one after another for 0). A cell's guess depends only on the cells before it in
+    the tables' order that it reads (``_needs``), so the brackets are the same with any
+    number of workers (or any `engine` of ``ngslimb.engines``, which is then left open).
+    """
+    from collections import deque
+
+    from ngslimb.engines import make_engine
+    from ngslimb.stability import search_steps, trial_job
+
+    specs = _cell_specs(Ms, gammas, columns, mesh_check)
+    done = {}  # key -> cell, filled as cells finish
+    order = [s[0] for s in specs if s[0] is not None and not s[7]]
+    result = [None] * len(specs)
+    searches, started, queue = {}, set(), deque()
+    n_trials = [0]
+
+    def guess_for(i):
+        # The serial rule, reading only the cells before i (all finished: they are its needs).
+        key, _, M, gamma, column, _, _, _ = specs[i]
+        view = {k: done[k] for k in order[:sum(1 for s in specs[:i] if s[0] is not None and not s[7])] if k in done}
         h = math.pi / M
         if column == "euler":
-            if gamma != 1.0 and (M, 1.0, "euler") in done:  # the law's 1/γ from the γ = 1 cell
-                return _mid(done[M, 1.0, "euler"]) / gamma
-            prev = sorted((m, _mid(c)) for (m, g, col), c in done.items() if col == "euler" and g == gamma)
+            if gamma != 1.0 and (M, 1.0, "euler") in view:  # the law's 1/γ from the γ = 1 cell
+                return _mid(view[M, 1.0, "euler"]) / gamma
+            prev = sorted((m, _mid(c)) for (m, g, col), c in view.items() if col == "euler" and g == gamma)
             if len(prev) >= 2:
                 p = fitted_order([math.pi / m for m, _ in prev[-2:]], [d for _, d in prev[-2:]])
                 return prev[-1][1] * (h / (math.pi / prev[-1][0])) ** p
             if prev:
                 return prev[-1][1] * h / (math.pi / prev[-1][0])
             return C_GUESS * MU * h / gamma
-        ratios = [_mid(c) / _mid(done[m, g, "euler"]) for (m, g, col), c in done.items() if col == column]
+        ratios = [_mid(c) / _mid(view[m, g, "euler"]) for (m, g, col), c in view.items() if col == column]
         ratio = ratios[-1] if ratios else REAL_INTERVAL[column] / 2
         return ratio * _mid(done[M, gamma, "euler"])
 
-    def do_cell(table, M, gamma, column, maxh=MAXH, last=False):
-        t0 = time.perf_counter()
+    def submit(i, dt):
+        key, _, M, gamma, column, maxh, _, _ = specs[i]
+        n_trials[0] += 1
+        queue.append({"id": f"c{i}-t{n_trials[0]}", "values": {}, "cell": i,
+                      "args": {"M": M, "gamma": gamma, "column": column, "dt": dt, "maxh": maxh}})
 
-        def run(dt):
-            return trial(M, gamma, column, dt, maxh=maxh)
-
+    def start(i):
+        key, _, M, gamma, column, _, last, _ = specs[i]
+        started.add(i)
         if column == SEMI:
             cap = SEMI_CAP * done[M, gamma, "euler"]["dt_stable"]
-            cell = search(run, cap, factor=BRACKET_SEMI, depth=depth_last if last else depth, cap=cap)
+            gen = search_steps(cap, factor=BRACKET_SEMI, depth=depth_last if last else depth, cap=cap)
         else:
-            cell = search(run, guess_for(M, gamma, column), depth=depth_last if last else depth)
-        cell.update(table=table, M=M, h=math.pi / M, gamma=gamma, integrator=column, wall_s=time.perf_counter() - t0,
+            gen = search_steps(guess_for(i), depth=depth_last if last else depth)
+        searches[i] = gen
+        submit(i, next(gen))
+
+    def start_ready():
+        finished = set(done)
+        for i, spec in enumerate(specs):
+            if i not in started and not spec[7] and _needs(specs, i) <= finished:
+                start(i)
+
+    def on_row(job, rec):
+        i = job["cell"]
+        if "stable" not in rec:  # the trial's worker died: counted as unstable, with the reason
+            rec = {**job["args"], "h": math.pi / job["args"]["M"], "integrator": job["args"]["column"],
+                   "status": "failed", "nsolves": 0, "stable": False, "wall_s": 0.0, "message": rec["message"]}
+        gen = searches[i]
+        try:
+            submit(i, gen.send(rec))
+        except StopIteration as stop:
+            # The cell's own cost: its trials' wall times (cells run interleaved, on any worker).
+            finish(i, stop.value, sum(r["wall_s"] for r in stop.value["runs"]))
+            start_ready()
+
+    def finish(i, cell, wall):
+        key, table, M, gamma, column, _, _, _ = specs[i]
+        cell.update(table=table, M=M, h=math.pi / M, gamma=gamma, integrator=column, wall_s=wall,
                     solves=sum(r["nsolves"] for r in cell["runs"]))
         cell["dt_max"] = _mid(cell)
-        all_runs.extend(cell["runs"])
+        result[i] = cell
+        if key is not None:
+            done[key] = cell
         if verbose:
             seq = " ".join(f"{r['dt']:.4g}{'✓' if r['stable'] else '✗'}" for r in cell["runs"])
             print(f"  {table} M={M} γ={gamma:g} {column}: {seq} → [{_fmt(cell['dt_stable'])}, "
                   f"{_fmt(cell['dt_unstable'])}] ({len(cell['runs'])} runs, {cell['solves']} solves, "
-                  f"{cell['wall_s']:.1f} s)", flush=True)
-        return cell
+                  f"{wall:.1f} s)", flush=True)
 
-    for M in Ms:
-        for column in columns:
-            cell = do_cell("M", M, 1.0, column, last=(M == max(Ms) and len(Ms) > 2))
-            done[M, 1.0, column] = cell
-            cells.append(cell)
-    for gamma in gammas:
-        for column in columns:
-            if (M_GAMMA, gamma, column) in done:
-                cell = dict(done[M_GAMMA, gamma, column], table="gamma")
-            else:
-                cell = do_cell("gamma", M_GAMMA, gamma, column)
-                done[M_GAMMA, gamma, column] = cell
-            cells.append(cell)
-    if mesh_check:
-        cell = do_cell("mesh check (uniform mesh of size h)", M_GAMMA, 1.0, "euler", maxh="auto")
-        cells.append(cell)
+    own = engine is None
+    engine = make_engine(workers) if own else engine
+    try:
+        start_ready()
+        engine.run(trial_job, queue, on_row)
+    finally:
+        if own:
+            engine.close()
+    cells = [dict(done[s[0]], table="gamma") if s[7] else result[i] for i, s in enumerate(specs)]
+    all_runs = [r for i, c in enumerate(cells) if not specs[i][7] for r in c["runs"]]
     return cells, all_runs
 
 
@@ -226,6 +304,33 @@ def adaptive_run(M: int, integrator: str = "rk23", T: float = ADAPTIVE_T, rtol: 
         "rho_max": max(rho), "rho_rms0": roughness_rms(b[0]), "rho_rms_end": roughness_rms(res.final_boundary),
         "wall_s": res.wall_time, "message": res.message,
     }
+
+
+def _adaptive_job(job: dict) -> dict:
+    M, name, rtol, atol = job["args"]
+    return adaptive_run(M, name, ADAPTIVE_T, rtol, atol)
+
+
+def _adaptive_runs(todo, workers=0) -> list:
+    """:func:`adaptive_run` of each (M, integrator, rtol, atol), on the sweep engine; in `todo`'s order."""
+    from ngslimb.engines import make_engine
+
+    rows = {}
+
+    def on_row(job, a):
+        M, name, rtol, _ = job["args"]
+        if "mean_dt" not in a:  # its worker died: nothing to report for it
+            raise RuntimeError(f"adaptive run M = {M} {name}: {a.get('message')}")
+        rows[job["id"]] = a
+        print(f"  adaptive M={M} {name} rtol={rtol:g}: {a['status']}, {a['message']} ({a.get('wall_s', 0):.1f} s)",
+              flush=True)
+
+    engine = make_engine(workers)
+    try:
+        engine.run(_adaptive_job, [{"id": k, "values": {}, "args": t} for k, t in enumerate(todo)], on_row)
+    finally:
+        engine.close()
+    return [rows[k] for k in range(len(todo))]
 
 
 # Report
@@ -344,6 +449,8 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true",
                     help="Euler and semi-implicit Euler at M = 16, 32, 64, γ = 1, no adaptive runs (for the tests)")
     ap.add_argument("--out", default="out/stability")
+    ap.add_argument("--workers", type=int, default=0,
+                    help="run the trials on N Dask worker processes (the sweep engine; default 0: one after another)")
     args = ap.parse_args(argv)
     # Runs beyond the limit fail by design; the criterion reports them, not the log.
     lib_log = logging.getLogger("ngslimb")
@@ -369,7 +476,7 @@ def _main(args):
     print(f"criterion: {N_STEPS} steps reach T = {N_STEPS}Δt, ρ_N ≤ ρ_0 and (ρ_N ≤ ρ_(N−{K_LAST}) or "
           f"ρ_N ≤ {FLOOR:g} ρ_0), ρ = max_i |r_(i+1) − 2r_i + r_(i−1)|\n")
     t_cells = time.perf_counter()
-    cells, runs = stability_cells(Ms, gammas, columns, mesh_check=not quick)
+    cells, runs = stability_cells(Ms, gammas, columns, mesh_check=not quick, workers=args.workers)
     t_cells = time.perf_counter() - t_cells
     fits = _fits(cells, columns)
     semi_M = _semi_ratio([c for c in cells if c["table"] == "M"], "M")
@@ -380,13 +487,10 @@ def _main(args):
     if not quick:
         eu = {c["M"]: c["dt_max"] for c in cells if c["table"] == "M" and c["integrator"] == "euler"}
         todo = [(M, *a) for M in ADAPTIVE_MS for a in ADAPTIVE] + [(max(ADAPTIVE_MS), *a) for a in ADAPTIVE_EXTRA]
-        for M, name, rtol, atol in todo:
-            a = adaptive_run(M, name, ADAPTIVE_T, rtol, atol)
-            a["euler_limit"] = eu.get(M, np.nan)
+        for a in _adaptive_runs(todo, args.workers):
+            a["euler_limit"] = eu.get(a["M"], np.nan)
             a["mean_dt_over_euler"] = a["mean_dt"] / a["euler_limit"]
             adaptive.append(a)
-            print(f"  adaptive M={M} {name} rtol={rtol:g}: {a['status']}, {a['message']} ({a['wall_s']:.1f} s)",
-                  flush=True)
     t_adapt = time.perf_counter() - t_adapt
 
     # Report

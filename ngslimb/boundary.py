@@ -12,7 +12,6 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from .errors import BoundaryError
 
@@ -400,6 +399,8 @@ class BoundarySpline:
         P = np.asarray(points, dtype=float)
         M = len(P) - 1
         self.xi = np.arange(M + 1) / M
+        from scipy.interpolate import CubicSpline  # here: `ngslimb --help` need not load scipy.interpolate
+
         self._x = CubicSpline(self.xi, P[:, 0], bc_type="natural")
         self._y = CubicSpline(self.xi, P[:, 1], bc_type=((1, 0.0), (1, 0.0)))
         self.kappa = self.curvature(self.xi)

@@ -36,7 +36,6 @@ round-off (exactly on the semicircle). This module is numpy/scipy only.
 from __future__ import annotations
 
 import numpy as np
-from scipy.interpolate import BSpline, make_interp_spline
 
 from .boundary import BoundarySpline, plane_curvature
 from .errors import BoundaryError
@@ -301,12 +300,14 @@ class QuinticSpline(Curve):
                 h = (speed @ _GL_W) * h
         self.s = s
 
-    def _interpolant(self, s: np.ndarray, P: np.ndarray) -> BSpline:
+    def _interpolant(self, s: np.ndarray, P: np.ndarray):
         k = self.degree
         m = (k - 1) // 2
         # Odd derivatives of y and even ones of x vanish at a point of the mirror line.
         bx = [(2 * j + 2, 0.0) for j in range(m)]
         by = [(2 * j + 1, 0.0) for j in range(m)]
+        from scipy.interpolate import BSpline, make_interp_spline  # here: `ngslimb --help` need not load it
+
         sx = make_interp_spline(s, P[:, 0], k=k, bc_type=(bx, bx))
         sy = make_interp_spline(s, P[:, 1], k=k, bc_type=(by, by))
         # Same data sites and degree give the same knots: one BSpline with two columns

@@ -2,7 +2,9 @@
 
 An engine takes the jobs of a sweep and a function, runs the function on each job and
 hands every row back as it arrives (``on_row(job, row)``), in the order the runs
-finish. :class:`SerialEngine` is the plain loop. :class:`DaskEngine` uses
+finish. Jobs given as a ``collections.deque`` may grow while the engine runs: what
+``on_row`` appends is run too (a search whose next trial depends on the last).
+:class:`SerialEngine` is the plain loop. :class:`DaskEngine` uses
 ``dask.distributed``: its own ``LocalCluster`` of processes with one thread each
 (NGSolve is fastest single-threaded at a growth step's size, so the BLAS and OpenMP
 pools of every worker are set to one thread), a running cluster by its scheduler's
@@ -19,6 +21,7 @@ from __future__ import annotations
 
 import logging
 import os
+from collections import deque
 import time
 import uuid
 
@@ -43,6 +46,12 @@ def cores() -> int:
         return os.cpu_count() or 1
 
 
+def _queue(jobs) -> deque:
+    """The jobs as a queue: a deque given by the caller stays the same object, so that
+    ``on_row`` may append jobs that the results so far make ready (a search's next trial)."""
+    return jobs if isinstance(jobs, deque) else deque(jobs)
+
+
 def _died(job: dict, exc) -> dict:
     worker = getattr(getattr(exc, "last_worker", None), "address", None)
     where = f" ({worker})" if worker else ""
@@ -57,7 +66,9 @@ class SerialEngine:
     slots = 1
 
     def run(self, fn, jobs, on_row) -> None:
-        for job in jobs:
+        queue = _queue(jobs)
+        while queue:
+            job = queue.popleft()
             row = fn(job)
             on_row(job, row)
             if row.get("status") == "stopped":  # Ctrl-C inside the run: the sweep stops too
@@ -136,15 +147,15 @@ class DaskEngine:
 
     def run(self, fn, jobs, on_row) -> None:
         d = self._distributed
-        pending = iter(jobs)
+        pending = _queue(jobs)
         inflight: dict = {}
         done = d.as_completed()
         token = uuid.uuid4().hex[:8]
 
         def submit_next() -> bool:
-            job = next(pending, None)
-            if job is None:
+            if not pending:
                 return False
+            job = pending.popleft()
             fut = self.client.submit(fn, job, key=f"ngslimb-point-{job['id']}-{token}", pure=False)
             inflight[fut.key] = (fut, job)
             done.add(fut)

@@ -10,7 +10,8 @@ stable only for Δt below a limit ∝ μh/γ (SPEC §4.3). The pieces here measu
   the wave amplitude (:func:`wave`);
 - the criterion (:func:`is_stable`) applied to one run of :data:`N_STEPS` steps
   (:func:`trial`);
-- the bracketing search in log Δt (:func:`search`), for any ``run(dt)``.
+- the bracketing search in log Δt (:func:`search`), for any ``run(dt)``, and the same as a
+  generator (:func:`search_steps`) for drivers that run many searches at once.
 
 ``examples/stability.py`` runs them over h, γ and the integrators and reports.
 """
@@ -28,7 +29,8 @@ import ngslimb as nl
 
 __all__ = [
     "R0", "EPS", "MODE", "MU", "S", "MAXH", "N_STEPS", "K_LAST", "FLOOR", "BRACKET", "DEPTH", "SEMI",
-    "n_axis", "make_scene", "roughness", "roughness_rms", "wave", "is_stable", "trial", "search",
+    "n_axis", "make_scene", "roughness", "roughness_rms", "wave", "is_stable", "trial", "trial_job", "search",
+    "search_steps", "drive",
 ]
 
 # The case: a perturbed semicircle with S = 0 leaves a single time scale μR0/γ.
@@ -197,6 +199,56 @@ def trial(M: int, gamma: float, column: str, dt: float, maxh=MAXH, nsteps: int =
 
 
 # The search
+def search_steps(guess: float, *, factor: float = BRACKET, depth: int = DEPTH, cap: float | None = None,
+                 max_bracket: int = 8):
+    """The search of :func:`search` as a generator: it yields each Δt to try and is sent its record.
+
+    For a driver that runs the trials of many searches at once (``examples/stability.py``
+    on Dask): ``dt = next(g)``, then ``dt = g.send(record)`` until ``StopIteration``,
+    whose ``value`` is the result of :func:`search`. The same trials in the same order
+    as :func:`search`, which drives it one trial at a time.
+    """
+    runs, lo, hi = [], None, None
+
+    def book(dt, r):
+        nonlocal lo, hi
+        runs.append(r)
+        if r["stable"]:
+            lo = dt if lo is None else max(lo, dt)
+        else:
+            hi = dt if hi is None else min(hi, dt)
+        return r["stable"]
+
+    first = cap if cap is not None else guess
+    if book(first, (yield first)) and cap is not None:
+        return {"dt_stable": lo, "dt_unstable": None, "capped": True, "runs": runs}
+    for _ in range(max_bracket):
+        if lo is not None and hi is not None:
+            break
+        dt = hi / factor if lo is None else lo * factor
+        book(dt, (yield dt))
+    if lo is not None and hi is not None:
+        for _ in range(depth):
+            dt = math.sqrt(lo * hi)
+            book(dt, (yield dt))
+    return {"dt_stable": lo, "dt_unstable": hi, "capped": False, "runs": runs}
+
+
+def drive(steps, run: Callable[[float], dict]) -> dict:
+    """Run a :func:`search_steps` generator to its end with ``run(dt) -> record``; its result."""
+    dt = next(steps)
+    while True:
+        try:
+            dt = steps.send(run(dt))
+        except StopIteration as stop:
+            return stop.value
+
+
+def trial_job(job: dict) -> dict:
+    """:func:`trial` of ``job["args"]`` (a dict of its arguments): a task for a sweep engine (it pickles)."""
+    return trial(**job["args"])
+
+
 def search(run: Callable[[float], dict], guess: float, *, factor: float = BRACKET, depth: int = DEPTH,
            cap: float | None = None, max_bracket: int = 8) -> dict:
     """Largest stable Δt of ``run(dt) -> {"stable": bool, ...}``: bracket, then bisect in log Δt.
@@ -230,25 +282,4 @@ def search(run: Callable[[float], dict], guess: float, *, factor: float = BRACKE
         (smallest found unstable; None when capped or none met), ``capped``, ``runs``
         (the records, in the order run).
     """
-    runs, lo, hi = [], None, None
-
-    def test(dt):
-        nonlocal lo, hi
-        r = run(dt)
-        runs.append(r)
-        if r["stable"]:
-            lo = dt if lo is None else max(lo, dt)
-        else:
-            hi = dt if hi is None else min(hi, dt)
-        return r["stable"]
-
-    if test(cap if cap is not None else guess) and cap is not None:
-        return {"dt_stable": lo, "dt_unstable": None, "capped": True, "runs": runs}
-    for _ in range(max_bracket):
-        if lo is not None and hi is not None:
-            break
-        test(hi / factor if lo is None else lo * factor)
-    if lo is not None and hi is not None:
-        for _ in range(depth):
-            test(math.sqrt(lo * hi))
-    return {"dt_stable": lo, "dt_unstable": hi, "capped": False, "runs": runs}
+    return drive(search_steps(guess, factor=factor, depth=depth, cap=cap, max_bracket=max_bracket), run)

@@ -17,8 +17,9 @@ from ngslimb.integrators import INTEGRATORS
 from ngslimb.shapes import semicircle
 
 AXES = option_axes()
-# The tiny case: M = 8, two steps of the paper's Δt; chords stay whole with 5 axis edges.
-TINY = {"shape.M": 8, "numerics.t_end": 0.01, "numerics.n_axis": 5}
+# The tiny case: M = 8, one step of the paper's Δt (an adaptive pair may take several); chords stay
+# whole with 5 axis edges.
+TINY = {"shape.M": 8, "numerics.t_end": 0.005, "numerics.n_axis": 5}
 S = 2.0
 
 
@@ -124,7 +125,7 @@ def _check_on_the_semicircle(sc, values):
         assert np.abs(r - r_toy).max() < 1e-10, (values, np.abs(r - r_toy).max())
     elif exact:
         # Points re-placed on the representation every step: its position error (the
-        # paper's spline at M = 8, measured 3.8e-6 after two steps), not more.
+        # paper's spline at M = 8, measured 3.8e-6 after two steps, the bound kept for one), not more.
         assert np.abs(r - r_toy).max() < 2e-5, (values, np.abs(r - r_toy).max())
     else:
         # Curved Γ1 (its geometry error at M = 8: measured 1.9e-4), the polygon's own

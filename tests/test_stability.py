@@ -152,6 +152,11 @@ def test_adaptive_pair_at_M128_stays_smooth(stability):
 
 
 def test_example_uses_the_package_measurement(stability):
-    # One copy of the criterion and the search: the example's names are ngslimb.stability's.
-    for name in ("trial", "search", "roughness", "roughness_rms", "wave", "make_scene", "SEMI", "N_STEPS"):
+    # One copy of the criterion and the search: the example's names are ngslimb.stability's,
+    # and its driver runs ngslimb.stability's search and trial (it has none of its own).
+    import inspect
+
+    for name in ("roughness", "roughness_rms", "wave", "make_scene", "SEMI", "N_STEPS"):
         assert getattr(stability, name) is getattr(measure, name), name
+    assert not hasattr(stability, "trial") and not hasattr(stability, "search")
+    assert "from ngslimb.stability import search_steps, trial_job" in inspect.getsource(stability.stability_cells)

@@ -129,3 +129,51 @@ def test_search_from_a_cap():
     assert run.dts[:4] == [2.0, 1.0, 0.5, 0.25]
     assert res["dt_stable"] <= 0.3 < res["dt_unstable"] and not res["capped"]
     assert res["dt_unstable"] / res["dt_stable"] <= 2.0**0.25 * (1 + 1e-12)
+
+
+# -- the study's driver: many searches at once, the same brackets in any order -----------------------
+class _OutOfOrder:
+    """An engine that runs the queued trials in a shuffled order, as workers finishing at random would."""
+
+    slots = 3
+
+    def __init__(self, seed):
+        self.rng = np.random.default_rng(seed)
+
+    def run(self, fn, queue, on_row):
+        while queue:
+            k = int(self.rng.integers(len(queue)))
+            queue.rotate(-k)
+            job = queue.popleft()
+            on_row(job, fn(job))
+
+    def close(self):
+        pass
+
+
+def _fake_trial(job):
+    # Stable below a limit of the law's form (no solve): C μh/γ × the scheme's ratio.
+    a = job["args"]
+    ratio = {"euler": 1.0, "heun": 1.01, "ssprk3": 1.27, "rk4": 1.44, stability.SEMI: 150.0}[a["column"]]
+    limit = 1.55 * math.pi / a["M"] / a["gamma"] * ratio * (1.04 if a["maxh"] == "auto" else 1.0)
+    return {**a, "h": math.pi / a["M"], "integrator": a["column"], "stable": a["dt"] <= limit, "nsolves": 20,
+            "status": "finished", "wall_s": 0.0, "message": ""}
+
+
+def test_the_study_gets_the_same_brackets_whatever_order_its_trials_finish_in(monkeypatch):
+    from conftest import load_example
+    from ngslimb.engines import SerialEngine
+
+    st = load_example("stability")
+    monkeypatch.setattr(stability, "trial_job", _fake_trial)
+
+    def cells(engine):
+        c, runs = st.stability_cells(st.MS, st.GAMMAS, st.COLUMNS, mesh_check=True, verbose=False, engine=engine)
+        return [(x["table"], x["M"], x["gamma"], x["integrator"], x["dt_stable"], x["dt_unstable"],
+                 [r["dt"] for r in x["runs"]]) for x in c], len(runs)
+
+    ref, n = cells(SerialEngine())
+    assert len(ref) == 4 * 5 + 3 * 5 + 1 and n > 100  # every cell, a few trials each
+    assert all(lo is not None for _, _, _, _, lo, _, _ in ref)
+    for seed in (1, 2, 3):
+        assert cells(_OutOfOrder(seed)) == (ref, n)
