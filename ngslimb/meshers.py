@@ -1,10 +1,14 @@
 """How a run gets the mesh of each state (``numerics.remesh``).
 
 ``MESHERS`` is the registry: ``"every-step"`` builds a new mesh from the points for
-every state (the paper's, SPEC §3); ``"when-needed"`` moves the last mesh with Γ1
-and builds a new one only when the moved one degrades (``ngslimb.moving``). Both
+every state (the paper's, SPEC §3; every stage of a Runge–Kutta step too);
+``"when-needed"`` moves the last mesh with Γ1 and builds a new one only when the moved
+one degrades (``ngslimb.moving``); ``"per-step"`` builds a new mesh for the state each
+step starts from and moves it for the step's other stages (for one-stage methods the
+same meshes as ``"every-step"``). Both
 take the run's :class:`~ngslimb.meshing.MeshSettings` and give
-``domain(boundary, timings=None) -> MeshedDomain`` and a count ``nremesh``.
+``domain(boundary, timings=None) -> MeshedDomain``, ``new_step()`` (called when a step
+ends) and a count ``nremesh``.
 """
 
 from __future__ import annotations
@@ -29,6 +33,9 @@ class EveryStep:
         self.nremesh += 1
         return mesh_domain(boundary, self.settings, timings=timings)
 
+    def new_step(self) -> None:
+        """A step ends (nothing to do: every state gets its own mesh)."""
+
 
 class _Entry:
     """A registry entry: a name and the class that makes the meshes."""
@@ -50,5 +57,12 @@ def _moving(settings: MeshSettings):
     return MovingMesh(settings)
 
 
+def _per_step(settings: MeshSettings):
+    from .moving import MovingMesh
+
+    return MovingMesh(settings, fresh_each_step=True)
+
+
 #: Meshers by name (``numerics.remesh``).
-MESHERS = Registry("numerics.remesh", [_Entry("every-step", EveryStep), _Entry("when-needed", _moving)])
+MESHERS = Registry("numerics.remesh", [_Entry("every-step", EveryStep), _Entry("when-needed", _moving),
+                                       _Entry("per-step", _per_step)])

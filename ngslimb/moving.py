@@ -17,7 +17,10 @@ and deformed to each new boundary, for a polygonal or a curved Γ1 alike:
   (``Mesh.SetDeformation``), so spaces, forms and the sparsity pattern are reused
   (see ``StokesSolver``).
 
-A new mesh is made when the moved one has degraded: a triangle inverted or its
+With ``fresh_each_step`` (``numerics.remesh = "per-step"``) every step starts on a new
+mesh and only the other stages of the step (a Runge–Kutta step's) move it: one Netgen
+call per step instead of one per stage. Otherwise a new mesh is made when the moved one
+has degraded: a triangle inverted or its
 smallest angle below ``min_angle`` (default: 60 % of the reference's smallest angle,
 and never below 10°), a triangle whose area changed more than ``max_stretch`` times,
 or a boundary with another number of points. A uniform growth (the semicircle) is a
@@ -158,7 +161,7 @@ class MovingMesh:
     """
 
     def __init__(self, settings: MeshSettings | dict | None = None, min_angle: float | None = None,
-                 max_stretch: float = 4.0):
+                 max_stretch: float = 4.0, fresh_each_step: bool = False):
         if not isinstance(settings, MeshSettings):
             settings = MeshSettings(**dict(settings or {}))
         if not max_stretch > 1:
@@ -166,9 +169,16 @@ class MovingMesh:
         self.settings = settings
         self.min_angle = min_angle
         self.max_stretch = float(max_stretch)
+        self.fresh_each_step = bool(fresh_each_step)
         self.nremesh = 0
         self.nmoves = 0
         self._ref: _Reference | None = None
+        self._new: MeshedDomain | None = None  # a fresh mesh not moved yet (its _Reference made when it is)
+        self._fresh = False
+
+    def new_step(self) -> None:
+        """A step ends: with ``fresh_each_step`` the next state gets a new mesh (its stages move it)."""
+        self._fresh = self.fresh_each_step
 
     def domain(self, boundary: Boundary, timings: dict | None = None) -> MeshedDomain:
         """A mesh of Ω_h(boundary): the reference moved to it, or a new one.
@@ -186,7 +196,11 @@ class MovingMesh:
             ``coordinates`` are this state's vertex positions.
         """
         t0 = time.perf_counter()
-        moved = self._move(boundary) if self._ref is not None else None
+        moved = None
+        if not self._fresh and (self._ref is not None or self._new is not None):
+            if self._ref is None:  # what moving needs, once the fresh mesh is first moved
+                self._ref, self._new = _Reference(self._new, self.min_angle), None
+            moved = self._move(boundary)
         if moved is not None:
             self.nmoves += 1
             if timings is not None:
@@ -195,10 +209,11 @@ class MovingMesh:
         if self._ref is not None:
             log.debug("moving mesh: remesh after %d moves", self.nmoves)
             self._ref.domain.mesh.UnsetDeformation()
-        self._ref = _Reference(mesh_domain(boundary, self.settings, timings=timings), self.min_angle)
+        new = mesh_domain(boundary, self.settings, timings=timings)
+        # A fresh mesh is its own state (with the fit of a curved Γ1, if any).
+        self._ref, self._new, self._fresh = None, replace(new, coordinates=new.vertex_coordinates()), False
         self.nremesh += 1
-        # A fresh reference is its own state (with the fit of a curved Γ1, if any).
-        return self._ref.domain
+        return self._new
 
     def _move(self, boundary: Boundary) -> MeshedDomain | None:
         ref = self._ref
@@ -217,4 +232,6 @@ class MovingMesh:
     @property
     def mesh(self):
         """The current reference mesh (None before the first call)."""
-        return None if self._ref is None else self._ref.domain.mesh
+        if self._ref is not None:
+            return self._ref.domain.mesh
+        return None if self._new is None else self._new.mesh

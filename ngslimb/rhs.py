@@ -103,8 +103,10 @@ class RightHandSide:
         return next((s for s in self._solves if s.boundary is boundary), None)
 
     def keep_only(self, boundary: Boundary) -> None:
-        """Forget the solves of the step just taken, except the one on `boundary` (the new state)."""
+        """Forget the solves of the step just taken, except the one on `boundary` (the new state);
+        tell the mesher that a step ended."""
         self._solves = [s for s in self._solves if s.boundary is boundary][:1]
+        self.mesher.new_step()
 
     def growth_integral(self, boundary: Boundary, domain, t: float) -> float:
         """∫Ω S dx: S |Ω_h| for a constant S, else a quadrature on the state's mesh."""

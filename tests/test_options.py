@@ -139,7 +139,7 @@ def _check_on_the_semicircle(sc, values):
 def test_pairwise_option_matrix_on_the_semicircle(tiny, verdicts):
     candidates = [c for c, why in verdicts if why is None]
     rows = pairwise(AXES, candidates)
-    assert 25 <= len(rows) <= 60
+    assert 25 <= len(rows) <= 75  # a covering array, not the product (which has thousands)
     for c in rows:
         _check_on_the_semicircle(tiny, as_values(AXES, c))
 
