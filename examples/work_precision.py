@@ -92,6 +92,7 @@ TH2_AL = {**TH2, "redistribute": "arclength"}
 CR2 = {"element": "crouzeix-raviart"}  # discontinuous P1 pressure: local mass balance
 SV2 = {"element": "scott-vogelius"}  # on the Alfeld split mesh: div v_h = Π S pointwise
 MOVING = {"remesh": "when-needed"}
+PER_STEP = {"remesh": "per-step"}  # one mesh per step, moved for the stages
 SEMI = {"surface_tension": "semi-implicit"}  # Bänsch's; with forward Euler only
 PAPER_SEMI = {"M": 32, "n_axis": 20, "integrator": "euler", "dt": 5e-3}
 PAPER_BUMPS = {"M": 48, "n_axis": 20, "integrator": "euler", "dt": 1e-4}
@@ -130,6 +131,8 @@ def semicircle_settings(quick):
         + _fixed({**m32, **SEMI}, "euler", [5e-3, 0.05])
         # The discontinuous-pressure elements (exact here too: the velocity is linear).
         + _adaptive({**m16, **CR2}, "rk45", [1e-7], 0.05) + _adaptive({**m16, **SV2}, "rk45", [1e-7], 0.05)
+        # One mesh per step, moved for the stages.
+        + _fixed({**m32, **PER_STEP}, "rk4", [0.05]) + _adaptive({**m16, **PER_STEP}, "rk45", [1e-7], 0.05)
     )
 
 
@@ -163,6 +166,9 @@ def bumps_settings(quick):
         # The discontinuous-pressure elements in TH2's best setting.
         + _adaptive({**t96, **CR2}, "rk23", [1e-4], 2e-3) + _adaptive({**t96, **SV2}, "rk23", [1e-4], 2e-3)
         + _adaptive({**t96, **CR2, "M": 144, "n_axis": 30}, "rk23", [1e-4], 2e-3)
+        # One mesh per step, moved for the stages, in TH2's best settings.
+        + _adaptive({**t96, **PER_STEP}, "rk23", [1e-4, 1e-5], 2e-3) + _fixed({**t96, **PER_STEP}, "heun", [5e-3])
+        + _fixed({**t96, **PER_STEP, "M": 144, "n_axis": 30}, "heun", [2.5e-3])
     )
 
 
@@ -182,6 +188,7 @@ def describe(s) -> str:
     rep = "quintic/quad" if s.get("curvature") == "quintic" else "spline/nodes"
     al = " arclength" if s.get("redistribute", "none") != "none" else ""
     al += " moving-mesh" if s.get("remesh") == "when-needed" else ""
+    al += " per-step-mesh" if s.get("remesh") == "per-step" else ""
     al += " semi-implicit" if s.get("surface_tension") == "semi-implicit" else ""
     step = f"dt={s['dt']:g}" if "rtol" not in s else f"rtol={s['rtol']:g}"
     return f"{el} {geo} {rep}{al}, M={s['M']} n_axis={s['n_axis']}, {s['integrator']} {step}"
