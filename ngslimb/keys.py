@@ -35,6 +35,8 @@ MEANING = {
     "numerics.motion": ("how the points follow v_h: nodal ((27), the paper's) or flux (the L2 projection of v_h·n, "
                         "so that the polygon's area follows ∫S to round-off)"),
     "numerics.chord_band": "[lo, hi]: when a chord leaves [lo h0, hi h0], re-place M = L/h0 points; []: off",
+    "numerics.mesh_passes": "Netgen's optimisation passes over a new mesh (0-10; 3, its default, gives the paper's "
+                            "meshes; fewer: faster meshing, less regular triangles)",
     "numerics.remesh": "every-step (the paper's: every state and stage), when-needed (move the mesh with Γ1, "
                        "remesh when it degrades) or per-step (a new mesh per step, moved for its stages)",
     "numerics.min_gap": "stop when two parts of Γ1 come closer than this many chord lengths (a cut forming); 0: off",

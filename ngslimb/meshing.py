@@ -94,6 +94,12 @@ class MeshSettings:
     split : str or None
         A refinement of every mesh (a key of :data:`SPLITS`, e.g. "alfeld" for
         Scott–Vogelius), after the checks of Netgen's mesh; None (default): none.
+    passes : int
+        Netgen's optimisation passes over a new 2D mesh (``optsteps2d``; 3, its own
+        default, gives the paper's meshes). Fewer make meshing faster and the triangles
+        less regular (measured: the paper's semicircle 18.7 → 13.1 ms per step with 1,
+        the same exact end points; the paper's bud 61 → 49 s with 1, 0.003 from the
+        3-pass result; with 0 the bud meets a degenerate triangle at t = 0.086).
     """
 
     n_axis: int = 20
@@ -105,6 +111,7 @@ class MeshSettings:
     whole_chords: bool = False
     time_limit: float | None = None
     split: str | None = None
+    passes: int = 3
 
     def __post_init__(self):
         n = self.n_axis
@@ -117,6 +124,9 @@ class MeshSettings:
         if self.time_limit is not None and not (isinstance(self.time_limit, (int, float)) and self.time_limit > 0):
             raise ParameterError(f"the mesher's time limit must be positive, got {self.time_limit!r}")
         geometry_of(self.geometry_order)  # checks the order
+        k = self.passes
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= k <= 10:
+            raise ParameterError(f"numerics.mesh_passes must be an integer from 0 to 10, got {k!r}")
         if self.split is not None and self.split not in SPLITS:
             raise ParameterError(f"unknown mesh split {self.split!r} (known: {', '.join(SPLITS)})")
 
@@ -397,7 +407,7 @@ def mesh_domain(boundary: Boundary, settings: MeshSettings | None = None, *, cur
     t0 = time.perf_counter()
     geo = _spline_geometry(boundary, settings.n_axis, C, bent)
     t1 = time.perf_counter()
-    params = dict(maxh=h, grading=settings.grading, **geometry.mesher_options())
+    params = dict(maxh=h, grading=settings.grading, optsteps2d=settings.passes, **geometry.mesher_options())
     ngmesh = _generate(geo, settings.time_limit or TIME_LIMIT, **params)
     if settings.whole_chords and settings.maxh is None and _splits_chords(ngmesh, boundary.M):
         ngmesh = _whole_chord_mesh(boundary, settings, C, bent, h, ngmesh)
@@ -422,7 +432,7 @@ def _whole_chord_mesh(boundary, settings, C, bent, h, first):
     n_match = matched_n_axis(boundary, at_most=n_axis)
     for h_try, n_try in ((h, n_axis), (1.5 * h, n_axis), (h, n_match)):
         geo = _spline_geometry(boundary, n_try, C, bent)
-        ngmesh = _generate(geo, limit, maxh=h_try, grading=1.0, curvaturesafety=0.01)
+        ngmesh = _generate(geo, limit, maxh=h_try, grading=1.0, curvaturesafety=0.01, optsteps2d=settings.passes)
         if not _splits_chords(ngmesh, boundary.M):
             return ngmesh
     log.info("Netgen splits chords of Γ1 even with a free grading: the multiplier is tied on the split chords")

@@ -165,7 +165,7 @@ def compose(numerics: Mapping, *, gamma_uses_s: bool = False, integrator=None, s
     geometry = geometry_of(element.geometry_order(order, curved))
     maxh = None if n["maxh"] == "auto" else n["maxh"]
     mesh = MeshSettings(n_axis=n["n_axis"], maxh=maxh, geometry_order=geometry.order, curve=n["curvature"],
-                        whole_chords=element.whole_chords, split=element.split)
+                        whole_chords=element.whole_chords, split=element.split, passes=n["mesh_passes"])
     for key in ("dt", "t_end"):
         if not (isinstance(n[key], (int, float)) and math.isfinite(n[key]) and n[key] > 0):
             raise ParameterError(f"numerics.{key} must be positive, got {n[key]!r}")

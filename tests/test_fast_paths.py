@@ -94,3 +94,20 @@ def test_per_step_meshing_on_the_bud_is_within_the_mesh_dependence():
     assert a.meshes == 4 * 5 + 1 and b.meshes == 5 + 1
     d = np.abs(a.final_boundary - b.final_boundary).max()
     assert 1e-6 < d < 2e-3, d
+
+
+def test_fewer_netgen_passes_give_other_meshes_and_the_same_exact_semicircle():
+    from ngslimb import ParameterError
+    from ngslimb.meshing import MeshSettings
+
+    b = shapes.semicircle(M=32)
+    full, quick = mesh_domain(b, n_axis=20), mesh_domain(b, MeshSettings(n_axis=20, passes=0))
+    nv = (len(full.vertex_coordinates()), len(quick.vertex_coordinates()))
+    assert nv[0] == 200 and nv[1] != 200, nv  # passes = 3 is Netgen's own: the paper's mesh
+    sc = scenes.load("semicircle").with_values({"shape.M": 16, "numerics.n_axis": 10, "numerics.t_end": 0.025,
+                                                "numerics.mesh_passes": 0})
+    res = simulate(sc)
+    R = (1 + 2 * 0.005 / 2) ** 5
+    assert np.abs(np.linalg.norm(res.final_boundary, axis=1) - R).max() < 1e-12
+    with pytest.raises(ParameterError, match="numerics.mesh_passes must be an integer from 0 to 10"):
+        sc.with_values({"numerics.mesh_passes": 11})
