@@ -144,7 +144,7 @@ class _Run:
         if not ok:
             return "failed", f"step {n + 1}, from t = {t_n:.6g}: {why}"
         b_new = self._manage(st.boundary)
-        warning = next((w for w in (g.check(b_new) for g in self.num.guards) if w), None)
+        warning = next((w for w in (g.check(b_new, st) for g in self.num.guards) if w), None)
         self.n += 1
         N = self.schedule.N
         self.history.step(self.n, st.t, b_new, h, last=self.n == N)

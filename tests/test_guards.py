@@ -123,3 +123,21 @@ def test_non_finite_solution_stops_the_run():
 
 
 # Bad numerics values (one-line ParameterErrors): test_scenes.BAD_VALUES.
+
+
+def test_a_collapsed_adaptive_step_stops_the_run_with_where_the_curvature_is():
+    from types import SimpleNamespace
+
+    from ngslimb.guards import StepCollapse, guards_for
+
+    b = shapes.three_bumps(M=48)
+    g = StepCollapse(max_steps=1e4)
+    adaptive = SimpleNamespace(adaptive=True, t=0.1, t_end=1.0, last_dt=1e-6)
+    msg = g.check(b, adaptive)
+    kmax = np.abs(b.curve("spline").kappa).max()
+    assert msg.startswith("the adaptive step has collapsed to 1e-06 (9e+05 more steps to t_end = 1)")
+    assert f"max |κ| = {kmax:.3g}" in msg and "a cusp may be forming" in msg
+    assert g.check(b, SimpleNamespace(adaptive=True, t=0.1, t_end=1.0, last_dt=1e-3)) is None  # 900 steps left
+    assert g.check(b, SimpleNamespace(adaptive=False, t=0.1, t_end=1.0, last_dt=1e-6)) is None  # the user's step
+    # Every run has it (the pinch-off check only with min_gap > 0).
+    assert any(isinstance(x, StepCollapse) for x in guards_for(scenes.load("three-bumps").numerics))
