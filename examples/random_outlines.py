@@ -40,6 +40,8 @@ KINDS = (
     ("folds back", "fold"),
     ("mesh", "mesher"),
     ("solution", "solver"),
+    ("grid-scale wave", "unstable step"),
+    ("step has collapsed", "step collapse"),
 )
 
 

@@ -39,6 +39,8 @@ MEANING = {
                             "meshes; fewer: faster meshing, less regular triangles)",
     "numerics.remesh": "every-step (the paper's: every state and stage), when-needed (move the mesh with Γ1, "
                        "remesh when it degrades) or per-step (a new mesh per step, moved for its stages)",
+    "numerics.wave_check": "stop when a grid-scale wave of Γ1 grows at every one of 10 steps, 3-fold in all (an "
+                           "explicit step above its stability limit); false: off",
     "numerics.min_gap": "stop when two parts of Γ1 come closer than this many chord lengths (a cut forming); 0: off",
     "numerics.inverse": "direct solver: umfpack or superlu",
     "output.save_every": "boundaries.npz cadence in steps; 0: every step, thinned to 2000 saved states",

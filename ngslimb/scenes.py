@@ -56,6 +56,7 @@ NUMERICS = {
     "mesh_passes": (int, 3),  # Netgen's optimisation passes over a new mesh (3: its default, the paper's meshes)
     "remesh": (str, "every-step"),  # "when-needed": move the mesh with Γ1; "per-step": moved for the stages
     "min_gap": (float, 0.1),  # stop when two non-neighbouring parts of Γ1 come closer (in chord lengths); 0: off
+    "wave_check": (bool, True),  # stop when a grid-scale wave of Γ1 grows step after step (Δt above the limit)
     "inverse": (str, "umfpack"),
 }
 FIGURES = ("boundary", "mesh", "velocity", "area")

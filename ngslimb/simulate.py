@@ -93,6 +93,7 @@ class _Run:
                                       **num.integrator_options)
         self.stepper.nsteps = self.n = self.n0 = start.step
         self.schedule = num.schedule()
+        self.guards = tuple(g.fresh() for g in num.guards)  # this run's own (some remember earlier states)
         N = self.schedule.N
         every = scene.output["save_every"] or (1 if N is None else max(1, math.ceil(N / MAX_SAVED)))
         self.history = History(start, every, num.curve)
@@ -144,7 +145,7 @@ class _Run:
         if not ok:
             return "failed", f"step {n + 1}, from t = {t_n:.6g}: {why}"
         b_new = self._manage(st.boundary)
-        warning = next((w for w in (g.check(b_new, st) for g in self.num.guards) if w), None)
+        warning = next((w for w in (g.check(b_new, st) for g in self.guards) if w), None)
         self.n += 1
         N = self.schedule.N
         self.history.step(self.n, st.t, b_new, h, last=self.n == N)

@@ -141,3 +141,31 @@ def test_a_collapsed_adaptive_step_stops_the_run_with_where_the_curvature_is():
     assert g.check(b, SimpleNamespace(adaptive=False, t=0.1, t_end=1.0, last_dt=1e-6)) is None  # the user's step
     # Every run has it (the pinch-off check only with min_gap > 0).
     assert any(isinstance(x, StepCollapse) for x in guards_for(scenes.load("three-bumps").numerics))
+
+
+def test_saw_tooth_is_the_alternating_turning_only():
+    from ngslimb.guards import saw_tooth
+
+    assert saw_tooth(shapes.semicircle(M=32).points)[0] < 1e-12  # smooth turning cancels
+    P = shapes.semicircle(M=32).points.copy()
+    eps = 1e-3
+    P[1:-1] *= (1 + eps * (-1.0) ** np.arange(1, 32))[:, None]  # a saw-tooth of radial amplitude eps
+    w, i = saw_tooth(P)
+    h = np.pi / 32
+    assert abs(w - 4 * eps / h) < 0.05 * 4 * eps / h, w  # e_i ≈ ±4 eps R / h: the second difference of ±eps
+
+
+def test_an_explicit_step_above_its_limit_stops_when_the_wave_grows():
+    # Euler on the perturbed semicircle at M = 32 (limit 0.141-0.154): at Δt = 0.2 the
+    # saw-tooth grows 24-fold in 10 steps and the run stops at step 11 with the reason; at
+    # Δt = 0.1 it relaxes and finishes (12 steps: more than the check's window); with the
+    # check off the unstable run ends "finished".
+    from ngslimb.stability import make_scene
+
+    bad = simulate(make_scene(32, 1.0, "euler", 0.2, 4.0, wave_check=True))
+    assert bad.status == "failed" and bad.nsteps == 11
+    assert "a grid-scale wave of Γ1 is growing" in bad.message and "Δt = 0.2 is above" in bad.message
+    good = simulate(make_scene(32, 1.0, "euler", 0.1, 1.2, wave_check=True))
+    assert good.status == "finished" and good.nsteps == 12
+    off = simulate(make_scene(32, 1.0, "euler", 0.2, 2.4))  # the stability study's trials: the check off
+    assert off.status == "finished"
