@@ -187,9 +187,26 @@ class Boundary:
         validate : bool
             Check the new boundary (default True).
         """
-        P = self.points + np.asarray(displacement, dtype=float)
+        D = np.asarray(displacement, dtype=float)
+        P = self.points + D
         P[[0, -1], 0] = 0.0
-        return Boundary(P, validate=validate)
+        try:
+            return Boundary(P, validate=validate)
+        except BoundaryError as exc:
+            raise BoundaryError(f"{exc}{self._step_size_hint(D)}") from None
+
+    def _step_size_hint(self, D: np.ndarray) -> str:
+        """What a displacement that broke the boundary did: the point it moved farthest in units of
+        its chords, and how much smaller a step would move no point by more than half a chord."""
+        ch = self.chords
+        near = np.minimum(np.r_[ch[0], ch], np.r_[ch, ch[-1]])  # the shorter chord at each point
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r = np.linalg.norm(D, axis=1) / near
+        if not np.all(np.isfinite(r)) or r.max() <= 0.5:
+            return ""
+        i = int(np.argmax(r))
+        return (f" (the step moved A_{i} by {r[i]:.2g} times its shorter chord; a step {2 * r[i]:.2g} times "
+                "smaller would move no point by more than half a chord)")
 
     def self_intersections(self) -> list[tuple[int, int]]:
         """Pairs of segments of Γ1 ∪ Γ2 that meet; segment M is Γ2 (see `segment_intersections`)."""

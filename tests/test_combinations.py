@@ -51,7 +51,7 @@ def test_taylor_hood_on_the_moving_mesh_does_not_fail_for_split_chords():
 
 
 # -- the moving mesh with curved geometry -----------------------------------------------------------
-@pytest.mark.parametrize("element, order", [("mini", None), ("taylor-hood", 2),
+@pytest.mark.parametrize("element, order", [("mini", None), pytest.param("taylor-hood", 2, marks=pytest.mark.slow),
                                             pytest.param("taylor-hood", 3, marks=pytest.mark.slow)])
 def test_curved_moving_mesh_on_the_semicircle(element, order):
     # The growth is a similarity: one mesh for the whole run, and the result of a fresh

@@ -84,6 +84,7 @@ def test_per_step_meshing_is_every_step_for_euler_and_one_mesh_per_step_for_rk4(
     assert np.abs(np.linalg.norm(res.final_boundary, axis=1) - R).max() < 1e-12
 
 
+@pytest.mark.slow
 def test_per_step_meshing_on_the_bud_is_within_the_mesh_dependence():
     # RK4 on three-bumps (5 steps of 1e-3): per-step against every-step differs by what two
     # valid meshes differ by (measured 4.8e-4 at 20 steps; the moving mesh 1.6e-3), with a
