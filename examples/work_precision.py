@@ -33,10 +33,12 @@ reference, and refining it does not help (M = 96, 40 edges: 0.37): where the not
 closes the points crowd together and the run converges to a different shape with a
 deep cusp. The same MINI run with equal-arc-length points is 0.039 from the
 reference, MINI on the curved boundary 0.033 (M = 96) and 0.012 (M = 144); TH2
-curved reaches 9e−4 at M = 96 in 5 s, 15 times faster than the paper's setting.
-The discontinuous-pressure elements (CR2, SV2: mass balanced per triangle) are on the
-chart at the settings of TH2's best runs, to show what that balance costs. Failed runs
-are listed and left off the chart.
+curved reaches 9e−4 at M = 96 in 5 s, 15 times faster than the paper's setting, and
+with one Netgen mesh per step (``remesh = "per-step"``, the stages on the moved mesh)
+8.3e−4 in 4.6 s (rk23, rtol 1e−5) or 1.35e−3 in 3.2 s: those runs make the front below
+5e−3. The discontinuous-pressure elements (CR2, SV2: mass balanced per triangle) are on
+the chart at the settings of TH2's best runs, to show what that balance costs. Failed
+runs are listed and left off the chart.
 
 Prints, per case, the runs, the Pareto front (the runs no other run beats in both
 wall time and error) as markdown tables, "recommended settings" read off the front,
