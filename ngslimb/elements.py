@@ -146,6 +146,19 @@ class Element:
         return f"<element {self.name}>"
 
 
+def _triple(element: Element, mesh, k: int, Q, bubble: bool = False) -> Spaces:
+    """The compound space of (18)–(25): Pk velocities (with the cubic bubble if asked),
+    the pressure space `Q`, and the Pk multiplier on Γ1 only."""
+    import ngsolve as ng
+
+    V = ng.VectorH1(mesh, order=k, dirichletx="gamma2")
+    if bubble:
+        V.SetOrder(ng.TRIG, 3)  # adds the cubic bubble on each triangle
+        V.Update()
+    L = ng.H1(mesh, order=k, definedon=mesh.Boundaries("gamma1"))
+    return Spaces(V, Q, L, V * Q * L, k, element.name)
+
+
 def _h1_per_triangle(k: int) -> float:
     """Dofs of a scalar continuous Pk space per triangle: vertices + (k−1) per edge + interior."""
     return 0.5 + 1.5 * (k - 1) + (k - 1) * (k - 2) / 2 if k >= 1 else 0.0
@@ -169,12 +182,7 @@ class Mini(Element):
     def spaces(self, mesh, order: int = 1) -> Spaces:
         import ngsolve as ng
 
-        V = ng.VectorH1(mesh, order=1, dirichletx="gamma2")
-        V.SetOrder(ng.TRIG, 3)  # adds the cubic bubble on each triangle
-        V.Update()
-        Q = ng.H1(mesh, order=1)
-        L = ng.H1(mesh, order=1, definedon=mesh.Boundaries("gamma1"))
-        return Spaces(V, Q, L, V * Q * L, 1, self.name)
+        return _triple(self, mesh, 1, ng.H1(mesh, order=1), bubble=True)
 
 
 class TaylorHood(Element):
@@ -205,10 +213,7 @@ class TaylorHood(Element):
     def spaces(self, mesh, order: int = 2) -> Spaces:
         import ngsolve as ng
 
-        V = ng.VectorH1(mesh, order=order, dirichletx="gamma2")
-        Q = ng.H1(mesh, order=order - 1)
-        L = ng.H1(mesh, order=order, definedon=mesh.Boundaries("gamma1"))
-        return Spaces(V, Q, L, V * Q * L, order, self.name)
+        return _triple(self, mesh, order, ng.H1(mesh, order=order - 1))
 
 
 def _p3_multiplier_refusal(element: Element, order: int, curved: bool) -> str | None:
@@ -260,12 +265,7 @@ class CrouzeixRaviart(Element):
     def spaces(self, mesh, order: int = 2) -> Spaces:
         import ngsolve as ng
 
-        V = ng.VectorH1(mesh, order=2, dirichletx="gamma2")
-        V.SetOrder(ng.TRIG, 3)  # adds the cubic bubble on each triangle
-        V.Update()
-        Q = ng.L2(mesh, order=1)
-        L = ng.H1(mesh, order=2, definedon=mesh.Boundaries("gamma1"))
-        return Spaces(V, Q, L, V * Q * L, 2, self.name)
+        return _triple(self, mesh, 2, ng.L2(mesh, order=1), bubble=True)
 
 
 class ScottVogelius(Element):
@@ -308,10 +308,7 @@ class ScottVogelius(Element):
     def spaces(self, mesh, order: int = 2) -> Spaces:
         import ngsolve as ng
 
-        V = ng.VectorH1(mesh, order=order, dirichletx="gamma2")
-        Q = _global(ng.L2(mesh, order=order - 1))
-        L = ng.H1(mesh, order=order, definedon=mesh.Boundaries("gamma1"))
-        return Spaces(V, Q, L, V * Q * L, order, self.name)
+        return _triple(self, mesh, order, _global(ng.L2(mesh, order=order - 1)))
 
 
 #: The elements by name (``numerics.element``).
