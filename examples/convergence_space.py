@@ -255,31 +255,18 @@ def errors(problem: Problem, case: Case, M: int, ref: dict | None, solve=solve_c
 PROBLEMS = {"half-ellipse": ellipse_problem, "manufactured": manufactured_problem}
 
 
-def _errors_job(job: dict) -> dict:
-    """:func:`errors` of one (problem, case, M) where it lands (the problem rebuilt there by name)."""
+def _errors_job(item) -> dict:
+    """:func:`errors` of one (problem name, reference, case, M) where it lands (the problem rebuilt there)."""
+    name, ref, case, M = item
     with single_blas_thread():
-        return errors(PROBLEMS[job["problem"]](), job["case"], job["M"], job["ref"])
+        return errors(PROBLEMS[name](), case, M, ref)
 
 
 def _errors_on_workers(todo, workers: int) -> list:
     """The rows of `todo` ((problem, reference, case, M) each) on `workers` Dask processes, in order."""
-    from ngslimb.engines import make_engine
+    from ngslimb.engines import map_jobs
 
-    jobs = [{"id": k, "values": {}, "problem": p.name, "ref": r, "case": c, "M": M}
-            for k, (p, r, c, M) in enumerate(todo)]
-    rows = {}
-
-    def on_row(job, row):
-        if "err_vn" not in row:  # the worker died
-            raise RuntimeError(f"{job['problem']} {job['case'].label} M = {job['M']}: {row.get('message')}")
-        rows[job["id"]] = row
-
-    engine = make_engine(workers)
-    try:
-        engine.run(_errors_job, jobs, on_row)
-    finally:
-        engine.close()
-    return [rows[k] for k in range(len(todo))]
+    return map_jobs(_errors_job, [(p.name, r, c, M) for p, r, c, M in todo], workers)
 
 
 def _error_table(rows, problem, key, Ms, cases=CASES):

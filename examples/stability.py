@@ -306,31 +306,21 @@ def adaptive_run(M: int, integrator: str = "rk23", T: float = ADAPTIVE_T, rtol: 
     }
 
 
-def _adaptive_job(job: dict) -> dict:
-    M, name, rtol, atol = job["args"]
+def _adaptive_job(todo) -> dict:
+    M, name, rtol, atol = todo
     return adaptive_run(M, name, ADAPTIVE_T, rtol, atol)
 
 
 def _adaptive_runs(todo, workers=0) -> list:
     """:func:`adaptive_run` of each (M, integrator, rtol, atol), on the sweep engine; in `todo`'s order."""
-    from ngslimb.engines import make_engine
+    from ngslimb.engines import map_jobs
 
-    rows = {}
-
-    def on_row(job, a):
-        M, name, rtol, _ = job["args"]
-        if "mean_dt" not in a:  # its worker died: nothing to report for it
-            raise RuntimeError(f"adaptive run M = {M} {name}: {a.get('message')}")
-        rows[job["id"]] = a
-        print(f"  adaptive M={M} {name} rtol={rtol:g}: {a['status']}, {a['message']} ({a.get('wall_s', 0):.1f} s)",
+    def show(item, a):
+        M, name, rtol, _ = item
+        print(f"  adaptive M={M} {name} rtol={rtol:g}: {a['status']}, {a['message']} ({a['wall_s']:.1f} s)",
               flush=True)
 
-    engine = make_engine(workers)
-    try:
-        engine.run(_adaptive_job, [{"id": k, "values": {}, "args": t} for k, t in enumerate(todo)], on_row)
-    finally:
-        engine.close()
-    return [rows[k] for k in range(len(todo))]
+    return map_jobs(_adaptive_job, todo, workers, on_result=show)
 
 
 # Report

@@ -27,7 +27,7 @@ import uuid
 
 from .errors import ParameterError
 
-__all__ = ["SerialEngine", "DaskEngine", "make_engine", "THREAD_ENV"]
+__all__ = ["SerialEngine", "DaskEngine", "make_engine", "map_jobs", "THREAD_ENV"]
 
 log = logging.getLogger(__name__)
 
@@ -191,6 +191,48 @@ class DaskEngine:
         if self._level is not None:
             logging.getLogger("distributed").setLevel(self._level)
             self._level = None
+
+
+def _call(job: dict) -> dict:
+    """The task of :func:`map_jobs`: ``fn(item)``, wrapped so that a result always has ``"result"``."""
+    return {"result": job["fn"](job["item"])}
+
+
+def map_jobs(fn, items, workers: int = 0, on_result=None) -> list:
+    """``[fn(item) for item in items]`` on the sweep engine (here for 0 workers, else on Dask), in order.
+
+    Parameters
+    ----------
+    fn : callable
+        Applied where the job lands (it must pickle for Dask: an importable function, or
+        one of a script run as ``__main__``).
+    items : iterable
+    workers : int
+        As for :func:`make_engine`.
+    on_result : callable, optional
+        ``on_result(item, result)`` as each result arrives (in the order they finish).
+
+    Raises
+    ------
+    RuntimeError
+        A job whose worker died or whose task raised, naming the item.
+    """
+    items = list(items)
+    results = {}
+
+    def on_row(job, row):
+        if "result" not in row:  # the engine's own row: the worker died or the task raised
+            raise RuntimeError(f"job {job['id']} ({repr(job['item'])[:80]}): {row.get('message')}")
+        results[job["id"]] = row["result"]
+        if on_result is not None:
+            on_result(job["item"], row["result"])
+
+    engine = make_engine(workers)
+    try:
+        engine.run(_call, [{"id": k, "values": {}, "item": it, "fn": fn} for k, it in enumerate(items)], on_row)
+    finally:
+        engine.close()
+    return [results[k] for k in range(len(items))]
 
 
 def make_engine(workers: int | None = None, scheduler: str | None = None, client=None):

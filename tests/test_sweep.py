@@ -149,3 +149,12 @@ def test_dask_local_cluster_gives_the_serial_rows_and_survives_a_dead_worker(tmp
     # The dead worker's point runs again on resume (without the collect that killed it).
     again = resume_sweep(tmp_path / "dask", workers=0, progress=False)
     assert again.ran == 1 and again.success
+
+
+def test_map_jobs_keeps_the_order_and_reports_each_result():
+    from ngslimb.engines import map_jobs
+
+    seen = []
+    squares = map_jobs(lambda x: x * x, range(5), workers=0, on_result=lambda i, r: seen.append((i, r)))
+    assert squares == [0, 1, 4, 9, 16]
+    assert seen == [(i, i * i) for i in range(5)]
