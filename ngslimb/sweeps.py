@@ -273,61 +273,88 @@ def sweep(scene, grid, *, out=None, workers: int | None = None, scheduler: str |
     out = Path(out) if out is not None else None
     state = {"format": "ngslimb-sweep 1", "scene": base.to_dict(), "grid": grid.to_dict(),
              "time_limit": time_limit, "outputs": outputs}
-    done = _prepare(out, state, points, ids, resume)
+    table = _Table(out, state, ids, points, grid.keys, _prepare(out, state, points, ids, resume))
+    jobs = _jobs(base, state, table, collect, out)
+    engine = make_engine(workers, scheduler, client) if jobs else None
+    where = engine.describe() if engine else "nothing to run"  # before the run closes it
+    interrupted = _run(engine, jobs, table, _progress(progress, len(jobs), engine), where)
+    return SweepResult(rows=table.rows(), keys=grid.keys, out=out, seconds=time.perf_counter() - t0,
+                       engine=where, ran=len(jobs), interrupted=interrupted)
 
-    # Points refused up front need no worker: their scene is checked here (a millisecond each).
-    rows, jobs = {}, []
-    quiet = {} if outputs else QUIET_OUTPUT
-    for pid, p in zip(ids, points, strict=True):
-        if pid in done:
-            rows[pid] = done[pid]
+
+class _Table:
+    """The rows of a sweep by point id, and its tables in `out` rewritten as rows arrive (at most once a second)."""
+
+    def __init__(self, out, state, ids, points, keys, rows):
+        self.out, self.state, self.ids, self.points, self.keys = out, state, ids, points, keys
+        self.by_id = dict(rows)
+        self._written = 0.0
+
+    def rows(self) -> list:
+        return [self.by_id.get(pid) or {"id": pid, **p, "status": "missing", "message": "not run"}
+                for pid, p in zip(self.ids, self.points, strict=True)]
+
+    def add(self, row: dict) -> None:
+        self.by_id[row["id"]] = row
+        if self.out and time.perf_counter() - self._written > 1.0:
+            self.write()
+
+    def write(self) -> None:
+        if self.out:
+            _write_tables(self.out, self.state, self.rows(), self.keys)
+            self._written = time.perf_counter()
+
+
+def _jobs(base, state, table: _Table, collect, out) -> list:
+    """The runs to do: every point without a row yet whose scene is valid; the others' rows
+    ("refused") are booked here, needing no worker (a scene is checked in about a millisecond)."""
+    quiet = {} if state["outputs"] else QUIET_OUTPUT
+    jobs = []
+    for pid, p in zip(table.ids, table.points, strict=True):
+        if pid in table.by_id:
             continue
         try:
             base.with_values({**quiet, **p})
         except NgslimbError as exc:
-            rows[pid] = {"id": pid, **p, "status": "refused", "message": str(exc)}
+            table.by_id[pid] = {"id": pid, **p, "status": "refused", "message": str(exc)}
             continue
-        jobs.append({"id": pid, "scene": base.to_dict(), "values": p, "time_limit": time_limit, "collect": collect,
-                     "outputs": outputs, "folder": str(out / "runs" / pid) if out else None})
+        jobs.append({"id": pid, "scene": state["scene"], "values": p, "time_limit": state["time_limit"],
+                     "collect": collect, "outputs": state["outputs"],
+                     "folder": str(out / "runs" / pid) if out else None})
+    return jobs
 
-    engine = make_engine(workers, scheduler, client) if jobs else None
-    show = progress if callable(progress) else None
-    if show is None and progress is not False and jobs:
-        bar = SweepProgress(len(jobs), engine.slots)
-        if progress or bar.live:
-            show = bar
-    keys = grid.keys
-    last_write = [0.0]
 
-    def table_rows():
-        return [rows.get(pid) or {"id": pid, **p, "status": "missing", "message": "not run"}
-                for pid, p in zip(ids, points, strict=True)]
+def _progress(progress, njobs: int, engine):
+    """What receives each row: the caller's callable, a :class:`SweepProgress`, or None."""
+    if callable(progress):
+        return progress
+    if progress is False or not njobs:
+        return None
+    bar = SweepProgress(njobs, engine.slots)
+    return bar if progress or bar.live else None
 
+
+def _run(engine, jobs, table: _Table, show, where: str = "") -> bool:
+    """Run the jobs, booking each row as it arrives; whether the user stopped it (Ctrl-C). The tables
+    are written whatever happens."""
     def on_row(job, row):
-        rows[job["id"]] = row
+        table.add(row)
         if show:
             show(row)
-        if out and time.perf_counter() - last_write[0] > 1.0:
-            _write_tables(out, state, table_rows(), keys)
-            last_write[0] = time.perf_counter()
 
-    if engine is not None:
-        log.info("sweep of %d points (%d to run) %s", len(points), len(jobs), engine.describe())
-    interrupted = False
+    if engine is None:
+        table.write()
+        return False
+    log.info("sweep of %d points (%d to run) %s", len(table.ids), len(jobs), where)
     try:
-        if engine is not None:
-            engine.run(run_point, jobs, on_row)
+        engine.run(run_point, jobs, on_row)
     except KeyboardInterrupt:
-        interrupted = True
-        log.warning("sweep stopped: %d of %d points have rows", len(rows), len(points))
+        log.warning("sweep stopped: %d of %d points have rows", len(table.by_id), len(table.ids))
+        return True
     finally:
-        name = engine.describe() if engine else "nothing to run"
-        if engine is not None:
-            engine.close()
-        if out:
-            _write_tables(out, state, table_rows(), keys)
-    return SweepResult(rows=table_rows(), keys=keys, out=out, seconds=time.perf_counter() - t0, engine=name,
-                       ran=len(jobs), interrupted=interrupted)
+        engine.close()
+        table.write()
+    return False
 
 
 def _check_keys(base, keys) -> None:
