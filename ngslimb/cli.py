@@ -142,6 +142,11 @@ def _one_interrupt():
         signal.signal(signal.SIGINT, signal.SIG_IGN if seen else previous)
 
 
+def _g(value) -> str:
+    """A number of a summary in two digits ("n/a" for a null)."""
+    return "n/a" if value is None else f"{value:.2g}"
+
+
 def _report(data: dict, res, out: Path, say) -> None:
     """The few numbers of a run worth a glance, from its summary.json."""
     (x0, y0), (xM, yM) = data["endpoints"]
@@ -150,6 +155,12 @@ def _report(data: dict, res, out: Path, say) -> None:
         + (f" (expected {expected:.7g})" if expected is not None else ""))
     if "radius_exact" in data:
         say(f"  exact radius {data['radius_exact']:.7g}, max radial error {data['max_radial_error']:.3g}")
+    est = data.get("error_estimate")
+    if est:
+        say(f"  estimated error at t = {data['t_end']:.6g}: {_g(est['total'])} (time {_g(est['time'])}, "
+            f"space {_g(est['space'])}); companions {est['cost_s']:.2f} s")
+        for note in est["notes"]:
+            say(f"  note: {note}")
     mi, mf = data["mesh"]["initial"], data["mesh"]["final"]
     if mi and mf:
         say(f"  mesh {mi['vertices']}/{mi['triangles']} -> {mf['vertices']}/{mf['triangles']} vertices/triangles")

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .boundary import Boundary
-from .observers import COLUMNS, Checkpoint, Frame
+from .observers import COLUMNS, ESTIMATE_COLUMNS, Checkpoint, Frame
 
 __all__ = ["Result", "History", "Start", "PHASES", "MAX_SAVED"]
 
@@ -74,6 +74,8 @@ class Result:
         ``diagnostics.csv`` holds.
     interrupted : bool
         The user stopped the run (Ctrl-C); writers then skip what takes long (figures).
+    estimate : Estimate or None
+        The estimated time, spatial and total errors (``numerics.estimate``).
     """
 
     scene: object
@@ -99,6 +101,22 @@ class Result:
     numerics: str = ""
     diagnostics: dict = field(default_factory=dict)
     interrupted: bool = False
+    estimate: object = None
+
+    def estimate_columns(self) -> dict:
+        """The estimate as columns over the states (``ESTIMATE_COLUMNS``): NaN but where it was made."""
+        rows = len(self.diagnostics.get("step", ()))
+        cols = {c: np.full(rows, np.nan) for c in ESTIMATE_COLUMNS}
+        if self.estimate is None or not rows:
+            return cols
+        where = {int(s): i for i, s in enumerate(self.diagnostics["step"])}
+        e = self.estimate
+        for k, step in enumerate(e.steps):
+            i = where.get(int(step))
+            if i is not None:
+                for c, v in zip(ESTIMATE_COLUMNS, (e.time[k], e.space[k], e.total[k]), strict=True):
+                    cols[c][i] = v
+        return cols
 
     @property
     def success(self) -> bool:

@@ -33,6 +33,7 @@ from .errors import BoundaryError, ParameterError
 from .registry import Registry
 
 __all__ = [
+    "replay",
     "Integrator",
     "ForwardEuler",
     "ExplicitRungeKutta",
@@ -741,6 +742,60 @@ INTEGRATORS = Registry("numerics.integrator", [
     ForwardEuler, Heun, SSPRK3, RK4, Extrapolation2, Extrapolation3,
     BogackiShampine23, DormandPrince45, AdaptiveExtrapolation12, AdaptiveExtrapolation23,
 ])
+
+
+def replay(integrator, times) -> type[Integrator]:
+    """`integrator` stepping from one of `times` to the next, without step control.
+
+    For an adaptive pair every step is accepted as it is (its propagated solution,
+    first-same-as-last reuse included), so replaying a run's accepted times
+    reproduces it; replaying them with every step halved gives the same scheme on
+    steps half as long (``ngslimb.estimate``).
+
+    Parameters
+    ----------
+    integrator : str or Integrator subclass
+    times : sequence of float
+        Increasing times t0 < t1 < …; the run steps to each in turn (and to its t_end).
+
+    Returns
+    -------
+    Integrator subclass
+        ``adaptive`` in the sense of choosing its own steps (the run's schedule then
+        follows it); the tolerances of an adaptive pair are kept but not used.
+    """
+    cls = get_integrator(integrator)
+    T = np.asarray(times, dtype=float)
+
+    class Replay(cls):
+        name = f"{cls.name} on given times"
+        adaptive = True
+        rtol = getattr(cls, "rtol", 1e-5)
+        atol = getattr(cls, "atol", 1e-7)
+
+        def __init__(self, rhs, boundary, t0=0.0, dt=1e-3, *, t_end=None, **tolerances):
+            if cls.adaptive:
+                super().__init__(rhs, boundary, t0=t0, dt=dt, t_end=t_end, **tolerances)
+            else:
+                super().__init__(rhs, boundary, t0=t0, dt=dt, t_end=t_end)
+
+        def step(self, dt=None):
+            later = T[T > self.t * (1 + 1e-13) + 1e-300]
+            h = (later[0] if len(later) else self.t_end) - self.t
+            if cls.adaptive:
+                self.dt = h  # the try is the given step (the pair's stage solves may need its size)
+            return super().step(h if dt is None else min(h, dt))
+
+        def _controlled(self, h_max, attempt):
+            """The given step, accepted whatever its error estimate."""
+            try:
+                b_new, _, extra = attempt(h_max)
+            except (BoundaryError, _Rejected) as exc:
+                return False, f"invalid step of h = {h_max:.3g} at t = {self.t:.6g}: {exc}", 0.0, None
+            self.boundary = b_new
+            return True, None, h_max, extra
+
+    return Replay
 
 
 def get_integrator(integrator) -> type[Integrator]:

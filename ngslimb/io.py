@@ -37,7 +37,8 @@ def summary(res: Result) -> dict:
     ms_per_step, endpoints [[x0, y0], [xM, yM]], area, area_expected,
     area_balance_rel (|area − area_expected| / area), mesh {initial, final}
     {vertices, triangles}, timings_ms_per_step (per phase), M, dt; for a semicircle
-    with constant S: radius_exact (R0 e^{St/2}) and max_radial_error.
+    with constant S: radius_exact (R0 e^{St/2}) and max_radial_error; with
+    ``numerics.estimate``: error_estimate (``Estimate.to_json``).
     """
     P = res.final_boundary
     area, expected = float(res.area[-1]), float(res.area_expected[-1])
@@ -66,6 +67,8 @@ def summary(res: Result) -> dict:
         R = float(semicircle_exact(out["t_end"], shape["R0"], phys["S"], phys["gamma"])["R"])
         out["radius_exact"] = R
         out["max_radial_error"] = radial_error(P, R)
+    if getattr(res, "estimate", None) is not None:
+        out["error_estimate"] = res.estimate.to_json()
     return out
 
 

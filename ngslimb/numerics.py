@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from .curves import CURVES
 from .elements import ELEMENTS, Element
 from .errors import ParameterError
+from .estimate import ESTIMATES
 from .geometry import Geometry, geometry_of
 from .guards import guards_for
 from .integrators import get_integrator, integrator_options
@@ -67,6 +68,8 @@ class Numerics:
     solver : LinearSolver
     guards : tuple of Guard
     dt, t_end : float
+    estimator : NoEstimate or Companions
+        How the run's errors are estimated (``ngslimb.estimate``).
     """
 
     element: Element
@@ -86,6 +89,7 @@ class Numerics:
     guards: tuple
     dt: float
     t_end: float
+    estimator: object = ESTIMATES["none"]
 
     # -- what a run builds from them ----------------------------------------------------
     def make_mesher(self):
@@ -178,7 +182,7 @@ def compose(numerics: Mapping, *, gamma_uses_s: bool = False, integrator=None, s
         motion=motion,
         chord_band=check_band(n["chord_band"]), solver=linear_solver(n["inverse"] if solver is None else solver),
         guards=guards_for(n),
-        dt=float(n["dt"]), t_end=float(n["t_end"]),
+        dt=float(n["dt"]), t_end=float(n["t_end"]), estimator=ESTIMATES.lookup(n["estimate"]),
     )
 
 

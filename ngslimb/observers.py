@@ -13,13 +13,15 @@ import numpy as np
 
 from .boundary import Boundary
 
-__all__ = ["Frame", "Observer", "Checkpoint", "COLUMNS"]
+__all__ = ["Frame", "Observer", "Checkpoint", "COLUMNS", "ESTIMATE_COLUMNS"]
 
 #: What a run records of every state (``diagnostics.csv``, ``Result.diagnostics``), in order.
 COLUMNS = (
     "step", "t", "dt", "area", "area_expected", "min_chord", "max_chord", "max_abs_kappa",
     "vertices", "triangles", "ms",
 )
+#: Columns a run with ``numerics.estimate`` adds after :data:`COLUMNS` (filled at the estimated states).
+ESTIMATE_COLUMNS = ("err_time", "err_space", "err_total")
 
 
 @dataclass(frozen=True, eq=False)

@@ -45,7 +45,7 @@ import numpy as np
 from . import io, vtk
 from .vtk import read_pvd
 from .errors import NgslimbError, ParameterError
-from .observers import COLUMNS, Observer
+from .observers import COLUMNS, ESTIMATE_COLUMNS, Observer
 from .scenes import FIGURES
 
 __all__ = [
@@ -91,8 +91,25 @@ def write_diagnostics(path, diagnostics: dict) -> Path:
     """Write ``diagnostics.csv`` from columns (``Result.diagnostics``), the format :class:`RunWriter` writes."""
     path = Path(path)
     rows = zip(*(diagnostics[c] for c in COLUMNS), strict=True)
-    path.write_text(",".join(COLUMNS) + "\n" + "".join(_row(r) for r in rows))
+    extra = [c for c in ESTIMATE_COLUMNS if c in diagnostics]
+    lines = [_row(r) for r in rows]
+    if extra:  # an estimated run's columns, after the usual ones
+        more = zip(*(diagnostics[c] for c in extra), strict=True)
+        lines = [line[:-1] + "".join("," + ("" if not np.isfinite(v) else _num(v)) for v in vals) + "\n"
+                 for line, vals in zip(lines, more, strict=True)]
+    path.write_text(",".join(COLUMNS + tuple(extra)) + "\n" + "".join(lines))
     return path
+
+
+def add_estimate(path, result) -> None:
+    """Add the estimate's columns to a run's ``diagnostics.csv`` (rows matched by step; a resumed run's earlier
+    rows get empty fields)."""
+    path = Path(path)
+    diag = read_diagnostics(path)
+    where = {int(s): i for i, s in enumerate(result.diagnostics["step"])}
+    for c, col in result.estimate_columns().items():
+        diag[c] = np.array([col[where[int(s)]] if int(s) in where else np.nan for s in diag["step"]])
+    write_diagnostics(path, diag)
 
 
 def read_diagnostics(path) -> dict:
@@ -128,6 +145,11 @@ def _prepare_append(path: Path) -> set[int]:
     if not text:
         return set()
     header = text.split("\n", 1)[0]
+    if header.startswith(",".join(COLUMNS) + ",") and set(header.split(",")[len(COLUMNS):]) <= set(ESTIMATE_COLUMNS):
+        # An estimated run's file: the estimate was of that run, the resumed one is not estimated yet.
+        diag = read_diagnostics(path)
+        write_diagnostics(path, {c: diag[c] for c in COLUMNS})
+        return set(int(s) for s in diag["step"])
     if header != ",".join(COLUMNS):
         raise ParameterError(f"{path}: cannot append, its columns are {header!r}, expected {','.join(COLUMNS)!r}")
     if not text.endswith("\n"):
@@ -600,6 +622,8 @@ class RunWriter(Observer):
         if self._csv is not None:
             self._csv.close()
             self._csv = None
+        if result.estimate is not None:
+            add_estimate(self.out_dir / CSV_NAME, result)
         history = self._save(result)
         if result.interrupted:
             log.info("interrupted: no figures drawn (ngslimb plot %s draws them)", self.out_dir)

@@ -57,6 +57,10 @@ NUMERICS = {
     "remesh": (str, "every-step"),  # "when-needed": move the mesh with Γ1; "per-step": moved for the stages
     "min_gap": (float, 0.1),  # stop when two non-neighbouring parts of Γ1 come closer (in chord lengths); 0: off
     "wave_check": (bool, True),  # stop when a grid-scale wave of Γ1 grows step after step (Δt above the limit)
+    "estimate": (str, "none"),  # error estimates from companion runs (ngslimb.estimate): none or companions
+    "tol": (float, 0.0),  # wanted accuracy of the boundary positions (a length); ngslimb chooses M, rtol, ...; 0: off
+    "tol_rel": (float, 0.0),  # the same relative to the bud's size (its height or width); 0: off
+    "verify": (bool, False),  # under tol: estimate the chosen run with its own companions too
     "inverse": (str, "umfpack"),
 }
 FIGURES = ("boundary", "mesh", "velocity", "area")

@@ -22,7 +22,8 @@ import math
 import time
 
 from .boundary import Boundary
-from .errors import NgslimbError
+from .accuracy import tolerance_of
+from .errors import NgslimbError, ParameterError
 from .history import MAX_SAVED, PHASES, History, Result, Start
 from .meshing import mesh_domain
 from .observers import Checkpoint, Frame, Observer
@@ -34,7 +35,7 @@ log = logging.getLogger(__name__)
 
 
 def simulate(scene, *, integrator=None, solver=None, callback=None, observers=(), resume: Checkpoint | None = None,
-             **numerics) -> Result:
+             estimator=None, **numerics) -> Result:
     """Run a scene: a mesh and a Stokes solve per stage, the boundary moved by (27).
 
     Parameters
@@ -51,6 +52,9 @@ def simulate(scene, *, integrator=None, solver=None, callback=None, observers=()
         Receive every state (:class:`Frame`), e.g. file writers and progress bars.
     resume : Checkpoint, optional
         Go on from this state instead of Γ1(0); steps are numbered on from it.
+    estimator : object, optional
+        Overrides ``numerics.estimate``: ``estimate(scene, result, run) -> Estimate``
+        after the run (``ngslimb.estimate``).
     **numerics
         Overrides of the scene's keys by name (``dt=1e-3``, ``element="taylor-hood"``),
         as in :meth:`Scene.replace`.
@@ -64,8 +68,28 @@ def simulate(scene, *, integrator=None, solver=None, callback=None, observers=()
     wall0 = time.perf_counter()
     if numerics:
         scene = scene.replace(**numerics)
+    tol = tolerance_of(scene)
+    if tol > 0:
+        if resume is not None:
+            raise ParameterError("numerics.tol chooses the run's M and rtol afresh: it does not resume; set "
+                                 "numerics.tol = 0 and the chosen keys (its scene.toml's message names them)")
+        from .accuracy import run_to_tolerance
+
+        def one(sc, final, estimator=None):  # the pilot quietly; the chosen run with the observers
+            return simulate(sc, integrator=integrator, solver=solver, callback=callback if final else None,
+                            observers=observers if final else (), estimator=estimator)
+
+        res = run_to_tolerance(scene, tol, one, verify=scene.numerics["verify"])
+        res.wall_time = time.perf_counter() - wall0
+        return res
     run = _Run(scene, scene.compose(integrator=integrator, solver=solver), resume, observers, callback)
     res = run.execute()
+    estimator = run.num.estimator if estimator is None else estimator
+    if estimator.active and not res.interrupted and len(res.t) > 1:
+        # Companion runs of the same scene (ngslimb.estimate), with the same overrides.
+        res.estimate = estimator.estimate(
+            scene, res, lambda sc, start, integ: simulate(sc, integrator=integ, solver=solver, resume=start))
+        res.diagnostics.update(res.estimate_columns())
     res.wall_time = time.perf_counter() - wall0
     (log.info if res.status == "finished" else log.warning)(
         "scene %s %s: %s; %d steps, %.3g ms/step", scene.name, res.status, res.message, res.nsteps, res.ms_per_step
@@ -85,6 +109,7 @@ class _Run:
         self.physics = scene.make_physics()
         start = Start.of(scene, resume)
         # A mesh far too fine is bad input: say so before the run (ParameterError).
+        num.estimator.check(start.boundary)
         size = num.estimate(start.boundary)
         log.info("about %.3g triangles, %.3g unknowns, %d solves per step", size["triangles"], size["unknowns"],
                  size["solves_per_step"])

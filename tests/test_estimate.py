@@ -1,0 +1,121 @@
+"""Error estimates from companion runs (``numerics.estimate = "companions"``, ngslimb.estimate).
+
+The estimate is checked against true errors: the semicircle's exact radius e^t (its
+error is the integrator's), and a half-ellipse relaxing under surface tension against
+a converged reference (its error is mostly the spatial one), each over three levels.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+pytest.importorskip("ngsolve")
+
+import ngslimb as nl
+from ngslimb import cli
+from ngslimb.convergence import hausdorff
+from ngslimb.errors import ParameterError
+from ngslimb.estimate import nominal_order
+from ngslimb.integrators import replay
+from ngslimb.output import read_diagnostics
+
+
+def _semicircle(**values):
+    sc = nl.scenes.load("semicircle")
+    return sc.with_values({"shape.M": 12, "numerics.n_axis": 8, "numerics.t_end": 0.2,
+                           "numerics.estimate": "companions", **values})
+
+
+def _radial_error(res):
+    return float(np.abs(np.hypot(*res.final_boundary.T) - np.exp(res.t[-1])).max())
+
+
+_RK23 = [{"numerics.integrator": "rk23", "numerics.rtol": r, "numerics.atol": r / 100} for r in (1e-3, 1e-4, 1e-5)]
+
+
+@pytest.mark.parametrize("values", [
+    {"numerics.dt": 0.04}, {"numerics.dt": 0.02}, {"numerics.dt": 0.01},
+    *(pytest.param(v, marks=pytest.mark.slow) for v in _RK23),
+], ids=["euler-0.04", "euler-0.02", "euler-0.01", "rk23-1e-3", "rk23-1e-4", "rk23-1e-5"])
+def test_the_estimate_is_within_3x_of_the_semicircles_true_error(values):
+    res = nl.simulate(_semicircle(**values))
+    true, est = _radial_error(res), res.estimate.total[-1]
+    assert res.status == "finished" and true > 1e-7
+    assert true / 3 <= est <= 3 * true, (true, est)
+    # The semicircle stays a circle on every mesh: its error is the integrator's.
+    assert res.estimate.space[-1] < 1e-3 * res.estimate.time[-1]
+
+
+def test_replaying_an_adaptive_runs_step_times_reproduces_it():
+    sc = _semicircle(**{"numerics.integrator": "rk45", "numerics.rtol": 1e-4, "numerics.estimate": "none"})
+    res = nl.simulate(sc)
+    again = nl.simulate(sc, integrator=replay("rk45", res.t_all))
+    assert again.nsteps == res.nsteps and np.allclose(again.t_all, res.t_all, rtol=0, atol=1e-14)
+    assert np.abs(again.final_boundary - res.final_boundary).max() < 1e-13
+
+
+def _ellipse():
+    return nl.Scene(name="ellipse", shape={"kind": "half-ellipse", "M": 16, "a": 1.0, "b": 1.6},
+                    physics={"mu": 1.0, "S": 0.0, "gamma": 1.0},
+                    numerics={"dt": 0.004, "t_end": 0.2, "n_axis": 10})
+
+
+@pytest.mark.slow
+def test_the_estimate_is_within_3x_of_a_relaxing_half_ellipses_error():
+    """Mostly spatial error (MINI on the polygon, order 2)."""
+    sc = _ellipse()
+    ref = nl.simulate(sc.with_values({
+        "shape.M": 128, "numerics.n_axis": 80, "numerics.element": "taylor-hood", "numerics.curved": True,
+        "numerics.kappa_at": "quadrature", "numerics.curvature": "quintic", "numerics.integrator": "rk45",
+        "numerics.rtol": 1e-8, "numerics.atol": 1e-10}))
+    ratios = []
+    for M in (16, 32, 64):
+        res = nl.simulate(sc.with_values({"shape.M": M, "numerics.n_axis": round(10 * M / 16),
+                                          "numerics.estimate": "companions"}))
+        true = hausdorff(res.final_boundary, ref.final_boundary)
+        ratios.append(res.estimate.total[-1] / true)
+        assert res.estimate.space[-1] > 3 * res.estimate.time[-1]  # the spatial part is the larger
+    assert all(1 / 3 <= r <= 3 for r in ratios), ratios
+
+
+def test_summary_and_diagnostics_carry_the_estimate(tmp_path):
+    res = nl.run(_semicircle(**{"numerics.dt": 0.04, "output.figures": [], "output.animation": False,
+                                "output.vtk": False}), out=tmp_path / "o")
+    js = json.loads((tmp_path / "o" / "summary.json").read_text())["error_estimate"]
+    assert js["total"] == pytest.approx(res.estimate.total[-1]) and js["order_space"] == 2
+    assert js["at"]["step"][-1] == res.nsteps and js["cost_s"] > 0
+    diag = read_diagnostics(tmp_path / "o" / "diagnostics.csv")
+    filled = np.isfinite(diag["err_total"])
+    assert set(diag["step"][filled]) == set(res.estimate.steps)
+    assert diag["err_total"][filled] == pytest.approx(res.estimate.total)
+    # Going on from that run (further than it went) appends its rows; the estimate is then the resumed run's,
+    # its companions started from the checkpoint (every other point of it for M/2).
+    res.scene.with_values({"numerics.t_end": 0.32}).write_toml(tmp_path / "o" / "scene.toml")
+    assert cli.main(["run", "--resume", str(tmp_path / "o"), "--quiet"]) == 0
+    diag = read_diagnostics(tmp_path / "o" / "diagnostics.csv")
+    assert list(diag["step"]) == list(range(res.nsteps + 4))
+    filled = diag["step"][np.isfinite(diag["err_total"])]
+    assert filled.min() > res.nsteps and filled.max() == res.nsteps + 3
+    js = json.loads((tmp_path / "o" / "summary.json").read_text())["error_estimate"]
+    assert js["total"] > 0 and not js["notes"]
+
+
+def test_bad_estimates_are_refused():
+    with pytest.raises(ParameterError, match="numerics.estimate must be one of .*did you mean 'companions'"):
+        _semicircle(**{"numerics.estimate": "companion"})
+    with pytest.raises(ParameterError, match="M >= 12"):
+        nl.simulate(_semicircle(**{"shape.M": 8}))
+
+
+def test_nominal_orders_follow_the_measured_ones():
+    sc = nl.scenes.load("semicircle")
+    order = {key: nominal_order(sc.with_values(values).compose()) for key, values in {
+        "paper": {},
+        "p2-curved": {"numerics.element": "taylor-hood", "numerics.curved": True, "numerics.kappa_at": "quadrature",
+                      "numerics.curvature": "quintic"},
+        "p3-curved": {"numerics.element": "taylor-hood", "numerics.order": 3, "numerics.curved": True,
+                      "numerics.kappa_at": "quadrature", "numerics.curvature": "quintic"},
+        "semi-implicit": {"numerics.surface_tension": "semi-implicit"},
+    }.items()}
+    assert order == {"paper": 2, "p2-curved": 3, "p3-curved": 4, "semi-implicit": 1}
