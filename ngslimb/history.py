@@ -182,6 +182,7 @@ class History:
         self.saved_t, self.saved_steps, self.saved_b = [start.t], [start.step], [b0.points]
         self.managed = 0
         self.rows: list[tuple] = []  # Frame.diagnostics of every state
+        self.field_rows: list[dict] = []  # Frame.field_totals of every state (runs with fields)
 
     @property
     def booked(self) -> int:
@@ -189,7 +190,7 @@ class History:
         return len(self.rates)
 
     def arrive(self, n: int, t: float, dt: float, boundary: Boundary, solve, ms: float,
-               rate: float | None = None) -> Frame:
+               rate: float | None = None, fields: dict | None = None) -> Frame:
         """Book state n (its mesh size and growth integral) and make its Frame.
 
         `solve` is its first Solve (``RightHandSide.solved``), or None if it was not
@@ -205,8 +206,10 @@ class History:
             self.expected.append(self.expected[-1] + 0.5 * self.steps_h[-1] * (self.rates[-2] + self.rates[-1]))
         dom, sol = (None, None) if solve is None else (solve.domain, solve.solution)
         frame = Frame(n, t, dt, boundary, dom, sol, self.areas[-1], self.expected[-1], ms, self.curve,
-                      saved=self.saved_steps[-1] == n)
+                      saved=self.saved_steps[-1] == n, fields=fields)
         self.rows.append(frame.diagnostics())
+        if fields is not None:
+            self.field_rows.append(frame.field_totals())
         return frame
 
     def step(self, n: int, t: float, boundary: Boundary, h: float, last: bool = False) -> None:
@@ -238,6 +241,9 @@ class History:
         table = np.array(self.rows, dtype=float).reshape(-1, len(COLUMNS))
         res.diagnostics = {c: table[:, k] for k, c in enumerate(COLUMNS)}
         res.diagnostics["step"] = table[:, 0].astype(int)
+        if self.field_rows and len(self.field_rows) == len(self.rows):
+            for column in self.field_rows[0]:
+                res.diagnostics[column] = np.array([r[column] for r in self.field_rows], dtype=float)
         b_end = stepper.boundary
         res.checkpoint = Checkpoint(stepper.nsteps, stepper.t, b_end.points, float(self.expected[-1]),
                                     float(self.start.area0))

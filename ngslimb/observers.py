@@ -48,6 +48,8 @@ class Frame:
         The run's boundary representation (``numerics.curvature``).
     saved : bool
         Whether the run's history (``Result.boundaries``) holds this state.
+    fields : dict or None
+        ∫Ω c of each field at this state (None for a run without fields).
     """
 
     step: int
@@ -61,6 +63,11 @@ class Frame:
     ms: float
     curve: str = "spline"
     saved: bool = False
+    fields: dict | None = None
+
+    def field_totals(self) -> dict:
+        """``{"total_NAME": ∫Ω c}`` of each field (the extra columns of ``diagnostics.csv``)."""
+        return {f"total_{k}": float(v) for k, v in (self.fields or {}).items()}
 
     @property
     def kappa(self) -> np.ndarray:

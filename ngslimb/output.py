@@ -87,11 +87,20 @@ def _row(values) -> str:
     return ",".join([str(int(step)), *map(_num, floats), count(nv), count(ntri), f"{ms:.3f}"]) + "\n"
 
 
+def _field_row(base: str, totals) -> str:
+    """A row of :func:`_row` with the fields' totals (``total_NAME`` columns) after it."""
+    return base if not len(totals) else base[:-1] + "," + ",".join(map(_num, totals)) + "\n"
+
+
 def write_diagnostics(path, diagnostics: dict) -> Path:
-    """Write ``diagnostics.csv`` from columns (``Result.diagnostics``), the format :class:`RunWriter` writes."""
+    """Write ``diagnostics.csv`` from columns (``Result.diagnostics``), the format :class:`RunWriter` writes:
+    :data:`COLUMNS`, then ``total_NAME`` (∫Ω c) of each field of a run with fields."""
     path = Path(path)
-    rows = zip(*(diagnostics[c] for c in COLUMNS), strict=True)
-    path.write_text(",".join(COLUMNS) + "\n" + "".join(_row(r) for r in rows))
+    extra = [c for c in diagnostics if c.startswith("total_")]
+    rows = list(zip(*(diagnostics[c] for c in COLUMNS), strict=True))
+    totals = list(zip(*(diagnostics[c] for c in extra), strict=True)) if extra else [()] * len(rows)
+    text = "".join(_field_row(_row(r), tot) for r, tot in zip(rows, totals, strict=True))
+    path.write_text(",".join(COLUMNS + tuple(extra)) + "\n" + text)
     return path
 
 
@@ -553,8 +562,9 @@ class RunWriter(Observer):
             self._csv = open(path, "a")
         else:
             self._csv = open(path, "w")
+        self._extra = tuple(f"total_{f.name}" for f in getattr(scene, "field_specs", ()))
         if self._csv.tell() == 0:
-            self._write(",".join(COLUMNS) + "\n")
+            self._write(",".join(COLUMNS + self._extra) + "\n")
         if self.append and self.vtk_every:
             pvd = out / PVD_NAME
             if pvd.exists():
@@ -570,7 +580,8 @@ class RunWriter(Observer):
     def frame(self, frame) -> None:
         """Add the state's CSV row; write its .vtu when it is due."""
         if frame.step not in self._csv_steps:
-            self._write(_row(frame.diagnostics()))
+            totals = frame.field_totals()
+            self._write(_field_row(_row(frame.diagnostics()), [totals.get(c, np.nan) for c in self._extra]))
             self._csv_steps.add(frame.step)
         if self._first is None:
             self._first = frame

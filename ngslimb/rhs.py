@@ -85,7 +85,13 @@ class RightHandSide:
         t0 = time.perf_counter()
         curve = boundary.curve(self.curve)
         tm["spline"] = tm.get("spline", 0.0) + time.perf_counter() - t0
-        domain = self.mesher.domain(boundary, timings=tm)
+        kept = self.solved(boundary)
+        if kept is not None and kept.solution is None and kept.domain is not None:
+            # Meshed only, for the fields carried to it (ngslimb.fields): solve on that mesh.
+            domain = kept.domain
+            self._solves.remove(kept)
+        else:
+            domain = self.mesher.domain(boundary, timings=tm)
         sol = None
         if not mesh_only:
             sol = self.solver.solve(domain, t, curve=curve, dt=self.dt if dt is None else dt)
@@ -116,4 +122,6 @@ class RightHandSide:
         import ngsolve
 
         ph.time.Set(t)
+        if ph.fields_read:
+            ph.bind(domain)
         return float(ngsolve.Integrate(ph.S_cf(), domain.mesh))

@@ -20,6 +20,7 @@ from types import MappingProxyType
 from .boundary import Boundary
 from .errors import BoundaryError, ParameterError
 from .numerics import compose
+from .fieldspec import check_fields, normalised
 from .physics import check_physics
 from .registry import did_you_mean
 from .shapes import SHAPES
@@ -35,7 +36,7 @@ WORDS = "list of words"
 VECTOR = "pair of numbers or formulas"
 
 # Key -> (kind, default). float keys accept ints.
-PHYSICS = {"mu": (float, 1.0), "S": (EXPR, 2.0), "gamma": (EXPR, 1.0), "f": (VECTOR, [0.0, 0.0])}
+PHYSICS = {"mu": (EXPR, 1.0), "S": (EXPR, 2.0), "gamma": (EXPR, 1.0), "f": (VECTOR, [0.0, 0.0])}
 NUMERICS = {
     "dt": (float, 5e-3),
     "t_end": (float, 0.5),
@@ -133,6 +134,8 @@ def _toml_value(v) -> str:
         return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_toml_value(c) for c in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{k} = {_toml_value(c)}" for k, c in v.items()) + "}"
     raise TypeError(f"cannot write {v!r} to TOML")
 
 
@@ -190,6 +193,7 @@ class Scene:
     physics: dict = field(default_factory=dict)
     numerics: dict = field(default_factory=dict)
     output: dict = field(default_factory=dict)
+    fields: dict = field(default_factory=dict)
 
     def __post_init__(self):
         shape = dict(self.shape)
@@ -225,8 +229,11 @@ class Scene:
         unknown = set(o["figures"]) - set(FIGURES)
         if unknown:
             raise ParameterError(f"output.figures: unknown figure {sorted(unknown)[0]!r} (known: {', '.join(FIGURES)})")
+        specs = check_fields(dict(self.fields))
+        object.__setattr__(self, "fields", normalised(dict(self.fields)))
+        object.__setattr__(self, "_field_specs", specs)
         p = self.physics
-        info = check_physics(p["mu"], p["S"], p["gamma"], p["f"])
+        info = check_physics(p["mu"], p["S"], p["gamma"], p["f"], tuple(s.name for s in specs))
         object.__setattr__(self, "_physics_info", info)
         object.__setattr__(self, "_numerics", compose(self.numerics, gamma_uses_s=info.gamma_uses_s))
 
@@ -276,7 +283,24 @@ class Scene:
         from .physics import Physics
 
         p = self.physics
-        return Physics(mu=p["mu"], S=p["S"], gamma=p["gamma"], f=tuple(p["f"]))
+        return Physics(mu=p["mu"], S=p["S"], gamma=p["gamma"], f=tuple(p["f"]),
+                       fields=tuple(s.name for s in self._field_specs))
+
+    @property
+    def field_specs(self) -> tuple:
+        """The species of the ``[fields]`` section (``fieldspec.FieldSpec``), in order."""
+        return self._field_specs
+
+    def make_fields(self, physics=None):
+        """The run's :class:`~ngslimb.fields.FieldSet` (None without fields), attached to `physics`."""
+        if not self._field_specs:
+            return None
+        from .fields import FieldSet
+
+        fs = FieldSet(self._field_specs)
+        if physics is not None:
+            physics.attach(fs)
+        return fs
 
     @property
     def maxh(self) -> float | None:
@@ -292,17 +316,27 @@ class Scene:
     # -- changes ----------------------------------------------------------------------
     def to_dict(self) -> dict:
         """Plain nested dict of the scene (what a TOML file holds)."""
-        return {
+        d = {
             "name": self.name,
             "shape": dict(self.shape),
             **{s: copy.deepcopy(dict(getattr(self, s))) for s in SECTIONS},
         }
+        if self.fields:
+            d["fields"] = copy.deepcopy({k: dict(v) for k, v in self.fields.items()})
+        return d
 
     def with_values(self, values: dict) -> "Scene":
         """A new scene with ``{"section.key": value}`` changed (validated)."""
         d = self.to_dict()
         for dotted, value in values.items():
             section, _, key = dotted.partition(".")
+            if section == "fields":
+                name, _, fkey = key.partition(".")
+                if name not in d.get("fields", {}) or not fkey:
+                    raise ParameterError(f"unknown key {dotted!r}: fields.NAME.KEY with NAME one of "
+                                         f"{', '.join(d.get('fields', {})) or '(no fields)'}")
+                d["fields"][name][fkey] = value
+                continue
             if section not in ("shape",) + tuple(SECTIONS) or not key:
                 raise ParameterError(
                     f"unknown key {dotted!r}: use SECTION.KEY with SECTION one of shape, physics, numerics, output")
@@ -342,10 +376,10 @@ class Scene:
             name = data.pop("name", path.stem)
             if not isinstance(name, str):
                 raise ParameterError(f"name: expected a string, got {name!r}")
-            unknown = set(data) - ({"shape"} | set(SECTIONS))
+            unknown = set(data) - ({"shape", "fields"} | set(SECTIONS))
             if unknown:
                 raise ParameterError(
-                    f"unknown section [{sorted(unknown)[0]}] (known: shape, physics, numerics, output)")
+                    f"unknown section [{sorted(unknown)[0]}] (known: shape, physics, numerics, output, fields)")
             if "shape" not in data:
                 raise ParameterError("missing section [shape]")
             for section, table in data.items():
@@ -365,6 +399,9 @@ class Scene:
         for section in ("shape",) + tuple(SECTIONS):
             lines += ["", f"[{section}]"]
             lines += [f"{k} = {_toml_value(v)}" for k, v in d[section].items()]
+        for name, table in d.get("fields", {}).items():
+            lines += ["", f"[fields.{name}]"]
+            lines += [f"{k} = {_toml_value(v)}" for k, v in table.items()]
         return "\n".join(lines) + "\n"
 
     def write_toml(self, path) -> Path:

@@ -21,6 +21,8 @@ import logging
 import math
 import time
 
+import numpy as np
+
 from .boundary import Boundary
 from .errors import NgslimbError
 from .history import MAX_SAVED, PHASES, History, Result, Start
@@ -89,6 +91,7 @@ class _Run:
         log.info("about %.3g triangles, %.3g unknowns, %d solves per step", size["triangles"], size["unknowns"],
                  size["solves_per_step"])
         self.rhs = RightHandSide(self.physics, num, timings=self.res.timings)
+        self.fields = scene.make_fields(self.physics)  # None for a scene without fields
         self.stepper = num.integrator(self.rhs, start.boundary, t0=start.t, dt=num.dt, t_end=num.t_end,
                                       **num.integrator_options)
         self.stepper.nsteps = self.n = self.n0 = start.step
@@ -112,6 +115,10 @@ class _Run:
         loop0 = time.perf_counter()
         status, message = "running", None
         try:
+            if self.fields is not None:
+                if self.resume is not None:
+                    log.warning("the fields start again from their initial values (a checkpoint holds no fields)")
+                self.fields.values_on(self.rhs.solve(st.t, st.boundary, mesh_only=True).domain)
             while status == "running" and not self.schedule.done(self.n, st.t):
                 status, message = self.advance()
         except NgslimbError as exc:
@@ -141,10 +148,12 @@ class _Run:
         tm["move"] += ms / 1e3 - (sum(tm.values()) - before)
         solve = self.rhs.solved(b_n)
         self.rhs.keep_only(st.boundary)
-        self._notify(self.history.arrive(n, t_n, h, b_n, solve, ms))
+        self._notify(self.history.arrive(n, t_n, h, b_n, solve, ms, fields=self._totals()))
         if not ok:
             return "failed", f"step {n + 1}, from t = {t_n:.6g}: {why}"
         b_new = self._manage(st.boundary)
+        if self.fields is not None:
+            self._step_fields(solve, b_new, st.t, h)
         warning = next((w for w in (g.check(b_new, st) for g in self.guards) if w), None)
         self.n += 1
         N = self.schedule.N
@@ -157,6 +166,26 @@ class _Run:
         if self.callback is not None and self.callback(st) is False:
             return "stopped", f"stopped by the callback after step {self.n} (t = {st.t:.6g})"
         return "running", None
+
+    def _totals(self) -> dict | None:
+        """∫Ω c of each field at the current state (None without fields)."""
+        return None if self.fields is None else dict(self.fields.current_totals)
+
+    def _step_fields(self, solve, b_new: Boundary, t_new: float, h: float) -> None:
+        """The field step of the splitting: with the step's first velocity, from the state's mesh
+        to the new state's, which the next Stokes solve then uses (``RightHandSide.solve``)."""
+        fs = self.fields
+        if solve is None or solve.solution is None:
+            raise NgslimbError("the fields need the Stokes velocity of the step")
+        if fs.domain is not solve.domain:
+            fs.rebase(solve.domain)  # a stage or a point manager gave the state another mesh
+        new = self.rhs.solved(b_new)
+        domain = new.domain if new is not None else self.rhs.solve(t_new, b_new, mesh_only=True).domain
+        vel = solve.solution.vertex_velocity(np.arange(solve.domain.nv))
+        fs.step(h, t_new, vel, new_domain=domain)
+        if new is None:
+            self.rhs.solve(t_new, b_new, mesh_only=True)  # the growth integral again, with the new fields
+        self.res.timings["fields"] = fs.seconds
 
     def _manage(self, b: Boundary) -> Boundary:
         """The boundary after point management (the integrator goes on from it)."""
@@ -184,6 +213,8 @@ class _Run:
             return status, message  # a failed step already booked it
         b_end = st.boundary
         solve, rate = self.rhs.solved(b_end), None
+        if solve is not None and solve.solution is None and self.observers:
+            solve = None  # meshed for the fields only: the observers want the solution
         if self.res.interrupted and solve is None:
             # The user is waiting: no more meshing or solving; a constant S needs neither.
             rate = self.physics.S * b_end.area if self.physics.S_is_constant else None
@@ -194,7 +225,7 @@ class _Run:
                 if status == "finished":
                     status, message = "failed", f"the last state could not be meshed or solved: {exc}"
                 rate = self.physics.S * b_end.area if self.physics.S_is_constant else None
-        self._notify(self.history.arrive(st.nsteps, st.t, 0.0, b_end, solve, 0.0, rate))
+        self._notify(self.history.arrive(st.nsteps, st.t, 0.0, b_end, solve, 0.0, rate, fields=self._totals()))
         return status, message
 
     def _notify(self, frame: Frame) -> None:

@@ -142,10 +142,20 @@ class StokesSolver:
 
     # -- the weak form -------------------------------------------------------------
     def _bilinear(self, sp: Spaces, condense: bool = False):
-        """The bilinear form of (18)–(23), plus the surface-tension treatment's terms."""
+        """The bilinear form of (18)–(23), plus the surface-tension treatment's terms.
+
+        A variable μ(x, t) (a formula, possibly of the fields) stays inside the
+        integrals of (21) and (23). The curl–div form is then no longer the weak form of
+        −∇·(2μ ε(v)): its Euler–Lagrange equation is −μΔv + ∇p + ω (∂μ/∂y, −∂μ/∂x) − (∇·v)∇μ
+        = f + (μ/3)∇S with ω = ∂v2/∂x − ∂v1/∂y (the strong form of (21) integrated by
+        parts: (∂(μω)/∂y, −∂(μω)/∂x) − ∇(μ ∇·v) + ∇p), so the two
+        extra terms are where a stiffer region pushes on its neighbours; where μ is constant
+        they vanish and (6) is recovered. On Γ1 the natural condition keeps (9), p = γκ,
+        because (24) carries μ S (w·ν) with the same pointwise μ.
+        """
         import ngsolve as ng
 
-        mu = self.physics.mu
+        mu = self.physics.mu_cf()
         (v, p, om), (w, q, lam) = sp.X.TnT()
         nu = ng.specialcf.normal(2)  # the chord normal of the polygon (SPEC §3)
 
@@ -167,7 +177,7 @@ class StokesSolver:
         import ngsolve as ng
 
         ph = self.physics
-        mu = ph.mu
+        mu = ph.mu_cf()
         w, q = sp.X.TestFunction()[:2]
         nu = ng.specialcf.normal(2)
         S = ph.S if ph.S_is_constant else ph.S_cf()
@@ -217,6 +227,9 @@ class StokesSolver:
 
         t0 = _time.perf_counter()
         self.physics.time.Set(t)
+        reads_fields = bool(self.physics.fields_read)
+        if reads_fields:
+            self.physics.bind(domain)  # the fields on this mesh (frozen during a step's stages)
         if self.tension.implicit:
             if dt is None or not np.isfinite(dt) or dt <= 0:
                 raise ParameterError(f"semi-implicit surface tension needs the step size dt > 0, got {dt!r}")
@@ -226,6 +239,9 @@ class StokesSolver:
         c = self._cache
         if c is None or c["mesh"] is not domain.mesh:
             c = self._cache = self._setup(domain)
+        elif reads_fields and not self.physics.mu_is_constant and self.physics._reads(self.physics.mu):
+            c["a"] = self._bilinear(c["sp"], self.condense)  # μ reads this state's field values
+            c["inv"] = None
         if curve is None:
             curve = domain.boundary.curve(domain.curve)
         kappa_cf = self.kappa.cf(domain, curve, c["kappa"], kappa) if self.tension.needs_kappa else None
