@@ -74,6 +74,10 @@ class Result:
         ``diagnostics.csv`` holds.
     interrupted : bool
         The user stopped the run (Ctrl-C); writers then skip what takes long (figures).
+    fields : dict
+        For a run with fields (``ngslimb.fields``): ``remesh_errors`` (per carry-over, the
+        largest relative error of ∫ c before the correction), ``peclet`` (the largest mesh
+        Péclet number met), ``ms_per_step`` (the field step and carry-over); empty otherwise.
     """
 
     scene: object
@@ -99,6 +103,7 @@ class Result:
     numerics: str = ""
     diagnostics: dict = field(default_factory=dict)
     interrupted: bool = False
+    fields: dict = field(default_factory=dict)
 
     @property
     def success(self) -> bool:
@@ -190,7 +195,7 @@ class History:
         return len(self.rates)
 
     def arrive(self, n: int, t: float, dt: float, boundary: Boundary, solve, ms: float,
-               rate: float | None = None, fields: dict | None = None) -> Frame:
+               rate: float | None = None, fields: dict | None = None, field_values: dict | None = None) -> Frame:
         """Book state n (its mesh size and growth integral) and make its Frame.
 
         `solve` is its first Solve (``RightHandSide.solved``), or None if it was not
@@ -206,7 +211,8 @@ class History:
             self.expected.append(self.expected[-1] + 0.5 * self.steps_h[-1] * (self.rates[-2] + self.rates[-1]))
         dom, sol = (None, None) if solve is None else (solve.domain, solve.solution)
         frame = Frame(n, t, dt, boundary, dom, sol, self.areas[-1], self.expected[-1], ms, self.curve,
-                      saved=self.saved_steps[-1] == n, fields=fields)
+                      saved=self.saved_steps[-1] == n, fields=fields,
+                      field_values=field_values)
         self.rows.append(frame.diagnostics())
         if fields is not None:
             self.field_rows.append(frame.field_totals())

@@ -50,6 +50,8 @@ class Frame:
         Whether the run's history (``Result.boundaries``) holds this state.
     fields : dict or None
         ∫Ω c of each field at this state (None for a run without fields).
+    field_values : dict or None
+        name -> the field's P1 GridFunction on this state's mesh (``domain``).
     """
 
     step: int
@@ -64,6 +66,7 @@ class Frame:
     curve: str = "spline"
     saved: bool = False
     fields: dict | None = None
+    field_values: dict | None = None
 
     def field_totals(self) -> dict:
         """``{"total_NAME": ∫Ω c}`` of each field (the extra columns of ``diagnostics.csv``)."""

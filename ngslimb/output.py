@@ -315,6 +315,21 @@ def _velocity_png(path, history, states=None, velocity_times=None, **_):
 _DRAW = {"boundary": _boundary_png, "mesh": _mesh_png, "velocity": _velocity_png, "area": _area_png}
 
 
+def _fields_png(path, history, frame, scene) -> Path:
+    """fields.png: each field of the last state in colour, under the boundary history."""
+    from .plotting import plot_boundaries, plot_scalar
+
+    names = list(frame.field_values)
+    fig, axes = _figure(len(names))
+    idx = _spread(len(history["t"]), _HISTORY_STATES)
+    curve = scene.numerics["curvature"] if scene is not None else "spline"
+    for ax, name in zip(axes, names, strict=True):
+        plot_scalar(frame.domain, frame.field_values[name], ax=ax, label=name)
+        plot_boundaries({k: history[k][idx] for k in ("t", "step", "points")}, ax=ax, curve=curve)
+        ax.set_title(f"{name} at t = {frame.t:.4g}")
+    return _save(fig, path)
+
+
 def _check_figures(figures) -> tuple[str, ...]:
     figures = tuple(figures)
     unknown = [f for f in figures if f not in _DRAW]
@@ -623,6 +638,8 @@ class RunWriter(Observer):
             solutions = {f.step: f.solution for f in (self._first, self._last) if f is not None}
             write_figures(self.out_dir, history, diag, result.scene, solutions, figures=self.figures,
                           velocity_times=self.velocity_times, animation=self.animation)
+            if self._last is not None and self._last.field_values and self.figures:
+                _fields_png(self.out_dir / "fields.png", history, self._last, result.scene)
         except Exception as exc:  # noqa: BLE001 -- figures must never cost the run its files
             log.warning("figures not written: %s: %s", type(exc).__name__, exc)
         self._first = self._last = None
@@ -638,7 +655,7 @@ class RunWriter(Observer):
         if frame.solution is None or rel in self._pvd.files:
             return
         (self.out_dir / VTK_DIR).mkdir(exist_ok=True)
-        vtk.write_solution_vtu(self.out_dir / rel, frame.solution, time=frame.t)
+        vtk.write_solution_vtu(self.out_dir / rel, frame.solution, time=frame.t, extra=frame.field_values)
         self._pvd.add(frame.t, rel)
 
     def _save(self, result) -> dict:

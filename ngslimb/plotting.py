@@ -22,8 +22,8 @@ import numpy as np
 from .errors import ParameterError
 from .fieldplot import plot_field, plot_multiplier, plot_streamlines
 
-__all__ = ["plot_boundaries", "plot_mesh", "plot_velocity", "plot_area", "animate_boundaries", "plot_field",
-           "plot_streamlines", "plot_multiplier", "plot_convergence", "plot_work_precision"]
+__all__ = ["plot_boundaries", "plot_scalar", "plot_mesh", "plot_velocity", "plot_area", "animate_boundaries",
+           "plot_field", "plot_streamlines", "plot_multiplier", "plot_convergence", "plot_work_precision"]
 
 # Spline samples per chord of Γ1: smooth at any zoom a figure is looked at.
 _SAMPLES_PER_CHORD = 12
@@ -135,6 +135,32 @@ def plot_boundaries(result_or_arrays, steps=None, times=None, ax=None, curve: st
         closed = np.vstack([line, line[:1]])
         ax.plot(closed[:, 0], closed[:, 1], lw=1.2, label=f"t = {t[k]:.4g}")
     ax.legend(loc="best")
+    _shape_axes(ax)
+    return ax
+
+
+def plot_scalar(domain, gf, ax=None, label: str | None = None, cmap: str = "viridis"):
+    """A P1 field (a field of ``ngslimb.fields``) in colour on its mesh, with a colour bar.
+
+    Parameters
+    ----------
+    domain : MeshedDomain
+        The mesh the field lives on.
+    gf : ngsolve.GridFunction
+        Scalar H1 field; its vertex values are drawn (Gouraud shading).
+    ax : matplotlib.axes.Axes, optional
+    label : str, optional
+        The colour bar's label.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+    """
+    ax = _axes(ax)
+    X = domain.vertex_coordinates()
+    values = np.asarray(gf.vec.FV().NumPy()[: len(X)], dtype=float)
+    art = ax.tripcolor(X[:, 0], X[:, 1], domain.triangles(), values, shading="gouraud", cmap=cmap)
+    ax.figure.colorbar(art, ax=ax, label=label)
     _shape_axes(ax)
     return ax
 

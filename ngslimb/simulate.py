@@ -134,6 +134,10 @@ class _Run:
         self.history.result(self.res, st)
         self.res.status, self.res.message = status, message
         self.res.meshes = self.rhs.mesher.nremesh
+        if self.fields is not None:
+            fs = self.fields
+            self.res.fields = {"remesh_errors": np.array(fs.remesh_errors), "peclet": fs.peclet,
+                               "ms_per_step": 1e3 * fs.seconds / max(st.nsteps - self.n0, 1)}
         return self.res
 
     def advance(self) -> tuple[str, str | None]:
@@ -148,7 +152,7 @@ class _Run:
         tm["move"] += ms / 1e3 - (sum(tm.values()) - before)
         solve = self.rhs.solved(b_n)
         self.rhs.keep_only(st.boundary)
-        self._notify(self.history.arrive(n, t_n, h, b_n, solve, ms, fields=self._totals()))
+        self._notify(self.history.arrive(n, t_n, h, b_n, solve, ms, **self._field_state()))
         if not ok:
             return "failed", f"step {n + 1}, from t = {t_n:.6g}: {why}"
         b_new = self._manage(st.boundary)
@@ -167,9 +171,11 @@ class _Run:
             return "stopped", f"stopped by the callback after step {self.n} (t = {st.t:.6g})"
         return "running", None
 
-    def _totals(self) -> dict | None:
-        """∫Ω c of each field at the current state (None without fields)."""
-        return None if self.fields is None else dict(self.fields.current_totals)
+    def _field_state(self) -> dict:
+        """The fields of the current state for its Frame: ∫Ω c and the values (nothing without fields)."""
+        if self.fields is None or self.fields.domain is None:
+            return {}
+        return {"fields": dict(self.fields.current_totals), "field_values": dict(self.fields.values)}
 
     def _step_fields(self, solve, b_new: Boundary, t_new: float, h: float) -> None:
         """The field step of the splitting: with the step's first velocity, from the state's mesh
@@ -225,7 +231,7 @@ class _Run:
                 if status == "finished":
                     status, message = "failed", f"the last state could not be meshed or solved: {exc}"
                 rate = self.physics.S * b_end.area if self.physics.S_is_constant else None
-        self._notify(self.history.arrive(st.nsteps, st.t, 0.0, b_end, solve, 0.0, rate, fields=self._totals()))
+        self._notify(self.history.arrive(st.nsteps, st.t, 0.0, b_end, solve, 0.0, rate, **self._field_state()))
         return status, message
 
     def _notify(self, frame: Frame) -> None:

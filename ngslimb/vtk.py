@@ -339,7 +339,7 @@ def _field_order(solution) -> int:
 
 
 def write_solution_vtu(path, solution, time: float | None = None, encoding: str = "binary",
-                       order: int | None = None) -> Path:
+                       order: int | None = None, extra: dict | None = None) -> Path:
     """Write v_h and p_h of a solution as a ``.vtu``, at their polynomial order.
 
     Order 1 (the paper's MINI on the polygon): the mesh's triangles and vertex values,
@@ -355,6 +355,9 @@ def write_solution_vtu(path, solution, time: float | None = None, encoding: str 
     encoding : {"binary", "ascii"}
     order : int, optional
         The Lagrange order; default the larger of the velocity's and the geometry's.
+    extra : dict, optional
+        More scalar GridFunctions on the same mesh (the fields of ``ngslimb.fields``),
+        written under their names.
 
     Returns
     -------
@@ -363,6 +366,7 @@ def write_solution_vtu(path, solution, time: float | None = None, encoding: str 
     n = _field_order(solution) if order is None else int(order)
     if n == 1:
         points, triangles, fields = solution_fields(solution)
+        fields.update({k: _vertex_values(gf, points) for k, gf in (extra or {}).items()})
         return write_vtu(path, points, triangles, fields, time=time, encoding=encoding)
     import ngsolve as ng
 
@@ -375,5 +379,7 @@ def write_solution_vtu(path, solution, time: float | None = None, encoding: str 
         X = np.asarray(ng.CF((ng.x, ng.y))(mp)).reshape(-1, 2)
         v = np.asarray(solution.velocity(mp)).reshape(-1, 2)
         p = np.asarray(solution.pressure(mp)).reshape(-1)
+        more = {k: np.asarray(gf(mp)).reshape(-1) for k, gf in (extra or {}).items()}
     cells = np.arange(len(X), dtype=np.int64).reshape(-1, len(lam))
-    return _write_grid(path, X, cells, _VTK_LAGRANGE_TRIANGLE, {"velocity": v, "pressure": p}, time, encoding)
+    return _write_grid(path, X, cells, _VTK_LAGRANGE_TRIANGLE, {"velocity": v, "pressure": p, **more}, time,
+                       encoding)
