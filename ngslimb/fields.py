@@ -21,7 +21,8 @@ transport term needs no stabilisation:
    balance d/dt ∫ c = ∫ (P − λc) + ∫_∂Ω g exactly; the boundary moves with the tissue, so
    the advective flux through Γ1 ((v·ν − V_n) c) is zero and no advective term appears.
    D, λ, P are taken at the moved positions and t^{n+1}; the fields they read at
-   state n (reactions linearised: λ(cⁿ) c^{n+1}).
+   state n (reactions linearised: λ(cⁿ) c^{n+1}). A field of ``form = "material"`` (a
+   property of the tissue, dc/dt = ... along v, no dilution) has ∫ c⁰ φ J on the right.
 2. **Carry-over to the new mesh.** The new mesh of Γ1(t^{n+1}) is another triangulation
    of nearly the moved domain (its boundary moved by Δt (v·ν) ν, the moved mesh's by
    Δt v). c¹ is interpolated at the new vertices (a point search in the moved mesh; a
@@ -270,7 +271,9 @@ class FieldSet:
         if not (isinstance(spec.D, float) and spec.D == 0.0):
             a += dt * D * (Fit * ng.grad(c)) * (Fit * ng.grad(phi)) * J * ng.dx
         f = ng.LinearForm(fes)
-        f += self.values[spec.name] * phi * lumped
+        # Conservative: ∫ c⁰ φ on the old mesh (c dilutes as the tissue grows). Material:
+        # ∫ c⁰ φ J, so that the value, not the amount, follows the tissue (dc/dt along v).
+        f += self.values[spec.name] * phi * (1 if spec.conservative else J) * lumped
         if not (isinstance(spec.production, float) and spec.production == 0.0):
             f += dt * P * phi * J * ng.dx
         for part, cond in (("gamma1", spec.gamma1), ("gamma2", spec.gamma2)):

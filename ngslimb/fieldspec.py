@@ -9,6 +9,9 @@ with v the tissue velocity of the Stokes solve (6)–(12). A table gives
 - ``D`` (diffusivity ≥ 0), ``decay`` (λ) and ``production`` (P): numbers or formulas in
   ``x, y, t`` and the names of the fields (reactions between species);
 - ``initial``: c(x, y, 0), a number or a formula in ``x, y``;
+- ``form``: "conservative" (default, the equation above: a concentration, diluted where
+  the tissue grows) or "material" (∂c/∂t + v·∇c = ∇·(D ∇c) − λ c + P: a property of the
+  tissue, such as the stiffness label of a condensation, kept along the paths of v);
 - ``gamma1`` and ``gamma2``: the condition on the skin Γ1 and on the axis Γ2, an inline
   table ``{flux = ...}`` (the influx D ∂c/∂ν, default ``{flux = 0}``) or ``{value = ...}``
   (c itself), a number or a formula in ``x, y, t, s`` (s: normalised arc length along Γ1,
@@ -38,8 +41,11 @@ RESERVED = frozenset({"x", "y", "z", "t", "s", "pi", "e"})
 CONDITIONS = ("flux", "value")
 
 #: Key -> default of a ``[fields.NAME]`` table.
-FIELD_KEYS = {"D": 0.0, "decay": 0.0, "production": 0.0, "initial": 0.0, "gamma1": {"flux": 0.0},
-              "gamma2": {"flux": 0.0}}
+FIELD_KEYS = {"D": 0.0, "decay": 0.0, "production": 0.0, "initial": 0.0, "form": "conservative",
+              "gamma1": {"flux": 0.0}, "gamma2": {"flux": 0.0}}
+
+#: The forms of the transport (``form``).
+FORMS = ("conservative", "material")
 
 
 @dataclass(frozen=True)
@@ -65,18 +71,12 @@ class FieldSpec:
     initial: object = 0.0
     gamma1: Condition = Condition("flux", 0.0)
     gamma2: Condition = Condition("flux", 0.0)
-
-    def uses(self) -> frozenset:
-        """The field names that the coefficients of this species read."""
-        return self._uses
+    form: str = "conservative"
 
     @property
-    def is_material(self) -> bool:
-        """No diffusion, decay, production or boundary influx: c only moves with the tissue."""
-        zero = (0.0,)
-        return (self.D in zero and self.decay in zero and self.production in zero
-                and not self.gamma1.is_value and self.gamma1.data in zero
-                and not self.gamma2.is_value and self.gamma2.data in zero)
+    def conservative(self) -> bool:
+        """True for the conservative form (∫ c is what the transport keeps), False for a material property."""
+        return self.form == "conservative"
 
 
 def _datum(key: str, value, variables: tuple, nonnegative: bool = False):
@@ -156,10 +156,12 @@ def check_fields(tables) -> tuple[FieldSpec, ...]:
         decay, ul = _datum(f"{key}.decay", get["decay"], inner)
         production, uP = _datum(f"{key}.production", get["production"], inner)
         initial, _ = _datum(f"{key}.initial", get["initial"], ("x", "y"))
+        if get["form"] not in FORMS:
+            raise ParameterError(f"{key}.form must be one of {', '.join(FORMS)}, got {get['form']!r}"
+                                 + did_you_mean(get["form"], FORMS))
         spec = FieldSpec(name, D, decay, production, initial,
                          _condition(f"{key}.gamma1", get["gamma1"], ("x", "y", "t", "s")),
-                         _condition(f"{key}.gamma2", get["gamma2"], ("x", "y", "t", "s")))
-        object.__setattr__(spec, "_uses", frozenset((uD | ul | uP) & set(names)))
+                         _condition(f"{key}.gamma2", get["gamma2"], ("x", "y", "t", "s")), get["form"])
         specs.append(spec)
     return tuple(specs)
 

@@ -4,14 +4,15 @@ every key of every section has its line here)."""
 
 from __future__ import annotations
 
-__all__ = ["MEANING", "SHAPE_MEANING", "meaning", "key_table", "commented_toml"]
+__all__ = ["MEANING", "SHAPE_MEANING", "FIELD_MEANING", "meaning", "key_table", "commented_toml"]
 
 #: ``section.key`` -> what it is (one line).
 MEANING = {
-    "physics.mu": "viscosity μ > 0",
-    "physics.S": "growth rate S ≥ 0: a number or a formula in x, y, t",
-    "physics.gamma": "surface tension γ > 0: a number or a formula in x, y, t, s (arc length along Γ1, 0..1)",
-    "physics.f": "body force [fx, fy]: numbers or formulas in x, y, t",
+    "physics.mu": "viscosity μ > 0: a number or a formula in x, y, t (and the fields)",
+    "physics.S": "growth rate S ≥ 0: a number or a formula in x, y, t (and the fields)",
+    "physics.gamma": ("surface tension γ > 0: a number or a formula in x, y, t, s (arc length along Γ1, 0..1) "
+                      "(and the fields)"),
+    "physics.f": "body force [fx, fy]: numbers or formulas in x, y, t (and the fields)",
     "numerics.dt": "time step (for an adaptive integrator: the first try)",
     "numerics.t_end": "final time",
     "numerics.n_axis": "edges on the axis Γ2 (the paper: 20)",
@@ -51,6 +52,17 @@ MEANING = {
     "output.animation": "draw growth.gif",
 }
 
+#: Keys of a ``[fields.NAME]`` table (``ngslimb.fieldspec``) -> what they are.
+FIELD_MEANING = {
+    "D": "diffusivity D ≥ 0: a number or a formula in x, y, t and the fields",
+    "decay": "decay rate λ of −λc: a number or a formula in x, y, t and the fields",
+    "production": "production P: a number or a formula in x, y, t and the fields",
+    "initial": "c at t = 0: a number or a formula in x, y",
+    "form": "conservative (∂c/∂t + ∇·(cv) = ..., an amount) or material (dc/dt along v, a property of the tissue)",
+    "gamma1": "on the skin Γ1: {flux = ...} (influx D ∂c/∂ν) or {value = ...}, a formula in x, y, t, s",
+    "gamma2": "on the axis Γ2: {flux = ...} (default {flux = 0}) or {value = ...}, a formula in x, y, t, s",
+}
+
 #: Shape parameters (of the functions in ``shapes.SHAPES``) -> what they are.
 SHAPE_MEANING = {
     "kind": "starting curve: semicircle, half-ellipse, three-bumps, perturbed-semicircle, points",
@@ -68,8 +80,10 @@ SHAPE_MEANING = {
 
 
 def meaning(dotted: str) -> str:
-    """The one-line meaning of ``section.key``."""
+    """The one-line meaning of ``section.key`` (``fields.NAME.KEY`` for a field's key)."""
     section, _, key = dotted.partition(".")
+    if section == "fields":
+        return FIELD_MEANING[key.rpartition(".")[2]]
     return SHAPE_MEANING[key] if section == "shape" else MEANING[dotted]
 
 
@@ -89,6 +103,9 @@ def key_table(scene=None) -> list[tuple[str, str, str]]:
     for section, schema in SECTIONS.items():
         rows += [(f"{section}.{key}", _show(default), MEANING[f"{section}.{key}"])
                  for key, (_, default) in schema.items()]
+    from .fieldspec import FIELD_KEYS
+
+    rows += [(f"fields.NAME.{key}", _show(default), FIELD_MEANING[key]) for key, default in FIELD_KEYS.items()]
     return rows
 
 
@@ -110,4 +127,7 @@ def commented_toml(scene) -> str:
         lines += ["", f"[{section}]"]
         for k, v in d[section].items():
             lines.append(f"{k} = {_toml_value(v)}  # {meaning(f'{section}.{k}')}")
+    for name, table in d.get("fields", {}).items():
+        lines += ["", f"[fields.{name}]"]
+        lines += [f"{k} = {_toml_value(v)}  # {FIELD_MEANING[k]}" for k, v in table.items()]
     return "\n".join(lines) + "\n"

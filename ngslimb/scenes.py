@@ -457,6 +457,25 @@ BUILTIN = {
         },
         numerics={"dt": 2e-3, "t_end": 0.4, "n_axis": 20},
     ),
+    # Fields (ngslimb.fields): an FGF-like signal fed through the skin at the tip (the AER,
+    # a band around s = 0.5), diffusing and decaying (length sqrt(D/decay) ≈ 0.55), and
+    # growth that saturates with it. Against uniform growth of the same total, the bud
+    # elongates (tip height / width 0.66 at t = 1, against 0.5).
+    "aer-outgrowth": dict(
+        shape={"kind": "semicircle", "M": 32, "R0": 1.0},
+        physics={"mu": 1.0, "S": "0.5 + 1.5*fgf/(0.2 + fgf)", "gamma": 1.0},
+        numerics={"dt": 5e-3, "t_end": 1.0, "n_axis": 20},
+        fields={"fgf": {"D": 0.3, "decay": 1.0, "gamma1": {"flux": "2*exp(-((s-0.5)/0.15)**2)"}}},
+    ),
+    # The AER's growth with a condensation: a rod of tissue 20 times stiffer along the
+    # bud's axis (a material field: it moves with the tissue, without diffusing).
+    "condensation": dict(
+        shape={"kind": "semicircle", "M": 32, "R0": 1.0},
+        physics={"mu": "1 + 19*cartilage", "S": "0.5 + 1.5*fgf/(0.2 + fgf)", "gamma": 1.0},
+        numerics={"dt": 5e-3, "t_end": 1.0, "n_axis": 20},
+        fields={"fgf": {"D": 0.3, "decay": 1.0, "gamma1": {"flux": "2*exp(-((s-0.5)/0.15)**2)"}},
+                "cartilage": {"initial": "exp(-(y**2/0.02 + (x-0.3)**2/0.05))", "form": "material"}},
+    ),
 }
 
 
@@ -464,6 +483,8 @@ DESCRIPTIONS = {
     "semicircle": "the expanding semicircle with its exact solution (paper §4.1: M = 32, dt = 0.005, 100 steps)",
     "three-bumps": "the paper's non-convex bud (48 points, S = 2, gamma = 0.5, 1800 steps of 1e-4)",
     "tip-growth": "growth concentrated at the tip and a weaker skin there (the AER), from a half disc",
+    "aer-outgrowth": "an FGF-like field fed at the tip drives the growth S (fields: fgf)",
+    "condensation": "the AER's growth and a stiff rod of cartilage carried by the tissue (fields: fgf, cartilage)",
 }
 
 

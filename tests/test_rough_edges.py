@@ -121,7 +121,10 @@ def test_scenes_prints_a_commented_template_with_every_key(name, capsys):
     assert again.to_dict() == scene.to_dict()
     assigned = [line for line in text.splitlines() if "=" in line and not line.startswith("#")]
     assert all("  # " in line for line in assigned)  # every key says what it is
-    assert len(assigned) == 1 + sum(len(sec) for sec in scene.to_dict().values() if isinstance(sec, dict))
+    d = scene.to_dict()
+    tables = [sec for sec in d.values() if isinstance(sec, dict)] + list(d.get("fields", {}).values())
+    # [fields] holds one table per field: its keys are lines, the section itself is none.
+    assert len(assigned) == 1 + sum(len(sec) for sec in tables) - len(d.get("fields", {}))
     assert text.startswith(f"# {name}: ")
     assert commented_toml(scene) == text
 
