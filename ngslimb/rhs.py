@@ -79,16 +79,22 @@ class RightHandSide:
         solve = self.solve(t, boundary, dt)
         return self.motion.velocity(solve.solution, boundary, boundary.curve(self.curve).normal)
 
-    def solve(self, t: float, boundary: Boundary, dt: float | None = None, mesh_only: bool = False) -> Solve:
-        """Mesh and solve one state (or only mesh it); the first solve of each boundary is kept."""
+    def solve(self, t: float, boundary: Boundary, dt: float | None = None, mesh_only: bool = False,
+              growth: bool = True) -> Solve:
+        """Mesh and solve one state (or only mesh it); the first solve of each boundary is kept.
+
+        A state meshed only (for the fields carried to it) is solved on that mesh, and keeps
+        its growth integral if it has one; ``growth=False`` leaves it to a later call.
+        """
         tm = self.timings
         t0 = time.perf_counter()
         curve = boundary.curve(self.curve)
         tm["spline"] = tm.get("spline", 0.0) + time.perf_counter() - t0
         kept = self.solved(boundary)
+        known = np.nan
         if kept is not None and kept.solution is None and kept.domain is not None:
             # Meshed only, for the fields carried to it (ngslimb.fields): solve on that mesh.
-            domain = kept.domain
+            domain, known = kept.domain, kept.growth
             self._solves.remove(kept)
         else:
             domain = self.mesher.domain(boundary, timings=tm)
@@ -99,7 +105,9 @@ class RightHandSide:
                 tm[k] = tm.get(k, 0.0) + v
         first = self.solved(boundary) is None
         # The growth integral now, while a moving mesh is in this state's position.
-        record = Solve(boundary, t, domain, sol, self.growth_integral(boundary, domain, t) if first else np.nan)
+        if first and np.isnan(known) and growth:
+            known = self.growth_integral(boundary, domain, t)
+        record = Solve(boundary, t, domain, sol, known if first else np.nan)
         if first:
             self._solves.append(record)
         return record

@@ -186,7 +186,7 @@ class _Run:
         if fs.domain is not solve.domain:
             fs.rebase(solve.domain)  # a stage or a point manager gave the state another mesh
         new = self.rhs.solved(b_new)
-        domain = new.domain if new is not None else self.rhs.solve(t_new, b_new, mesh_only=True).domain
+        domain = new.domain if new is not None else self.rhs.solve(t_new, b_new, mesh_only=True, growth=False).domain
         vel = solve.solution.vertex_velocity(np.arange(solve.domain.nv))
         fs.step(h, t_new, vel, new_domain=domain)
         if new is None:
