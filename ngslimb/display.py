@@ -57,6 +57,7 @@ def scene_html(scene) -> str:
     d = scene.to_dict()
     rows = [(f"{section}.{k}", _value(v)) for section in ("shape", "physics", "numerics", "output")
             for k, v in d[section].items()]
+    rows += [(f"fields.{name}.{k}", _value(v)) for name, table in d.get("fields", {}).items() for k, v in table.items()]
     b = scene.make_boundary()
     rows.insert(0, ("Γ1(0)", f"M = {b.M}, area {b.area:.6g}, ends y = {b.points[0, 1]:.6g}, {b.points[-1, 1]:.6g}, "
                               f"max x = {np.max(b.points[:, 0]):.6g}"))

@@ -454,7 +454,10 @@ def save_result(res, out_dir, *, vtk: bool | None = None, figures=None, animatio
     io.save(res, out)
     write_diagnostics(out / CSV_NAME, res.diagnostics)
     write_checkpoint(res.checkpoint, out / "checkpoint.npz")
-    if o["vtk"] if vtk is None else vtk:
+    if (o["vtk"] if vtk is None else vtk) and sc.physics_info.fields_read:
+        log.warning("no ParaView series: the physics reads fields, which the saved states do not hold "
+                    "(a RunWriter, as ngslimb run uses, writes them during the run)")
+    elif o["vtk"] if vtk is None else vtk:
         _series_from(res, out)
     history = {"t": res.t, "step": res.steps, "points": res.boundaries}
     write_figures(out, history, res.diagnostics, sc, figures=o["figures"] if figures is None else figures,

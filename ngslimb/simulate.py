@@ -24,7 +24,7 @@ import time
 import numpy as np
 
 from .boundary import Boundary
-from .errors import NgslimbError
+from .errors import NgslimbError, ParameterError
 from .history import MAX_SAVED, PHASES, History, Result, Start
 from .meshing import mesh_domain
 from .observers import Checkpoint, Frame, Observer
@@ -255,7 +255,16 @@ def solve_state(scene, points, t: float = 0.0):
     -------
     StokesSolution
         With ``.domain`` the mesh it was solved on.
+
+    Raises
+    ------
+    ParameterError
+        If the scene's physics reads fields (``ngslimb.fields``): a saved state has no field values.
     """
+    read = scene.physics_info.fields_read
+    if read:
+        raise ParameterError(f"scene {scene.name}: the physics reads the fields {', '.join(sorted(read))}, which a "
+                             "saved state does not hold: the run's own files have its solutions (RunWriter)")
     b = points if isinstance(points, Boundary) else Boundary(points)
     num = scene.compose()
     return num.make_solver(scene.make_physics()).solve(mesh_domain(b, num.mesh), t, dt=num.dt)
