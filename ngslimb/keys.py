@@ -32,6 +32,8 @@ MEANING = {
     "numerics.kappa_at": "κ in (24): nodes (the paper's P1 interpolant) or quadrature (at every quadrature point)",
     "numerics.surface_tension": ("explicit (the paper's γκ) or semi-implicit (a linearly implicit Euler step; with "
                                  "euler, ex2, ex3, ex12, ex23)"),
+    "numerics.skin": ("the condition on Γ1: paper ((8)–(9): v·τ = 0, p = γκ, the skin does not slide) or "
+                      "free-surface (σν = −γκν, no shear stress: capillary Stokes flow)"),
     "numerics.redistribute": "move the points along Γ1 every step: none, arclength, curvature",
     "numerics.motion": ("how the points follow v_h: nodal ((27), the paper's) or flux (the L2 projection of v_h·n, "
                         "so that the polygon's area follows ∫S to round-off)"),

@@ -34,6 +34,7 @@ from .meshers import MESHERS
 from .meshing import MeshSettings
 from .motion import MOTIONS, Motion
 from .points import POINTS, PointMode, check_band, point_manager
+from .skins import SKINS
 from .tension import TENSION, SurfaceTension
 
 __all__ = ["Numerics", "compose", "Schedule"]
@@ -54,6 +55,8 @@ class Numerics:
         The boundary representation used wherever the run needs κ or ν.
     kappa : KappaSource
     tension : SurfaceTension
+    skin : Skin
+        The condition on Γ1 (``ngslimb.skins``).
     integrator : type[Integrator]
     integrator_options : dict
         Keyword options of the integrator (rtol, atol for the adaptive ones).
@@ -75,6 +78,7 @@ class Numerics:
     curve: str
     kappa: KappaSource
     tension: SurfaceTension
+    skin: object
     integrator: type
     integrator_options: dict
     mesher: object
@@ -97,7 +101,7 @@ class Numerics:
         from .stokes import StokesSolver
 
         return StokesSolver(physics, element=self.element.name, order=self.order, inverse=self.solver,
-                            kappa_at=self.kappa.name, surface_tension=self.tension.name)
+                            kappa_at=self.kappa.name, surface_tension=self.tension.name, skin=self.skin.name)
 
     def make_point_manager(self, b_initial):
         """``manage(b) -> (b, changed)`` after each step, or None (see ``ngslimb.points``)."""
@@ -128,7 +132,8 @@ class Numerics:
         geo = self.geometry.name + (f" {self.geometry.order}" if self.geometry.curved else "")
         return (f"{self.element.name} {self.order}, {geo}, {self.curve} curvature at {self.kappa.name}, "
                 f"{self.tension.name} surface tension, {self.integrator.name}, {self.mesher.name} meshing, "
-                f"points {self.points.name}, {self.motion.name} motion, {self.solver.name}")
+                f"points {self.points.name}, {self.motion.name} motion, {self.solver.name}"
+                + ("" if self.skin.name == "paper" else f", {self.skin.name} skin"))
 
 
 def compose(numerics: Mapping, *, gamma_uses_s: bool = False, integrator=None, solver=None) -> Numerics:
@@ -173,7 +178,8 @@ def compose(numerics: Mapping, *, gamma_uses_s: bool = False, integrator=None, s
         raise ParameterError(f"numerics.min_gap must be >= 0 (0 switches the check off), got {n['min_gap']!r}")
     return Numerics(
         element=element, order=order, geometry=geometry, curve=n["curvature"], kappa=KAPPA.lookup(n["kappa_at"]),
-        tension=tension, integrator=integ, integrator_options=integrator_options(integ, rtol=n["rtol"], atol=n["atol"]),
+        tension=tension, skin=SKINS.lookup(n["skin"]), integrator=integ,
+        integrator_options=integrator_options(integ, rtol=n["rtol"], atol=n["atol"]),
         mesher=MESHERS.lookup(n["remesh"]), mesh=mesh, points=POINTS.lookup(n["redistribute"]),
         motion=motion,
         chord_band=check_band(n["chord_band"]), solver=linear_solver(n["inverse"] if solver is None else solver),

@@ -51,6 +51,7 @@ NUMERICS = {
     "curvature": (str, "spline"),  # boundary representation: "spline" (the paper's) or "quintic"
     "kappa_at": (str, "nodes"),  # κ in (24): "nodes" (P1 interpolant, the paper's) or "quadrature"
     "surface_tension": (str, "explicit"),  # or "semi-implicit" (Bänsch: γΔt ∫ ∇Γv:∇Γw in the matrix)
+    "skin": (str, "paper"),  # the condition on Γ1: "paper" ((8)-(9)) or "free-surface" (σν = −γκν)
     "redistribute": (str, "none"),  # move the points along Γ1 every step: "none", "arclength", "curvature"
     "motion": (str, "nodal"),  # how the points follow v_h: "nodal" (27, the paper's) or "flux" (area-exact)
     "chord_band": (FLOATS, []),  # [lo, hi]: re-place M = L/h0 points when a chord leaves [lo h0, hi h0]

@@ -23,6 +23,7 @@ from .kappa import KAPPA
 from .linsolve import linear_solver
 from .meshing import MeshedDomain
 from .physics import Physics
+from .skins import SKINS
 from .tension import TENSION
 from .threads import quiet_profiler, single_blas_thread
 
@@ -104,6 +105,8 @@ class StokesSolver:
     surface_tension : str
         Key of ``tension.TENSION``: "explicit" (default, the paper's γκ) or
         "semi-implicit" (Bänsch: needs the step size, ``solve(..., dt=)``).
+    skin : str
+        Key of ``skins.SKINS``: "paper" (default, (8)–(9)) or "free-surface" (σν = −γκν).
     condense : bool or None
         Eliminate the element-interior dofs (MINI's bubbles) before the factorisation
         (static condensation); the same solution to round-off. None (default): the
@@ -117,7 +120,8 @@ class StokesSolver:
     """
 
     def __init__(self, physics: Physics, element: str = "mini", order: int | None = None, inverse="umfpack",
-                 kappa_at: str = "nodes", surface_tension: str = "explicit", condense: bool | None = None):
+                 kappa_at: str = "nodes", surface_tension: str = "explicit", condense: bool | None = None,
+                 skin: str = "paper"):
         if not isinstance(physics, Physics):
             raise ParameterError(f"physics must be a Physics, got {type(physics).__name__}")
         self.physics = physics
@@ -126,6 +130,7 @@ class StokesSolver:
         self.linear_solver = linear_solver(inverse)
         self.kappa = KAPPA.lookup(kappa_at)
         self.tension = TENSION.lookup(surface_tension)
+        self.skin = SKINS.lookup(skin)
         if self.tension.implicit and physics.gamma_uses_s:
             raise ParameterError(self.tension.refuses(None, True))
         self.condense = self.element.condense if condense is None else bool(condense)
@@ -159,16 +164,15 @@ class StokesSolver:
         (v, p, om), (w, q, lam) = sp.X.TnT()
         nu = ng.specialcf.normal(2)  # the chord normal of the polygon (SPEC §3)
 
-        def curl(u):
-            return ng.Grad(u)[1, 0] - ng.Grad(u)[0, 1]
-
         def cross(u):  # u × ν = u1 ν2 − u2 ν1, so c(w, λ) = μ ∫ (w × ν) λ  (23)
             return u[0] * nu[1] - u[1] * nu[0]
 
         a = ng.BilinearForm(sp.X, symmetric=False, condense=condense)
-        # (21) in curl–div form, which makes p = γκ natural on Γ1; (22) twice for symmetry.
-        a += (mu * curl(v) * curl(w) + mu * ng.div(v) * ng.div(w) - ng.div(w) * p - ng.div(v) * q) * ng.dx
-        a += mu * (cross(w) * om + cross(v) * lam) * ng.ds("gamma1")
+        # (21) in curl–div form, which makes p = γκ natural on Γ1 (or the skin's own form,
+        # ngslimb.skins); (22) twice for symmetry.
+        a += (self.skin.volume(mu, v, w) - ng.div(w) * p - ng.div(v) * q) * ng.dx
+        if self.skin.multiplier:
+            a += mu * (cross(w) * om + cross(v) * lam) * ng.ds("gamma1")
         self.tension.bilinear(a, sp, self.physics, self._dt)
         return a
 
@@ -183,14 +187,17 @@ class StokesSolver:
         S = ph.S if ph.S_is_constant else ph.S_cf()
         L = ng.LinearForm(sp.X)
         body = ph.f_cf()
-        gradS = ph.grad_S()
-        if gradS is not None:
-            body = mu / 3 * gradS if body is None else body + mu / 3 * gradS
+        growth = self.skin.body(mu, ph.grad_S())
+        if growth is not None:
+            body = growth if body is None else body + growth
         if body is not None:
             L += body * w * ng.dx  # (24), volume part
         skin = self.tension.normal_pressure(ph, kappa_cf, s_gf)
         # (24) on Γ1: the growth term and the skin's pressure γκ in one integrand.
-        L += (mu * S if skin is None else mu * S - skin) * (w * nu) * ng.ds("gamma1")
+        g = self.skin.boundary_growth(mu, S)
+        if g is not None or skin is not None:
+            L += (-skin if g is None else g if skin is None else g - skin) * (w * nu) * ng.ds("gamma1")
+        self.skin.volume_growth(L, w, mu, S)
         self.tension.linear(L, sp, ph, kappa_cf, s_gf)  # (24), the rest of a surface-tension treatment
         L += -S * q * ng.dx  # (25)
         return L
@@ -284,6 +291,13 @@ class StokesSolver:
         # interior dofs of P3): the same solution to round-off, a smaller factorisation.
         a = self._bilinear(sp, self.condense)
         free, ties = constraint_dofs(sp, domain)
+        if not self.skin.multiplier:  # no ω: its dofs fixed to zero
+            for d in sp.X.Range(2):
+                free.Clear(int(d))
+            ties = None
+            # Without v·τ = 0 a slide along the axis (v = (0, c)) is free: v2 = 0 at the
+            # middle of Γ2, where the bud meets the body, fixes it.
+            free.Clear(int(sp.V.ndof // 2 + self.skin.anchor(domain)))
         if self.condense:
             free &= sp.X.FreeDofs(coupling=True)
         K = ng.H1(mesh, order=1, definedon=mesh.Boundaries("gamma1"))

@@ -249,3 +249,31 @@ def test_aer_elongates_the_bud_against_uniform_growth_of_the_same_total():
         return P[:, 0].max() / np.ptp(P[:, 1])
 
     assert ratio(aer.final_boundary) > ratio(uni.final_boundary) + 0.1
+
+
+# -- the skin condition (ngslimb.skins) --------------------------------------------------------
+@pytest.mark.parametrize("skin, shift", [("paper", 1), ("free-surface", 0)])
+def test_a_perturbed_circle_decays_at_the_closed_form_rate_of_its_skin(skin, shift):
+    # r = R(1 + ε cos nφ), S = 0: v_r(R) = −λ_n R ε cos nφ with λ_n = (n − 1)γ/(2μR) for the paper's
+    # v·τ = 0, p = γκ and nγ/(2μR) for the free surface σν = −γκν (skins module docstring).
+    eps, M = 1e-3, 64
+    theta = -np.pi / 2 + np.pi * np.arange(M + 1) / M
+    for n in (2, 3, 4):
+        dom = _domain_of(nl.shapes.perturbed_semicircle(M=M, amplitude=eps, mode=n))
+        sol = nl.StokesSolver(nl.Physics(mu=1.0, S=0.0, gamma=1.0), skin=skin).solve(dom)
+        mode = np.cos(n * (theta + np.pi / 2))
+        lam = -sol.normal_velocity() @ mode / (mode @ mode) / eps
+        exact = (n - shift) / 2
+        assert abs(lam / exact - 1) < 5e-3, f"{skin}, n = {n}: rate {lam:.5f}, closed form {exact}"
+
+
+def test_the_free_surface_keeps_the_exact_semicircle():
+    # v = S x/2 has no shear: it solves the free-surface problem too (p = γ/R + μS/3).
+    sc = nl.scenes.load("semicircle").replace(M=16, n_axis=8, t_end=0.02, skin="free-surface")
+    res = nl.simulate(sc)
+    assert np.abs(res.final_boundary[[0, -1], 1] - [-1.005**4, 1.005**4]).max() < 1e-13
+    assert "free-surface skin" in res.numerics
+
+
+def _domain_of(b):
+    return mesh_domain(b, MeshSettings(n_axis=matched_n_axis(b)))
