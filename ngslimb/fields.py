@@ -5,35 +5,43 @@ Each species c (``ngslimb.fieldspec``) solves, in conservative form on the movin
     ∂c/∂t + ∇·(c v) = ∇·(D ∇c) − λ c + P     in Ω(t),
     D ∂c/∂ν = g1 (or c = g1) on Γ1,   D ∂c/∂ν = g2 (or c = g2) on Γ2,
 
-with v the Stokes velocity of the step. The discretisation is H1 P1 on the run's meshes
-with an implicit Euler step in the Lagrangian (ALE with mesh velocity v) frame, so the
-transport term needs no stabilisation:
+with v the Stokes velocity of the step. The discretisation is H1 P1, Lagrangian: the
+fields keep a mesh of their own (a mesh of the run, taken when they start), whose
+vertices move with the tissue, so the transport term needs no stabilisation and a field
+is not interpolated from step to step.
 
-1. **Step on the old mesh.** The mesh of state n is moved with the P1 part of v_h,
-   X ↦ X + Δt v_h(X) (F = I + Δt ∇v_h, J = det F, both constant per triangle). Basis
-   functions move with it, so by Reynolds' transport theorem
-   d/dt ∫ c φ_i = ∫ (−D ∇c·∇φ_i − λ c φ_i + P φ_i) + ∫_∂Ω g φ_i, and the implicit step is
+1. **The step.** The fields' mesh is in the position X ↦ X + d (d: the P1 displacement
+   so far); the step moves it on by Δt v_h (v_h, the P1 velocity of the step's Stokes
+   solve, interpolated where the vertices are). With G = I + ∇d, J = det G before and
+   after the step (constant per triangle), basis functions that move with the vertices
+   and Reynolds' transport theorem, d/dt ∫ c φ_i = ∫ (−D ∇c·∇φ_i − λ c φ_i + P φ_i) +
+   ∫_∂Ω g φ_i, and the implicit Euler step is, on the fields' mesh,
 
-       ∫ c¹ φ J + Δt ∫ (D F⁻ᵀ∇c¹·F⁻ᵀ∇φ + λ c¹ φ) J = ∫ c⁰ φ + Δt ∫ P φ J + Δt ∫_∂Ω g φ |F τ| ds,
+       ∫ c¹ φ J¹ + Δt ∫ (D G¹⁻ᵀ∇c¹·G¹⁻ᵀ∇φ + λ c¹ φ) J¹ = ∫ c⁰ φ J⁰ + Δt ∫ P φ J¹ + Δt ∫_∂Ω g φ |G¹ τ| ds,
 
-   integrated on the old mesh, the terms c φ lumped (vertex quadrature: exact for the
-   totals, and no undershoot next to a source band). The sum over i (the φ_i add up to 1) is the discrete
-   balance d/dt ∫ c = ∫ (P − λc) + ∫_∂Ω g exactly; the boundary moves with the tissue, so
-   the advective flux through Γ1 ((v·ν − V_n) c) is zero and no advective term appears.
-   D, λ, P are taken at the moved positions and t^{n+1}; the fields they read at
-   state n (reactions linearised: λ(cⁿ) c^{n+1}). A field of ``form = "material"`` (a
-   property of the tissue, dc/dt = ... along v, no dilution) has ∫ c⁰ φ J on the right.
-2. **Carry-over to the new mesh.** The new mesh of Γ1(t^{n+1}) is another triangulation
-   of nearly the moved domain (its boundary moved by Δt (v·ν) ν, the moved mesh's by
-   Δt v). c¹ is interpolated at the new vertices (a point search in the moved mesh; a
-   vertex in the thin strip outside it takes the nearest moved vertex's value), then
-   corrected so that ∫ c over the new mesh equals the moved mesh's ∫ c¹ J: scaled when
-   c ≥ 0 (positivity kept), shifted by a constant otherwise. Without sources and with zero
-   flux ∫ c is then carried through every remesh to round-off; the relative error before
-   the correction is recorded (:attr:`FieldSet.remesh_errors`).
+   the terms c φ lumped (vertex quadrature: exact for the totals, and no undershoot next
+   to a source band). The sum over i (the φ_i add up to 1) is the discrete balance
+   d/dt ∫ c = ∫ (P − λc) + ∫_∂Ω g exactly; the boundary moves with the tissue, so the
+   advective flux through Γ1 ((v·ν − V_n) c) is zero. D, λ, P are taken at the moved
+   positions and t^{n+1}; the fields they read at state n (reactions linearised:
+   λ(cⁿ) c^{n+1}). A field of ``form = "material"`` (a property of the tissue, dc/dt = …
+   along v, no dilution) has ∫ c⁰ φ J¹ on the right: with D = λ = P = 0 its vertex values
+   never change.
+2. **The state's mesh.** The Stokes solve of a state reads the fields interpolated onto
+   its mesh (:meth:`FieldSet.values_on`); that copy is never stepped, so the
+   interpolation does not accumulate.
+3. **Carry-over.** Γ1's points move by Δt (v·ν) ν, the fields' mesh by Δt v: when their
+   mesh's points on Γ1 have drifted by :attr:`FieldSet.DRIFT` mean chords from A0…AM,
+   or its smallest angle has halved, the fields move onto the state's mesh: c is
+   interpolated at its vertices (a vertex in the strip outside the moved mesh takes the
+   nearest moved vertex's value), then corrected so that ∫ c equals the transport's total
+   (scaled when c ≥ 0, positivity kept; shifted by a constant otherwise). Without
+   sources and with zero flux ∫ c is then kept through every carry-over to round-off;
+   the relative error before the correction is recorded (:attr:`FieldSet.remesh_errors`).
 
 The boundary step and the field step are split (Lie splitting: the boundary moves with
-the fields frozen, then the fields step with that step's velocity): first order in Δt.
+the fields frozen, then the fields step with that step's first velocity): first order
+in Δt.
 """
 
 from __future__ import annotations
@@ -54,9 +62,17 @@ def transfer_p1(points, triangles, values, targets) -> tuple[np.ndarray, int]:
 
     Targets outside the triangulation take the value of the nearest vertex.
 
+    Parameters
+    ----------
+    points : ndarray, shape (nv, 2)
+    triangles : ndarray of int, shape (ntri, 3)
+    values : ndarray, shape (nv,) or (nv, k)
+        One or k functions (one point search for all).
+    targets : ndarray, shape (m, 2)
+
     Returns
     -------
-    ndarray, shape (len(targets),)
+    ndarray, shape (m,) or (m, k)
     int
         How many targets were outside.
     """
@@ -66,7 +82,8 @@ def transfer_p1(points, triangles, values, targets) -> tuple[np.ndarray, int]:
     tri = Triangulation(points[:, 0], points[:, 1], triangles)
     finder = TrapezoidMapTriFinder(tri)
     k = finder(targets[:, 0], targets[:, 1])
-    out = np.empty(len(targets))
+    values = np.asarray(values, dtype=float)
+    out = np.empty((len(targets),) + values.shape[1:])
     inside = k >= 0
     T = triangles[k[inside]]
     a, b, c = points[T[:, 0]], points[T[:, 1]], points[T[:, 2]]
@@ -74,6 +91,8 @@ def transfer_p1(points, triangles, values, targets) -> tuple[np.ndarray, int]:
     det = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1])
     l1 = ((p[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (p[:, 1] - a[:, 1])) / det
     l2 = ((b[:, 0] - a[:, 0]) * (p[:, 1] - a[:, 1]) - (p[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1])) / det
+    if values.ndim > 1:
+        l1, l2 = l1[:, None], l2[:, None]
     out[inside] = (1 - l1 - l2) * values[T[:, 0]] + l1 * values[T[:, 1]] + l2 * values[T[:, 2]]
     if not inside.all():
         out[~inside] = values[cKDTree(points).query(targets[~inside])[1]]
@@ -142,6 +161,7 @@ class FieldSet:
         self.seconds = 0.0
         self._frozen = (None, None)  # (mesh, values) of the fields carried to a stage's mesh
         self.current_totals = {}  # name -> ∫ c at the current state
+        self.disp = np.zeros((0, 2))  # the fields' mesh vertices: where they moved with the tissue
 
     # -- values -----------------------------------------------------------------------------
     def _gf(self, domain, vec=None):
@@ -152,12 +172,19 @@ class FieldSet:
             gf.vec.FV().NumPy()[:] = vec
         return gf
 
+    def positions(self) -> np.ndarray:
+        """Where the vertices of the fields' mesh are now (it moves with the tissue), shape (nv, 2)."""
+        return self.domain.vertex_coordinates() + self.disp
+
+    def _moved(self) -> bool:
+        return bool(np.any(self.disp))
+
     def start(self, domain, t: float = 0.0) -> None:
         """The initial values on the first mesh (interpolated at its vertices)."""
         from .expressions import compile_expression
 
         X = domain.vertex_coordinates()
-        self.domain, self.values = domain, {}
+        values = {}
         for spec in self.specs:
             init = spec.initial
             if isinstance(init, float):
@@ -165,46 +192,63 @@ class FieldSet:
             else:
                 e = compile_expression(init, {"x": 0.0, "y": 0.0}, name=f"fields.{spec.name}.initial")
                 vals = np.broadcast_to(e.evaluate(x=X[:, 0], y=X[:, 1]), (len(X),)).astype(float)
-            self.values[spec.name] = self._gf(domain, vals)
-        self._frozen = (None, None)
+            values[spec.name] = self._gf(domain, vals)
+        self._settle(domain, values)
         self.current_totals = self.totals()
+
+    def _settle(self, domain, values) -> None:
+        """The fields now live on `domain`'s mesh, in its position."""
+        from .meshing import triangle_quality
+
+        self.domain, self.values = domain, values
+        self.disp = np.zeros((domain.nv, 2))
+        angle, _ = triangle_quality(domain.vertex_coordinates(), domain.triangles())
+        self._angle0 = float(angle.min())
+        self._frozen = (None, None)
 
     def rebase(self, domain) -> None:
         """Carry the current values to another mesh of the same state, ∫ c kept."""
         totals = self.totals()
-        self._carry(self.values, totals, np.zeros((self.domain.nv, 2)), 0.0, domain)
+        self._carry(self.values, totals, domain)
         self.current_totals = totals
 
     def values_on(self, domain) -> dict:
-        """The current values on `domain`'s mesh: the fields themselves on their own mesh, else
-        carried over to it (frozen fields for a stage's mesh, kept for that mesh). Before
+        """The current values on `domain`'s mesh: the fields themselves on their own mesh (in its
+        position), else interpolated (frozen values for a solve, kept for that mesh). Before
         :meth:`start`, the initial values on `domain`."""
         if self.domain is None:
             self.start(domain)  # the first mesh of a run: the initial values
-        if domain.mesh is self.domain.mesh and domain is self.domain:
+        if domain is self.domain and not self._moved():
             return self.values
         mesh, values = self._frozen
         if mesh is not domain:
-            Y = self.domain.vertex_coordinates()
-            tri = self.domain.triangles()
-            Z = domain.vertex_coordinates()
-            values = {k: self._gf(domain, transfer_p1(Y, tri, gf.vec.FV().NumPy(), Z)[0])
-                      for k, gf in self.values.items()}
+            Y, tri, Z = self.positions(), self.domain.triangles(), domain.vertex_coordinates()
+            names = list(self.values)
+            carried = transfer_p1(Y, tri, np.stack([self.values[k].vec.FV().NumPy() for k in names], 1), Z)[0]
+            values = {k: self._gf(domain, carried[:, i]) for i, k in enumerate(names)}
             self._frozen = (domain, values)
         return values
 
-    def totals(self, domain=None) -> dict:
-        """∫Ω c dx of each species on its current mesh."""
+    def _map(self, disp):
+        """Grad, det and the GridFunction of the map X ↦ X + disp from the fields' mesh (P1)."""
         import ngsolve as ng
 
-        dom = self.domain if domain is None else domain
-        vals = self.values if domain is None else self.values_on(domain)
-        with dom.in_place():
-            return {k: float(ng.Integrate(gf, dom.mesh)) for k, gf in vals.items()}
+        gd = ng.GridFunction(ng.VectorH1(self.domain.mesh, order=1))
+        gd.vec.FV().NumPy()[:] = np.concatenate([disp[:, 0], disp[:, 1]])
+        G = ng.Id(2) + ng.Grad(gd)
+        return gd, G, ng.Det(G)
+
+    def totals(self) -> dict:
+        """∫Ω c dx of each species, over the fields' mesh in its present position."""
+        import ngsolve as ng
+
+        with self.domain.in_place():
+            J = self._map(self.disp)[2] if self._moved() else 1.0
+            return {k: float(ng.Integrate(gf * J, self.domain.mesh)) for k, gf in self.values.items()}
 
     # -- one step -------------------------------------------------------------------------------
-    def step(self, dt: float, t_new: float, velocity=None, new_domain=None) -> dict:
-        """Advance every species from the current mesh by `dt` (implicit Euler, moved frame).
+    def step(self, dt: float, t_new: float, velocity=None, new_domain=None, velocity_domain=None) -> dict:
+        """Advance every species by `dt` (implicit Euler, in the frame that moves with the tissue).
 
         Parameters
         ----------
@@ -212,15 +256,18 @@ class FieldSet:
         t_new : float
             t^{n+1}, where the data are taken.
         velocity : ndarray, shape (nv, 2), optional
-            v_h at the vertices of the current mesh (the step's Stokes velocity); None: the
-            domain does not move.
+            v_h at the vertices of `velocity_domain` (default: of the fields' mesh where it is
+            now); None: the tissue does not move.
         new_domain : MeshedDomain, optional
-            The mesh of the next state, to carry the fields to (default: stay).
+            The mesh of the next state: the fields move to it when their own mesh has
+            drifted from Γ1 or degraded (:meth:`needs_new_mesh`).
+        velocity_domain : MeshedDomain, optional
+            The mesh `velocity` is given on (the step's Stokes solve).
 
         Returns
         -------
         dict
-            name -> ∫ c after the step (the transport's total, which the carry-over keeps).
+            name -> ∫ c after the step (the transport's total, which a carry-over keeps).
         """
         import ngsolve as ng
 
@@ -228,33 +275,56 @@ class FieldSet:
         dom = self.domain
         mesh = dom.mesh
         self.time.Set(t_new)
-        nv = mesh.nv
-        vel = np.zeros((nv, 2)) if velocity is None else np.asarray(velocity, dtype=float)
+        Y = self.positions()
+        if velocity is None:
+            vel = np.zeros_like(Y)
+        elif velocity_domain is None or (velocity_domain is dom and not self._moved()):
+            vel = np.asarray(velocity, dtype=float)
+        else:  # the Stokes velocity where the fields' vertices are now
+            X, tri = velocity_domain.vertex_coordinates(), velocity_domain.triangles()
+            vel = transfer_p1(X, tri, np.asarray(velocity, dtype=float), Y)[0]
         with dom.in_place():
-            gv = ng.GridFunction(ng.VectorH1(mesh, order=1))
-            gv.vec.FV().NumPy()[:] = np.concatenate([vel[:, 0], vel[:, 1]])
-            F = ng.Id(2) + dt * ng.Grad(gv)
-            J, Fit = ng.Det(F), ng.Inv(F).trans
+            _, G0, J0 = self._map(self.disp)
+            gd, G1, J1 = self._map(self.disp + dt * vel)
+            Fit = ng.Inv(G1).trans
             nu = ng.specialcf.normal(2)
             tau = ng.CoefficientFunction((-nu[1], nu[0]))
-            stretch = ng.Norm(tau + dt * (ng.Grad(gv) * tau))  # |F τ|: ds of the moved boundary
-            leaves = {"x": ng.x + dt * gv[0], "y": ng.y + dt * gv[1], "t": self.time, **self.values}
-            s = self._arc_length(dom)
+            stretch = ng.Norm(G1 * tau)  # ds of the moved boundary over ds of the fields' mesh
+            leaves = {"x": ng.x + gd[0], "y": ng.y + gd[1], "t": self.time, **self.values}
+            s = self._arc_length(dom, Y + dt * vel)
             new, totals = {}, {}
             for spec in self.specs:
-                new[spec.name], totals[spec.name] = self._step_one(spec, mesh, dt, J, Fit, stretch, leaves, s)
+                new[spec.name], totals[spec.name] = self._step_one(spec, mesh, dt, (J0, J1), Fit, stretch, leaves, s)
             self._measure_peclet(dom, vel)
-        if new_domain is None:
-            self.values = new
-        else:
-            self._carry(new, totals, vel, dt, new_domain)
-        self.current_totals = dict(totals)
+        self.disp = self.disp + dt * vel
+        self.values = new
         self._frozen = (None, None)
+        if new_domain is not None and self.needs_new_mesh(new_domain):
+            self._carry(new, totals, new_domain)
+        self.current_totals = dict(totals)
         self.seconds += time.perf_counter() - t0
         return totals
 
-    def _step_one(self, spec, mesh, dt, J, Fit, stretch, leaves, s):
+    #: The fields move to the state's new mesh when their own mesh's points on Γ1 are this
+    #: many mean chords away from A0…AM, or its smallest angle has halved.
+    DRIFT = 0.05
+
+    def needs_new_mesh(self, domain) -> bool:
+        """Whether the fields' mesh, moved with the tissue, no longer fits `domain` (the state's mesh)."""
+        from .meshing import triangle_quality
+
+        b = domain.boundary
+        if b.M != self.domain.boundary.M:
+            return True
+        Y = self.positions()
+        drift = np.abs(Y[self.domain.vertex_of] - b.points).max() / b.chords.mean()
+        angle, area = triangle_quality(Y, self.domain.triangles())
+        return bool(drift > self.DRIFT or angle.min() < 0.5 * self._angle0 or area.min() <= 0)
+
+    def _step_one(self, spec, mesh, dt, Js, Fit, stretch, leaves, s):
         import ngsolve as ng
+
+        J0, J = Js  # det of the map to the fields' positions before and after the step
 
         sp = _Species(spec, self.names)
         D = sp.cf(spec.D, leaves, "D")
@@ -273,7 +343,7 @@ class FieldSet:
         f = ng.LinearForm(fes)
         # Conservative: ∫ c⁰ φ on the old mesh (c dilutes as the tissue grows). Material:
         # ∫ c⁰ φ J, so that the value, not the amount, follows the tissue (dc/dt along v).
-        f += self.values[spec.name] * phi * (1 if spec.conservative else J) * lumped
+        f += self.values[spec.name] * phi * (J0 if spec.conservative else J) * lumped
         if not (isinstance(spec.production, float) and spec.production == 0.0):
             f += dt * P * phi * J * ng.dx
         for part, cond in (("gamma1", spec.gamma1), ("gamma2", spec.gamma2)):
@@ -297,16 +367,17 @@ class FieldSet:
         total = float(ng.Integrate(gf * J, mesh))
         return gf, total
 
-    def _arc_length(self, dom):
-        """The normalised arc length s on Γ1 of the current mesh (a P1 GridFunction, zero elsewhere)."""
-        arc = np.concatenate([[0.0], np.cumsum(dom.boundary.chords)])
+    def _arc_length(self, dom, Y):
+        """The normalised arc length s along Γ1 of the fields' mesh at positions Y (a P1 GridFunction)."""
+        A = Y[dom.vertex_of]
+        arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(A, axis=0).T))])
         return self._gf(dom, dom.chord_interpolant(arc / arc[-1]))
 
-    def _carry(self, new: dict, totals: dict, vel, dt, new_domain) -> None:
-        """Interpolate the stepped fields onto the new mesh and correct ∫ c to the transport's total."""
+    def _carry(self, new: dict, totals: dict, new_domain) -> None:
+        """Interpolate the fields onto the new mesh and correct ∫ c to the transport's total."""
         import ngsolve as ng
 
-        Y = self.domain.vertex_coordinates() + dt * vel
+        Y = self.positions()
         tri = self.domain.triangles()
         Z = new_domain.vertex_coordinates()
         worst = 0.0
@@ -326,7 +397,7 @@ class FieldSet:
                     vals = vals + (target - m) / area
                 values[name] = self._gf(new_domain, vals)
         self.remesh_errors.append(worst)
-        self.domain, self.values = new_domain, values
+        self._settle(new_domain, values)
 
     def _measure_peclet(self, dom, vel) -> None:
         speed = float(np.sqrt((vel**2).sum(1)).max()) if len(vel) else 0.0

@@ -461,7 +461,7 @@ BUILTIN = {
     # Fields (ngslimb.fields): an FGF-like signal fed through the skin at the tip (the AER,
     # a band around s = 0.5), diffusing and decaying (length sqrt(D/decay) ≈ 0.55), and
     # growth that saturates with it. Against uniform growth of the same total, the bud
-    # elongates (tip height / width 0.66 at t = 1, against 0.5).
+    # elongates (tip height / width 0.657 at t = 1, against 0.5).
     "aer-outgrowth": dict(
         shape={"kind": "semicircle", "M": 32, "R0": 1.0},
         physics={"mu": 1.0, "S": "0.5 + 1.5*fgf/(0.2 + fgf)", "gamma": 1.0},

@@ -152,7 +152,7 @@ class _Run:
         tm["move"] += ms / 1e3 - (sum(tm.values()) - before)
         solve = self.rhs.solved(b_n)
         self.rhs.keep_only(st.boundary)
-        self._notify(self.history.arrive(n, t_n, h, b_n, solve, ms, **self._field_state()))
+        self._notify(self.history.arrive(n, t_n, h, b_n, solve, ms, **self._field_state(solve)))
         if not ok:
             return "failed", f"step {n + 1}, from t = {t_n:.6g}: {why}"
         b_new = self._manage(st.boundary)
@@ -171,11 +171,15 @@ class _Run:
             return "stopped", f"stopped by the callback after step {self.n} (t = {st.t:.6g})"
         return "running", None
 
-    def _field_state(self) -> dict:
-        """The fields of the current state for its Frame: ∫Ω c and the values (nothing without fields)."""
+    def _field_state(self, solve) -> dict:
+        """The fields of the current state for its Frame: ∫Ω c, and for the observers their values on
+        the state's mesh (nothing without fields)."""
         if self.fields is None or self.fields.domain is None:
             return {}
-        return {"fields": dict(self.fields.current_totals), "field_values": dict(self.fields.values)}
+        values = None
+        if self.observers and solve is not None and solve.domain is not None:
+            values = dict(self.fields.values_on(solve.domain))
+        return {"fields": dict(self.fields.current_totals), "field_values": values}
 
     def _step_fields(self, solve, b_new: Boundary, t_new: float, h: float) -> None:
         """The field step of the splitting: with the step's first velocity, from the state's mesh
@@ -183,12 +187,10 @@ class _Run:
         fs = self.fields
         if solve is None or solve.solution is None:
             raise NgslimbError("the fields need the Stokes velocity of the step")
-        if fs.domain is not solve.domain:
-            fs.rebase(solve.domain)  # a stage or a point manager gave the state another mesh
         new = self.rhs.solved(b_new)
         domain = new.domain if new is not None else self.rhs.solve(t_new, b_new, mesh_only=True, growth=False).domain
         vel = solve.solution.vertex_velocity(np.arange(solve.domain.nv))
-        fs.step(h, t_new, vel, new_domain=domain)
+        fs.step(h, t_new, vel, new_domain=domain, velocity_domain=solve.domain)
         if new is None:
             self.rhs.solve(t_new, b_new, mesh_only=True)  # the growth integral again, with the new fields
         self.res.timings["fields"] = fs.seconds
@@ -231,7 +233,7 @@ class _Run:
                 if status == "finished":
                     status, message = "failed", f"the last state could not be meshed or solved: {exc}"
                 rate = self.physics.S * b_end.area if self.physics.S_is_constant else None
-        self._notify(self.history.arrive(st.nsteps, st.t, 0.0, b_end, solve, 0.0, rate, **self._field_state()))
+        self._notify(self.history.arrive(st.nsteps, st.t, 0.0, b_end, solve, 0.0, rate, **self._field_state(solve)))
         return status, message
 
     def _notify(self, frame: Frame) -> None:

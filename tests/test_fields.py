@@ -92,6 +92,27 @@ def test_transport_with_a_given_velocity_is_first_order():
     assert max(drift) <= 1e-12, drift  # the carry-over's correction keeps ∫ c
 
 
+def test_a_material_field_keeps_its_values_along_the_flow():
+    # v = a x (the growing semicircle): the fields' mesh moves with it and fits every new mesh, so a
+    # material field (D = 0) keeps its vertex values exactly and its amount grows like the area.
+    dom = _domain(16)
+    fs = FieldSet(check_fields({"m": {"initial": "exp(-((x-0.4)**2 + y**2)/0.05)", "form": "material"},
+                                "c": {"initial": "exp(-((x-0.4)**2 + y**2)/0.05)"}}))
+    fs.start(dom)
+    m0, total0, area0 = fs.values["m"].vec.FV().NumPy().copy(), fs.totals(), dom.boundary.area
+    b, a, dt = dom.boundary, 1.0, 0.02
+    for n in range(10):
+        X = fs.positions()
+        b = nl.Boundary(b.points * (1 + a * dt))
+        fs.step(dt, (n + 1) * dt, a * X, new_domain=_domain_of(b))
+    assert fs.remesh_errors == []  # no carry-over was needed
+    assert np.abs(fs.values["m"].vec.FV().NumPy() - m0).max() < 1e-13
+    grown = (1 + a * dt) ** 20
+    assert abs(fs.totals()["m"] / (total0["m"] * grown) - 1) < 1e-12  # material: the amount grows
+    assert abs(fs.totals()["c"] / total0["c"] - 1) < 1e-12  # conservative: the amount is kept
+    assert b.area == pytest.approx(area0 * grown, rel=1e-12)
+
+
 def test_transfer_is_exact_for_linear_functions():
     dom, other = _domain(8), _domain(12)
     X, Z = dom.vertex_coordinates(), other.vertex_coordinates()
@@ -156,9 +177,10 @@ def _with_fields(scene, fields, **physics):
     return nl.Scene(**d)
 
 
-def test_an_unread_field_leaves_the_run_bit_for_bit_and_keeps_its_amount():
+def test_an_unread_field_leaves_the_run_bit_for_bit_and_keeps_its_amount(monkeypatch):
     sc = nl.scenes.load("semicircle").replace(M=12, n_axis=6, t_end=0.02, S="1 + x")
     plain = nl.simulate(sc)
+    monkeypatch.setattr(FieldSet, "DRIFT", 0.0)  # onto every new mesh: a carry-over per step
     withf = nl.simulate(_with_fields(sc, {"m": {"D": 0.1, "initial": "exp(-((x-0.5)**2 + y**2)/0.1)"}}))
     assert withf.success and plain.success
     assert np.array_equal(plain.boundaries, withf.boundaries)
@@ -227,9 +249,9 @@ def test_paper_semicircle_with_an_unread_field_is_the_exact_euler_radius():
 
 @pytest.mark.slow
 def test_the_splitting_is_first_order_in_time():
-    # The moving mesh (remesh = when-needed) carries no interpolation error from step to step,
-    # so successive differences show the time order of the split boundary/field step.
-    sc = nl.scenes.load("aer-outgrowth").replace(M=16, n_axis=8, t_end=0.4, wave_check=False, remesh="when-needed")
+    # Successive differences of the end points show the time order of the split boundary/field step.
+    # (wave_check off: at M = 16 the guard stops this run at step 11, also with a smooth formula for S.)
+    sc = nl.scenes.load("aer-outgrowth").replace(M=16, n_axis=8, t_end=0.4, wave_check=False)
     dts = [0.04, 0.02, 0.01, 0.005, 0.0025]
     ends = [nl.simulate(sc, dt=dt).final_boundary for dt in dts]
     diffs = [np.abs(a - b).max() for a, b in zip(ends, ends[1:], strict=False)]
