@@ -66,6 +66,23 @@ def test_field_step_is_first_order_in_time():
     assert abs(p - 1) <= TOL, f"time order {p:.3f}, differences {diffs}"
 
 
+def test_a_reaction_between_two_species_is_first_order():
+    # a → b at rate k, uniform in space: a = e^{−kt}, b = 1 − e^{−kt}; b reads a (explicit in it).
+    dom = _domain(8)
+    k, T = 2.0, 0.5
+    dts, errs = [0.05, 0.025, 0.0125], []
+    for dt in dts:
+        fs = FieldSet(check_fields({"a": {"decay": k, "initial": 1.0}, "b": {"production": f"{k}*a"}}))
+        fs.start(dom)
+        for n in range(round(T / dt)):
+            fs.step(dt, (n + 1) * dt)
+        b = fs.values["b"].vec.FV().NumPy()
+        assert np.ptp(b) < 1e-12  # stays uniform
+        errs.append(abs(b[0] - (1 - np.exp(-k * T))))
+    p = fitted_order(dts, errs)
+    assert abs(p - 1) <= TOL, f"reaction order {p:.3f}, errors {errs}"
+
+
 def _rotation(X):
     # v = ∇⊥ψ, ψ = (x² + y² − 1) x: divergence free, tangent to the unit circle, v1 = 0 on x = 0.
     return np.c_[2 * X[:, 0] * X[:, 1], -(3 * X[:, 0] ** 2 + X[:, 1] ** 2 - 1)]
@@ -191,6 +208,16 @@ def test_an_unread_field_leaves_the_run_bit_for_bit_and_keeps_its_amount(monkeyp
     # No sources, zero flux: ∫ c through every new mesh to round-off (the correction).
     assert np.abs(total / total[0] - 1).max() <= 1e-12, total
     assert len(withf.fields["remesh_errors"]) == withf.nsteps
+
+
+def test_growth_read_from_a_constant_field_is_the_constant_growth():
+    # S = "c" with a material field c ≡ 2: the run is the semicircle's with S = 2, whose Euler radius
+    # is R0 (1 + S Δt / 2)^N exactly (SPEC §4.3), through the chain rule (∇S = 0) and the interpolation.
+    sc = nl.scenes.load("semicircle").replace(M=16, n_axis=8, t_end=0.02)
+    res = nl.simulate(_with_fields(sc, {"c": {"initial": 2.0, "form": "material"}}, S="c"))
+    assert res.success
+    assert np.abs(np.abs(res.final_boundary[[0, -1], 1]) - 1.005**4).max() < 1e-12
+    assert np.allclose(res.diagnostics["total_c"], 2 * res.area, rtol=1e-12)
 
 
 @pytest.mark.parametrize("name", ["aer-outgrowth", "condensation"])
