@@ -32,7 +32,8 @@ from types import MappingProxyType
 from .errors import ParameterError
 from .registry import did_you_mean
 
-__all__ = ["FieldSpec", "Condition", "check_fields", "FIELD_KEYS", "CONDITIONS", "RESERVED"]
+__all__ = ["FieldSpec", "Condition", "check_fields", "check_name", "normalised", "FIELD_KEYS", "CONDITIONS", "FORMS",
+           "RESERVED"]
 
 #: Names a field may not take: the variables of formulas and the constants.
 RESERVED = frozenset({"x", "y", "z", "t", "s", "pi", "e"})
@@ -80,7 +81,8 @@ class FieldSpec:
 
 
 def _datum(key: str, value, variables: tuple, nonnegative: bool = False):
-    """A number (float) or a checked formula (its text); ParameterError naming `key`."""
+    """(value, names used): a float, or a checked formula's text (a formula is checked for syntax and
+    names; its sign is not known before it is evaluated). ParameterError naming `key`."""
     from .expressions import check_formula
 
     if isinstance(value, bool) or not isinstance(value, (int, float, str)):
@@ -152,9 +154,9 @@ def check_fields(tables) -> tuple[FieldSpec, ...]:
             raise ParameterError(f"unknown key fields.{name}.{key}" + did_you_mean(key, FIELD_KEYS))
         get = {**FIELD_KEYS, **table}
         key = f"fields.{name}"
-        D, uD = _datum(f"{key}.D", get["D"], inner, nonnegative=True)
-        decay, ul = _datum(f"{key}.decay", get["decay"], inner)
-        production, uP = _datum(f"{key}.production", get["production"], inner)
+        D, _ = _datum(f"{key}.D", get["D"], inner, nonnegative=True)
+        decay, _ = _datum(f"{key}.decay", get["decay"], inner)
+        production, _ = _datum(f"{key}.production", get["production"], inner)
         initial, _ = _datum(f"{key}.initial", get["initial"], ("x", "y"))
         if get["form"] not in FORMS:
             raise ParameterError(f"{key}.form must be one of {', '.join(FORMS)}, got {get['form']!r}"
