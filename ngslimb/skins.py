@@ -21,7 +21,9 @@ For a circle of radius R perturbed by ε cos(nθ) (S = 0), the linear decay rate
 (n − 1)γ/(2μR) with the paper's skin and nγ/(2μR) with the free surface (stream
 function ψ = (A rⁿ + B rⁿ⁺²) sin nθ; the paper's v_θ = 0 or the free surface's
 σ_rθ = 0 fixes A/B, the normal condition B, and v_r(R) the rate): a sliding skin
-smooths a bump faster, most for the long waves (n = 2: twice as fast).
+smooths a bump faster, most for the long waves (n = 2: twice as fast). With a variable
+μ the symmetric-gradient form is the weak form of −∇·(2μ ε(v)) itself, where the
+curl–div form adds ω (∂μ/∂y, −∂μ/∂x) − (∇·v)∇μ (``StokesSolver._bilinear``).
 """
 
 from __future__ import annotations
