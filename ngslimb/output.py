@@ -87,17 +87,20 @@ def _row(values) -> str:
     return ",".join([str(int(step)), *map(_num, floats), count(nv), count(ntri), f"{ms:.3f}"]) + "\n"
 
 
+def _field_row(base: str, totals) -> str:
+    """A row of :func:`_row` with the fields' totals (``total_NAME`` columns) after it."""
+    return base if not len(totals) else base[:-1] + "," + ",".join(map(_num, totals)) + "\n"
+
+
 def write_diagnostics(path, diagnostics: dict) -> Path:
-    """Write ``diagnostics.csv`` from columns (``Result.diagnostics``), the format :class:`RunWriter` writes."""
+    """Write ``diagnostics.csv`` from columns (``Result.diagnostics``), the format :class:`RunWriter` writes:
+    :data:`COLUMNS`, then ``total_NAME`` (∫Ω c) of each field of a run with fields."""
     path = Path(path)
-    rows = zip(*(diagnostics[c] for c in COLUMNS), strict=True)
-    extra = [c for c in ESTIMATE_COLUMNS if c in diagnostics]
-    lines = [_row(r) for r in rows]
-    if extra:  # an estimated run's columns, after the usual ones
-        more = zip(*(diagnostics[c] for c in extra), strict=True)
-        lines = [line[:-1] + "".join("," + ("" if not np.isfinite(v) else _num(v)) for v in vals) + "\n"
-                 for line, vals in zip(lines, more, strict=True)]
-    path.write_text(",".join(COLUMNS + tuple(extra)) + "\n" + "".join(lines))
+    extra = [c for c in diagnostics if c.startswith("total_")] + [c for c in ESTIMATE_COLUMNS if c in diagnostics]
+    rows = list(zip(*(diagnostics[c] for c in COLUMNS), strict=True))
+    more = list(zip(*(diagnostics[c] for c in extra), strict=True)) if extra else [()] * len(rows)
+    text = "".join(_field_row(_row(r), vals) for r, vals in zip(rows, more, strict=True))
+    path.write_text(",".join(COLUMNS + tuple(extra)) + "\n" + text)
     return path
 
 
@@ -145,10 +148,13 @@ def _prepare_append(path: Path) -> set[int]:
     if not text:
         return set()
     header = text.split("\n", 1)[0]
-    if header.startswith(",".join(COLUMNS) + ",") and set(header.split(",")[len(COLUMNS):]) <= set(ESTIMATE_COLUMNS):
+    names = header.split(",")
+    extra = names[len(COLUMNS):]
+    if names[: len(COLUMNS)] == list(COLUMNS) and set(extra) & set(ESTIMATE_COLUMNS) and all(
+            c.startswith("total_") or c in ESTIMATE_COLUMNS for c in extra):
         # An estimated run's file: the estimate was of that run, the resumed one is not estimated yet.
         diag = read_diagnostics(path)
-        write_diagnostics(path, {c: diag[c] for c in COLUMNS})
+        write_diagnostics(path, {c: diag[c] for c in diag if c not in ESTIMATE_COLUMNS})
         return set(int(s) for s in diag["step"])
     if header != ",".join(COLUMNS):
         raise ParameterError(f"{path}: cannot append, its columns are {header!r}, expected {','.join(COLUMNS)!r}")
@@ -328,6 +334,21 @@ def _velocity_png(path, history, states=None, velocity_times=None, **_):
 _DRAW = {"boundary": _boundary_png, "mesh": _mesh_png, "velocity": _velocity_png, "area": _area_png}
 
 
+def _fields_png(path, history, frame, scene) -> Path:
+    """fields.png: each field of the last state in colour, under the boundary history."""
+    from .plotting import plot_boundaries, plot_scalar
+
+    names = list(frame.field_values)
+    fig, axes = _figure(len(names))
+    idx = _spread(len(history["t"]), _HISTORY_STATES)
+    curve = scene.numerics["curvature"] if scene is not None else "spline"
+    for ax, name in zip(axes, names, strict=True):
+        plot_scalar(frame.domain, frame.field_values[name], ax=ax, label=name)
+        plot_boundaries({k: history[k][idx] for k in ("t", "step", "points")}, ax=ax, curve=curve)
+        ax.set_title(f"{name} at t = {frame.t:.4g}")
+    return _save(fig, path)
+
+
 def _check_figures(figures) -> tuple[str, ...]:
     figures = tuple(figures)
     unknown = [f for f in figures if f not in _DRAW]
@@ -452,7 +473,10 @@ def save_result(res, out_dir, *, vtk: bool | None = None, figures=None, animatio
     io.save(res, out)
     write_diagnostics(out / CSV_NAME, res.diagnostics)
     write_checkpoint(res.checkpoint, out / "checkpoint.npz")
-    if o["vtk"] if vtk is None else vtk:
+    if (o["vtk"] if vtk is None else vtk) and sc.physics_info.fields_read:
+        log.warning("no ParaView series: the physics reads fields, which the saved states do not hold "
+                    "(a RunWriter, as ngslimb run uses, writes them during the run)")
+    elif o["vtk"] if vtk is None else vtk:
         _series_from(res, out)
     history = {"t": res.t, "step": res.steps, "points": res.boundaries}
     write_figures(out, history, res.diagnostics, sc, figures=o["figures"] if figures is None else figures,
@@ -575,8 +599,9 @@ class RunWriter(Observer):
             self._csv = open(path, "a")
         else:
             self._csv = open(path, "w")
+        self._extra = tuple(f"total_{f.name}" for f in getattr(scene, "field_specs", ()))
         if self._csv.tell() == 0:
-            self._write(",".join(COLUMNS) + "\n")
+            self._write(",".join(COLUMNS + self._extra) + "\n")
         if self.append and self.vtk_every:
             pvd = out / PVD_NAME
             if pvd.exists():
@@ -592,7 +617,8 @@ class RunWriter(Observer):
     def frame(self, frame) -> None:
         """Add the state's CSV row; write its .vtu when it is due."""
         if frame.step not in self._csv_steps:
-            self._write(_row(frame.diagnostics()))
+            totals = frame.field_totals()
+            self._write(_field_row(_row(frame.diagnostics()), [totals.get(c, np.nan) for c in self._extra]))
             self._csv_steps.add(frame.step)
         if self._first is None:
             self._first = frame
@@ -636,6 +662,8 @@ class RunWriter(Observer):
             solutions = {f.step: f.solution for f in (self._first, self._last) if f is not None}
             write_figures(self.out_dir, history, diag, result.scene, solutions, figures=self.figures,
                           velocity_times=self.velocity_times, animation=self.animation)
+            if self._last is not None and self._last.field_values and self.figures:
+                _fields_png(self.out_dir / "fields.png", history, self._last, result.scene)
         except Exception as exc:  # noqa: BLE001 -- figures must never cost the run its files
             log.warning("figures not written: %s: %s", type(exc).__name__, exc)
         self._first = self._last = None
@@ -651,7 +679,7 @@ class RunWriter(Observer):
         if frame.solution is None or rel in self._pvd.files:
             return
         (self.out_dir / VTK_DIR).mkdir(exist_ok=True)
-        vtk.write_solution_vtu(self.out_dir / rel, frame.solution, time=frame.t)
+        vtk.write_solution_vtu(self.out_dir / rel, frame.solution, time=frame.t, extra=frame.field_values)
         self._pvd.add(frame.t, rel)
 
     def _save(self, result) -> dict:

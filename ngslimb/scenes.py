@@ -20,6 +20,7 @@ from types import MappingProxyType
 from .boundary import Boundary
 from .errors import BoundaryError, ParameterError
 from .numerics import compose
+from .fieldspec import check_fields, normalised
 from .physics import check_physics
 from .registry import did_you_mean
 from .shapes import SHAPES
@@ -35,7 +36,7 @@ WORDS = "list of words"
 VECTOR = "pair of numbers or formulas"
 
 # Key -> (kind, default). float keys accept ints.
-PHYSICS = {"mu": (float, 1.0), "S": (EXPR, 2.0), "gamma": (EXPR, 1.0), "f": (VECTOR, [0.0, 0.0])}
+PHYSICS = {"mu": (EXPR, 1.0), "S": (EXPR, 2.0), "gamma": (EXPR, 1.0), "f": (VECTOR, [0.0, 0.0])}
 NUMERICS = {
     "dt": (float, 5e-3),
     "t_end": (float, 0.5),
@@ -50,6 +51,7 @@ NUMERICS = {
     "curvature": (str, "spline"),  # boundary representation: "spline" (the paper's) or "quintic"
     "kappa_at": (str, "nodes"),  # κ in (24): "nodes" (P1 interpolant, the paper's) or "quadrature"
     "surface_tension": (str, "explicit"),  # or "semi-implicit" (Bänsch: γΔt ∫ ∇Γv:∇Γw in the matrix)
+    "skin": (str, "paper"),  # the condition on Γ1: "paper" ((8)-(9)) or "free-surface" (σν = −γκν)
     "redistribute": (str, "none"),  # move the points along Γ1 every step: "none", "arclength", "curvature"
     "motion": (str, "nodal"),  # how the points follow v_h: "nodal" (27, the paper's) or "flux" (area-exact)
     "chord_band": (FLOATS, []),  # [lo, hi]: re-place M = L/h0 points when a chord leaves [lo h0, hi h0]
@@ -137,6 +139,8 @@ def _toml_value(v) -> str:
         return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_toml_value(c) for c in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{k} = {_toml_value(c)}" for k, c in v.items()) + "}"
     raise TypeError(f"cannot write {v!r} to TOML")
 
 
@@ -194,6 +198,7 @@ class Scene:
     physics: dict = field(default_factory=dict)
     numerics: dict = field(default_factory=dict)
     output: dict = field(default_factory=dict)
+    fields: dict = field(default_factory=dict)
 
     def __post_init__(self):
         shape = dict(self.shape)
@@ -229,8 +234,11 @@ class Scene:
         unknown = set(o["figures"]) - set(FIGURES)
         if unknown:
             raise ParameterError(f"output.figures: unknown figure {sorted(unknown)[0]!r} (known: {', '.join(FIGURES)})")
+        specs = check_fields(dict(self.fields))
+        object.__setattr__(self, "fields", normalised(dict(self.fields)))
+        object.__setattr__(self, "_field_specs", specs)
         p = self.physics
-        info = check_physics(p["mu"], p["S"], p["gamma"], p["f"])
+        info = check_physics(p["mu"], p["S"], p["gamma"], p["f"], tuple(s.name for s in specs))
         object.__setattr__(self, "_physics_info", info)
         object.__setattr__(self, "_numerics", compose(self.numerics, gamma_uses_s=info.gamma_uses_s))
 
@@ -280,7 +288,24 @@ class Scene:
         from .physics import Physics
 
         p = self.physics
-        return Physics(mu=p["mu"], S=p["S"], gamma=p["gamma"], f=tuple(p["f"]))
+        return Physics(mu=p["mu"], S=p["S"], gamma=p["gamma"], f=tuple(p["f"]),
+                       fields=tuple(s.name for s in self._field_specs))
+
+    @property
+    def field_specs(self) -> tuple:
+        """The species of the ``[fields]`` section (``fieldspec.FieldSpec``), in order."""
+        return self._field_specs
+
+    def make_fields(self, physics=None):
+        """The run's :class:`~ngslimb.fields.FieldSet` (None without fields), attached to `physics`."""
+        if not self._field_specs:
+            return None
+        from .fields import FieldSet
+
+        fs = FieldSet(self._field_specs)
+        if physics is not None:
+            physics.attach(fs)
+        return fs
 
     @property
     def maxh(self) -> float | None:
@@ -296,17 +321,27 @@ class Scene:
     # -- changes ----------------------------------------------------------------------
     def to_dict(self) -> dict:
         """Plain nested dict of the scene (what a TOML file holds)."""
-        return {
+        d = {
             "name": self.name,
             "shape": dict(self.shape),
             **{s: copy.deepcopy(dict(getattr(self, s))) for s in SECTIONS},
         }
+        if self.fields:
+            d["fields"] = copy.deepcopy({k: dict(v) for k, v in self.fields.items()})
+        return d
 
     def with_values(self, values: dict) -> "Scene":
         """A new scene with ``{"section.key": value}`` changed (validated)."""
         d = self.to_dict()
         for dotted, value in values.items():
             section, _, key = dotted.partition(".")
+            if section == "fields":
+                name, _, fkey = key.partition(".")
+                if name not in d.get("fields", {}) or not fkey:
+                    raise ParameterError(f"unknown key {dotted!r}: fields.NAME.KEY with NAME one of "
+                                         f"{', '.join(d.get('fields', {})) or '(no fields)'}")
+                d["fields"][name][fkey] = value
+                continue
             if section not in ("shape",) + tuple(SECTIONS) or not key:
                 raise ParameterError(
                     f"unknown key {dotted!r}: use SECTION.KEY with SECTION one of shape, physics, numerics, output")
@@ -346,10 +381,10 @@ class Scene:
             name = data.pop("name", path.stem)
             if not isinstance(name, str):
                 raise ParameterError(f"name: expected a string, got {name!r}")
-            unknown = set(data) - ({"shape"} | set(SECTIONS))
+            unknown = set(data) - ({"shape", "fields"} | set(SECTIONS))
             if unknown:
                 raise ParameterError(
-                    f"unknown section [{sorted(unknown)[0]}] (known: shape, physics, numerics, output)")
+                    f"unknown section [{sorted(unknown)[0]}] (known: shape, physics, numerics, output, fields)")
             if "shape" not in data:
                 raise ParameterError("missing section [shape]")
             for section, table in data.items():
@@ -369,6 +404,9 @@ class Scene:
         for section in ("shape",) + tuple(SECTIONS):
             lines += ["", f"[{section}]"]
             lines += [f"{k} = {_toml_value(v)}" for k, v in d[section].items()]
+        for name, table in d.get("fields", {}).items():
+            lines += ["", f"[fields.{name}]"]
+            lines += [f"{k} = {_toml_value(v)}" for k, v in table.items()]
         return "\n".join(lines) + "\n"
 
     def write_toml(self, path) -> Path:
@@ -424,6 +462,25 @@ BUILTIN = {
         },
         numerics={"dt": 2e-3, "t_end": 0.4, "n_axis": 20},
     ),
+    # Fields (ngslimb.fields): an FGF-like signal fed through the skin at the tip (the AER,
+    # a band around s = 0.5), diffusing and decaying (length sqrt(D/decay) ≈ 0.55), and
+    # growth that saturates with it. Against uniform growth of the same total, the bud
+    # elongates (tip height / width 0.657 at t = 1, against 0.5).
+    "aer-outgrowth": dict(
+        shape={"kind": "semicircle", "M": 32, "R0": 1.0},
+        physics={"mu": 1.0, "S": "0.5 + 1.5*fgf/(0.2 + fgf)", "gamma": 1.0},
+        numerics={"dt": 5e-3, "t_end": 1.0, "n_axis": 20},
+        fields={"fgf": {"D": 0.3, "decay": 1.0, "gamma1": {"flux": "2*exp(-((s-0.5)/0.15)**2)"}}},
+    ),
+    # The AER's growth with a condensation: a rod of tissue 20 times stiffer along the
+    # bud's axis (a material field: it moves with the tissue, without diffusing).
+    "condensation": dict(
+        shape={"kind": "semicircle", "M": 32, "R0": 1.0},
+        physics={"mu": "1 + 19*cartilage", "S": "0.5 + 1.5*fgf/(0.2 + fgf)", "gamma": 1.0},
+        numerics={"dt": 5e-3, "t_end": 1.0, "n_axis": 20},
+        fields={"fgf": {"D": 0.3, "decay": 1.0, "gamma1": {"flux": "2*exp(-((s-0.5)/0.15)**2)"}},
+                "cartilage": {"initial": "exp(-(y**2/0.02 + (x-0.3)**2/0.05))", "form": "material"}},
+    ),
 }
 
 
@@ -431,6 +488,8 @@ DESCRIPTIONS = {
     "semicircle": "the expanding semicircle with its exact solution (paper §4.1: M = 32, dt = 0.005, 100 steps)",
     "three-bumps": "the paper's non-convex bud (48 points, S = 2, gamma = 0.5, 1800 steps of 1e-4)",
     "tip-growth": "growth concentrated at the tip and a weaker skin there (the AER), from a half disc",
+    "aer-outgrowth": "an FGF-like field fed at the tip drives the growth S (fields: fgf)",
+    "condensation": "the AER's growth and a stiff rod of cartilage carried by the tissue (fields: fgf, cartilage)",
 }
 
 

@@ -21,8 +21,10 @@ import logging
 import math
 import time
 
-from .boundary import Boundary
+import numpy as np
+
 from .accuracy import tolerance_of
+from .boundary import Boundary
 from .errors import NgslimbError, ParameterError
 from .history import MAX_SAVED, PHASES, History, Result, Start
 from .meshing import mesh_domain
@@ -114,6 +116,7 @@ class _Run:
         log.info("about %.3g triangles, %.3g unknowns, %d solves per step", size["triangles"], size["unknowns"],
                  size["solves_per_step"])
         self.rhs = RightHandSide(self.physics, num, timings=self.res.timings)
+        self.fields = scene.make_fields(self.physics)  # None for a scene without fields
         self.stepper = num.integrator(self.rhs, start.boundary, t0=start.t, dt=num.dt, t_end=num.t_end,
                                       **num.integrator_options)
         self.stepper.nsteps = self.n = self.n0 = start.step
@@ -137,6 +140,10 @@ class _Run:
         loop0 = time.perf_counter()
         status, message = "running", None
         try:
+            if self.fields is not None:
+                if self.resume is not None:
+                    log.warning("the fields start again from their initial values (a checkpoint holds no fields)")
+                self.fields.values_on(self.rhs.solve(st.t, st.boundary, mesh_only=True).domain)
             while status == "running" and not self.schedule.done(self.n, st.t):
                 status, message = self.advance()
         except NgslimbError as exc:
@@ -152,6 +159,10 @@ class _Run:
         self.history.result(self.res, st)
         self.res.status, self.res.message = status, message
         self.res.meshes = self.rhs.mesher.nremesh
+        if self.fields is not None:
+            fs = self.fields
+            self.res.fields = {"remesh_errors": np.array(fs.remesh_errors), "peclet": fs.peclet,
+                               "ms_per_step": 1e3 * fs.seconds / max(st.nsteps - self.n0, 1)}
         return self.res
 
     def advance(self) -> tuple[str, str | None]:
@@ -166,10 +177,12 @@ class _Run:
         tm["move"] += ms / 1e3 - (sum(tm.values()) - before)
         solve = self.rhs.solved(b_n)
         self.rhs.keep_only(st.boundary)
-        self._notify(self.history.arrive(n, t_n, h, b_n, solve, ms))
+        self._notify(self.history.arrive(n, t_n, h, b_n, solve, ms, **self._field_state(solve)))
         if not ok:
             return "failed", f"step {n + 1}, from t = {t_n:.6g}: {why}"
         b_new = self._manage(st.boundary)
+        if self.fields is not None:
+            self._step_fields(solve, b_new, st.t, h)
         warning = next((w for w in (g.check(b_new, st) for g in self.guards) if w), None)
         self.n += 1
         N = self.schedule.N
@@ -182,6 +195,30 @@ class _Run:
         if self.callback is not None and self.callback(st) is False:
             return "stopped", f"stopped by the callback after step {self.n} (t = {st.t:.6g})"
         return "running", None
+
+    def _field_state(self, solve) -> dict:
+        """The fields of the current state for its Frame: ∫Ω c, and for the observers their values on
+        the state's mesh (nothing without fields)."""
+        if self.fields is None or self.fields.domain is None:
+            return {}
+        values = None
+        if self.observers and solve is not None and solve.domain is not None:
+            values = dict(self.fields.values_on(solve.domain))
+        return {"fields": dict(self.fields.current_totals), "field_values": values}
+
+    def _step_fields(self, solve, b_new: Boundary, t_new: float, h: float) -> None:
+        """The field step of the splitting: with the step's first velocity, from the state's mesh
+        to the new state's, which the next Stokes solve then uses (``RightHandSide.solve``)."""
+        fs = self.fields
+        if solve is None or solve.solution is None:
+            raise NgslimbError("the fields need the Stokes velocity of the step")
+        new = self.rhs.solved(b_new)
+        domain = new.domain if new is not None else self.rhs.solve(t_new, b_new, mesh_only=True, growth=False).domain
+        vel = solve.solution.vertex_velocity(np.arange(solve.domain.nv))
+        fs.step(h, t_new, vel, new_domain=domain, velocity_domain=solve.domain)
+        if new is None:
+            self.rhs.solve(t_new, b_new, mesh_only=True)  # the growth integral again, with the new fields
+        self.res.timings["fields"] = fs.seconds
 
     def _manage(self, b: Boundary) -> Boundary:
         """The boundary after point management (the integrator goes on from it)."""
@@ -209,6 +246,8 @@ class _Run:
             return status, message  # a failed step already booked it
         b_end = st.boundary
         solve, rate = self.rhs.solved(b_end), None
+        if solve is not None and solve.solution is None and self.observers:
+            solve = None  # meshed for the fields only: the observers want the solution
         if self.res.interrupted and solve is None:
             # The user is waiting: no more meshing or solving; a constant S needs neither.
             rate = self.physics.S * b_end.area if self.physics.S_is_constant else None
@@ -219,7 +258,7 @@ class _Run:
                 if status == "finished":
                     status, message = "failed", f"the last state could not be meshed or solved: {exc}"
                 rate = self.physics.S * b_end.area if self.physics.S_is_constant else None
-        self._notify(self.history.arrive(st.nsteps, st.t, 0.0, b_end, solve, 0.0, rate))
+        self._notify(self.history.arrive(st.nsteps, st.t, 0.0, b_end, solve, 0.0, rate, **self._field_state(solve)))
         return status, message
 
     def _notify(self, frame: Frame) -> None:
@@ -243,7 +282,16 @@ def solve_state(scene, points, t: float = 0.0):
     -------
     StokesSolution
         With ``.domain`` the mesh it was solved on.
+
+    Raises
+    ------
+    ParameterError
+        If the scene's physics reads fields (``ngslimb.fields``): a saved state has no field values.
     """
+    read = scene.physics_info.fields_read
+    if read:
+        raise ParameterError(f"scene {scene.name}: the physics reads the fields {', '.join(sorted(read))}, which a "
+                             "saved state does not hold: the run's own files have its solutions (RunWriter)")
     b = points if isinstance(points, Boundary) else Boundary(points)
     num = scene.compose()
     return num.make_solver(scene.make_physics()).solve(mesh_domain(b, num.mesh), t, dt=num.dt)

@@ -23,6 +23,7 @@ from .kappa import KAPPA
 from .linsolve import linear_solver
 from .meshing import MeshedDomain
 from .physics import Physics
+from .skins import SKINS
 from .tension import TENSION
 from .threads import quiet_profiler, single_blas_thread
 
@@ -104,6 +105,8 @@ class StokesSolver:
     surface_tension : str
         Key of ``tension.TENSION``: "explicit" (default, the paper's γκ) or
         "semi-implicit" (Bänsch: needs the step size, ``solve(..., dt=)``).
+    skin : str
+        Key of ``skins.SKINS``: "paper" (default, (8)–(9)) or "free-surface" (σν = −γκν).
     condense : bool or None
         Eliminate the element-interior dofs (MINI's bubbles) before the factorisation
         (static condensation); the same solution to round-off. None (default): the
@@ -117,7 +120,8 @@ class StokesSolver:
     """
 
     def __init__(self, physics: Physics, element: str = "mini", order: int | None = None, inverse="umfpack",
-                 kappa_at: str = "nodes", surface_tension: str = "explicit", condense: bool | None = None):
+                 kappa_at: str = "nodes", surface_tension: str = "explicit", condense: bool | None = None,
+                 skin: str = "paper"):
         if not isinstance(physics, Physics):
             raise ParameterError(f"physics must be a Physics, got {type(physics).__name__}")
         self.physics = physics
@@ -126,6 +130,7 @@ class StokesSolver:
         self.linear_solver = linear_solver(inverse)
         self.kappa = KAPPA.lookup(kappa_at)
         self.tension = TENSION.lookup(surface_tension)
+        self.skin = SKINS.lookup(skin)
         if self.tension.implicit and physics.gamma_uses_s:
             raise ParameterError(self.tension.refuses(None, True))
         self.condense = self.element.condense if condense is None else bool(condense)
@@ -142,23 +147,32 @@ class StokesSolver:
 
     # -- the weak form -------------------------------------------------------------
     def _bilinear(self, sp: Spaces, condense: bool = False):
-        """The bilinear form of (18)–(23), plus the surface-tension treatment's terms."""
+        """The bilinear form of (18)–(23), plus the surface-tension treatment's terms.
+
+        A variable μ(x, t) (a formula, possibly of the fields) stays inside the
+        integrals of (21) and (23). The curl–div form is then no longer the weak form of
+        −∇·(2μ ε(v)): its Euler–Lagrange equation is −μΔv + ∇p + ω (∂μ/∂y, −∂μ/∂x) − (∇·v)∇μ
+        = f + (μ/3)∇S with ω = ∂v2/∂x − ∂v1/∂y (the strong form of (21) integrated by
+        parts: (∂(μω)/∂y, −∂(μω)/∂x) − ∇(μ ∇·v) + ∇p), so the two
+        extra terms are where a stiffer region pushes on its neighbours; where μ is constant
+        they vanish and (6) is recovered. On Γ1 the natural condition keeps (9), p = γκ,
+        because (24) carries μ S (w·ν) with the same pointwise μ.
+        """
         import ngsolve as ng
 
-        mu = self.physics.mu
+        mu = self.physics.mu_cf()
         (v, p, om), (w, q, lam) = sp.X.TnT()
         nu = ng.specialcf.normal(2)  # the chord normal of the polygon (SPEC §3)
-
-        def curl(u):
-            return ng.Grad(u)[1, 0] - ng.Grad(u)[0, 1]
 
         def cross(u):  # u × ν = u1 ν2 − u2 ν1, so c(w, λ) = μ ∫ (w × ν) λ  (23)
             return u[0] * nu[1] - u[1] * nu[0]
 
         a = ng.BilinearForm(sp.X, symmetric=False, condense=condense)
-        # (21) in curl–div form, which makes p = γκ natural on Γ1; (22) twice for symmetry.
-        a += (mu * curl(v) * curl(w) + mu * ng.div(v) * ng.div(w) - ng.div(w) * p - ng.div(v) * q) * ng.dx
-        a += mu * (cross(w) * om + cross(v) * lam) * ng.ds("gamma1")
+        # (21) in curl–div form, which makes p = γκ natural on Γ1 (or the skin's own form,
+        # ngslimb.skins); (22) twice for symmetry.
+        a += (self.skin.volume(mu, v, w) - ng.div(w) * p - ng.div(v) * q) * ng.dx
+        if self.skin.multiplier:
+            a += mu * (cross(w) * om + cross(v) * lam) * ng.ds("gamma1")
         self.tension.bilinear(a, sp, self.physics, self._dt)
         return a
 
@@ -167,20 +181,23 @@ class StokesSolver:
         import ngsolve as ng
 
         ph = self.physics
-        mu = ph.mu
+        mu = ph.mu_cf()
         w, q = sp.X.TestFunction()[:2]
         nu = ng.specialcf.normal(2)
         S = ph.S if ph.S_is_constant else ph.S_cf()
         L = ng.LinearForm(sp.X)
         body = ph.f_cf()
-        gradS = ph.grad_S()
-        if gradS is not None:
-            body = mu / 3 * gradS if body is None else body + mu / 3 * gradS
+        growth = self.skin.body(mu, ph.grad_S())
+        if growth is not None:
+            body = growth if body is None else body + growth
         if body is not None:
             L += body * w * ng.dx  # (24), volume part
         skin = self.tension.normal_pressure(ph, kappa_cf, s_gf)
         # (24) on Γ1: the growth term and the skin's pressure γκ in one integrand.
-        L += (mu * S if skin is None else mu * S - skin) * (w * nu) * ng.ds("gamma1")
+        g = self.skin.boundary_growth(mu, S)
+        if g is not None or skin is not None:
+            L += (-skin if g is None else g if skin is None else g - skin) * (w * nu) * ng.ds("gamma1")
+        self.skin.volume_growth(L, w, mu, S)
         self.tension.linear(L, sp, ph, kappa_cf, s_gf)  # (24), the rest of a surface-tension treatment
         L += -S * q * ng.dx  # (25)
         return L
@@ -217,6 +234,9 @@ class StokesSolver:
 
         t0 = _time.perf_counter()
         self.physics.time.Set(t)
+        reads_fields = bool(self.physics.fields_read)
+        if reads_fields:
+            self.physics.bind(domain)  # the fields on this mesh (frozen during a step's stages)
         if self.tension.implicit:
             if dt is None or not np.isfinite(dt) or dt <= 0:
                 raise ParameterError(f"semi-implicit surface tension needs the step size dt > 0, got {dt!r}")
@@ -226,6 +246,9 @@ class StokesSolver:
         c = self._cache
         if c is None or c["mesh"] is not domain.mesh:
             c = self._cache = self._setup(domain)
+        elif reads_fields and not self.physics.mu_is_constant and self.physics._reads(self.physics.mu):
+            c["a"] = self._bilinear(c["sp"], self.condense)  # μ reads this state's field values
+            c["inv"] = None
         if curve is None:
             curve = domain.boundary.curve(domain.curve)
         kappa_cf = self.kappa.cf(domain, curve, c["kappa"], kappa) if self.tension.needs_kappa else None
@@ -268,6 +291,13 @@ class StokesSolver:
         # interior dofs of P3): the same solution to round-off, a smaller factorisation.
         a = self._bilinear(sp, self.condense)
         free, ties = constraint_dofs(sp, domain)
+        if not self.skin.multiplier:  # no ω: its dofs fixed to zero
+            for d in sp.X.Range(2):
+                free.Clear(int(d))
+            ties = None
+            # Without v·τ = 0 a slide along the axis (v = (0, c)) is free: v2 = 0 at the
+            # middle of Γ2, where the bud meets the body, fixes it.
+            free.Clear(int(sp.V.ndof // 2 + self.skin.anchor(domain)))
         if self.condense:
             free &= sp.X.FreeDofs(coupling=True)
         K = ng.H1(mesh, order=1, definedon=mesh.Boundaries("gamma1"))
