@@ -9,6 +9,8 @@ a scene's numerics ask for.
 
 from __future__ import annotations
 
+import math
+
 from .boundary import Boundary
 
 __all__ = ["Guard", "PinchOff", "StepCollapse", "GridWave", "saw_tooth", "guards_for"]
@@ -104,20 +106,22 @@ def saw_tooth(points) -> tuple[float, int]:
 
 class GridWave(Guard):
     """A grid-scale wave of Γ1 that grows at every one of the last `window` steps, by
-    more than `growth` in all and above `floor` (radians of turning per chord): the step
-    is above the explicit stability limit (SPEC §4.3, Δt ≈ 1.5 μh/γ for Euler).
+    more than `growth` in all and above `floor` (radians of turning per chord), at a
+    steady rate (the second half of the window's log-growth at least `steady` times the
+    first's): the step is above the explicit stability limit (SPEC §4.3, Δt ≈ 1.5 μh/γ
+    for Euler).
 
     An unstable explicit run otherwise ends "finished" with a saw-tooth riding on its
     result, or stops only when the boundary crosses itself. The state is kept.
     """
 
-    def __init__(self, window: int = 10, growth: float = 3.0, floor: float = 2e-3):
-        self.window, self.growth, self.floor = int(window), float(growth), float(floor)
+    def __init__(self, window: int = 10, growth: float = 3.0, floor: float = 2e-3, steady: float = 0.6):
+        self.window, self.growth, self.floor, self.steady = int(window), float(growth), float(floor), float(steady)
         self._hist: list = []
         self._M = None
 
     def fresh(self) -> "GridWave":
-        return GridWave(self.window, self.growth, self.floor)
+        return GridWave(self.window, self.growth, self.floor, self.steady)
 
     def check(self, boundary: Boundary, stepper=None) -> str | None:
         if boundary.M != self._M:  # new points (refined, coarsened): a new history
@@ -129,6 +133,12 @@ class GridWave(Guard):
         if len(h) <= self.window or not all(b > a for a, b in zip(h, h[1:], strict=False)):
             return None
         if h[-1] < self.growth * h[0] or h[-1] < self.floor:
+            return None
+        # An instability grows geometrically, at a steady rate; a saw-tooth of the shape itself that appears
+        # (growth concentrated at a tip, uneven chords) grows from nothing at a falling rate, like t: its
+        # second half-window grows far less than its first (tip-growth: log ratio 0.6 against 1.8).
+        mid = len(h) // 2
+        if math.log(h[-1] / h[mid]) < self.steady * math.log(h[mid] / h[0]):
             return None
         dt = getattr(stepper, "last_dt", None)
         at = f"Δt = {dt:.3g} is" if dt else "the step is"

@@ -42,8 +42,8 @@ MEANING = {
                             "meshes; fewer: faster meshing, less regular triangles)",
     "numerics.remesh": "every-step (the paper's: every state and stage), when-needed (move the mesh with Γ1, "
                        "remesh when it degrades) or per-step (a new mesh per step, moved for its stages)",
-    "numerics.wave_check": "stop when a grid-scale wave of Γ1 grows at every one of 10 steps, 3-fold in all (an "
-                           "explicit step above its stability limit); false: off",
+    "numerics.wave_check": "stop when a grid-scale wave of Γ1 grows at every one of 10 steps, 3-fold in all, at "
+                           "a steady rate (an explicit step above its stability limit); false: off",
     "numerics.estimate": "none, or companions: estimate the time and spatial error of the boundary positions "
                          "from three cheaper runs (2Δt or tol × 16; M/2, M/4), written to summary.json and "
                          "diagnostics.csv (about 0.9 of the run's cost more)",

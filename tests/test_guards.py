@@ -169,3 +169,9 @@ def test_an_explicit_step_above_its_limit_stops_when_the_wave_grows():
     assert good.status == "finished" and good.nsteps == 12
     off = simulate(make_scene(32, 1.0, "euler", 0.2, 2.4))  # the stability study's trials: the check off
     assert off.status == "finished"
+
+
+def test_a_saw_tooth_of_the_shape_that_appears_is_not_an_instability():
+    """tip-growth's growth at the tip puts a saw-tooth on Γ1 that rises from nothing at a falling rate."""
+    res = simulate(scenes.load("tip-growth").with_values({"numerics.t_end": 0.05}))
+    assert res.status == "finished", res.message
