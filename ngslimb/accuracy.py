@@ -1,24 +1,28 @@
 """Accuracy on request: ``numerics.tol`` in, a setting chosen to meet it, with its error estimate.
 
 With ``numerics.tol > 0`` (a length; or ``numerics.tol_rel``, relative to the bud's
-size) ngslimb chooses the discretisation itself, in two runs:
+size) ngslimb chooses the discretisation itself, run by run, each run estimated by
+its companions (``ngslimb.estimate``):
 
 1. **a pilot** at the scene's M and ``n_axis`` in the accurate family of the
    work–precision chart (Taylor–Hood P2 on a curved Γ1 fitted to the quintic spline,
    κ at quadrature points, points kept at equal arc length, the adaptive pair
-   ``rk23`` at rtol = 1e−3), with the companion estimate of ``ngslimb.estimate``
-   (its time and spatial errors);
-2. **the run** with M (a multiple of the pilot's M/2; ``n_axis`` in proportion) and
-   rtol scaled so that each part of the predicted error is half the tolerance: the spatial error as M^−q' and the time
-   error as rtol^r, with exponents below the nominal ones to stay on the safe side
-   (q' = 2.5 for the family's nominal 3; r = ½ when tightening, 1 when loosening:
-   measured on the semicircle, ``rk23``'s error falls as rtol^0.5…0.8 per decade).
+   ``rk23`` at rtol = 1e−3);
+2. while the estimated error is above the tolerance (at most :data:`MAX_RUNS` runs):
+   **a run** with M (a multiple of the pilot's M/2; ``n_axis`` in proportion) and
+   rtol scaled from the last run's estimate so that each part of the error is half
+   the tolerance: the spatial error as M^−q' and the time error as rtol^r, with
+   exponents below the nominal ones to stay on the safe side (q' = 2.5 for the
+   family's nominal 3; r = ½: on the semicircle ``rk23``'s error falls as
+   rtol^0.5…0.8 per decade). rtol is never loosened beyond the pilot's: at a loose
+   tolerance an explicit pair sits at its stability limit, and on three-bumps at
+   M = 144 rtol = 1.8e−4 is 40 times less accurate than 1e−5 — a time error that
+   grows with M, which the pilot's estimate at its own M cannot foresee; the next
+   run's own estimate does.
 
-The run's ``estimate`` is the pilot's, carried to the run's M and rtol by the same
-laws (``Estimate.notes`` say so); the pilot costs about 3.4 times a run at its M,
-which is a quarter or less of the final run's cost where the tolerance is tight.
-``numerics.verify = true`` estimates the final run again with its own companions.
-The keys the family sets (element, order, curved, curvature, kappa_at, redistribute,
+The result is the last run, with its own estimate; its message names the chosen
+settings and says whether the tolerance is met (and if not, what was reached). The
+keys the family sets (element, order, curved, curvature, kappa_at, redistribute,
 integrator, rtol, atol, shape.M, n_axis) are chosen under ``tol``: set ``tol = 0``
 to choose them yourself.
 """
@@ -33,7 +37,7 @@ import numpy as np
 
 from .errors import ParameterError
 
-__all__ = ["FAMILY", "tolerance_of", "check", "plan", "run_to_tolerance"]
+__all__ = ["FAMILY", "MAX_RUNS", "tolerance_of", "check", "plan", "run_to_tolerance"]
 
 log = logging.getLogger(__name__)
 
@@ -44,10 +48,12 @@ FAMILY = {"numerics.element": "taylor-hood", "numerics.order": 2, "numerics.curv
 PILOT_RTOL = 1e-3
 # Safe exponents of the error laws (module docstring).
 SPACE_EXPONENT = 2.5
-TIME_EXPONENT_TIGHTEN, TIME_EXPONENT_LOOSEN = 0.5, 1.0
+TIME_EXPONENT = 0.5
+#: Runs at most under ``numerics.tol`` (the pilot included).
+MAX_RUNS = 3
 # Bounds of the chosen settings: below 12 chords the companions have nothing to coarsen; rtol beyond.
 M_MIN, M_MAX = 12, 4096
-RTOL_MIN, RTOL_MAX = 1e-10, 1e-2
+RTOL_MIN = 1e-10
 
 
 def tolerance_of(scene) -> float:
@@ -76,85 +82,65 @@ def check(scene) -> None:
                              "or a traced outline with shape.resample = true)")
 
 
-def plan(pilot_M: int, pilot_rtol: float, est, tol: float) -> dict:
-    """M, rtol and the predicted time and space errors of the run, from the pilot's estimate `est`."""
+def plan(M: int, rtol: float, est, tol: float, unit: int = 1) -> dict:
+    """The next run's M and rtol (and their predicted errors) from a run's estimate `est` at M, rtol."""
     half = 0.5 * tol
     space, tm = float(est.space[-1]), float(est.time[-1])
-    M = pilot_M if not space > 0 else pilot_M * (space / half) ** (1.0 / SPACE_EXPONENT)
+    M_new = M if not space > 0 else M * (space / half) ** (1.0 / SPACE_EXPONENT)
     # A multiple of M0/2: an outline made of pieces with M-proportional point counts (three-bumps' five
     # arcs: every multiple of 24) keeps a point where its pieces meet. Measured on three-bumps (TH2, rk23):
     # M = 96 is 8.7e-4 from the reference, M = 123 3.5e-3, M = 128 1.1e-3.
-    unit = max(1, pilot_M // 2)
-    M = int(min(max(unit * math.ceil(M / unit), M_MIN), M_MAX))
-    if tm > 0:
-        r = TIME_EXPONENT_TIGHTEN if tm > half else TIME_EXPONENT_LOOSEN
-        rtol = pilot_rtol * (half / tm) ** (1.0 / r)
-    else:
-        rtol = RTOL_MAX
-    rtol = float(min(max(rtol, RTOL_MIN), RTOL_MAX))
-    r = TIME_EXPONENT_TIGHTEN if rtol < pilot_rtol else TIME_EXPONENT_LOOSEN
-    return {"M": M, "rtol": rtol, "space": space * (pilot_M / M) ** SPACE_EXPONENT,
-            "time": tm * (rtol / pilot_rtol) ** r}
+    M_new = int(min(max(unit * math.ceil(M_new / unit), M_MIN), M_MAX))
+    rtol_new = rtol if not tm > half else rtol * (half / tm) ** (1.0 / TIME_EXPONENT)
+    rtol_new = float(min(max(rtol_new, RTOL_MIN), PILOT_RTOL))
+    return {"M": M_new, "rtol": rtol_new, "space": space * (M / M_new) ** SPACE_EXPONENT,
+            "time": tm * (rtol_new / rtol) ** TIME_EXPONENT}
 
 
-class _Predicted:
-    """The estimator of the chosen run: the pilot's estimate carried to its M and rtol (``plan``)."""
-
-    active = True
-
-    def __init__(self, p: dict, pilot, M0: int, pilot_s: float):
-        self.p, self.pilot, self.M0, self.pilot_s = p, pilot, M0, pilot_s
-
-    def estimate(self, scene, res, run):
-        from .estimate import Estimate
-
-        e, p = self.pilot.estimate, self.p
-        return Estimate(t=res.t[-1:], steps=res.steps[-1:], time=np.array([p["time"]]), space=np.array([p["space"]]),
-                        total=np.array([p["time"] + p["space"]]), order_space=SPACE_EXPONENT, cost_s=self.pilot_s,
-                        notes=[f"predicted from a pilot run at M = {self.M0}, rtol = {PILOT_RTOL:g} (whose estimate "
-                               f"was time {e.time[-1]:.3g}, space {e.space[-1]:.3g})", *e.notes])
-
-
-def run_to_tolerance(scene, tol: float, run, *, verify: bool = False):
-    """The pilot, the plan and the run (module docstring).
+def run_to_tolerance(scene, tol: float, run):
+    """The pilot, then runs planned from the last one's estimate until it meets `tol` (module docstring).
 
     Parameters
     ----------
     scene : Scene
     tol : float
         The absolute tolerance (:func:`tolerance_of`).
-    run : callable ``run(scene, final, estimator=None) -> Result``
-        Runs one scene (``final``: the chosen run, which gets the observers).
-    verify : bool
-        Estimate the chosen run with its own companions instead of the prediction.
+    run : callable ``run(scene, final) -> Result``
+        Runs one scene (``final``: a run that may be the result, which gets the observers).
 
     Returns
     -------
     Result
-        The chosen run, its ``estimate`` the prediction (or its companions'), its
-        message naming what was chosen and saying whether the tolerance is met.
+        The last run, its ``estimate`` its companions'; its message names the chosen
+        settings and says whether the tolerance is met. ``tol_runs`` lists
+        ``(M, n_axis, rtol, estimated error, seconds)`` of every run.
     """
     check(scene)
-    t0 = time.perf_counter()
     M0, n_axis0 = scene.make_boundary().M, scene.numerics["n_axis"]
-    family = {**FAMILY, "numerics.tol": 0.0, "numerics.tol_rel": 0.0}
-    pilot = run(scene.with_values({**family, "numerics.rtol": PILOT_RTOL, "numerics.atol": PILOT_RTOL / 100,
-                                   "numerics.estimate": "companions"}), False)
-    if pilot.estimate is None or not np.isfinite(pilot.estimate.total[-1]):
-        pilot.message = f"numerics.tol = {tol:g}: the pilot run gave no estimate ({pilot.status}: {pilot.message})"
-        return pilot
-    p = plan(M0, PILOT_RTOL, pilot.estimate, tol)
-    n_axis = max(2, round(n_axis0 * p["M"] / M0))
-    chosen = {**family, "shape.M": p["M"], "numerics.n_axis": n_axis, "numerics.rtol": p["rtol"],
-              "numerics.atol": p["rtol"] / 100, "numerics.estimate": "companions" if verify else "none"}
-    pilot_s = time.perf_counter() - t0
-    res = run(scene.with_values(chosen), True, None if verify else _Predicted(p, pilot, M0, pilot_s))
-    reached = float(res.estimate.total[-1]) if res.estimate is not None else math.nan
-    what = (f"numerics.tol = {tol:g}: M = {p['M']}, n_axis = {n_axis}, rtol = {p['rtol']:.3g} "
-            f"(pilot {pilot_s:.3g} s); estimated error {reached:.3g}")
+    family = {**FAMILY, "numerics.tol": 0.0, "numerics.tol_rel": 0.0, "numerics.estimate": "companions"}
+    M, rtol, history = M0, PILOT_RTOL, []
+    for k in range(MAX_RUNS):
+        n_axis = max(2, round(n_axis0 * M / M0))
+        t0 = time.perf_counter()
+        res = run(scene.with_values({**family, "shape.M": M, "numerics.n_axis": n_axis, "numerics.rtol": rtol,
+                                     "numerics.atol": rtol / 100}), True)
+        est = res.estimate
+        reached = float(est.total[-1]) if est is not None else math.nan
+        history.append((M, n_axis, rtol, reached, time.perf_counter() - t0))
+        log.info("numerics.tol = %g, run %d: M = %d, n_axis = %d, rtol = %.3g: estimated error %.3g", tol, k + 1, M,
+                 n_axis, rtol, reached)
+        if res.status != "finished" or not np.isfinite(reached) or reached <= tol:
+            break
+        p = plan(M, rtol, est, tol, unit=max(1, M0 // 2))
+        if (p["M"], p["rtol"]) == (M, rtol):
+            break  # at the bounds: nothing more to refine
+        M, rtol = p["M"], p["rtol"]
+    res.tol_runs = history
+    what = (f"numerics.tol = {tol:g}: {len(history)} run(s), the last at M = {M}, n_axis = {n_axis}, "
+            f"rtol = {rtol:.3g}; estimated error {reached:.3g}")
     if res.status == "finished":
-        res.message = f"{res.message}; {what}" + ("" if reached <= tol else f", ABOVE the tolerance {tol:g}")
+        met = reached <= tol
+        res.message = f"{res.message}; {what}" + ("" if met else f", ABOVE the tolerance (not met in {MAX_RUNS} runs)")
     else:
         res.message = f"{res.message} ({what})"
-    log.info("%s", what)
     return res

@@ -47,10 +47,10 @@ MEANING = {
     "numerics.estimate": "none, or companions: estimate the time and spatial error of the boundary positions "
                          "from three cheaper runs (2Δt or tol × 16; M/2, M/4), written to summary.json and "
                          "diagnostics.csv (about 0.9 of the run's cost more)",
-    "numerics.tol": "wanted accuracy of the boundary positions (a length): a pilot run with its error estimate, "
-                    "then M, n_axis and rtol chosen to meet it in curved P2 / quintic / arclength / rk23; 0: off",
+    "numerics.tol": "wanted accuracy of the boundary positions (a length): runs in curved P2 / quintic / arclength "
+                    "/ rk23, each estimated, M, n_axis and rtol chosen from the last until it is met (3 at most); "
+                    "0: off",
     "numerics.tol_rel": "numerics.tol relative to the bud's size (the larger of its height and width); 0: off",
-    "numerics.verify": "under tol: estimate the chosen run's error with its own companions (about 3.4x its cost)",
     "numerics.min_gap": "stop when two parts of Γ1 come closer than this many chord lengths (a cut forming); 0: off",
     "numerics.inverse": "direct solver: umfpack or superlu",
     "output.save_every": "boundaries.npz cadence in steps; 0: every step, thinned to 2000 saved states",

@@ -62,7 +62,6 @@ NUMERICS = {
     "estimate": (str, "none"),  # error estimates from companion runs (ngslimb.estimate): none or companions
     "tol": (float, 0.0),  # wanted accuracy of the boundary positions (a length); ngslimb chooses M, rtol, ...; 0: off
     "tol_rel": (float, 0.0),  # the same relative to the bud's size (its height or width); 0: off
-    "verify": (bool, False),  # under tol: estimate the chosen run with its own companions too
     "inverse": (str, "umfpack"),
 }
 FIGURES = ("boundary", "mesh", "velocity", "area")

@@ -37,7 +37,7 @@ log = logging.getLogger(__name__)
 
 
 def simulate(scene, *, integrator=None, solver=None, callback=None, observers=(), resume: Checkpoint | None = None,
-             estimator=None, **numerics) -> Result:
+             **numerics) -> Result:
     """Run a scene: a mesh and a Stokes solve per stage, the boundary moved by (27).
 
     Parameters
@@ -54,9 +54,6 @@ def simulate(scene, *, integrator=None, solver=None, callback=None, observers=()
         Receive every state (:class:`Frame`), e.g. file writers and progress bars.
     resume : Checkpoint, optional
         Go on from this state instead of Γ1(0); steps are numbered on from it.
-    estimator : object, optional
-        Overrides ``numerics.estimate``: ``estimate(scene, result, run) -> Estimate``
-        after the run (``ngslimb.estimate``).
     **numerics
         Overrides of the scene's keys by name (``dt=1e-3``, ``element="taylor-hood"``),
         as in :meth:`Scene.replace`.
@@ -77,16 +74,16 @@ def simulate(scene, *, integrator=None, solver=None, callback=None, observers=()
                                  "numerics.tol = 0 and the chosen keys (its scene.toml's message names them)")
         from .accuracy import run_to_tolerance
 
-        def one(sc, final, estimator=None):  # the pilot quietly; the chosen run with the observers
+        def one(sc, final):
             return simulate(sc, integrator=integrator, solver=solver, callback=callback if final else None,
-                            observers=observers if final else (), estimator=estimator)
+                            observers=observers if final else ())
 
-        res = run_to_tolerance(scene, tol, one, verify=scene.numerics["verify"])
+        res = run_to_tolerance(scene, tol, one)
         res.wall_time = time.perf_counter() - wall0
         return res
     run = _Run(scene, scene.compose(integrator=integrator, solver=solver), resume, observers, callback)
     res = run.execute()
-    estimator = run.num.estimator if estimator is None else estimator
+    estimator = run.num.estimator
     if estimator.active and not res.interrupted and len(res.t) > 1:
         # Companion runs of the same scene (ngslimb.estimate), with the same overrides.
         res.estimate = estimator.estimate(

@@ -119,3 +119,39 @@ def test_nominal_orders_follow_the_measured_ones():
         "semi-implicit": {"numerics.surface_tension": "semi-implicit"},
     }.items()}
     assert order == {"paper": 2, "p2-curved": 3, "p3-curved": 4, "semi-implicit": 1}
+
+
+# -- numerics.tol ---------------------------------------------------------------------------------------------
+def _small_semicircle(**values):
+    sc = nl.scenes.load("semicircle")
+    return sc.with_values({"shape.M": 12, "numerics.n_axis": 8, "numerics.t_end": 0.2, **values})
+
+
+@pytest.mark.parametrize("tol", [2e-5, pytest.param(2e-6, marks=pytest.mark.slow)])
+def test_a_tolerance_is_met_and_says_how(tol, tmp_path):
+    res = nl.run(_small_semicircle(**{"numerics.tol": tol, "output.figures": [], "output.animation": False,
+                                      "output.vtk": False}), out=tmp_path / "o")
+    true = _radial_error(res)
+    assert res.status == "finished" and f"numerics.tol = {tol:g}" in res.message and "ABOVE" not in res.message
+    assert res.estimate.total[-1] <= tol and true <= tol
+    assert res.estimate.total[-1] >= true / 3  # on the safe side (M/2 = 6 points overstate the spatial part)
+    M, n_axis, rtol, reached, _ = res.tol_runs[-1]
+    # 2e-5: the pilot (M = 12, rtol = 1e-3) meets it; 2e-6: later runs tighten rtol.
+    assert (len(res.tol_runs) == 1) == (tol == 2e-5) and res.final_boundary.shape[0] == M + 1
+    js = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert js["M"] == M and js["error_estimate"]["total"] == pytest.approx(reached)
+
+
+def test_tolerance_keys_are_checked():
+    from ngslimb.accuracy import tolerance_of
+
+    sc = _small_semicircle()
+    assert tolerance_of(sc.with_values({"numerics.tol_rel": 1e-3})) == pytest.approx(2e-3)  # the height is 2
+    with pytest.raises(ParameterError, match="both set"):
+        tolerance_of(sc.with_values({"numerics.tol": 1e-3, "numerics.tol_rel": 1e-3}))
+    with pytest.raises(ParameterError, match="numerics.tol must be a number >= 0"):
+        tolerance_of(sc.with_values({"numerics.tol": -1.0}))
+    assert tolerance_of(sc) == 0.0
+    with pytest.raises(ParameterError, match="does not resume"):
+        nl.simulate(sc.with_values({"numerics.tol": 1e-3}), resume=nl.simulate(
+            sc.with_values({"numerics.t_end": 0.01})).checkpoint)

@@ -31,6 +31,7 @@ def quick(stability, tmp_path_factory):
     return stability.main(["--quick", "--out", str(out)]), out
 
 
+@pytest.mark.slow  # the study's quick mode is still ~40 bisection trials (7 s): opt-in
 def test_quick_euler_limit_scales_like_h(quick, stability):
     res, out = quick
     eu = {c["M"]: c for c in res["rows_M"] if c["integrator"] == "euler"}
@@ -52,6 +53,7 @@ def test_quick_euler_limit_scales_like_h(quick, stability):
     assert 1.2 < C < 1.8, C
 
 
+@pytest.mark.slow  # the study's quick mode is still ~40 bisection trials (7 s): opt-in
 def test_quick_semi_implicit_limit(quick, stability):
     res, out = quick
     eu = {c["M"]: c for c in res["rows_M"] if c["integrator"] == "euler"}
@@ -71,6 +73,7 @@ def test_quick_semi_implicit_limit(quick, stability):
             assert abs(r["area_change"]) < 0.02, r
 
 
+@pytest.mark.slow  # the study's quick mode is still ~40 bisection trials (7 s): opt-in
 def test_quick_files(quick):
     res, out = quick
     for name in ("stability.csv", "stability_runs.csv", "stability.png"):
@@ -80,6 +83,7 @@ def test_quick_files(quick):
     assert len(lines) == 1 + len(res["rows_M"]) + len(res["rows_gamma"])
 
 
+@pytest.mark.slow  # the study's quick mode is still ~40 bisection trials (7 s): opt-in
 def test_criterion_tells_stable_from_unstable(quick):
     """Runs of the quick search each side of the M = 32 Euler limit (bracket 0.141–0.154):
     the criterion flips between runs that all reach T, on the roughness alone."""
@@ -96,6 +100,7 @@ def test_criterion_tells_stable_from_unstable(quick):
     assert any(r["rho_end"] > r["rho0"] for r in above), above
 
 
+@pytest.mark.slow  # the study's quick mode is still ~40 bisection trials (7 s): opt-in
 def test_adaptive_pair_stays_smooth_and_finds_the_euler_limit(quick, stability):
     """rk23 on the perturbed semicircle at M = 64 with the default tolerances, from a first
     try Δt = 1 (~14 × the explicit Euler limit) to T = 0.6 (~8 Euler limits).
