@@ -26,6 +26,11 @@ ORDER_TOL = 0.2
 MEASURED_AGAINST_SOLVES = {"rk45": 6.05}
 
 
+# The study's quick mode is still ~50 runs (5 s): opt-in. The integrators' orders are in the default suite
+# (tests/test_integrators.py::test_fixed_step_order, test_combinations.py).
+pytestmark = pytest.mark.slow
+
+
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     out = tmp_path_factory.mktemp("convergence_time")

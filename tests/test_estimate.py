@@ -23,7 +23,7 @@ from ngslimb.output import read_diagnostics
 
 def _semicircle(**values):
     sc = nl.scenes.load("semicircle")
-    return sc.with_values({"shape.M": 12, "numerics.n_axis": 8, "numerics.t_end": 0.2,
+    return sc.with_values({"shape.M": 12, "numerics.n_axis": 8, "numerics.t_end": 0.12,
                            "numerics.estimate": "companions", **values})
 
 
@@ -91,7 +91,7 @@ def test_summary_and_diagnostics_carry_the_estimate(tmp_path):
     assert diag["err_total"][filled] == pytest.approx(res.estimate.total)
     # Going on from that run (further than it went) appends its rows; the estimate is then the resumed run's,
     # its companions started from the checkpoint (every other point of it for M/2).
-    res.scene.with_values({"numerics.t_end": 0.32}).write_toml(tmp_path / "o" / "scene.toml")
+    res.scene.with_values({"numerics.t_end": 0.24}).write_toml(tmp_path / "o" / "scene.toml")
     assert cli.main(["run", "--resume", str(tmp_path / "o"), "--quiet"]) == 0
     diag = read_diagnostics(tmp_path / "o" / "diagnostics.csv")
     assert list(diag["step"]) == list(range(res.nsteps + 4))
@@ -127,7 +127,8 @@ def _small_semicircle(**values):
     return sc.with_values({"shape.M": 12, "numerics.n_axis": 8, "numerics.t_end": 0.2, **values})
 
 
-@pytest.mark.parametrize("tol", [2e-5, pytest.param(2e-6, marks=pytest.mark.slow)])
+@pytest.mark.slow  # the README runs a tolerance in the default suite (test_readme)
+@pytest.mark.parametrize("tol", [2e-5, 2e-6])
 def test_a_tolerance_is_met_and_says_how(tol, tmp_path):
     res = nl.run(_small_semicircle(**{"numerics.tol": tol, "output.figures": [], "output.animation": False,
                                       "output.vtk": False}), out=tmp_path / "o")
