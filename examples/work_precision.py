@@ -100,6 +100,15 @@ PAPER_SEMI = {"M": 32, "n_axis": 20, "integrator": "euler", "dt": 5e-3}
 PAPER_BUMPS = {"M": 48, "n_axis": 20, "integrator": "euler", "dt": 1e-4}
 
 
+# numerics.tol runs (ngslimb.accuracy), from the scene's M and n_axis: a series of their own.
+TOLS_SEMI, TOLS_SEMI_QUICK = [1e-3, 1e-4, 1e-5, 1e-6], [1e-4]
+TOLS_BUMPS, TOLS_BUMPS_QUICK = [1e-2, 3e-3, 1e-3], [1e-2]
+
+
+def _tol(base, tols):
+    return [{**base, "tol": t} for t in tols]
+
+
 def _fixed(base, name, dts):
     return [{**base, "integrator": name, "dt": dt} for dt in dts]
 
@@ -112,7 +121,8 @@ def semicircle_settings(quick):
     """Runs of case (a); the first is the paper's setting."""
     m16, m32, m64 = ({"M": 16, "n_axis": 10}, {"M": 32, "n_axis": 20}, {"M": 64, "n_axis": 40})
     if quick:
-        return ([PAPER_SEMI] + _fixed(m16, "euler", [1e-2]) + _fixed(m16, "rk4", [0.1, 0.05])
+        return ([PAPER_SEMI] + _tol(m32, TOLS_SEMI_QUICK) + _fixed(m16, "euler", [1e-2])
+                + _fixed(m16, "rk4", [0.1, 0.05])
                 + _adaptive(m16, "rk45", [1e-7], 0.05) + _fixed({**m16, **TH2}, "rk4", [0.1])
                 + _fixed({**m16, **MOVING}, "rk4", [0.1]) + _fixed({**m16, **CR2}, "rk4", [0.1]))
     return (
@@ -135,6 +145,7 @@ def semicircle_settings(quick):
         + _adaptive({**m16, **CR2}, "rk45", [1e-7], 0.05) + _adaptive({**m16, **SV2}, "rk45", [1e-7], 0.05)
         # One mesh per step, moved for the stages.
         + _fixed({**m32, **PER_STEP}, "rk4", [0.05]) + _adaptive({**m16, **PER_STEP}, "rk45", [1e-7], 0.05)
+        + _tol(m32, TOLS_SEMI)
     )
 
 
@@ -143,7 +154,8 @@ def bumps_settings(quick):
     m48, m96 = {"M": 48, "n_axis": 20}, {"M": 96, "n_axis": 40}
     t96 = {"M": 96, "n_axis": 20, **TH2_AL}
     if quick:
-        return ([PAPER_BUMPS] + _fixed(m48, "euler", [1e-3]) + _adaptive(m48, "rk23", [1e-4], 1e-3)
+        return ([PAPER_BUMPS] + _tol(m48, TOLS_BUMPS_QUICK) + _fixed(m48, "euler", [1e-3])
+                + _adaptive(m48, "rk23", [1e-4], 1e-3)
                 + _adaptive(t96, "rk23", [1e-4], 2e-3) + _adaptive({**t96, **CR2}, "rk23", [1e-4], 2e-3))
     return (
         [PAPER_BUMPS]
@@ -171,6 +183,7 @@ def bumps_settings(quick):
         # One mesh per step, moved for the stages, in TH2's best settings.
         + _adaptive({**t96, **PER_STEP}, "rk23", [1e-4, 1e-5], 2e-3) + _fixed({**t96, **PER_STEP}, "heun", [5e-3])
         + _fixed({**t96, **PER_STEP, "M": 144, "n_axis": 30}, "heun", [2.5e-3])
+        + _tol(m48, TOLS_BUMPS)
     )
 
 
@@ -182,7 +195,9 @@ REFERENCE_CHECK_QUICK = {**REFERENCE_QUICK, "M": 72}
 
 
 def describe(s) -> str:
-    """Short name of a setting: element and geometry, resolution, integrator."""
+    """Short name of a setting: element and geometry, resolution, integrator (or the tolerance asked for)."""
+    if "tol" in s:
+        return f"numerics.tol = {s['tol']:g} (from M={s['M']} n_axis={s['n_axis']})"
     short = {"mini": "MINI", "taylor-hood": "TH", "crouzeix-raviart": "CR", "scott-vogelius": "SV"}
     name = s.get("element", "mini")
     el = "MINI" if name == "mini" else f"{short[name]}{s.get('order') or 2}"
@@ -248,7 +263,9 @@ def _reference(scene, levels, out, reuse, workers=0):
     return got
 
 
-def _row(case, s, res, err, paper=False):
+def _row(case, s, res, err, paper=False, estimate=np.nan):
+    if "tol" in s:  # the family numerics.tol runs in (ngslimb.accuracy.FAMILY)
+        s = {**s, **TH2_AL, "integrator": "rk23", "rtol": np.nan}
     return {
         "case": case, "setting": describe(s), "paper": paper,
         "element": s.get("element", "mini"), "order": s.get("order") or (2 if s.get("element") == "taylor-hood" else 1),
@@ -258,6 +275,7 @@ def _row(case, s, res, err, paper=False):
         "dt": s.get("dt", np.nan) if "rtol" not in s else np.nan, "rtol": s.get("rtol", np.nan),
         "nsteps": res.nsteps, "nsolves": res.nsolves, "wall_s": res.wall_time, "status": res.status,
         "error": err, "message": "" if res.status == "finished" else res.message,
+        "tol": s.get("tol", np.nan), "estimate": estimate,
     }
 
 
@@ -273,14 +291,15 @@ def _sweep(case, scene, settings, error, workers=0):
         ok = r["status"] == "finished"
         err = error(r["final_boundary"]) if ok else np.nan
         st = _stats(r)
-        rows.append(_row(case, s, st, err, paper=k == 0))
+        rows.append(_row(case, s, st, err, paper=k == 0, estimate=r.get("error_estimate", np.nan)))
         flag = "" if ok else f"  [{r['status']}: {r['message']}]"
         print(f"  {case}: {describe(s):<70s} {st.wall_time:7.2f} s  error {err:.2e}{flag}", flush=True)
     return rows
 
 
 def _mark_front(rows):
-    ok = [r for r in rows if r["status"] == "finished" and np.isfinite(r["error"])]
+    """The Pareto front of the hand-tuned settings (the numerics.tol runs are a series of their own)."""
+    ok = [r for r in rows if r["status"] == "finished" and np.isfinite(r["error"]) and not np.isfinite(r["tol"])]
     for r in rows:
         r["pareto"] = False
     idx = pareto_front([r["wall_s"] for r in ok], [r["error"] for r in ok])
@@ -310,9 +329,34 @@ def _print_front(title, front, paper):
 
 
 def fastest_below(rows, target):
-    """The finished run with error ≤ target and the least wall time, or None."""
-    ok = [r for r in rows if r["status"] == "finished" and np.isfinite(r["error"]) and r["error"] <= target]
+    """The finished hand-tuned run with error ≤ target and the least wall time, or None."""
+    ok = [r for r in rows if r["status"] == "finished" and np.isfinite(r["error"]) and r["error"] <= target
+          and not np.isfinite(r["tol"])]
     return min(ok, key=lambda r: r["wall_s"]) if ok else None
+
+
+def tol_table(rows) -> list:
+    """The numerics.tol runs against the hand-tuned ones: tol, achieved error, its estimate, wall time, and the
+    cheapest hand-tuned run with an error at most the achieved one."""
+    out = []
+    for r in rows:
+        if not np.isfinite(r["tol"]):
+            continue
+        best = fastest_below(rows, r["error"]) if np.isfinite(r["error"]) else None
+        out.append({"tol": r["tol"], "error": r["error"], "estimate": r["estimate"], "wall_s": r["wall_s"],
+                    "met": bool(r["error"] <= r["tol"]), "best": best,
+                    "ratio": r["wall_s"] / best["wall_s"] if best else np.nan})
+    return out
+
+
+def _print_tol(title, table):
+    print(f"\n### numerics.tol: {title}\n")
+    cells = [[f"{t['tol']:g}", f"{t['error']:.2e}", f"{t['estimate']:.2e}", "yes" if t["met"] else "NO",
+              f"{t['wall_s']:.2f}", t["best"]["setting"] if t["best"] else "none as accurate",
+              f"{t['best']['wall_s']:.2f}" if t["best"] else "", f"{t['ratio']:.1f}×" if t["best"] else ""]
+             for t in table]
+    print(markdown_table(["tol", "error", "estimate", "met", "wall (s)", "cheapest hand-tuned of that error",
+                          "its wall (s)", "tol / it"], cells))
 
 
 def recommendations(front, paper, thresholds, floor=0.0):
@@ -342,7 +386,11 @@ def plot(cases, path):
     fig, axes = plt.subplots(1, len(cases), figsize=(6 * len(cases), 5), squeeze=False)
     for ax, (title, rows, front, floor) in zip(axes[0], cases, strict=False):
         for r in rows:
-            if r["status"] == "finished" and np.isfinite(r["error"]):
+            if r["status"] == "finished" and np.isfinite(r["error"]) and np.isfinite(r["tol"]):
+                ax.loglog(r["wall_s"], max(r["error"], 1e-16), "X", color="k", ms=10, zorder=6)
+                ax.annotate(f"tol {r['tol']:g}", (r["wall_s"], r["error"]), textcoords="offset points",
+                            xytext=(6, 2), fontsize=7)
+            elif r["status"] == "finished" and np.isfinite(r["error"]):
                 ax.loglog(r["wall_s"], max(r["error"], 1e-16), markers[(r["element"], r["curved"])], ms=7,
                           color=colors.get(r["integrator"], "k"), mfc="none" if r["redistribute"] == "none" else None)
         ax.loglog([r["wall_s"] for r in front], [max(r["error"], 1e-16) for r in front], "k-", lw=0.8, zorder=0,
@@ -367,6 +415,7 @@ def plot(cases, path):
     h += [plt.Line2D([], [], ls="", marker="o", color="k", label="filled: arc-length points"),
           plt.Line2D([], [], color="k", lw=0.8, label="Pareto front"),
           plt.Line2D([], [], ls="", marker="*", color="gold", mec="k", ms=12, label="paper's setting"),
+          plt.Line2D([], [], ls="", marker="X", color="k", ms=9, label="numerics.tol (its whole cost)"),
           plt.Line2D([], [], color="grey", ls=":", label="reference uncertainty")]
     fig.legend(handles=h, fontsize=8, loc="center left", bbox_to_anchor=(1.0, 0.5))
     fig.tight_layout()
@@ -375,7 +424,8 @@ def plot(cases, path):
 
 
 FIELDS = ["case", "setting", "paper", "pareto", "element", "order", "curved", "curvature", "kappa_at", "redistribute",
-          "M", "n_axis", "integrator", "dt", "rtol", "nsteps", "nsolves", "wall_s", "status", "error", "message"]
+          "M", "n_axis", "integrator", "dt", "rtol", "nsteps", "nsolves", "wall_s", "status", "error", "message",
+          "tol", "estimate"]
 
 
 def main(argv=None):
@@ -452,6 +502,10 @@ def main(argv=None):
                      f"({paper['wall_s'] / best['wall_s']:.1f}× faster), error {best['error']:.2e}")
         print(line)
 
+    tols = {"semicircle": tol_table(rows_a), "three-bumps": tol_table(rows_b)}
+    _print_tol("semicircle", tols["semicircle"])
+    _print_tol("three-bumps", tols["three-bumps"])
+
     print("\n### Recommended settings (read off the fronts)\n")
     rec_a = recommendations(front_a, paper_a, (1e-3, 1e-6, 1e-8, 1e-10))
     rec_b = recommendations(front_b, paper_b, (1e-1, 1e-2, 5e-3, 1e-3, 2.5e-4), floor=ref_unc)
@@ -472,7 +526,7 @@ def main(argv=None):
     wall = time.perf_counter() - wall0
     print(f"\nwrote {out}/work_precision.png, work_precision.csv, work_precision_pareto.csv; {wall:.0f} s in all")
     return {"semicircle": rows_a, "three-bumps": rows_b, "fronts": {"semicircle": front_a, "three-bumps": front_b},
-            "targets": targets,
+            "targets": targets, "tol": tols,
             "reference": {"uncertainty": ref_unc, "check_distance": uncertainty, "richardson": richardson,
                           "time_error": time_error,
                           **{name: describe(st) for name, st in levels.items()},

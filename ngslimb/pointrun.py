@@ -72,8 +72,12 @@ def row_of(res) -> dict:
 
 
 def final_boundary(res) -> dict:
-    """A ``collect`` for sweeps: ``{"final_boundary": A0…AM at the last step}`` (importable, so it pickles)."""
-    return {"final_boundary": res.final_boundary}
+    """A ``collect`` for sweeps: ``{"final_boundary": A0…AM at the last step}`` (importable, so it pickles),
+    and ``"error_estimate"`` (the estimated total error at the end) for a run with an estimate."""
+    out = {"final_boundary": res.final_boundary}
+    if getattr(res, "estimate", None) is not None:
+        out["error_estimate"] = float(res.estimate.total[-1])
+    return out
 
 
 def _failed(message: str) -> dict:

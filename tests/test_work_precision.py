@@ -80,3 +80,12 @@ def test_targets_reported(run):
 def test_example_uses_the_package_helpers(wp):
     # The distance and the front are tested in test_convergence.py; the example must use those.
     assert wp.hausdorff is convergence.hausdorff and wp.pareto_front is convergence.pareto_front
+
+
+def test_tolerance_runs_are_their_own_series(run):
+    res, out = run
+    for case in ("semicircle", "three-bumps"):
+        table = res["tol"][case]
+        assert table and all(np.isfinite(t["error"]) and np.isfinite(t["estimate"]) for t in table)
+        rows = [r for r in res[case] if np.isfinite(r["tol"])]
+        assert rows and not any(r["pareto"] for r in rows)  # not on the hand-tuned front
