@@ -345,6 +345,8 @@ def _fields_png(path, history, frame, scene) -> Path:
     for ax, name in zip(axes, names, strict=True):
         plot_scalar(frame.domain, frame.field_values[name], ax=ax, label=name)
         plot_boundaries({k: history[k][idx] for k in ("t", "step", "points")}, ax=ax, curve=curve)
+        # Below the axes: inside, the legend would hide the field where it is (at the axis).
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=len(idx), fontsize=8, frameon=False)
         ax.set_title(f"{name} at t = {frame.t:.4g}")
     return _save(fig, path)
 
