@@ -129,6 +129,7 @@ def _kill_the_gamma_07_worker(res):
     return {"final_boundary": res.final_boundary}
 
 
+@pytest.mark.slow  # a sweep on a 2-process cluster (3 s); the engine's logic is tested here in-process
 def test_dask_local_cluster_gives_the_serial_rows_and_survives_a_dead_worker(tmp_path):
     pytest.importorskip("distributed")
     import cloudpickle
