@@ -51,6 +51,8 @@ import time
 
 import numpy as np
 
+from .errors import ParameterError
+
 
 __all__ = ["FieldSet", "transfer_p1", "peclet_number"]
 
@@ -375,17 +377,39 @@ class FieldSet:
 
     def _carry(self, new: dict, totals: dict, new_domain) -> None:
         """Interpolate the fields onto the new mesh and correct ∫ c to the transport's total."""
+        self._carry_from(self.positions(), self.domain.triangles(),
+                         {name: gf.vec.FV().NumPy() for name, gf in new.items()}, totals, new_domain)
+
+    def snapshot(self) -> dict:
+        """The fields as plain arrays, for a checkpoint: their mesh in its present position
+        (``points``, ``triangles``), ``values`` {name: (nv,)} and ``totals`` {name: ∫ c}."""
+        return {"points": self.positions(), "triangles": self.domain.triangles(),
+                "values": {k: gf.vec.FV().NumPy().copy() for k, gf in self.values.items()},
+                "totals": dict(self.current_totals)}
+
+    def restore(self, snap: dict, domain) -> None:
+        """Go on from a :meth:`snapshot` (a resumed run): its values carried onto `domain`'s mesh,
+        ∫ c corrected to the snapshot's totals (as at a carry-over)."""
+        self.start(domain)
+        missing = set(self.names) - set(snap["values"])
+        if missing:
+            raise ParameterError(f"the checkpoint has no values of the fields {sorted(missing)}")
+        self._carry_from(snap["points"], snap["triangles"], {k: snap["values"][k] for k in self.names},
+                         snap["totals"], domain)
+        self.current_totals = self.totals()
+
+    def _carry_from(self, Y, tri, new: dict, totals: dict, new_domain) -> None:
+        """P1 values `new` {name: (nv,)} on the triangulation (Y, tri) onto `new_domain`'s mesh, ∫ c
+        corrected to `totals`."""
         import ngsolve as ng
 
-        Y = self.positions()
-        tri = self.domain.triangles()
         Z = new_domain.vertex_coordinates()
         worst = 0.0
         values = {}
         with new_domain.in_place():
             area = float(ng.Integrate(ng.CoefficientFunction(1.0), new_domain.mesh))
-            for name, gf in new.items():
-                vals, _ = transfer_p1(Y, tri, gf.vec.FV().NumPy(), Z)
+            for name, vec in new.items():
+                vals, _ = transfer_p1(Y, tri, vec, Z)
                 g = self._gf(new_domain, vals)
                 m = float(ng.Integrate(g, new_domain.mesh))
                 target = totals[name]

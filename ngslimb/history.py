@@ -213,7 +213,8 @@ class History:
         return len(self.rates)
 
     def arrive(self, n: int, t: float, dt: float, boundary: Boundary, solve, ms: float,
-               rate: float | None = None, fields: dict | None = None, field_values: dict | None = None) -> Frame:
+               rate: float | None = None, fields: dict | None = None, field_values: dict | None = None,
+               field_snapshot: dict | None = None) -> Frame:
         """Book state n (its mesh size and growth integral) and make its Frame.
 
         `solve` is its first Solve (``RightHandSide.solved``), or None if it was not
@@ -230,7 +231,7 @@ class History:
         dom, sol = (None, None) if solve is None else (solve.domain, solve.solution)
         frame = Frame(n, t, dt, boundary, dom, sol, self.areas[-1], self.expected[-1], ms, self.curve,
                       saved=self.saved_steps[-1] == n, fields=fields,
-                      field_values=field_values)
+                      field_values=field_values, field_snapshot=field_snapshot)
         self.rows.append(frame.diagnostics())
         if fields is not None:
             self.field_rows.append(frame.field_totals())

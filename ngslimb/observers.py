@@ -54,6 +54,8 @@ class Frame:
         ∫Ω c of each field at this state (None for a run without fields).
     field_values : dict or None
         name -> the field's P1 GridFunction on this state's mesh (``domain``).
+    field_snapshot : dict or None
+        The fields as arrays (``FieldSet.snapshot``), for a checkpoint of this state.
     """
 
     step: int
@@ -69,6 +71,7 @@ class Frame:
     saved: bool = False
     fields: dict | None = None
     field_values: dict | None = None
+    field_snapshot: dict | None = None
 
     def field_totals(self) -> dict:
         """``{"total_NAME": ∫Ω c}`` of each field (the extra columns of ``diagnostics.csv``)."""
@@ -89,13 +92,15 @@ class Frame:
 
 @dataclass(frozen=True)
 class Checkpoint:
-    """Where a stopped run can go on from: step, time, points and the expected area then."""
+    """Where a stopped run can go on from: step, time, points and the expected area then (and, for a
+    run with fields, their values: ``FieldSet.snapshot``)."""
 
     step: int
     t: float
     points: np.ndarray
     area_expected: float
     area0: float
+    fields: dict | None = None  # FieldSet.snapshot() of a run with fields
 
 
 class Observer:

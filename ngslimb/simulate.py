@@ -17,6 +17,7 @@ everything computed up to then is kept. Only invalid input raises (ParameterErro
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import time
@@ -138,9 +139,13 @@ class _Run:
         status, message = "running", None
         try:
             if self.fields is not None:
-                if self.resume is not None:
-                    log.warning("the fields start again from their initial values (a checkpoint holds no fields)")
-                self.fields.values_on(self.rhs.solve(st.t, st.boundary, mesh_only=True).domain)
+                domain = self.rhs.solve(st.t, st.boundary, mesh_only=True).domain
+                if self.resume is not None and self.resume.fields is not None:
+                    self.fields.restore(self.resume.fields, domain)
+                else:
+                    if self.resume is not None:
+                        log.warning("the fields start again from their initial values (the checkpoint has none)")
+                    self.fields.values_on(domain)
             while status == "running" and not self.schedule.done(self.n, st.t):
                 status, message = self.advance()
         except NgslimbError as exc:
@@ -158,6 +163,8 @@ class _Run:
         self.res.meshes = self.rhs.mesher.nremesh
         if self.fields is not None:
             fs = self.fields
+            if fs.domain is not None:  # the last state's fields go with its checkpoint
+                self.res.checkpoint = dataclasses.replace(self.res.checkpoint, fields=fs.snapshot())
             self.res.fields = {"remesh_errors": np.array(fs.remesh_errors), "peclet": fs.peclet,
                                "ms_per_step": 1e3 * fs.seconds / max(st.nsteps - self.n0, 1)}
         return self.res
@@ -198,10 +205,11 @@ class _Run:
         the state's mesh (nothing without fields)."""
         if self.fields is None or self.fields.domain is None:
             return {}
-        values = None
+        values = snapshot = None
         if self.observers and solve is not None and solve.domain is not None:
             values = dict(self.fields.values_on(solve.domain))
-        return {"fields": dict(self.fields.current_totals), "field_values": values}
+            snapshot = self.fields.snapshot()  # for a checkpoint of this state
+        return {"fields": dict(self.fields.current_totals), "field_values": values, "field_snapshot": snapshot}
 
     def _step_fields(self, solve, b_new: Boundary, t_new: float, h: float) -> None:
         """The field step of the splitting: with the step's first velocity, from the state's mesh

@@ -240,6 +240,25 @@ def test_the_field_scenes_run_shortened(name, tmp_path):
         assert (tmp_path / "fields.png").stat().st_size > 0
 
 
+def test_a_resumed_run_goes_on_with_its_fields(tmp_path):
+    """The checkpoint holds the fields (their mesh, values, totals); a resumed run carries them onto its first
+    mesh with ∫ c kept, and ends where the uninterrupted run ends to the carry-over's interpolation error."""
+    from ngslimb.checkpoint import read_checkpoint, write_checkpoint
+
+    sc = nl.scenes.load("condensation").replace(M=16, n_axis=8, dt=5e-3)
+    whole = nl.simulate(sc.replace(t_end=0.04))
+    half = nl.simulate(sc.replace(t_end=0.02))
+    write_checkpoint(half.checkpoint, tmp_path / "cp.npz")
+    cp = read_checkpoint(tmp_path / "cp.npz")
+    assert set(cp.fields["values"]) == {"fgf", "cartilage"}
+    assert cp.fields["totals"]["fgf"] == pytest.approx(half.diagnostics["total_fgf"][-1], rel=1e-12)
+    rest = nl.simulate(sc.replace(t_end=0.04), resume=cp)
+    assert rest.success and rest.diagnostics["total_fgf"][0] == pytest.approx(cp.fields["totals"]["fgf"], rel=1e-12)
+    for k in ("fgf", "cartilage"):
+        assert rest.diagnostics[f"total_{k}"][-1] == pytest.approx(whole.diagnostics[f"total_{k}"][-1], rel=1e-3)
+    assert np.abs(rest.final_boundary - whole.final_boundary).max() < 1e-4
+
+
 def test_fields_round_trip_through_toml_and_set(tmp_path):
     sc = nl.scenes.load("condensation")
     again = nl.Scene.from_toml(sc.write_toml(tmp_path / "s.toml"))
