@@ -21,10 +21,11 @@ its companions (``ngslimb.estimate``):
    run's own estimate does.
 
 The result is the last run, with its own estimate; its message names the chosen
-settings and says whether the tolerance is met (and if not, what was reached). The
-keys the family sets (element, order, curved, curvature, kappa_at, redistribute,
-integrator, rtol, atol, shape.M, n_axis) are chosen under ``tol``: set ``tol = 0``
-to choose them yourself.
+settings and says whether the tolerance is met (and if not, what was reached). M,
+``n_axis``, rtol and atol are chosen under ``tol``; of the family's keys (element,
+order, curved, curvature, kappa_at, redistribute, integrator) a scene's own value wins
+where it is not the default (an adaptive integrator only), and the spatial law then
+follows the numerics' nominal order (q' = nominal − ½).
 """
 
 from __future__ import annotations
@@ -36,8 +37,9 @@ import time
 import numpy as np
 
 from .errors import ParameterError
+from .estimate import nominal_order
 
-__all__ = ["FAMILY", "MAX_RUNS", "tolerance_of", "check", "plan", "run_to_tolerance"]
+__all__ = ["FAMILY", "MAX_RUNS", "tolerance_of", "check", "family_of", "plan", "run_to_tolerance"]
 
 log = logging.getLogger(__name__)
 
@@ -82,18 +84,44 @@ def check(scene) -> None:
                              "or a traced outline with shape.resample = true)")
 
 
-def plan(M: int, rtol: float, est, tol: float, unit: int = 1) -> dict:
-    """The next run's M and rtol (and their predicted errors) from a run's estimate `est` at M, rtol."""
+def family_of(scene) -> dict:
+    """The keys of :data:`FAMILY` the scene leaves at their defaults, set to the family's values: a key
+    the scene sets to anything else is its own and is kept (an adaptive integrator only: tol steers rtol).
+
+    Raises
+    ------
+    ParameterError
+        For a fixed-step integrator set by the scene.
+    """
+    from .integrators import get_integrator
+    from .scenes import NUMERICS
+
+    out = {}
+    for dotted, value in FAMILY.items():
+        key = dotted.split(".", 1)[1]
+        if scene.numerics[key] == NUMERICS[key][1]:
+            out[dotted] = value
+    if "numerics.element" not in out:
+        out.pop("numerics.order", None)  # the scene's element, at its order
+    if "numerics.integrator" not in out and not get_integrator(scene.numerics["integrator"]).adaptive:
+        raise ParameterError(f"numerics.tol steers rtol: it needs an adaptive integrator (rk23, rk45, ex12, ex23) "
+                             f"or none set, got numerics.integrator = {scene.numerics['integrator']!r}")
+    return out
+
+
+def plan(M: int, rtol: float, est, tol: float, unit: int = 1, exponent: float = SPACE_EXPONENT) -> dict:
+    """The next run's M and rtol (and their predicted errors) from a run's estimate `est` at M, rtol;
+    the spatial error taken as M^−exponent."""
     half = 0.5 * tol
     space, tm = float(est.space[-1]), float(est.time[-1])
-    M_new = M if not space > 0 else M * (space / half) ** (1.0 / SPACE_EXPONENT)
+    M_new = M if not space > 0 else M * (space / half) ** (1.0 / exponent)
     # A multiple of M0/2: an outline made of pieces with M-proportional point counts (three-bumps' five
     # arcs: every multiple of 24) keeps a point where its pieces meet. Measured on three-bumps (TH2, rk23):
     # M = 96 is 8.7e-4 from the reference, M = 123 3.5e-3, M = 128 1.1e-3.
     M_new = int(min(max(unit * math.ceil(M_new / unit), M_MIN), M_MAX))
     rtol_new = rtol if not tm > half else rtol * (half / tm) ** (1.0 / TIME_EXPONENT)
     rtol_new = float(min(max(rtol_new, RTOL_MIN), PILOT_RTOL))
-    return {"M": M_new, "rtol": rtol_new, "space": space * (M / M_new) ** SPACE_EXPONENT,
+    return {"M": M_new, "rtol": rtol_new, "space": space * (M / M_new) ** exponent,
             "time": tm * (rtol_new / rtol) ** TIME_EXPONENT}
 
 
@@ -117,7 +145,8 @@ def run_to_tolerance(scene, tol: float, run):
     """
     check(scene)
     M0, n_axis0 = scene.make_boundary().M, scene.numerics["n_axis"]
-    family = {**FAMILY, "numerics.tol": 0.0, "numerics.tol_rel": 0.0, "numerics.estimate": "companions"}
+    family = {**family_of(scene), "numerics.tol": 0.0, "numerics.tol_rel": 0.0, "numerics.estimate": "companions"}
+    exponent = nominal_order(scene.with_values(family).compose()) - 0.5
     M, rtol, history = M0, PILOT_RTOL, []
     for k in range(MAX_RUNS):
         n_axis = max(2, round(n_axis0 * M / M0))
@@ -131,7 +160,7 @@ def run_to_tolerance(scene, tol: float, run):
                  n_axis, rtol, reached)
         if res.status != "finished" or not np.isfinite(reached) or reached <= tol:
             break
-        p = plan(M, rtol, est, tol, unit=max(1, M0 // 2))
+        p = plan(M, rtol, est, tol, unit=max(1, M0 // 2), exponent=exponent)
         if (p["M"], p["rtol"]) == (M, rtol):
             break  # at the bounds: nothing more to refine
         M, rtol = p["M"], p["rtol"]

@@ -156,3 +156,15 @@ def test_tolerance_keys_are_checked():
     with pytest.raises(ParameterError, match="does not resume"):
         nl.simulate(sc.with_values({"numerics.tol": 1e-3}), resume=nl.simulate(
             sc.with_values({"numerics.t_end": 0.01})).checkpoint)
+
+
+def test_a_scenes_own_numerics_win_under_a_tolerance():
+    from ngslimb.accuracy import FAMILY, family_of
+
+    sc = _small_semicircle()
+    assert family_of(sc) == FAMILY  # nothing set: the whole family
+    own = family_of(sc.with_values({"numerics.integrator": "rk45", "numerics.element": "crouzeix-raviart"}))
+    assert "numerics.integrator" not in own and "numerics.element" not in own and "numerics.order" not in own
+    assert own["numerics.curved"] is True
+    with pytest.raises(ParameterError, match="needs an adaptive integrator"):
+        nl.simulate(sc.with_values({"numerics.integrator": "rk4", "numerics.tol": 1e-4}))
