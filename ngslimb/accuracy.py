@@ -78,8 +78,7 @@ def tolerance_of(scene) -> float:
 
 def check(scene) -> None:
     """ParameterError for a scene whose M cannot be chosen (a traced outline kept as it is)."""
-    sh = scene.shape
-    if "M" not in sh or (sh["kind"] == "points" and not sh.get("resample")):
+    if not scene.M_settable:
         raise ParameterError("numerics.tol chooses M: it needs a shape whose M can be set (a parametric shape, "
                              "or a traced outline with shape.resample = true)")
 

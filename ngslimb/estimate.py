@@ -8,8 +8,8 @@ the same scene, run after the main run:
 * **time**: the same discretisation with every one of the run's steps halved
   (``integrators.replay`` on the run's step times and their midpoints: the run's
   own scheme, without step control for an adaptive pair). With local errors
-  C h^(p+1) for an integrator of order p, its error is R = Σ H^(p+1) / Σ h^(p+1)
-  = 2^−p times the run's (H its steps, h the run's), and the estimate is
+  C h^(p+1) for an integrator of order p, its error is R = 2^−p times the run's
+  (two steps of h/2 for each of h, whatever the run's steps), and the estimate is
   d(main, companion) / (1 − R). Halving, not doubling, the steps: an explicit run
   at its stability limit (where the adaptive pairs settle) would be unstable on
   steps twice as long, and its companion's distance would be the instability's.
@@ -44,6 +44,7 @@ A companion that fails leaves its part NaN, and the estimate says why.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import time
@@ -54,8 +55,7 @@ import numpy as np
 from .errors import ParameterError
 from .registry import Registry
 
-__all__ = ["Estimate", "NoEstimate", "Companions", "ESTIMATES", "N_TIMES", "nominal_order", "time_ratio",
-           "fine_times"]
+__all__ = ["Estimate", "NoEstimate", "Companions", "ESTIMATES", "N_TIMES", "nominal_order", "fine_times"]
 
 log = logging.getLogger(__name__)
 
@@ -79,7 +79,7 @@ class Estimate:
     order_observed : float
         The order seen between M, M/2 and M/4 (NaN where not fitted).
     ratio_time : float
-        R, the ratio of the time companion's error to the run's (module docstring).
+        R = 2^−p, the ratio of the time companion's error to the run's (module docstring).
     cost_s : float
         Wall seconds of the companion runs.
     notes : list of str
@@ -96,6 +96,16 @@ class Estimate:
     ratio_time: float = math.nan
     cost_s: float = 0.0
     notes: list = field(default_factory=list)
+
+    def columns(self, steps) -> dict:
+        """``ESTIMATE_COLUMNS`` over the states `steps` (a diagnostics table's): NaN but at the estimated ones."""
+        from .observers import ESTIMATE_COLUMNS
+
+        steps = np.asarray(steps, dtype=int)
+        row = {int(s): i for i, s in enumerate(self.steps)}
+        at = np.array([row.get(int(s), -1) for s in steps], dtype=int)
+        return {c: np.where(at >= 0, np.asarray(v, dtype=float)[at], np.nan)
+                for c, v in zip(ESTIMATE_COLUMNS, (self.time, self.space, self.total), strict=True)}
 
     def to_json(self) -> dict:
         """A JSON-ready dict (NaN as None)."""
@@ -155,11 +165,11 @@ class Companions:
             if r.status != "finished":
                 notes.append(f"{label} companion {r.status}: {r.message}")
         num = scene.compose()
-        ratio = time_ratio(res.t_all, fine_times(res.t_all), num.integrator.order)
-        time_err = _distances(main, t, runs["time"]) / abs(1.0 - ratio)
-        d1 = _distances(main, t, runs["space M/2"])
-        coarse = [_state_at(runs["space M/2"], tk) for tk in t]
-        d2 = np.array([_distance(a, b) for a, b in zip(coarse, _states(runs["space M/4"], t), strict=True)])
+        ratio = 2.0 ** -num.integrator.order
+        time_err = _distances(main, _states(runs["time"], t)) / (1.0 - ratio)
+        half = _states(runs["space M/2"], t)
+        d1 = _distances(main, half)
+        d2 = _distances(half, _states(runs["space M/4"], t))
         nominal = nominal_order(num)
         seen = _observed_order(d1, d2, time_err)
         # The nominal order, not the observed one: M/4 is often too coarse to show the order (three-bumps
@@ -210,28 +220,17 @@ def _coarser(scene, base: dict, start, resumed: bool, k: int):
     if n["maxh"] != "auto":
         values["numerics.maxh"] = n["maxh"] * k
     M = len(start.points) - 1
-    rebuild = not resumed and "M" in scene.shape and (scene.shape["kind"] != "points" or scene.shape.get("resample"))
-    if rebuild:
+    if not resumed and scene.M_settable:
         return scene.with_values({**values, "shape.M": M // k}), None
     # A traced outline as it is (or a resumed state): every k-th point, both ends kept.
-    from .observers import Checkpoint
-
     idx = np.unique(np.r_[np.arange(0, M + 1, k), M])
-    return scene.with_values(values), Checkpoint(start.step, start.t, start.points[idx], start.area_expected,
-                                                 start.area0)
+    return scene.with_values(values), dataclasses.replace(start, points=start.points[idx])
 
 
 def fine_times(t_all) -> np.ndarray:
     """A run's step times and their midpoints: every step halved."""
     T = np.asarray(t_all, dtype=float)
     return np.sort(np.r_[T, 0.5 * (T[1:] + T[:-1])])
-
-
-def time_ratio(t_all, companion_times, order: int) -> float:
-    """R = Σ H^(p+1) / Σ h^(p+1): the time companion's error over the run's (module docstring)."""
-    h, H = np.diff(np.asarray(t_all, dtype=float)), np.diff(np.asarray(companion_times, dtype=float))
-    k = order + 1
-    return float(np.sum(H**k) / np.sum(h**k)) if len(h) else math.nan
 
 
 def nominal_order(num) -> int:
@@ -304,5 +303,6 @@ def _distance(P, Q) -> float:
         return math.nan
 
 
-def _distances(main: list, t: np.ndarray, companion) -> np.ndarray:
-    return np.array([_distance(P, Q) for P, Q in zip(main, _states(companion, t), strict=True)])
+def _distances(finer: list, coarser: list) -> np.ndarray:
+    """:func:`_distance` of each pair of states (None where a run did not get there: NaN)."""
+    return np.array([_distance(P, Q) for P, Q in zip(finer, coarser, strict=True)])

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .boundary import Boundary
-from .observers import COLUMNS, ESTIMATE_COLUMNS, Checkpoint, Frame
+from .observers import COLUMNS, Checkpoint, Frame
 
 __all__ = ["Result", "History", "Start", "PHASES", "MAX_SAVED"]
 
@@ -107,21 +107,6 @@ class Result:
     interrupted: bool = False
     estimate: object = None
     fields: dict = field(default_factory=dict)
-
-    def estimate_columns(self) -> dict:
-        """The estimate as columns over the states (``ESTIMATE_COLUMNS``): NaN but where it was made."""
-        rows = len(self.diagnostics.get("step", ()))
-        cols = {c: np.full(rows, np.nan) for c in ESTIMATE_COLUMNS}
-        if self.estimate is None or not rows:
-            return cols
-        where = {int(s): i for i, s in enumerate(self.diagnostics["step"])}
-        e = self.estimate
-        for k, step in enumerate(e.steps):
-            i = where.get(int(step))
-            if i is not None:
-                for c, v in zip(ESTIMATE_COLUMNS, (e.time[k], e.space[k], e.total[k]), strict=True):
-                    cols[c][i] = v
-        return cols
 
     @property
     def success(self) -> bool:

@@ -109,9 +109,7 @@ def add_estimate(path, result) -> None:
     rows get empty fields)."""
     path = Path(path)
     diag = read_diagnostics(path)
-    where = {int(s): i for i, s in enumerate(result.diagnostics["step"])}
-    for c, col in result.estimate_columns().items():
-        diag[c] = np.array([col[where[int(s)]] if int(s) in where else np.nan for s in diag["step"]])
+    diag.update(result.estimate.columns(diag["step"]))
     write_diagnostics(path, diag)
 
 

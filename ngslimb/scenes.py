@@ -246,6 +246,12 @@ class Scene:
         """What the physics section's data depend on (``physics.PhysicsInfo``: S constant, γ using s)."""
         return self._physics_info
 
+    @property
+    def M_settable(self) -> bool:
+        """Whether ``shape.M`` can be set: a parametric shape, or a traced outline that is resampled."""
+        sh = self.shape
+        return "M" in sh and (sh["kind"] != "points" or bool(sh.get("resample")))
+
     def _repr_html_(self) -> str:
         from .display import scene_html
 

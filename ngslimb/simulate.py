@@ -89,7 +89,7 @@ def simulate(scene, *, integrator=None, solver=None, callback=None, observers=()
         # Companion runs of the same scene (ngslimb.estimate), with the same overrides.
         res.estimate = estimator.estimate(
             scene, res, lambda sc, start, integ: simulate(sc, integrator=integ, solver=solver, resume=start))
-        res.diagnostics.update(res.estimate_columns())
+        res.diagnostics.update(res.estimate.columns(res.diagnostics["step"]))
     res.wall_time = time.perf_counter() - wall0
     (log.info if res.status == "finished" else log.warning)(
         "scene %s %s: %s; %d steps, %.3g ms/step", scene.name, res.status, res.message, res.nsteps, res.ms_per_step
