@@ -8,6 +8,7 @@ NGSolve.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -194,6 +195,30 @@ class Boundary:
             return Boundary(P, validate=validate)
         except BoundaryError as exc:
             raise BoundaryError(f"{exc}{self._step_size_hint(D)}") from None
+
+    def chord_change(self, displacement: np.ndarray) -> tuple[int, float]:
+        """The chord a displacement changes most, relative to its length.
+
+        ρ_i = |d_{i+1} − d_i| / |A_{i+1} − A_i| (the ends' x-components of d dropped, as in
+        `moved`): 0 for a translation, ε for a uniform stretch by 1 + ε, and about
+        2|d|/|chord| for a saw-tooth d, so it sees the moves that fold Γ1 and not those
+        that carry it along.
+
+        Returns
+        -------
+        i : int
+            The chord A_iA_{i+1} with the largest ρ_i.
+        rho : float
+            That ρ_i (inf or NaN for a non-finite displacement).
+        """
+        D = np.array(displacement, dtype=float)
+        D[[0, -1], 0] = 0.0
+        with np.errstate(invalid="ignore", over="ignore"):
+            rho = np.linalg.norm(np.diff(D, axis=0), axis=1) / self.chords
+        if not np.all(np.isfinite(rho)):
+            return int(np.argmax(~np.isfinite(rho))), math.inf
+        i = int(np.argmax(rho))
+        return i, float(rho[i])
 
     def _step_size_hint(self, D: np.ndarray) -> str:
         """What a displacement that broke the boundary did: the point it moved farthest in units of

@@ -9,6 +9,7 @@ __all__ = [
     "NgslimbError",
     "ParameterError",
     "BoundaryError",
+    "StepTooLarge",
     "MeshingError",
     "SolverError",
     "TimeLimitError",
@@ -25,6 +26,21 @@ class ParameterError(NgslimbError, ValueError):
 
 class BoundaryError(NgslimbError, ValueError):
     """The tracked boundary A0…AM is not a valid Γ1 (checked before meshing)."""
+
+
+class StepTooLarge(BoundaryError):
+    """A step that would change a chord of Γ1 by more than ``numerics.max_chord_change`` of its length.
+
+    Attributes
+    ----------
+    factor : float
+        The factor (< 1) by which the step would have to shrink to stay within the
+        limit, for a displacement proportional to the step.
+    """
+
+    def __init__(self, message: str, factor: float):
+        super().__init__(message)
+        self.factor = float(factor)
 
 
 class MeshingError(NgslimbError, RuntimeError):

@@ -29,7 +29,7 @@ from typing import Callable
 import numpy as np
 
 from .boundary import Boundary
-from .errors import BoundaryError, ParameterError
+from .errors import BoundaryError, ParameterError, StepTooLarge
 from .registry import Registry
 
 __all__ = [
@@ -144,9 +144,26 @@ class Integrator:
     stages: int = 1
     error_order: int | None = None
     linearly_implicit: bool = False
+    # The largest change of a chord in one move, relative to its length (`_move`): a
+    # step beyond it is not taken (fixed step: the run fails naming the Δt that would
+    # do; adaptive: a smaller try). A saw-tooth of amplitude a changes its chords by
+    # about 2a/h, so 0.5 lets no point move by more than a quarter of its chords
+    # against its neighbours, where a fold starts at about half. Explicit steps only
+    # (a right-hand side that does not use dt).
+    max_chord_change: float = 0.5
+    # C of the explicit stability limit Δt ≈ C μh/γ of the scheme with explicit surface
+    # tension (examples/stability.py: Euler 1.55 at M = 64, 1.43 at M = 32; the others in
+    # proportion to their measured ratios to Euler; the M = 32 values, the lower ones).
+    # None: no such limit is known or it does not apply.
+    explicit_limit: float | None = None
 
     def __init__(self, rhs: RHS, boundary: Boundary, t0: float = 0.0, dt: float = 1e-3, *,
-                 t_end: float | None = None):
+                 t_end: float | None = None, max_chord_change: float | None = None):
+        if max_chord_change is not None:
+            if not (isinstance(max_chord_change, (int, float)) and max_chord_change >= 0):
+                raise ParameterError("numerics.max_chord_change must be a number >= 0 (0 switches the check off), "
+                                     f"got {max_chord_change!r}")
+            self.max_chord_change = float(max_chord_change)
         if not isinstance(dt, (int, float)) or isinstance(dt, bool) or not np.isfinite(dt) or dt <= 0:
             raise ParameterError(f"numerics.dt must be a positive number, got {dt!r}")
         if t_end is not None and not (np.isfinite(t_end) and t_end >= t0):
@@ -200,7 +217,13 @@ class Integrator:
                 return False, f"already at t_end = {self.t_end:.6g}"
             if h >= left:
                 h, landing = left, True
-        success, message, h_taken = self._step_impl(h)
+        try:
+            success, message, h_taken = self._step_impl(h)
+        except StepTooLarge as exc:
+            # A fixed step (an adaptive one retries smaller in `_controlled`): it fails as an
+            # invalid stage does, with the step that would do.
+            raise StepTooLarge(f"Δt = {h:.3g} {exc}: the step is not taken; {self._safe_step(h * exc.factor * 0.9)}",
+                               exc.factor) from None
         if success:
             self.t = self.t_end if landing and h_taken == h else self.t + h_taken
             self.last_dt = h_taken
@@ -210,10 +233,44 @@ class Integrator:
     def _step_impl(self, h: float) -> tuple[bool, str | None, float]:
         raise NotImplementedError
 
+    def _safe_step(self, chord_safe: float) -> str:
+        """What a refused fixed step says: the Δt that keeps the chords within the limit and, for an explicit
+        scheme with constant μ and γ, the stability limit ``explicit_limit`` μh/γ of the shortest chord h."""
+        what = f"Δt ≤ {chord_safe:.2g} would keep every chord within the limit in this step"
+        tau = getattr(self._rhs, "capillary_time", lambda b: None)(self.boundary)
+        if self.explicit_limit and tau is not None:
+            limit = self.explicit_limit * tau
+            what = (f"Δt ≤ {min(chord_safe, limit):.2g} would be safe here: {chord_safe:.2g} keeps every chord "
+                    f"within the limit in this step, and the explicit stability limit of {self.name} is about "
+                    f"{self.explicit_limit:g} μh/γ = {limit:.2g} (h the shortest chord)")
+        return what + "; set numerics.dt, or use an adaptive integrator, which shortens such steps itself"
+
+    def _move(self, boundary: Boundary, displacement: np.ndarray) -> Boundary:
+        """``boundary.moved(displacement)``, refused when it changes a chord by more than `max_chord_change`.
+
+        Raises
+        ------
+        StepTooLarge
+            Naming the chord and its change, with the factor the step would have to
+            shrink by (a displacement proportional to the step).
+        BoundaryError
+            For an invalid new boundary (`Boundary.moved`).
+        """
+        # A linearly implicit step (semi-implicit surface tension) is stable at any size and
+        # may relax a bump in one step: only its validity is checked.
+        if self.max_chord_change > 0 and not self.rhs_uses_dt:
+            i, rho = boundary.chord_change(displacement)
+            if rho > self.max_chord_change and math.isfinite(rho):
+                raise StepTooLarge(f"would change chord A{i}A{i + 1} by {rho:.2g} times its length "
+                                   f"(numerics.max_chord_change = {self.max_chord_change:g})",
+                                   factor=self.max_chord_change / rho)
+        return boundary.moved(displacement)
+
 
 class ForwardEuler(Integrator):
     """Forward Euler (27): A_iⁿ⁺¹ = A_iⁿ + Δt (v_hⁿ(A_iⁿ)·ν_i) ν_i. Order 1, one solve a step."""
 
+    explicit_limit = 1.43
     name = "euler"
     order = 1
     stages = 1
@@ -221,7 +278,7 @@ class ForwardEuler(Integrator):
 
     def _step_impl(self, h):
         F = self.rhs(self.t, self.boundary, h)
-        self.boundary = self.boundary.moved(h * F)
+        self.boundary = self._move(self.boundary, h * F)
         return True, None, h
 
 
@@ -252,7 +309,7 @@ class ExplicitRungeKutta(Integrator):
         K[0] = k1
         bi = b
         for i in range(1, len(self.B)):
-            bi = b.moved(h * np.tensordot(self.A[i, :i], K[:i], axes=1))
+            bi = self._move(b, h * np.tensordot(self.A[i, :i], K[:i], axes=1))
             K[i] = self.rhs(t + self.C[i] * h, bi, h)
         return K, bi
 
@@ -260,7 +317,7 @@ class ExplicitRungeKutta(Integrator):
         K, _ = self._stages(h, self.rhs(self.t, self.boundary, h))
         # A non-finite stage derivative makes the new points non-finite, and
         # Boundary.moved raises BoundaryError for them: fixed-step runs fail there.
-        self.boundary = self.boundary.moved(h * np.tensordot(self.B, K, axes=(0, 0)))
+        self.boundary = self._move(self.boundary, h * np.tensordot(self.B, K, axes=(0, 0)))
         return True, None, h
 
 
@@ -276,6 +333,7 @@ class Heun(ExplicitRungeKutta):
     Springer 1993, §II.1 (Heun 1900).
     """
 
+    explicit_limit = 1.44
     name = "heun"
     order = 2
     stages = 2
@@ -302,6 +360,7 @@ class SSPRK3(ExplicitRungeKutta):
     shock-capturing schemes", J. Comput. Phys. 77 (1988) 439–471.
     """
 
+    explicit_limit = 1.82
     name = "ssprk3"
     order = 3
     stages = 3
@@ -321,6 +380,7 @@ class RK4(ExplicitRungeKutta):
     Springer 1993, §II.1 (Kutta 1901).
     """
 
+    explicit_limit = 2.06
     name = "rk4"
     order = 4
     stages = 4
@@ -398,8 +458,8 @@ class StepControl:
 
     def __init__(self, rhs: RHS, boundary: Boundary, t0: float = 0.0, dt: float = 1e-3, *,
                  t_end: float | None = None, rtol: float | None = None, atol: float | None = None,
-                 max_dt: float | None = None, controller: str | None = None):
-        super().__init__(rhs, boundary, t0, dt, t_end=t_end)
+                 max_dt: float | None = None, controller: str | None = None, max_chord_change: float | None = None):
+        super().__init__(rhs, boundary, t0, dt, t_end=t_end, max_chord_change=max_chord_change)
         self._init_control(rtol, atol, max_dt, controller)
 
     def _init_control(self, rtol, atol, max_dt, controller) -> None:
@@ -450,6 +510,12 @@ class StepControl:
                 return False, f"step size fell below {h_min:.3g} at t = {t:.6g} (last rejection: {reason})", 0.0, None
             try:
                 b_new, err, extra = attempt(h)
+            except StepTooLarge as exc:
+                # Shortened to what the chords allow (the move is about proportional to h).
+                reason = f"h = {h:.3g} {exc}"
+                self.nrejected += 1
+                rejected, h = True, h * self.safety * exc.factor
+                continue
             except (BoundaryError, _Rejected) as exc:
                 what = "invalid stage boundary" if isinstance(exc, BoundaryError) else "rejected"
                 reason = f"{what} for h = {h:.3g}: {exc}"
@@ -523,7 +589,7 @@ class EmbeddedRungeKutta(StepControl, ExplicitRungeKutta):
             if not np.all(np.isfinite(K[-1])):
                 # Earlier non-finite stages already failed in Boundary.moved.
                 raise _Rejected("non-finite velocities at the last stage")
-            b_new = b_last if self.fsal else b.moved(h * np.tensordot(self.B, K, axes=(0, 0)))
+            b_new = b_last if self.fsal else self._move(b, h * np.tensordot(self.B, K, axes=(0, 0)))
             return b_new, self._error_norm(h * np.tensordot(self.E, K, axes=(0, 0)), y, b_new.points), K[-1]
 
         ok, message, h, k_last = self._controlled(h_max, attempt)
@@ -647,7 +713,7 @@ class Extrapolation(Integrator):
         b, H = self.boundary, h / n
         for m in range(n):
             F = k0 if m == 0 and k0 is not None else self.rhs(self.t + m * H, b, H)
-            b = b.moved(H * F)
+            b = self._move(b, H * F)
         return b.points
 
     def _table(self, h: float, k0: np.ndarray | None) -> list[list[np.ndarray]]:
@@ -667,13 +733,14 @@ class Extrapolation(Integrator):
 
     def _step_impl(self, h):
         T = self._table(h, self._first(h))
-        self.boundary = self.boundary.moved(T[-1][-1] - self.boundary.points)
+        self.boundary = self._move(self.boundary, T[-1][-1] - self.boundary.points)
         return True, None, h
 
 
 class Extrapolation2(Extrapolation):
     """Extrapolated Euler of order 2: 2 T_{2,1} − T_{1,1} (two half steps against one step)."""
 
+    explicit_limit = 1.44
     name = "ex2"
     sequence = (1, 2)
 
@@ -681,6 +748,7 @@ class Extrapolation2(Extrapolation):
 class Extrapolation3(Extrapolation):
     """Extrapolated Euler of order 3, sequence 1, 2, 3."""
 
+    explicit_limit = 1.82
     name = "ex3"
     sequence = (1, 2, 3)
 
@@ -714,7 +782,7 @@ class AdaptiveExtrapolation(StepControl, Extrapolation):
 
         def attempt(h):
             T = self._table(h, k0)
-            b_new = b.moved(T[-1][-1] - b.points)
+            b_new = self._move(b, T[-1][-1] - b.points)
             return b_new, self._error_norm(T[-1][-1] - T[-1][-2], b.points, b_new.points), None
 
         ok, message, h, _ = self._controlled(h_max, attempt)
@@ -773,11 +841,12 @@ def replay(integrator, times) -> type[Integrator]:
         rtol = getattr(cls, "rtol", 1e-5)
         atol = getattr(cls, "atol", 1e-7)
 
-        def __init__(self, rhs, boundary, t0=0.0, dt=1e-3, *, t_end=None, **tolerances):
+        def __init__(self, rhs, boundary, t0=0.0, dt=1e-3, *, t_end=None, max_chord_change=None, **tolerances):
             if cls.adaptive:
-                super().__init__(rhs, boundary, t0=t0, dt=dt, t_end=t_end, **tolerances)
+                super().__init__(rhs, boundary, t0=t0, dt=dt, t_end=t_end, max_chord_change=max_chord_change,
+                                 **tolerances)
             else:
-                super().__init__(rhs, boundary, t0=t0, dt=dt, t_end=t_end)
+                super().__init__(rhs, boundary, t0=t0, dt=dt, t_end=t_end, max_chord_change=max_chord_change)
 
         def step(self, dt=None):
             later = T[T > self.t * (1 + 1e-13) + 1e-300]

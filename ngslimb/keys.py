@@ -51,6 +51,9 @@ MEANING = {
                     "/ rk23, each estimated, M, n_axis and rtol chosen from the last until it is met (3 at most); "
                     "0: off",
     "numerics.tol_rel": "numerics.tol relative to the bud's size (the larger of its height and width); 0: off",
+    "numerics.max_chord_change": "refuse a step that would change a chord of Γ1 by more than this fraction of its "
+                                 "length (a fold starting): a fixed step fails naming the Δt that would do, an "
+                                 "adaptive one is shortened to it; 0: off",
     "numerics.min_gap": "stop when two parts of Γ1 come closer than this many chord lengths (a cut forming); 0: off",
     "numerics.inverse": "direct solver: umfpack or superlu",
     "output.save_every": "boundaries.npz cadence in steps; 0: every step, thinned to 2000 saved states",

@@ -73,6 +73,9 @@ class Numerics:
     dt, t_end : float
     estimator : NoEstimate or Companions
         How the run's errors are estimated (``ngslimb.estimate``).
+    max_chord_change : float
+        The largest change of a chord in one step, relative to its length (0: no
+        limit); see ``Integrator.max_chord_change``.
     """
 
     element: Element
@@ -94,6 +97,7 @@ class Numerics:
     dt: float
     t_end: float
     estimator: object = ESTIMATES["none"]
+    max_chord_change: float = 0.5
 
     # -- what a run builds from them ----------------------------------------------------
     def make_mesher(self):
@@ -178,6 +182,9 @@ def compose(numerics: Mapping, *, gamma_uses_s: bool = False, integrator=None, s
     for key in ("dt", "t_end"):
         if not (isinstance(n[key], (int, float)) and math.isfinite(n[key]) and n[key] > 0):
             raise ParameterError(f"numerics.{key} must be positive, got {n[key]!r}")
+    if not (math.isfinite(n["max_chord_change"]) and n["max_chord_change"] >= 0):
+        raise ParameterError("numerics.max_chord_change must be a number >= 0 (0 switches the check off), "
+                             f"got {n['max_chord_change']!r}")
     if n["min_gap"] < 0:
         raise ParameterError(f"numerics.min_gap must be >= 0 (0 switches the check off), got {n['min_gap']!r}")
     return Numerics(
@@ -189,6 +196,7 @@ def compose(numerics: Mapping, *, gamma_uses_s: bool = False, integrator=None, s
         chord_band=check_band(n["chord_band"]), solver=linear_solver(n["inverse"] if solver is None else solver),
         guards=guards_for(n),
         dt=float(n["dt"]), t_end=float(n["t_end"]), estimator=ESTIMATES.lookup(n["estimate"]),
+        max_chord_change=float(n["max_chord_change"]),
     )
 
 

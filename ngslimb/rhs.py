@@ -74,6 +74,16 @@ class RightHandSide:
         self.timings = {} if timings is None else timings
         self._solves: list[Solve] = []
 
+    def capillary_time(self, boundary: Boundary) -> float | None:
+        """μh/γ for the shortest chord h, the time scale of an explicit step's stability limit.
+
+        None where it does not apply: semi-implicit surface tension, or μ or γ not constants.
+        """
+        mu, gamma = self.physics.mu, self.physics.gamma
+        if self.uses_dt or not all(isinstance(v, (int, float)) for v in (mu, gamma)) or gamma <= 0:
+            return None
+        return float(mu) * float(boundary.chords.min()) / float(gamma)
+
     def __call__(self, t: float, boundary: Boundary, dt: float | None = None) -> np.ndarray:
         """The velocity of each point, shape (M + 1, 2): (v_h(A_i)·ν_i) ν_i of (27) by default (``numerics.motion``)."""
         solve = self.solve(t, boundary, dt)

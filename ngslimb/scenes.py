@@ -58,6 +58,7 @@ NUMERICS = {
     "mesh_passes": (int, 3),  # Netgen's optimisation passes over a new mesh (3: its default, the paper's meshes)
     "remesh": (str, "every-step"),  # "when-needed": move the mesh with Γ1; "per-step": moved for the stages
     "min_gap": (float, 0.1),  # stop when two non-neighbouring parts of Γ1 come closer (in chord lengths); 0: off
+    "max_chord_change": (float, 0.5),  # refuse a step changing a chord by more than this of its length; 0: off
     "wave_check": (bool, True),  # stop when a grid-scale wave of Γ1 grows step after step (Δt above the limit)
     "estimate": (str, "none"),  # error estimates from companion runs (ngslimb.estimate): none or companions
     "tol": (float, 0.0),  # wanted accuracy of the boundary positions (a length); ngslimb chooses M, rtol, ...; 0: off
@@ -184,7 +185,7 @@ class Scene:
     numerics : dict
         dt, t_end, n_axis, maxh ("auto" or a number), element, order (0 = default),
         integrator, rtol, atol, curved, curvature, kappa_at, surface_tension, redistribute, motion,
-        chord_band, remesh, min_gap, inverse.
+        chord_band, remesh, min_gap, max_chord_change, inverse.
     output : dict
         save_every (0: every step, thinned to 2000 saved steps for longer runs).
 

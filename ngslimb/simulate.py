@@ -116,7 +116,7 @@ class _Run:
         self.rhs = RightHandSide(self.physics, num, timings=self.res.timings)
         self.fields = scene.make_fields(self.physics)  # None for a scene without fields
         self.stepper = num.integrator(self.rhs, start.boundary, t0=start.t, dt=num.dt, t_end=num.t_end,
-                                      **num.integrator_options)
+                                      max_chord_change=num.max_chord_change, **num.integrator_options)
         self.stepper.nsteps = self.n = self.n0 = start.step
         self.schedule = num.schedule()
         self.guards = tuple(g.fresh() for g in num.guards)  # this run's own (some remember earlier states)

@@ -87,9 +87,10 @@ def make_scene(M: int, gamma: float = 1.0, integrator: str = "euler", dt: float 
         "stability",
         shape={"kind": "perturbed-semicircle", "M": M, "R0": R0, "amplitude": EPS, "mode": MODE},
         physics={"mu": MU, "S": S, "gamma": gamma},
-        # The wave check off: the trials run their steps through and the criterion judges them.
+        # The wave check and the chord limit off: the trials run their steps through and the
+        # criterion judges them.
         numerics={"dt": dt, "t_end": t_end, "n_axis": n_axis(M), "maxh": maxh, "integrator": integrator,
-                  "surface_tension": surface_tension, "wave_check": False, **numerics},
+                  "surface_tension": surface_tension, "wave_check": False, "max_chord_change": 0, **numerics},
     )
 
 

@@ -60,7 +60,10 @@ def run_cli(args, out):
 
 #: dt far too large for the neck between the bumps: Γ1 crosses itself at step 3 (t = 0.1).
 #: vtk_every = 3, so that the last state reached (step 2) is not on the VTU cadence.
-FAILING_SETS = ("--set", "numerics.dt=0.05", "--set", "numerics.t_end=0.5", "--set", "output.vtk_every=3")
+#: The chord limit off, so that the run gets as far as Γ1 crossing itself (with it the run
+#: stops at step 1: tests/test_guards.py::test_a_step_that_would_fold_gamma1_is_not_taken).
+FAILING_SETS = ("--set", "numerics.dt=0.05", "--set", "numerics.t_end=0.5", "--set", "output.vtk_every=3",
+                "--set", "numerics.max_chord_change=0")
 
 
 @pytest.fixture(scope="session")

@@ -76,3 +76,14 @@ def test_self_intersection_found_in_large_boundary_quickly():
     P[200], P[300] = P[300].copy(), P[200].copy()  # swap two far points: a figure eight
     with pytest.raises(BoundaryError, match="intersects itself"):
         Boundary(P)
+
+
+def test_chord_change_sees_folds_not_translations():
+    b = semicircle(16)
+    P = b.points
+    assert b.chord_change(np.tile([0.0, 0.3], (17, 1)))[1] == pytest.approx(0.0, abs=1e-14)  # slide along the axis
+    assert b.chord_change(0.1 * P)[1] == pytest.approx(0.1, rel=1e-12)  # a stretch by 1.1
+    saw = 0.05 * (-1.0) ** np.arange(17)[:, None] * b.spline.normal
+    i, rho = b.chord_change(saw)
+    assert rho == pytest.approx(0.1 / b.chords.min(), rel=0.05) and 0 <= i < 16
+    assert b.chord_change(np.full((17, 2), np.nan))[1] == np.inf

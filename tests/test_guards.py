@@ -39,6 +39,44 @@ def test_self_intersection_stops_the_run(failing_run):
     assert res.nsteps == 2 and np.all(np.isfinite(res.boundaries))
 
 
+def _named_dt(message):
+    import re
+
+    return float(re.search(r"Δt ≤ ([0-9.e+-]+) would", message).group(1))
+
+
+def test_a_step_that_would_fold_gamma1_is_not_taken():
+    # The same three-bumps run with the chord limit on (the default): the first step would
+    # change chord A27A28 by 0.65 of its length. It is not taken; the run names the Δt that
+    # keeps the chords within the limit (measured 0.035), which then takes that step.
+    sc = scenes.load("three-bumps").with_values({"numerics.dt": 0.05, "numerics.t_end": 0.5})
+    res = simulate(sc)
+    _failed(res, "step 1, from t = 0", "would change chord A27A28", "the step is not taken",
+            "explicit stability limit of euler")
+    assert res.nsteps == 0
+    safe = _named_dt(res.message)
+    assert 0.02 < safe < 0.05
+    one = simulate(sc.with_values({"numerics.dt": safe, "numerics.t_end": safe}))
+    assert one.status == "finished" and one.nsteps == 1, one.message
+    # An adaptive pair from the same first try takes the shorter step itself.
+    rk = simulate(sc.with_values({"numerics.integrator": "rk23", "numerics.rtol": 1e-3, "numerics.t_end": 0.1}))
+    assert rk.status == "finished", rk.message
+    assert "(0 rejected" not in rk.message and rk.t_all[1] - rk.t_all[0] < 0.05
+
+
+def test_the_refused_step_names_the_explicit_stability_limit():
+    # Euler on the perturbed semicircle at M = 32, Δt = 0.2 (1.4x its limit, measured
+    # 0.141-0.154): with the chord limit on, the run stops when a chord would change by
+    # more than half its length (step 9, before the wave check's step 11), and names the
+    # explicit limit 1.43 μh/γ of the shortest chord, inside the measured bracket.
+    from ngslimb.stability import make_scene
+
+    res = simulate(make_scene(32, 1.0, "euler", 0.2, 4.0, max_chord_change=0.5))
+    _failed(res, "Δt = 0.2 would change chord", "explicit stability limit of euler")
+    assert res.nsteps < 11
+    assert 0.12 <= _named_dt(res.message) <= 0.155
+
+
 def _notch(gap, n=8):
     """A bud with a slot of width `gap` cut into it from the right, n points per wall."""
     x = np.linspace(1.2, 0.4, n)

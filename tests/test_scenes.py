@@ -46,6 +46,8 @@ BAD_VALUES = [
     ({"numerics.rtol": 0.0}, "numerics.rtol", "scene"),
     ({"numerics.atol": -1.0}, "numerics.atol", "scene"),
     ({"numerics.min_gap": -0.1}, "numerics.min_gap", "scene"),
+    ({"numerics.max_chord_change": -0.5}, "numerics.max_chord_change", "scene"),
+    ({"numerics.max_chord_change": float("nan")}, "numerics.max_chord_change", "scene"),
     ({"numerics.curvature": "bezier"}, "numerics.curvature", "scene"),
     ({"numerics.kappa_at": "edges"}, "numerics.kappa_at", "scene"),
     ({"numerics.surface_tension": "implicit"}, "numerics.surface_tension", "scene"),

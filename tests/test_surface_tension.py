@@ -51,12 +51,15 @@ def test_stable_where_explicit_fails():
     # explicit scheme's limit is Δt ≈ 0.14 here (examples/stability.py): it is stable at
     # Δt = 0.1 and breaks up at 0.3; the semi-implicit one relaxes the wave at Δt = 2,
     # twenty times the stable explicit step. (Measured: spread 8.4e-4 after 10 explicit
-    # steps of 0.1, self-intersection at step 7 with 0.3, spread 3.9e-5 and area kept to
+    # steps of 0.1, with 0.3 a chord would change by half its length at step 4 (self-intersection at
+    # step 7 without the chord limit), spread 3.9e-5 and area kept to
     # 9e-5 after 10 semi-implicit steps of 2; at M = 64 the same holds with Δt 0.05, 0.2, 1.)
     res, spread = _wave(0.1, 10, "explicit")
     assert res.success and spread < 0.04
     res, _ = _wave(0.3, 10, "explicit")
-    assert res.status == "failed" and "intersects itself" in res.message
+    # Stopped before it folds (the chord limit), naming the explicit limit.
+    assert res.status == "failed" and "would change chord" in res.message
+    assert "stability limit of euler is about 1.43 μh/γ = 0.14" in res.message
     res, spread = _wave(2.0, 10, "semi-implicit")
     assert res.success and spread < 1e-3, (res.message, spread)
     assert abs(res.area[-1] - res.area[0]) / res.area[0] < 1e-3  # S = 0: the area is kept
