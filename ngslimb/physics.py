@@ -197,6 +197,11 @@ class Physics:
         return frozenset().union(*(self._reads(d) for d in data))
 
     @property
+    def data_version(self) -> int:
+        """Changes whenever other field values are bound (`bind`): a form built on the data is stale then."""
+        return self._bound["version"]
+
+    @property
     def mu_is_constant(self) -> bool:
         """Whether μ is a plain number (the paper's)."""
         return _is_number(self.mu)

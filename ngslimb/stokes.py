@@ -253,7 +253,14 @@ class StokesSolver:
             curve = domain.boundary.curve(domain.curve)
         kappa_cf = self.kappa.cf(domain, curve, c["kappa"], kappa) if self.tension.needs_kappa else None
         t1 = _time.perf_counter()
-        L = self._linear(c["sp"], kappa_cf, self._arc_length(c, domain))
+        s_gf = self._arc_length(c, domain)
+        # The linear form is kept with the mesh while its data are the same objects (κ's
+        # nodal GridFunction of this mesh, s, the bound fields): only re-assembled.
+        key = (kappa_cf, s_gf, self.physics.data_version)
+        kept = c.get("L")
+        if kept is None or kept[0] is not key[0] or kept[1] is not key[1] or kept[2] != key[2]:
+            kept = c["L"] = (*key, self._linear(c["sp"], kappa_cf, s_gf))
+        L = kept[3]
         c["a"].Assemble()
         L.Assemble()
         t2 = _time.perf_counter()
