@@ -842,6 +842,9 @@ def replay(integrator, times) -> type[Integrator]:
         atol = getattr(cls, "atol", 1e-7)
 
         def __init__(self, rhs, boundary, t0=0.0, dt=1e-3, *, t_end=None, max_chord_change=None, **tolerances):
+            # The given steps are taken as they are (a companion of a run must step where the run
+            # stepped): only the validity of each new boundary is checked, not the chord limit.
+            max_chord_change = 0.0
             if cls.adaptive:
                 super().__init__(rhs, boundary, t0=t0, dt=dt, t_end=t_end, max_chord_change=max_chord_change,
                                  **tolerances)

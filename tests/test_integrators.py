@@ -451,3 +451,25 @@ def test_fsal_cache_only_for_the_same_boundary_object(name):
     s.step()
     assert s.nsolves == n + first and seen[n] is not seen[n - 1]
     assert s.nrejected == 0
+
+
+def test_a_step_beyond_the_chord_limit_is_refused_and_a_replay_takes_it():
+    # growth_rhs stretches Γ1 uniformly: at t = 0 a step of h changes every chord by h/2 of its length.
+    from ngslimb.errors import StepTooLarge
+    from ngslimb.integrators import replay
+
+    s = INTEGRATORS["euler"](growth_rhs, B0, dt=1.6)
+    with pytest.raises(StepTooLarge, match=r"Δt = 1.6 would change chord .* by 0.8 times its length"):
+        s.step()
+    assert s.t == 0 and s.boundary is B0  # not taken
+    assert "Δt ≤ 0.9 would keep every chord within the limit" in str(pytest.raises(StepTooLarge, s.step).value)
+    # Off (0), or a replay of given times: the step is taken (the new boundary is valid).
+    for stepper in (INTEGRATORS["euler"](growth_rhs, B0, dt=1.6, max_chord_change=0),
+                    replay("euler", [0.0, 1.6])(growth_rhs, B0, dt=1.6, t_end=1.6, max_chord_change=0.5)):
+        ok, msg = stepper.step()
+        assert ok, msg
+        assert stepper.t == pytest.approx(1.6)
+    # An adaptive pair shortens the try to what the chords allow.
+    rk = INTEGRATORS["rk23"](growth_rhs, B0, dt=1.6, rtol=1.0, atol=1.0)
+    ok, _ = rk.step()
+    assert ok and rk.nrejected >= 1 and rk.last_dt < 1.6
