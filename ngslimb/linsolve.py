@@ -1,8 +1,10 @@
-"""Direct solvers of the symmetric indefinite system of (18)–(25) (``numerics.inverse``).
+"""Solvers of the symmetric indefinite system of (18)–(25) (``numerics.inverse``).
 
 ``SOLVERS`` is the registry. ``"umfpack"`` factorises NGSolve's matrix in place and
 refactorises it when only the values change (a moved mesh); ``"superlu"`` is scipy's
-SuperLU on the same system. Any callable ``solver(K, b) -> x`` with K a
+SuperLU on the same system; ``"schur-cg"`` eliminates the velocities and solves for
+the pressure and the multiplier by preconditioned conjugate gradients (`SchurCG`: a
+factorisation of the velocity block only, for large systems). Any callable ``solver(K, b) -> x`` with K a
 ``scipy.sparse.csc_matrix`` and b an ndarray can be passed instead (scikit-fem's
 ``solver=``): the system then goes through scipy. NGSolve's ``sparsecholesky``
 breaks down on this indefinite system (NaN) and pardiso is absent from the pip
@@ -15,10 +17,14 @@ scipy's SuperLU then factorises it.
 
 from __future__ import annotations
 
-from .errors import ParameterError
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ParameterError, SolverError
 from .registry import Registry
 
-__all__ = ["LinearSolver", "Umfpack", "SuperLU", "CallableSolver", "SOLVERS", "linear_solver"]
+__all__ = ["LinearSolver", "Umfpack", "SuperLU", "SchurCG", "Blocks", "CallableSolver", "SOLVERS", "linear_solver"]
 
 
 class LinearSolver:
@@ -33,6 +39,8 @@ class LinearSolver:
 
     name = ""
     ngsolve = False
+    # Whether it solves by blocks (`solve_blocks`, given the `Blocks` of the system).
+    blocks = False
 
     def factor(self, mat, free):
         """A factorisation of NGSolve's `mat` on the dofs `free` (for ``ngsolve`` solvers)."""
@@ -64,6 +72,123 @@ class SuperLU(LinearSolver):
     name = "superlu"
 
 
+@dataclass(frozen=True)
+class Blocks:
+    """Where the unknowns of (18)–(25) sit in the system, and the pressure's mass matrix.
+
+    Attributes
+    ----------
+    u, p, lam : ndarray of int
+        The free velocity, pressure and multiplier rows (coupling dofs only, when the
+        bubbles are condensed).
+    mass : scipy.sparse.csc_matrix
+        ∫ p q / μ on the free pressure dofs, in the order of `p`.
+    """
+
+    u: np.ndarray
+    p: np.ndarray
+    lam: np.ndarray
+    mass: object
+
+
+class SchurCG(LinearSolver):
+    """Velocities eliminated; CG on the pressure–multiplier Schur complement (large systems).
+
+    With K = [[A, Gᵀ], [G, −D]] (A the velocity block, G the pressure and multiplier
+    rows, D ≥ 0 what condensing the bubbles leaves on the pressure), the solution is
+
+        (G A_ρ⁻¹ Gᵀ + D) y = G A_ρ⁻¹ f_ρ − g,   u = A_ρ⁻¹ (f_ρ − Gᵀ y),
+
+    with A_ρ = A + ρ CᵀC and f_ρ = f + ρ Cᵀ g_λ, C the multiplier rows (an augmented
+    Lagrangian: the multiplier's equation is C u = g_λ, so the solution is unchanged).
+    A alone is singular (with the paper's skin a slide along the axis costs no
+    energy); A_ρ is positive definite and factorised once per solve, a factorisation
+    of a third of the unknowns in place of the whole indefinite system. The
+    conjugate gradients are preconditioned by the pressure mass matrix weighted by
+    1/μ (to which the pressure's Schur complement is spectrally equivalent for an
+    inf-sup stable pair) and by ρ on the multiplier (C A_ρ⁻¹ Cᵀ → I/ρ as ρ grows), so
+    the iteration counts do not grow with the mesh (measured on three-bumps at
+    M = 48, 96, 192: MINI 28–29, Taylor–Hood P2 19–21, Crouzeix–Raviart 29; ρ = 1e3
+    ‖A‖₁/‖C‖₁²: with 1 the P2 multipliers took 183–428 iterations, with 1e4 the
+    solution moved 3e-11 from the direct one).
+
+    Attributes
+    ----------
+    rtol : float
+        Relative residual of the conjugate gradients (1e-12: the solution agrees with a
+        direct solve to about 1e-11 relative).
+    maxiter : int
+    rho : float
+        ρ relative to ‖A‖₁ / ‖C‖₁².
+    """
+
+    name = "schur-cg"
+    blocks = True
+    rtol = 1e-12
+    maxiter = 1000
+    rho = 1e3
+
+    def solve_blocks(self, K, b, blocks: Blocks) -> tuple[np.ndarray, int]:
+        """x with K x = b (zero on the rows not in `blocks`) and the number of CG iterations.
+
+        Raises
+        ------
+        SolverError
+            If the conjugate gradients do not converge, or the multiplier rows couple
+            to the pressure or to themselves (the augmented Lagrangian would change
+            the solution).
+        """
+        import scipy.sparse as sps
+        import scipy.sparse.linalg as spla
+
+        K = sps.csr_matrix(K)
+        u, lam = blocks.u, blocks.lam
+        pl = np.concatenate([blocks.p, lam])
+        Kr = K[pl]
+        A, G, D = K[u][:, u], Kr[:, u], -Kr[:, pl]
+        C = G[len(blocks.p):]
+        if len(lam) and abs(D[len(blocks.p):]).max() > 0:
+            raise SolverError("schur-cg: the multiplier rows couple to the pressure or the multiplier, "
+                              "so the augmented Lagrangian would change the solution")
+        f, g = b[u], b[pl]
+        r = 0.0
+        if C.nnz:
+            r = self.rho * spla.norm(A, 1) / spla.norm(C, 1) ** 2
+            A = A + r * (C.T @ C)
+            f = f + r * (C.T @ b[lam])
+        # A_ρ is symmetric positive definite: a symmetric ordering and no pivoting.
+        lu = spla.splu(sps.csc_matrix(A), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                       options={"SymmetricMode": True})
+        mass = spla.splu(sps.csc_matrix(blocks.mass))
+        n_p = len(blocks.p)
+
+        def schur(y):
+            return G @ lu.solve(G.T @ y) + D @ y
+
+        def precondition(y):
+            out = np.empty_like(y)
+            out[:n_p] = mass.solve(y[:n_p])
+            out[n_p:] = r * y[n_p:]
+            return out
+
+        n = len(pl)
+        count = [0]
+
+        def counted(_):
+            count[0] += 1
+
+        y, info = spla.cg(spla.LinearOperator((n, n), matvec=schur), G @ lu.solve(f) - g,
+                          M=spla.LinearOperator((n, n), matvec=precondition), rtol=self.rtol, maxiter=self.maxiter,
+                          callback=counted)
+        if info != 0 or not np.all(np.isfinite(y)):
+            raise SolverError(f"schur-cg: the conjugate gradients did not converge to rtol = {self.rtol:g} "
+                              f"in {count[0]} iterations")
+        x = np.zeros(K.shape[0])
+        x[u] = lu.solve(f - G.T @ y)
+        x[pl] = y
+        return x, count[0]
+
+
 class CallableSolver(LinearSolver):
     """A user's ``solver(K, b) -> x`` (K: scipy.sparse.csc_matrix, b: ndarray)."""
 
@@ -78,7 +203,7 @@ class CallableSolver(LinearSolver):
 
 
 #: Direct solvers by name (``numerics.inverse``).
-SOLVERS = Registry("numerics.inverse", [Umfpack(), SuperLU()])
+SOLVERS = Registry("numerics.inverse", [Umfpack(), SuperLU(), SchurCG()])
 
 
 def linear_solver(spec) -> LinearSolver:

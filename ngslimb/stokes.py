@@ -139,6 +139,7 @@ class StokesSolver:
 
         self._dt = ng.Parameter(1.0)  # Δt of an implicit surface tension, set per solve
         self._cache = None
+        self.iterations = 0  # of the last solve by an iterative solver (``"schur-cg"``)
 
     @property
     def inverse(self) -> str:
@@ -322,11 +323,51 @@ class StokesSolver:
             else:
                 c["inv"].Update()  # same pattern, new values
             gfu.vec.data = c["inv"] * F
+        elif c["ties"] is None and self.linear_solver.blocks:
+            x, self.iterations = self.linear_solver.solve_blocks(self._csr(a), F.FV().NumPy(), self._blocks(c))
+            log.debug("%s: %d iterations", self.linear_solver.name, self.iterations)
+            gfu.vec.FV().NumPy()[:] = x
         else:
             gfu.vec.FV().NumPy()[:] = self._scipy_solve(a, F, c["free"], c["ties"])
         if self.condense:
             gfu.vec.data += a.harmonic_extension * gfu.vec
             gfu.vec.data += a.inner_solve * F
+
+    @staticmethod
+    def _csr(a):
+        """The assembled (condensed) matrix of `a` as scipy CSR."""
+        import scipy.sparse as sps
+
+        vals, cols, indptr = a.mat.CSR()
+        n = a.mat.height
+        return sps.csr_matrix((np.array(vals), np.array(cols), np.array(indptr)), shape=(n, n))
+
+    def _blocks(self, c: dict):
+        """The system's `linsolve.Blocks` on this mesh (kept with it; rebuilt when μ's data change)."""
+        import ngsolve as ng
+        import scipy.sparse as sps
+
+        from .linsolve import Blocks
+
+        version = self.physics.data_version
+        kept = c.get("blocks")
+        if kept is not None and kept[0] == version:
+            return kept[1]
+        sp, free = c["sp"], np.array(list(c["free"]), dtype=bool)
+        rows = []
+        for i in range(3):
+            r = sp.X.Range(i)
+            rows.append(r.start + np.flatnonzero(free[r.start:r.stop]))
+        p, q = sp.Q.TnT()
+        mass = ng.BilinearForm(sp.Q)
+        mass += 1 / self.physics.mu_cf() * p * q * ng.dx
+        mass.Assemble()
+        vals, cols, indptr = mass.mat.CSR()
+        Mp = sps.csr_matrix((np.array(vals), np.array(cols), np.array(indptr)), shape=(sp.Q.ndof, sp.Q.ndof))
+        local = rows[1] - sp.X.Range(1).start
+        blocks = Blocks(u=rows[0], p=rows[1], lam=rows[2], mass=Mp[local][:, local].tocsc())
+        c["blocks"] = (version, blocks)
+        return blocks
 
     def _scipy_solve(self, a, F, free, ties) -> np.ndarray:
         """Solve Eᵀ K E y = Eᵀ F, u = E y: E keeps the free dofs and writes the tied ones through masters."""

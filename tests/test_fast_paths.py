@@ -112,3 +112,20 @@ def test_fewer_netgen_passes_give_other_meshes_and_the_same_exact_semicircle():
     assert np.abs(np.linalg.norm(res.final_boundary, axis=1) - R).max() < 1e-12
     with pytest.raises(ParameterError, match="numerics.mesh_passes must be an integer from 0 to 10"):
         sc.with_values({"numerics.mesh_passes": 11})
+
+
+@pytest.mark.parametrize("element", ["mini", "taylor-hood", "crouzeix-raviart"])
+def test_schur_cg_gives_the_direct_solution_in_as_many_iterations_at_every_size(element):
+    # The velocities eliminated (an augmented Lagrangian makes their block definite), CG on the
+    # pressure and the multiplier: the direct solution to 1e-10, in iteration counts that do not
+    # grow with the mesh (measured 28-29 MINI, 19-21 TH2, 29 CR at M = 48, 96, 192).
+    ph = Physics(1.0, 2.0, 0.5)
+    counts = []
+    for M in (24, 48, 96):
+        dom = mesh_domain(shapes.three_bumps(M=M), n_axis=round(20 * M / 48))
+        u0 = StokesSolver(ph, element=element).solve(dom).normal_velocity()
+        solver = StokesSolver(ph, element=element, inverse="schur-cg")
+        u1 = solver.solve(dom).normal_velocity()
+        assert np.abs(u1 - u0).max() < 1e-10 * np.abs(u0).max()
+        counts.append(solver.iterations)
+    assert 5 <= min(counts) and max(counts) <= 1.25 * min(counts) + 2, counts

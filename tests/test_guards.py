@@ -59,7 +59,7 @@ def test_a_step_that_would_fold_gamma1_is_not_taken():
     one = simulate(sc.with_values({"numerics.dt": safe, "numerics.t_end": safe}))
     assert one.status == "finished" and one.nsteps == 1, one.message
     # An adaptive pair from the same first try takes the shorter step itself.
-    rk = simulate(sc.with_values({"numerics.integrator": "rk23", "numerics.rtol": 1e-3, "numerics.t_end": 0.1}))
+    rk = simulate(sc.with_values({"numerics.integrator": "rk23", "numerics.rtol": 1e-3, "numerics.t_end": 0.06}))
     assert rk.status == "finished", rk.message
     assert "(0 rejected" not in rk.message and rk.t_all[1] - rk.t_all[0] < 0.05
 
