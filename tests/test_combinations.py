@@ -98,7 +98,8 @@ def _semicircle_semi(integrator, dt):
     return np.abs(np.linalg.norm(res.final_boundary, axis=1) - np.exp(S * 0.4 / 2)).max()
 
 
-@pytest.mark.parametrize("integrator, order", [("euler", 1), ("ex2", 2), ("ex3", 3)])
+@pytest.mark.parametrize("integrator, order",
+                         [("euler", 1), ("ex2", 2), pytest.param("ex3", 3, marks=pytest.mark.slow)])
 def test_semi_implicit_order_on_the_semicircle(integrator, order):
     # Measured: 0.93, 1.92, 2.91 (errors 5.2e-2…1.4e-2, 3.4e-3…2.4e-4, 1.7e-4…3.0e-6).
     dts = np.array([0.2, 0.1, 0.05])

@@ -114,7 +114,8 @@ def test_fewer_netgen_passes_give_other_meshes_and_the_same_exact_semicircle():
         sc.with_values({"numerics.mesh_passes": 11})
 
 
-@pytest.mark.parametrize("element", ["mini", "taylor-hood", "crouzeix-raviart"])
+@pytest.mark.parametrize("element", ["mini", pytest.param("taylor-hood", marks=pytest.mark.slow),
+                                     pytest.param("crouzeix-raviart", marks=pytest.mark.slow)])
 def test_schur_cg_gives_the_direct_solution_in_as_many_iterations_at_every_size(element):
     # The velocities eliminated (an augmented Lagrangian makes their block definite), CG on the
     # pressure and the multiplier: the direct solution to 1e-10, in iteration counts that do not

@@ -234,7 +234,8 @@ PROPORTIONALITY_RTOLS = {
 }
 
 
-@pytest.mark.parametrize("name", ADAPTIVE)
+# The extrapolation pairs' runs (0.5 s each) are the slow tests' (the default CPU budget).
+@pytest.mark.parametrize("name", [n if n in EMBEDDED else pytest.param(n, marks=pytest.mark.slow) for n in ADAPTIVE])
 def test_adaptive_tolerance_proportionality(name):
     cls = INTEGRATORS[name]
     T = 2.0
@@ -357,7 +358,7 @@ def test_extrapolation_pairs_on_linearly_implicit_relaxation():
     assert 3 * runs["ex23"].nsteps < runs["ex12"].nsteps, {n: r.nsteps for n, r in runs.items()}
 
 
-@pytest.mark.parametrize("name", EMBEDDED)
+@pytest.mark.parametrize("name", [n if n == "rk23" else pytest.param(n, marks=pytest.mark.slow) for n in EMBEDDED])
 def test_pi_controller_rejects_less_than_i_controller(name):
     # The controller evidence, pinned. Stiff relaxation: the I controller's step
     # oscillates about the stability limit and is rejected again and again (rk45:
