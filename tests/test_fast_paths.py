@@ -150,3 +150,18 @@ def test_ties_as_constraints_on_a_mesh_solved_again(monkeypatch):
     for _ in range(2):
         again = solver.solve(dom).gfu.vec.FV().NumPy()
         assert np.abs(again - ref).max() < 1e-10 * np.abs(ref).max()
+
+
+@pytest.mark.slow
+def test_large_systems_benchmark_runs_both_solvers_to_the_same_end_points():
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "benchmarks" / "large_systems.py"
+    spec = importlib.util.spec_from_file_location("large_systems", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    rows = mod.main(["--sizes", "32"])
+    assert [r["inverse"] for r in rows] == ["umfpack", "schur-cg"]
+    assert all(r["status"] == "finished" for r in rows) and rows[0]["apart"] < 1e-12
+    assert 5 <= min(rows[1]["iterations"]) and max(rows[1]["iterations"]) <= 40
