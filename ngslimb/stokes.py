@@ -419,9 +419,8 @@ class StokesSolver:
         """Solve Eᵀ K E y = Eᵀ F, u = E y: E keeps the free dofs and writes the tied ones through masters."""
         import scipy.sparse as sps
 
-        vals, cols, indptr = a.mat.CSR()
-        n = a.mat.height
-        K = sps.csr_matrix((np.array(vals), np.array(cols), np.array(indptr)), shape=(n, n))
+        K = self._csr(a)
+        n = K.shape[0]
         keep = np.flatnonzero(np.array(list(free), dtype=bool))
         col_of = np.full(n, -1)
         col_of[keep] = np.arange(len(keep))
