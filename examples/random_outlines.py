@@ -42,6 +42,7 @@ KINDS = (
     ("solution", "solver"),
     ("grid-scale wave", "unstable step"),
     ("step has collapsed", "step collapse"),
+    ("would change chord", "step too large"),
 )
 
 
