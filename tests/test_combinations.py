@@ -130,6 +130,7 @@ def test_semi_implicit_extrapolation_is_stable_twenty_times_beyond_the_explicit_
     assert abs(res.area[-1] - res.area[0]) / res.area[0] < 1e-3  # S = 0: the area is kept
 
 
+@pytest.mark.slow  # the default suite's CPU budget
 def test_adaptive_semi_implicit_extrapolation_takes_steps_the_explicit_pair_cannot():
     # Explicit rk23 is held at its stability limit (1.2–1.6x Euler's 0.14 at M = 32); the
     # 3(2) extrapolation of semi-implicit Euler steps is held by its tolerance only:

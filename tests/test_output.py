@@ -136,6 +136,7 @@ def test_failed_run_keeps_everything_it_reached(failed):
     assert_files(out, ["growth.gif"], b"GIF89a")
 
 
+@pytest.mark.slow  # the default suite's CPU budget
 def test_redraw_rewrites_figures_from_files(run, tmp_path):
     out = tmp_path / "copy"
     shutil.copytree(run[0], out)

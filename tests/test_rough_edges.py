@@ -69,6 +69,7 @@ def test_ctrl_c_is_exit_130_stopped_quick_and_consistent(tmp_path, presses):
     assert not list(out.glob("*.png")) and not (out / "growth.gif").exists()
 
 
+@pytest.mark.slow  # the default suite's CPU budget
 def test_a_killed_run_keeps_its_boundary_history(tmp_path, monkeypatch):
     monkeypatch.setenv("NGSLIMB_FLUSH_SECONDS", "0.2")
     p, out = _start(tmp_path, "--quiet")
