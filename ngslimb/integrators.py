@@ -85,6 +85,11 @@ class Integrator:
         Time not to step past. A step that reaches it sets ``t = t_end`` exactly;
         without it ``t + (t_end − t)`` may miss `t_end` by one unit in the last place
         (about 2 % of random cases).
+    max_chord_change : float, optional
+        The largest change of a chord in one explicit move, relative to its length
+        (``numerics.max_chord_change``; default the class attribute, 0.5; 0: no
+        limit). A move beyond it raises StepTooLarge (`_move`): a fixed step fails
+        naming the Δt that would do, an adaptive try is shortened.
 
     Attributes
     ----------
@@ -131,9 +136,10 @@ class Integrator:
     3. Do not touch ``self.t``, ``self.last_dt``, ``self.nsteps``: :meth:`step`
        sets them on success. Call the right-hand side through :meth:`rhs`, which
        counts ``nsolves``; count rejected tries in ``self.nrejected``.
-    4. Build every stage with ``Boundary.moved``: the ends stay on the axis and an
-       invalid stage raises BoundaryError. A fixed-step integrator lets it
-       propagate (the run fails); an adaptive one treats it as a rejection.
+    4. Build every stage with :meth:`_move` (``Boundary.moved`` within the chord
+       limit): the ends stay on the axis and an invalid stage raises BoundaryError
+       (StepTooLarge beyond the limit). A fixed-step integrator lets it propagate
+       (the run fails); an adaptive one treats it as a rejection.
     5. Unknown keyword arguments raise (a simulator should not ignore them); the
        keyword options a class takes are listed by :func:`integrator_options`.
     """
