@@ -49,6 +49,7 @@ __all__ = [
     "INTEGRATORS",
     "get_integrator",
     "integrator_options",
+    "chord_limit",
 ]
 
 RHS = Callable[[float, Boundary], np.ndarray]
@@ -166,10 +167,7 @@ class Integrator:
     def __init__(self, rhs: RHS, boundary: Boundary, t0: float = 0.0, dt: float = 1e-3, *,
                  t_end: float | None = None, max_chord_change: float | None = None):
         if max_chord_change is not None:
-            if not (isinstance(max_chord_change, (int, float)) and max_chord_change >= 0):
-                raise ParameterError("numerics.max_chord_change must be a number >= 0 (0 switches the check off), "
-                                     f"got {max_chord_change!r}")
-            self.max_chord_change = float(max_chord_change)
+            self.max_chord_change = chord_limit(max_chord_change)
         if not isinstance(dt, (int, float)) or isinstance(dt, bool) or not np.isfinite(dt) or dt <= 0:
             raise ParameterError(f"numerics.dt must be a positive number, got {dt!r}")
         if t_end is not None and not (np.isfinite(t_end) and t_end >= t0):
@@ -849,13 +847,10 @@ def replay(integrator, times) -> type[Integrator]:
 
         def __init__(self, rhs, boundary, t0=0.0, dt=1e-3, *, t_end=None, max_chord_change=None, **tolerances):
             # The given steps are taken as they are (a companion of a run must step where the run
-            # stepped): only the validity of each new boundary is checked, not the chord limit.
-            max_chord_change = 0.0
-            if cls.adaptive:
-                super().__init__(rhs, boundary, t0=t0, dt=dt, t_end=t_end, max_chord_change=max_chord_change,
-                                 **tolerances)
-            else:
-                super().__init__(rhs, boundary, t0=t0, dt=dt, t_end=t_end, max_chord_change=max_chord_change)
+            # stepped): only the validity of each new boundary is checked, whatever chord limit
+            # the run's numerics ask for.
+            super().__init__(rhs, boundary, t0=t0, dt=dt, t_end=t_end, max_chord_change=0.0,
+                             **(tolerances if cls.adaptive else {}))
 
         def step(self, dt=None):
             later = T[T > self.t * (1 + 1e-13) + 1e-300]
@@ -881,6 +876,20 @@ def get_integrator(integrator) -> type[Integrator]:
     if isinstance(integrator, type) and issubclass(integrator, Integrator):
         return integrator
     return INTEGRATORS.lookup(integrator)
+
+
+def chord_limit(value) -> float:
+    """``numerics.max_chord_change`` checked: a finite number >= 0 (0 switches the limit off).
+
+    Raises
+    ------
+    ParameterError
+        Naming ``numerics.max_chord_change``.
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+        raise ParameterError(f"numerics.max_chord_change must be a number >= 0 (0 switches the check off), "
+                             f"got {value!r}")
+    return float(value)
 
 
 def integrator_options(integrator, rtol=None, atol=None, max_dt=None) -> dict:

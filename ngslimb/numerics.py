@@ -28,7 +28,7 @@ from .errors import ParameterError
 from .estimate import ESTIMATES
 from .geometry import Geometry, geometry_of
 from .guards import guards_for
-from .integrators import get_integrator, integrator_options
+from .integrators import chord_limit, get_integrator, integrator_options
 from .kappa import KAPPA, KappaSource
 from .linsolve import LinearSolver, linear_solver
 from .meshers import MESHERS
@@ -182,9 +182,6 @@ def compose(numerics: Mapping, *, gamma_uses_s: bool = False, integrator=None, s
     for key in ("dt", "t_end"):
         if not (isinstance(n[key], (int, float)) and math.isfinite(n[key]) and n[key] > 0):
             raise ParameterError(f"numerics.{key} must be positive, got {n[key]!r}")
-    if not (math.isfinite(n["max_chord_change"]) and n["max_chord_change"] >= 0):
-        raise ParameterError("numerics.max_chord_change must be a number >= 0 (0 switches the check off), "
-                             f"got {n['max_chord_change']!r}")
     if n["min_gap"] < 0:
         raise ParameterError(f"numerics.min_gap must be >= 0 (0 switches the check off), got {n['min_gap']!r}")
     return Numerics(
@@ -196,7 +193,7 @@ def compose(numerics: Mapping, *, gamma_uses_s: bool = False, integrator=None, s
         chord_band=check_band(n["chord_band"]), solver=linear_solver(n["inverse"] if solver is None else solver),
         guards=guards_for(n),
         dt=float(n["dt"]), t_end=float(n["t_end"]), estimator=ESTIMATES.lookup(n["estimate"]),
-        max_chord_change=float(n["max_chord_change"]),
+        max_chord_change=chord_limit(n["max_chord_change"]),
     )
 
 

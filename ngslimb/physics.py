@@ -251,6 +251,11 @@ class Physics:
 
     # -- what kind of data ------------------------------------------------------------
     @property
+    def gamma_is_constant(self) -> bool:
+        """Whether γ is a plain number."""
+        return _is_number(self.gamma)
+
+    @property
     def S_is_constant(self) -> bool:
         """Whether S is a plain number."""
         return _is_number(self.S)

@@ -79,10 +79,10 @@ class RightHandSide:
 
         None where it does not apply: semi-implicit surface tension, or μ or γ not constants.
         """
-        mu, gamma = self.physics.mu, self.physics.gamma
-        if self.uses_dt or not all(isinstance(v, (int, float)) for v in (mu, gamma)) or gamma <= 0:
+        ph = self.physics
+        if self.uses_dt or not (ph.mu_is_constant and ph.gamma_is_constant):
             return None
-        return float(mu) * float(boundary.chords.min()) / float(gamma)
+        return ph.mu * float(boundary.chords.min()) / ph.gamma  # γ > 0: Physics checks it
 
     def __call__(self, t: float, boundary: Boundary, dt: float | None = None) -> np.ndarray:
         """The velocity of each point, shape (M + 1, 2): (v_h(A_i)·ν_i) ν_i of (27) by default (``numerics.motion``)."""

@@ -313,16 +313,16 @@ class StokesSolver:
             # middle of Γ2, where the bud meets the body, fixes it.
             free.Clear(int(sp.V.ndof // 2 + self.skin.anchor(domain)))
         untied = constraints = None
-        if (ties is not None and ties.nextra == 0 and self.linear_solver.ngsolve
-                and len(np.unique(ties.rows)) <= MAX_CONSTRAINTS):
+        tied = np.unique(ties.rows) if ties is not None else ()
+        if ties is not None and ties.nextra == 0 and self.linear_solver.ngsolve and len(tied) <= MAX_CONSTRAINTS:
             # Ties through chord ends only (a P1 multiplier): on a mesh solved again (a moved
             # mesh), the tied dofs stay in the system and the ties become constraints
             # (`_constrained`): NGSolve's factorisation, refactorised in place, instead of
             # scipy's of Eᵀ K E from scratch every time.
             untied = ng.BitArray(free)
-            for d in np.unique(ties.rows):
+            for d in tied:
                 untied.Set(int(d))
-            constraints = _tie_constraints(ties, sp.X.ndof)
+            constraints = _tie_constraints(ties, tied, sp.X.ndof)
         if self.condense:
             free &= sp.X.FreeDofs(coupling=True)
             if untied is not None:
@@ -391,7 +391,6 @@ class StokesSolver:
     def _blocks(self, c: dict):
         """The system's `linsolve.Blocks` on this mesh (kept with it; rebuilt when μ's data change)."""
         import ngsolve as ng
-        import scipy.sparse as sps
 
         from .linsolve import Blocks
 
@@ -408,8 +407,7 @@ class StokesSolver:
         mass = ng.BilinearForm(sp.Q)
         mass += 1 / self.physics.mu_cf() * p * q * ng.dx
         mass.Assemble()
-        vals, cols, indptr = mass.mat.CSR()
-        Mp = sps.csr_matrix((np.array(vals), np.array(cols), np.array(indptr)), shape=(sp.Q.ndof, sp.Q.ndof))
+        Mp = self._csr(mass)
         local = rows[1] - sp.X.Range(1).start
         blocks = Blocks(u=rows[0], p=rows[1], lam=rows[2], mass=Mp[local][:, local].tocsc())
         c["blocks"] = (version, blocks)
@@ -436,14 +434,12 @@ class StokesSolver:
         return E @ y
 
 
-def _tie_constraints(ties, ndof: int):
-    """The ties as constraint rows T x = 0: x_r − Σ w x_c = 0 for each tied dof r (scipy CSR)."""
+def _tie_constraints(ties, tied: np.ndarray, ndof: int):
+    """The ties as constraint rows T x = 0: x_r − Σ w x_c = 0 for each tied dof r of `tied` (sorted; scipy CSR)."""
     import scipy.sparse as sps
 
-    slaves = np.unique(ties.rows)
-    row_of = {int(r): i for i, r in enumerate(slaves)}
-    rows = np.r_[np.arange(len(slaves)), [row_of[int(r)] for r in ties.rows]]
-    cols = np.r_[slaves, ties.cols]
-    vals = np.r_[np.ones(len(slaves)), -np.asarray(ties.weights, dtype=float)]
-    return sps.csr_matrix((vals, (rows, cols)), shape=(len(slaves), ndof))
+    rows = np.r_[np.arange(len(tied)), np.searchsorted(tied, ties.rows)]
+    cols = np.r_[tied, ties.cols]
+    vals = np.r_[np.ones(len(tied)), -np.asarray(ties.weights, dtype=float)]
+    return sps.csr_matrix((vals, (rows, cols)), shape=(len(tied), ndof))
 
