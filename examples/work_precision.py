@@ -265,7 +265,7 @@ def _reference(scene, levels, out, reuse, workers=0):
 
 def _row(case, s, res, err, paper=False, estimate=np.nan):
     if "tol" in s:  # the family numerics.tol runs in (ngslimb.accuracy.FAMILY)
-        s = {**s, **TH2_AL, "integrator": "rk23", "rtol": np.nan}
+        s = {**s, **TH2_AL, **PER_STEP, "integrator": "rk23", "rtol": np.nan}
     return {
         "case": case, "setting": describe(s), "paper": paper,
         "element": s.get("element", "mini"), "order": s.get("order") or (2 if s.get("element") == "taylor-hood" else 1),

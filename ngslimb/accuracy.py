@@ -7,7 +7,7 @@ its companions (``ngslimb.estimate``):
 1. **a pilot** at the scene's M and ``n_axis`` in the accurate family of the
    work–precision chart (Taylor–Hood P2 on a curved Γ1 fitted to the quintic spline,
    κ at quadrature points, points kept at equal arc length, the adaptive pair
-   ``rk23`` at rtol = 1e−3);
+   ``rk23`` at rtol = 1e−3, one mesh per step moved for the stages);
 2. while the estimated error is above the tolerance (at most :data:`MAX_RUNS` runs):
    **a run** with M (a multiple of the pilot's M/2; ``n_axis`` in proportion) and
    rtol scaled from the last run's estimate so that each part of the error is half
@@ -17,8 +17,10 @@ its companions (``ngslimb.estimate``):
    rtol^0.5…0.8 per decade). rtol is never loosened beyond the pilot's: at a loose
    tolerance an explicit pair sits at its stability limit, and on three-bumps at
    M = 144 rtol = 1.8e−4 is 40 times less accurate than 1e−5 — a time error that
-   grows with M, which the pilot's estimate at its own M cannot foresee; the next
-   run's own estimate does.
+   grows with M, which the pilot's estimate at its own M cannot foresee. So where M
+   grows, rtol is also held at most 1e−3 · (M0/M)^k (k = 3 for ``rk23``, :func:`plan`),
+   which keeps the pair's accuracy-limited step in the pilot's proportion to its
+   stability limit; the next run's own estimate checks the rest.
 
 The result is the last run, with its own estimate; its message names the chosen
 settings and says whether the tolerance is met (and if not, what was reached). M,
@@ -46,7 +48,7 @@ log = logging.getLogger(__name__)
 #: The accurate family of the work–precision chart (its Pareto front for non-convex buds).
 FAMILY = {"numerics.element": "taylor-hood", "numerics.order": 2, "numerics.curved": True,
           "numerics.curvature": "quintic", "numerics.kappa_at": "quadrature", "numerics.redistribute": "arclength",
-          "numerics.integrator": "rk23"}
+          "numerics.integrator": "rk23", "numerics.remesh": "per-step"}
 PILOT_RTOL = 1e-3
 # Safe exponents of the error laws (module docstring).
 SPACE_EXPONENT = 2.5
@@ -108,9 +110,20 @@ def family_of(scene) -> dict:
     return out
 
 
-def plan(M: int, rtol: float, est, tol: float, unit: int = 1, exponent: float = SPACE_EXPONENT) -> dict:
+def plan(M: int, rtol: float, est, tol: float, unit: int = 1, exponent: float = SPACE_EXPONENT,
+         M0: int | None = None, step_exponent: int = 3) -> dict:
     """The next run's M and rtol (and their predicted errors) from a run's estimate `est` at M, rtol;
-    the spatial error taken as M^−exponent."""
+    the spatial error taken as M^−exponent.
+
+    With the pilot's `M0`, rtol is also kept at most ``PILOT_RTOL · (M0 / M_new)^step_exponent``
+    (`step_exponent` k = the pair's error order + 1): an explicit pair's accuracy-limited step
+    grows as rtol^(1/k) and its stability limit falls as 1/M (the capillary time μh/γ), so this
+    keeps the two in the pilot's proportion. Beyond it the controller sits on the stability
+    limit and leaves a saw-tooth in the points that no estimate at a smaller M foresees
+    (measured on three-bumps, curved P2, one mesh per step: M = 96 at rtol = 1e−3 estimates
+    2.6e−2 where the pilot at M = 48 estimated 6.4e−3; at rtol = 1e−4 M = 96 is 1.3e−3 from the
+    reference).
+    """
     half = 0.5 * tol
     space, tm = float(est.space[-1]), float(est.time[-1])
     M_new = M if not space > 0 else M * (space / half) ** (1.0 / exponent)
@@ -119,7 +132,8 @@ def plan(M: int, rtol: float, est, tol: float, unit: int = 1, exponent: float = 
     # M = 96 is 8.7e-4 from the reference, M = 123 3.5e-3, M = 128 1.1e-3.
     M_new = int(min(max(unit * math.ceil(M_new / unit), M_MIN), M_MAX))
     rtol_new = rtol if not tm > half else rtol * (half / tm) ** (1.0 / TIME_EXPONENT)
-    rtol_new = float(min(max(rtol_new, RTOL_MIN), PILOT_RTOL))
+    cap = PILOT_RTOL if M0 is None or M_new <= M0 else PILOT_RTOL * (M0 / M_new) ** step_exponent
+    rtol_new = float(min(max(rtol_new, RTOL_MIN), cap))
     return {"M": M_new, "rtol": rtol_new, "space": space * (M / M_new) ** exponent,
             "time": tm * (rtol_new / rtol) ** TIME_EXPONENT}
 
@@ -145,7 +159,9 @@ def run_to_tolerance(scene, tol: float, run):
     check(scene)
     M0, n_axis0 = scene.make_boundary().M, scene.numerics["n_axis"]
     family = {**family_of(scene), "numerics.tol": 0.0, "numerics.tol_rel": 0.0, "numerics.estimate": "companions"}
-    exponent = nominal_order(scene.with_values(family).compose()) - 0.5
+    num = scene.with_values(family).compose()
+    exponent = nominal_order(num) - 0.5
+    step_exponent = (num.integrator.error_order or num.integrator.order) + 1
     M, rtol, history = M0, PILOT_RTOL, []
     for k in range(MAX_RUNS):
         n_axis = max(2, round(n_axis0 * M / M0))
@@ -159,7 +175,7 @@ def run_to_tolerance(scene, tol: float, run):
                  n_axis, rtol, reached)
         if res.status != "finished" or not np.isfinite(reached) or reached <= tol:
             break
-        p = plan(M, rtol, est, tol, unit=max(1, M0 // 2), exponent=exponent)
+        p = plan(M, rtol, est, tol, unit=max(1, M0 // 2), exponent=exponent, M0=M0, step_exponent=step_exponent)
         if (p["M"], p["rtol"]) == (M, rtol):
             break  # at the bounds: nothing more to refine
         M, rtol = p["M"], p["rtol"]

@@ -45,11 +45,11 @@ MEANING = {
     "numerics.wave_check": "stop when a grid-scale wave of Γ1 grows at every one of 10 steps, 3-fold in all, at "
                            "a steady rate (an explicit step above its stability limit); false: off",
     "numerics.estimate": "none, or companions: estimate the time and spatial error of the boundary positions "
-                         "from three cheaper runs (2Δt or tol × 16; M/2, M/4), written to summary.json and "
-                         "diagnostics.csv (about 0.9 of the run's cost more)",
+                         "from three companion runs (the run's steps halved; its steps on M/2 and M/4 points), "
+                         "written to summary.json and diagnostics.csv (about 2.4 times the run's cost more)",
     "numerics.tol": "wanted accuracy of the boundary positions (a length): runs in curved P2 / quintic / arclength "
-                    "/ rk23, each estimated, M, n_axis and rtol chosen from the last until it is met (3 at most); "
-                    "0: off",
+                    "/ rk23 / one mesh per step, each estimated, M, n_axis and rtol chosen from the last until it "
+                    "is met (3 at most); 0: off",
     "numerics.tol_rel": "numerics.tol relative to the bud's size (the larger of its height and width); 0: off",
     "numerics.max_chord_change": "refuse a step that would change a chord of Γ1 by more than this fraction of its "
                                  "length (a fold starting): a fixed step fails naming the Δt that would do, an "

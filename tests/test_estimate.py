@@ -168,3 +168,21 @@ def test_a_scenes_own_numerics_win_under_a_tolerance():
     assert own["numerics.curved"] is True
     with pytest.raises(ParameterError, match="needs an adaptive integrator"):
         nl.simulate(sc.with_values({"numerics.integrator": "rk4", "numerics.tol": 1e-4}))
+
+
+def test_a_finer_run_keeps_rtol_in_the_pilots_proportion_to_its_stability_limit():
+    from types import SimpleNamespace
+
+    from ngslimb.accuracy import PILOT_RTOL, plan
+
+    # A pilot at M = 48 whose spatial part asks for about twice the points and whose time part is small.
+    est = SimpleNamespace(space=np.array([5.3e-3]), time=np.array([6.7e-4]))
+    free = plan(48, PILOT_RTOL, est, 3e-3, unit=24, exponent=2.5)
+    held = plan(48, PILOT_RTOL, est, 3e-3, unit=24, exponent=2.5, M0=48, step_exponent=3)
+    assert free["M"] == held["M"] == 96
+    assert free["rtol"] == PILOT_RTOL  # the time part is under half the tolerance: rtol as the pilot's
+    assert held["rtol"] == pytest.approx(PILOT_RTOL / 8)  # (48 / 96)^3
+    # Where M does not grow, the proportion does not bind: the time law alone.
+    coarser = plan(32, PILOT_RTOL, SimpleNamespace(space=np.array([1e-9]), time=np.array([2.9e-5])), 1e-5,
+                   unit=16, M0=32, step_exponent=3)
+    assert coarser["M"] == 16 and coarser["rtol"] == pytest.approx(PILOT_RTOL * (5e-6 / 2.9e-5) ** 2)
