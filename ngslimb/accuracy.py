@@ -154,7 +154,8 @@ def run_to_tolerance(scene, tol: float, run):
     Result
         The last run, its ``estimate`` its companions'; its message names the chosen
         settings and says whether the tolerance is met. ``tol_runs`` lists
-        ``(M, n_axis, rtol, estimated error, seconds)`` of every run.
+        ``(M, n_axis, rtol, estimated error, seconds)`` of every run, ``tolerance`` the
+        same as a dict with ``tol`` and ``met`` (``summary.json``'s ``"tolerance"``).
     """
     check(scene)
     M0, n_axis0 = scene.make_boundary().M, scene.numerics["n_axis"]
@@ -180,10 +181,14 @@ def run_to_tolerance(scene, tol: float, run):
             break  # at the bounds: nothing more to refine
         M, rtol = p["M"], p["rtol"]
     res.tol_runs = history
+    met = res.status == "finished" and reached <= tol
+    keys = ("M", "n_axis", "rtol", "estimate", "seconds")
+    res.tolerance = {"tol": tol, "met": bool(met),
+                     "runs": [{k: (int if k in ("M", "n_axis") else float)(v) for k, v in zip(keys, run, strict=True)}
+                              for run in history]}
     what = (f"numerics.tol = {tol:g}: {len(history)} run(s), the last at M = {M}, n_axis = {n_axis}, "
             f"rtol = {rtol:.3g}; estimated error {reached:.3g}")
     if res.status == "finished":
-        met = reached <= tol
         res.message = f"{res.message}; {what}" + ("" if met else f", ABOVE the tolerance (not met in {MAX_RUNS} runs)")
     else:
         res.message = f"{res.message} ({what})"

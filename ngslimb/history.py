@@ -76,6 +76,10 @@ class Result:
         The user stopped the run (Ctrl-C); writers then skip what takes long (figures).
     estimate : Estimate or None
         The estimated time, spatial and total errors (``numerics.estimate``).
+    tolerance : dict or None
+        For a run under ``numerics.tol``: ``tol`` (absolute), ``met`` and ``runs``, one dict per
+        run (``M``, ``n_axis``, ``rtol``, ``estimate``, ``seconds``), the last the result's own
+        (``ngslimb.accuracy``); ``tol_runs`` holds the same as tuples.
     fields : dict
         For a run with fields (``ngslimb.fields``): ``remesh_errors`` (per carry-over, the
         largest relative error of ∫ c before the correction), ``peclet`` (the largest mesh
@@ -106,6 +110,8 @@ class Result:
     diagnostics: dict = field(default_factory=dict)
     interrupted: bool = False
     estimate: object = None
+    tolerance: dict = None
+    tol_runs: list = None
     fields: dict = field(default_factory=dict)
 
     @property

@@ -38,7 +38,8 @@ def summary(res: Result) -> dict:
     area_balance_rel (|area − area_expected| / area), mesh {initial, final}
     {vertices, triangles}, timings_ms_per_step (per phase), M, dt; for a semicircle
     with constant S: radius_exact (R0 e^{St/2}) and max_radial_error; with
-    ``numerics.estimate``: error_estimate (``Estimate.to_json``).
+    ``numerics.estimate``: error_estimate (``Estimate.to_json``); with ``numerics.tol``:
+    tolerance {tol, met, runs [{M, n_axis, rtol, estimate, seconds}]}.
     """
     P = res.final_boundary
     area, expected = float(res.area[-1]), float(res.area_expected[-1])
@@ -69,6 +70,11 @@ def summary(res: Result) -> dict:
         out["max_radial_error"] = radial_error(P, R)
     if getattr(res, "estimate", None) is not None:
         out["error_estimate"] = res.estimate.to_json()
+    if getattr(res, "tolerance", None) is not None:
+        tol = res.tolerance
+        out["tolerance"] = {"tol": tol["tol"], "met": tol["met"],
+                            "runs": [{k: _finite(v) if isinstance(v, float) else v for k, v in r.items()}
+                                     for r in tol["runs"]]}
     return out
 
 

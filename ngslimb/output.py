@@ -591,6 +591,11 @@ class RunWriter(Observer):
         """Open ``diagnostics.csv`` (and read the existing ``.pvd`` when appending)."""
         out = self.out_dir
         out.mkdir(parents=True, exist_ok=True)
+        earlier = getattr(self, "_pvd", None)
+        if earlier is not None and not self.append:
+            # Started again for a run that replaces the last (the runs of numerics.tol): its snapshots go too.
+            for rel in earlier.files:
+                (out / rel).unlink(missing_ok=True)
         self._first = self._last = None
         self._csv_steps: set[int] = set()
         pvd_entries = []

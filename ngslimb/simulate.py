@@ -72,15 +72,21 @@ def simulate(scene, *, integrator=None, solver=None, callback=None, observers=()
     if tol > 0:
         if resume is not None:
             raise ParameterError("numerics.tol chooses the run's M and rtol afresh: it does not resume; set "
-                                 "numerics.tol = 0 and the chosen keys (its scene.toml's message names them)")
+                                 "numerics.tol = 0 and the chosen keys (summary.json's \"tolerance\" names them)")
         from .accuracy import run_to_tolerance
+
+        # Every run is shown to the observers (a progress line per run; the files are the last run's), but
+        # they finish once, with the result that carries the tolerance's outcome.
+        held = [_Unfinished(ob) for ob in observers]
 
         def one(sc, final):
             return simulate(sc, integrator=integrator, solver=solver, callback=callback if final else None,
-                            observers=observers if final else ())
+                            observers=held if final else ())
 
         res = run_to_tolerance(scene, tol, one)
         res.wall_time = time.perf_counter() - wall0
+        for ob in observers:
+            ob.finish(res)
         return res
     run = _Run(scene, scene.compose(integrator=integrator, solver=solver), resume, observers, callback)
     res = run.execute()
@@ -97,6 +103,19 @@ def simulate(scene, *, integrator=None, solver=None, callback=None, observers=()
     for ob in run.observers:
         ob.finish(res)
     return res
+
+
+class _Unfinished(Observer):
+    """An observer's start and frames, without its finish (called once for runs that belong together)."""
+
+    def __init__(self, observer):
+        self.observer = observer
+
+    def start(self, scene, checkpoint) -> None:
+        self.observer.start(scene, checkpoint)
+
+    def frame(self, frame) -> None:
+        self.observer.frame(frame)
 
 
 class _Run:

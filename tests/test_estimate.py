@@ -127,11 +127,10 @@ def _small_semicircle(**values):
     return sc.with_values({"shape.M": 12, "numerics.n_axis": 8, "numerics.t_end": 0.2, **values})
 
 
-@pytest.mark.slow  # the README runs a tolerance in the default suite (test_readme)
-@pytest.mark.parametrize("tol", [2e-5, 2e-6])
+@pytest.mark.parametrize("tol", [2e-5, pytest.param(2e-6, marks=pytest.mark.slow)])
 def test_a_tolerance_is_met_and_says_how(tol, tmp_path):
     res = nl.run(_small_semicircle(**{"numerics.tol": tol, "output.figures": [], "output.animation": False,
-                                      "output.vtk": False}), out=tmp_path / "o")
+                                      "output.vtk_every": 1}), out=tmp_path / "o")
     true = _radial_error(res)
     assert res.status == "finished" and f"numerics.tol = {tol:g}" in res.message and "ABOVE" not in res.message
     assert res.estimate.total[-1] <= tol and true <= tol
@@ -141,6 +140,11 @@ def test_a_tolerance_is_met_and_says_how(tol, tmp_path):
     assert (len(res.tol_runs) == 1) == (tol == 2e-5) and res.final_boundary.shape[0] == M + 1
     js = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert js["M"] == M and js["error_estimate"]["total"] == pytest.approx(reached)
+    # The files are the last run's, written once it is known to be the last: its message, every run's settings.
+    assert js["message"] == res.message and js["tolerance"]["tol"] == tol and js["tolerance"]["met"] is True
+    assert [(r["M"], r["rtol"]) for r in js["tolerance"]["runs"]] == [(m, r) for m, _, r, _, _ in res.tol_runs]
+    snapshots = sorted(p.name for p in (tmp_path / "o" / "vtk").iterdir())
+    assert snapshots == [f"step_{k:06d}.vtu" for k in range(res.nsteps + 1)]  # none left from an earlier run
 
 
 def test_tolerance_keys_are_checked():

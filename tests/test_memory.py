@@ -89,8 +89,10 @@ def _growth_within_a_run(remesh, curved, first, last):
     return rss[last] - rss[first], res
 
 
-# The straight paths never held a deformation; their readings are the slow test's.
-@pytest.mark.parametrize("remesh, curved", [p if p[1] else pytest.param(*p, marks=pytest.mark.slow) for p in PATHS])
+# The straight paths never held a deformation; their readings are the slow test's, as are those of a new
+# curved mesh every step (whose freed deformations the test above checks on every path).
+@pytest.mark.parametrize("remesh, curved", [p if p == ("when-needed", True)
+                                            else pytest.param(*p, marks=pytest.mark.slow) for p in PATHS])
 def test_memory_flat_within_a_run(remesh, curved):
     growth, res = _growth_within_a_run(remesh, curved, 15, 35)
     assert growth < LIMIT_MB, f"{remesh}, curved={curved}: RSS grew {growth:.1f} MB over 20 steps ({res.meshes} meshes)"
