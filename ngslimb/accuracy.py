@@ -41,7 +41,8 @@ import numpy as np
 from .errors import ParameterError
 from .estimate import nominal_order
 
-__all__ = ["FAMILY", "MAX_RUNS", "tolerance_of", "check", "family_of", "plan", "run_to_tolerance"]
+__all__ = ["FAMILY", "CONVEX_FAMILY", "MAX_RUNS", "is_convex", "tolerance_of", "check", "family_of", "plan",
+           "run_to_tolerance"]
 
 log = logging.getLogger(__name__)
 
@@ -49,6 +50,9 @@ log = logging.getLogger(__name__)
 FAMILY = {"numerics.element": "taylor-hood", "numerics.order": 2, "numerics.curved": True,
           "numerics.curvature": "quintic", "numerics.kappa_at": "quadrature", "numerics.redistribute": "arclength",
           "numerics.integrator": "rk23", "numerics.remesh": "per-step"}
+#: The cheap family for convex buds (the chart's front on the semicircle: the paper's MINI on the moving
+#: mesh with rk45), tried first, at half the scene's M, where Γ1(0) turns one way only.
+CONVEX_FAMILY = {"numerics.integrator": "rk45", "numerics.remesh": "when-needed"}
 PILOT_RTOL = 1e-3
 # Safe exponents of the error laws (module docstring).
 SPACE_EXPONENT = 2.5
@@ -85,8 +89,16 @@ def check(scene) -> None:
                              "or a traced outline with shape.resample = true)")
 
 
-def family_of(scene) -> dict:
-    """The keys of :data:`FAMILY` the scene leaves at their defaults, set to the family's values: a key
+def is_convex(points) -> bool:
+    """Whether the polygon A0…AM turns left at every point (Ω convex; Γ1 runs from its bottom end up)."""
+    P = np.asarray(points, dtype=float)
+    d = np.diff(P, axis=0)
+    cross = d[:-1, 0] * d[1:, 1] - d[:-1, 1] * d[1:, 0]
+    return bool(np.all(cross > -1e-12 * np.einsum("ij,ij->i", d, d).max()))
+
+
+def family_of(scene, family: dict = FAMILY) -> dict:
+    """The keys of `family` the scene leaves at their defaults, set to the family's values: a key
     the scene sets to anything else is its own and is kept (an adaptive integrator only: tol steers rtol).
 
     Raises
@@ -98,7 +110,7 @@ def family_of(scene) -> dict:
     from .scenes import NUMERICS
 
     out = {}
-    for dotted, value in FAMILY.items():
+    for dotted, value in family.items():
         key = dotted.split(".", 1)[1]
         if scene.numerics[key] == NUMERICS[key][1]:
             out[dotted] = value
@@ -158,12 +170,44 @@ def run_to_tolerance(scene, tol: float, run):
         same as a dict with ``tol`` and ``met`` (``summary.json``'s ``"tolerance"``).
     """
     check(scene)
-    M0, n_axis0 = scene.make_boundary().M, scene.numerics["n_axis"]
-    family = {**family_of(scene), "numerics.tol": 0.0, "numerics.tol_rel": 0.0, "numerics.estimate": "companions"}
+    b0 = scene.make_boundary()
+    M0, n_axis0 = b0.M, scene.numerics["n_axis"]
+    families = [("accurate", FAMILY, M0)]
+    if is_convex(b0.points):
+        families.insert(0, ("convex", CONVEX_FAMILY, max(M_MIN, M0 // 2)))
+    history = []
+    for name, keys, M in families:
+        res, reliable = _runs_of_family(scene, tol, run, name, keys, M, M0, n_axis0, history)
+        if reliable:
+            break
+        log.info("numerics.tol = %g: the %s family's estimate is not to be trusted here; the accurate family next",
+                 tol, name)
+    M, n_axis, rtol, reached = history[-1][:4]
+    res.tol_runs = [h[:5] for h in history]
+    met = res.status == "finished" and reached <= tol
+    keys = ("M", "n_axis", "rtol", "estimate", "seconds", "family")
+    res.tolerance = {"tol": tol, "met": bool(met),
+                     "runs": [{k: v if k == "family" else (int if k in ("M", "n_axis") else float)(v)
+                               for k, v in zip(keys, h, strict=True)} for h in history]}
+    what = (f"numerics.tol = {tol:g}: {len(history)} run(s), the last in the {history[-1][5]} family at M = {M}, "
+            f"n_axis = {n_axis}, rtol = {rtol:.3g}; estimated error {reached:.3g}")
+    if res.status == "finished":
+        res.message = f"{res.message}; {what}" + ("" if met else ", ABOVE the tolerance (not met in the runs allowed)")
+    else:
+        res.message = f"{res.message} ({what})"
+    return res
+
+
+def _runs_of_family(scene, tol, run, name, keys, M, M0, n_axis0, history):
+    """Up to :data:`MAX_RUNS` runs of one family from M, each planned from the last one's estimate; appends
+    ``(M, n_axis, rtol, estimate, seconds, name)`` to `history`. Returns the last result and whether the
+    family's estimates hold: for the convex family, a run that failed or whose observed spatial order is
+    below its nominal one (a shape it does not resolve) does not."""
+    family = {**family_of(scene, keys), "numerics.tol": 0.0, "numerics.tol_rel": 0.0, "numerics.estimate": "companions"}
     num = scene.with_values(family).compose()
     exponent = nominal_order(num) - 0.5
     step_exponent = (num.integrator.error_order or num.integrator.order) + 1
-    M, rtol, history = M0, PILOT_RTOL, []
+    rtol, M_pilot = PILOT_RTOL, M
     for k in range(MAX_RUNS):
         n_axis = max(2, round(n_axis0 * M / M0))
         t0 = time.perf_counter()
@@ -171,25 +215,17 @@ def run_to_tolerance(scene, tol: float, run):
                                      "numerics.atol": rtol / 100}), True)
         est = res.estimate
         reached = float(est.total[-1]) if est is not None else math.nan
-        history.append((M, n_axis, rtol, reached, time.perf_counter() - t0))
-        log.info("numerics.tol = %g, run %d: M = %d, n_axis = %d, rtol = %.3g: estimated error %.3g", tol, k + 1, M,
-                 n_axis, rtol, reached)
+        history.append((M, n_axis, rtol, reached, time.perf_counter() - t0, name))
+        log.info("numerics.tol = %g, %s family, run %d: M = %d, n_axis = %d, rtol = %.3g: estimated error %.3g", tol,
+                 name, k + 1, M, n_axis, rtol, reached)
+        if name != "accurate" and (res.status != "finished" or not np.isfinite(reached)
+                                   or est.order_observed < est.order_space - 0.5):
+            return res, False
         if res.status != "finished" or not np.isfinite(reached) or reached <= tol:
             break
-        p = plan(M, rtol, est, tol, unit=max(1, M0 // 2), exponent=exponent, M0=M0, step_exponent=step_exponent)
+        p = plan(M, rtol, est, tol, unit=max(1, M0 // 2), exponent=exponent, M0=M_pilot,
+                 step_exponent=step_exponent)
         if (p["M"], p["rtol"]) == (M, rtol):
             break  # at the bounds: nothing more to refine
         M, rtol = p["M"], p["rtol"]
-    res.tol_runs = history
-    met = res.status == "finished" and reached <= tol
-    keys = ("M", "n_axis", "rtol", "estimate", "seconds")
-    res.tolerance = {"tol": tol, "met": bool(met),
-                     "runs": [{k: (int if k in ("M", "n_axis") else float)(v) for k, v in zip(keys, run, strict=True)}
-                              for run in history]}
-    what = (f"numerics.tol = {tol:g}: {len(history)} run(s), the last at M = {M}, n_axis = {n_axis}, "
-            f"rtol = {rtol:.3g}; estimated error {reached:.3g}")
-    if res.status == "finished":
-        res.message = f"{res.message}; {what}" + ("" if met else f", ABOVE the tolerance (not met in {MAX_RUNS} runs)")
-    else:
-        res.message = f"{res.message} ({what})"
-    return res
+    return res, True

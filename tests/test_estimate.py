@@ -127,17 +127,23 @@ def _small_semicircle(**values):
     return sc.with_values({"shape.M": 12, "numerics.n_axis": 8, "numerics.t_end": 0.2, **values})
 
 
-@pytest.mark.parametrize("tol", [2e-5, pytest.param(2e-6, marks=pytest.mark.slow)])
-def test_a_tolerance_is_met_and_says_how(tol, tmp_path):
+@pytest.mark.parametrize("tol, values", [
+    (2e-5, {}),
+    # The scene's own integrator wins: rk23's error at the pilot's rtol is above 2e-6, later runs tighten rtol.
+    pytest.param(2e-6, {"numerics.integrator": "rk23"}, marks=pytest.mark.slow),
+], ids=["convex-family-pilot", "own-rk23-tightened"])
+def test_a_tolerance_is_met_and_says_how(tol, values, tmp_path):
     res = nl.run(_small_semicircle(**{"numerics.tol": tol, "output.figures": [], "output.animation": False,
-                                      "output.vtk_every": 1}), out=tmp_path / "o")
+                                      "output.vtk_every": 1, **values}), out=tmp_path / "o")
     true = _radial_error(res)
     assert res.status == "finished" and f"numerics.tol = {tol:g}" in res.message and "ABOVE" not in res.message
     assert res.estimate.total[-1] <= tol and true <= tol
-    assert res.estimate.total[-1] >= true / 3  # on the safe side (M/2 = 6 points overstate the spatial part)
+    assert res.estimate.total[-1] >= true / 3
     M, n_axis, rtol, reached, _ = res.tol_runs[-1]
-    # 2e-5: the pilot (M = 12, rtol = 1e-3) meets it; 2e-6: later runs tighten rtol.
-    assert (len(res.tol_runs) == 1) == (tol == 2e-5) and res.final_boundary.shape[0] == M + 1
+    # A convex bud: the cheap family (the paper's MINI, moving mesh, rk45) from max(12, M/2) points.
+    runs = res.tolerance["runs"]
+    assert {r["family"] for r in runs} == {"convex"} and runs[0]["M"] == 12 and "convex family" in res.message
+    assert (len(runs) == 1) == (tol == 2e-5) and res.final_boundary.shape[0] == M + 1
     js = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert js["M"] == M and js["error_estimate"]["total"] == pytest.approx(reached)
     # The files are the last run's, written once it is known to be the last: its message, every run's settings.
@@ -145,6 +151,24 @@ def test_a_tolerance_is_met_and_says_how(tol, tmp_path):
     assert [(r["M"], r["rtol"]) for r in js["tolerance"]["runs"]] == [(m, r) for m, _, r, _, _ in res.tol_runs]
     snapshots = sorted(p.name for p in (tmp_path / "o" / "vtk").iterdir())
     assert snapshots == [f"step_{k:06d}.vtu" for k in range(res.nsteps + 1)]  # none left from an earlier run
+
+
+def test_only_a_convex_bud_gets_the_cheap_family_first():
+    from ngslimb.accuracy import is_convex
+
+    assert is_convex(nl.scenes.load("semicircle").make_boundary().points)
+    assert is_convex(_ellipse().make_boundary().points)
+    assert not is_convex(nl.scenes.load("three-bumps").make_boundary().points)
+
+
+@pytest.mark.slow
+def test_a_convex_pilot_whose_order_does_not_show_hands_over_to_the_accurate_family():
+    # The relaxing half-ellipse at M = 16: MINI's M/2, M/4 companions (8, 4 points) are too coarse to show its
+    # order, so the convex family's estimate is not trusted and the accurate family runs from the scene's M.
+    res = nl.simulate(_ellipse().with_values({"shape.M": 32, "numerics.n_axis": 20, "numerics.tol": 1e-3}))
+    fam = [(r["family"], r["M"]) for r in res.tolerance["runs"]]
+    assert fam[0] == ("convex", 16) and fam[1:] == [("accurate", 32)], fam
+    assert res.tolerance["met"] and "accurate family" in res.message
 
 
 def test_tolerance_keys_are_checked():
