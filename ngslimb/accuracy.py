@@ -4,11 +4,18 @@ With ``numerics.tol > 0`` (a length; or ``numerics.tol_rel``, relative to the bu
 size) ngslimb chooses the discretisation itself, run by run, each run estimated by
 its companions (``ngslimb.estimate``):
 
+0. for a convex bud (Γ1(0) turning one way only, :func:`is_convex`), first the
+   cheap family of the chart's semicircle front (:data:`CONVEX_FAMILY`: the paper's
+   MINI on the moving mesh with ``rk45``), its pilot at max(12, M/2) points and the
+   runs below in it, as long as its estimates hold: a run that fails, or whose
+   observed spatial order is below its nominal one by more than ½, hands over to
+   the accurate family (the M/2, M/4 companions do not show the order the estimate
+   assumes, or the shape is not resolved);
 1. **a pilot** at the scene's M and ``n_axis`` in the accurate family of the
-   work–precision chart (Taylor–Hood P2 on a curved Γ1 fitted to the quintic spline,
-   κ at quadrature points, points kept at equal arc length, the adaptive pair
-   ``rk23`` at rtol = 1e−3, one mesh per step moved for the stages);
-2. while the estimated error is above the tolerance (at most :data:`MAX_RUNS` runs):
+   work–precision chart (:data:`FAMILY`: Taylor–Hood P2 on a curved Γ1 fitted to the
+   quintic spline, κ at quadrature points, points kept at equal arc length, the
+   adaptive pair ``rk23`` at rtol = 1e−3, one mesh per step moved for the stages);
+2. while the estimated error is above the tolerance (at most :data:`MAX_RUNS` runs of a family):
    **a run** with M (a multiple of the pilot's M/2; ``n_axis`` in proportion) and
    rtol scaled from the last run's estimate so that each part of the error is half
    the tolerance: the spatial error as M^−q' and the time error as rtol^r, with
@@ -24,8 +31,8 @@ its companions (``ngslimb.estimate``):
 
 The result is the last run, with its own estimate; its message names the chosen
 settings and says whether the tolerance is met (and if not, what was reached). M,
-``n_axis``, rtol and atol are chosen under ``tol``; of the family's keys (element,
-order, curved, curvature, kappa_at, redistribute, integrator) a scene's own value wins
+``n_axis``, rtol and atol are chosen under ``tol``; of a family's keys (element,
+order, curved, curvature, kappa_at, redistribute, integrator, remesh) a scene's own value wins
 where it is not the default (an adaptive integrator only), and the spatial law then
 follows the numerics' nominal order (q' = nominal − ½).
 """

@@ -47,9 +47,10 @@ MEANING = {
     "numerics.estimate": "none, or companions: estimate the time and spatial error of the boundary positions "
                          "from three companion runs (the run's steps halved; its steps on M/2 and M/4 points), "
                          "written to summary.json and diagnostics.csv (about 2.4 times the run's cost more)",
-    "numerics.tol": "wanted accuracy of the boundary positions (a length): runs in curved P2 / quintic / arclength "
-                    "/ rk23 / one mesh per step, each estimated, M, n_axis and rtol chosen from the last until it "
-                    "is met (3 at most); 0: off",
+    "numerics.tol": "wanted accuracy of the boundary positions (a length): runs, each estimated, with M, n_axis and "
+                    "rtol chosen from the last until it is met (3 at most per family): a convex bud first in MINI / "
+                    "moving mesh / rk45 while its estimates hold, then curved P2 / quintic / arclength / rk23 / one "
+                    "mesh per step; 0: off",
     "numerics.tol_rel": "numerics.tol relative to the bud's size (the larger of its height and width); 0: off",
     "numerics.max_chord_change": "refuse a step that would change a chord of Γ1 by more than this fraction of its "
                                  "length (a fold starting): a fixed step fails naming the Δt that would do, an "
