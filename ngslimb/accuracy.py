@@ -21,7 +21,9 @@ its companions (``ngslimb.estimate``):
    the tolerance: the spatial error as M^−q' and the time error as rtol^r, with
    exponents below the nominal ones to stay on the safe side (q' = 2.5 for the
    family's nominal 3; r = ½: on the semicircle ``rk23``'s error falls as
-   rtol^0.5…0.8 per decade). rtol is never loosened beyond the pilot's: at a loose
+   rtol^0.5…0.8 per decade; r = 1 for a time error above ten times rtol · the bud's
+   size, an explicit pair's saw-tooth at its stability limit, which falls at least
+   that fast, :func:`plan`). rtol is never loosened beyond the pilot's: at a loose
    tolerance an explicit pair sits at its stability limit, and on three-bumps at
    M = 144 rtol = 1.8e−4 is 40 times less accurate than 1e−5 — a time error that
    grows with M, which the pilot's estimate at its own M cannot foresee. So where M
@@ -64,6 +66,11 @@ PILOT_RTOL = 1e-3
 # Safe exponents of the error laws (module docstring).
 SPACE_EXPONENT = 2.5
 TIME_EXPONENT = 0.5
+# A time error above SAWTOOTH · rtol · the bud's size is an explicit pair's saw-tooth at its stability limit
+# (plan); there the error falls at least linearly with rtol: measured 1.3-1.6 per decade on three-bumps at
+# M = 96 and 144 and on the traced outline at M = 64 -> 128, where the accuracy-limited runs below it fall
+# as rtol^0.5-0.8 (the semicircle) and stay under 0.4 rtol · size (three-bumps' pilot: 0.33).
+SAWTOOTH = 10.0
 #: Runs at most under ``numerics.tol`` (the pilot included).
 MAX_RUNS = 3
 # Bounds of the chosen settings: below 12 chords the companions have nothing to coarsen; rtol beyond.
@@ -84,9 +91,14 @@ def tolerance_of(scene) -> float:
     if tol > 0 and rel > 0:
         raise ParameterError("numerics.tol and numerics.tol_rel are both set: give one of them")
     if rel > 0:
-        P = scene.make_boundary().points
-        return float(rel * max(np.ptp(P[:, 1]), P[:, 0].max()))
+        return float(rel * bud_size(scene.make_boundary().points))
     return float(tol)
+
+
+def bud_size(points) -> float:
+    """The larger of Γ1's height |y_M − y_0| and width max x (what ``tol_rel`` is relative to)."""
+    P = np.asarray(points, dtype=float)
+    return float(max(np.ptp(P[:, 1]), P[:, 0].max()))
 
 
 def check(scene) -> None:
@@ -130,7 +142,7 @@ def family_of(scene, family: dict = FAMILY) -> dict:
 
 
 def plan(M: int, rtol: float, est, tol: float, unit: int = 1, exponent: float = SPACE_EXPONENT,
-         M0: int | None = None, step_exponent: int = 3) -> dict:
+         M0: int | None = None, step_exponent: int = 3, size: float | None = None) -> dict:
     """The next run's M and rtol (and their predicted errors) from a run's estimate `est` at M, rtol;
     the spatial error taken as M^−exponent.
 
@@ -142,6 +154,14 @@ def plan(M: int, rtol: float, est, tol: float, unit: int = 1, exponent: float = 
     (measured on three-bumps, curved P2, one mesh per step: M = 96 at rtol = 1e−3 estimates
     2.6e−2 where the pilot at M = 48 estimated 6.4e−3; at rtol = 1e−4 M = 96 is 1.3e−3 from the
     reference).
+
+    With the bud's `size`, a time error above ``SAWTOOTH · rtol · size`` (ten times what the
+    controller allows a step, relative to the coordinates) is taken as that saw-tooth, and
+    rtol is scaled by its law, error ∝ rtol, instead of the safe rtol^½ of an
+    accuracy-limited run (the traced outline at M = 64: a time error of 2.65e−2 at
+    rtol = 1e−3 asked for rtol = 8.8e−7 by the rtol^½ law, which ended 56 times under the
+    tolerance at 242 s; the linear law asks for 2.6e−5, measured 7.3e−5 of time error at
+    M = 128 in 130 s).
     """
     half = 0.5 * tol
     space, tm = float(est.space[-1]), float(est.time[-1])
@@ -150,11 +170,12 @@ def plan(M: int, rtol: float, est, tol: float, unit: int = 1, exponent: float = 
     # arcs: every multiple of 24) keeps a point where its pieces meet. Measured on three-bumps (TH2, rk23):
     # M = 96 is 8.7e-4 from the reference, M = 123 3.5e-3, M = 128 1.1e-3.
     M_new = int(min(max(unit * math.ceil(M_new / unit), M_MIN), M_MAX))
-    rtol_new = rtol if not tm > half else rtol * (half / tm) ** (1.0 / TIME_EXPONENT)
+    law = 1.0 if size is not None and tm > SAWTOOTH * rtol * size else TIME_EXPONENT
+    rtol_new = rtol if not tm > half else rtol * (half / tm) ** (1.0 / law)
     cap = PILOT_RTOL if M0 is None or M_new <= M0 else PILOT_RTOL * (M0 / M_new) ** step_exponent
     rtol_new = float(min(max(rtol_new, RTOL_MIN), cap))
     return {"M": M_new, "rtol": rtol_new, "space": space * (M / M_new) ** exponent,
-            "time": tm * (rtol_new / rtol) ** TIME_EXPONENT}
+            "time": tm * (rtol_new / rtol) ** law}
 
 
 def run_to_tolerance(scene, tol: float, run):
@@ -215,6 +236,7 @@ def _runs_of_family(scene, tol, run, name, keys, M, M0, n_axis0, history):
     exponent = nominal_order(num) - 0.5
     step_exponent = (num.integrator.error_order or num.integrator.order) + 1
     rtol, M_pilot = PILOT_RTOL, M
+    size = bud_size(scene.make_boundary().points)
     for k in range(MAX_RUNS):
         n_axis = max(2, round(n_axis0 * M / M0))
         t0 = time.perf_counter()
@@ -231,7 +253,7 @@ def _runs_of_family(scene, tol, run, name, keys, M, M0, n_axis0, history):
         if res.status != "finished" or not np.isfinite(reached) or reached <= tol:
             break
         p = plan(M, rtol, est, tol, unit=max(1, M0 // 2), exponent=exponent, M0=M_pilot,
-                 step_exponent=step_exponent)
+                 step_exponent=step_exponent, size=size)
         if (p["M"], p["rtol"]) == (M, rtol):
             break  # at the bounds: nothing more to refine
         M, rtol = p["M"], p["rtol"]

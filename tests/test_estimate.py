@@ -214,3 +214,19 @@ def test_a_finer_run_keeps_rtol_in_the_pilots_proportion_to_its_stability_limit(
     coarser = plan(32, PILOT_RTOL, SimpleNamespace(space=np.array([1e-9]), time=np.array([2.9e-5])), 1e-5,
                    unit=16, M0=32, step_exponent=3)
     assert coarser["M"] == 16 and coarser["rtol"] == pytest.approx(PILOT_RTOL * (5e-6 / 2.9e-5) ** 2)
+
+
+def test_a_sawtooth_time_error_tightens_rtol_linearly():
+    from types import SimpleNamespace
+
+    from ngslimb.accuracy import PILOT_RTOL, plan
+
+    # A time error far above what rtol allows a step is a saw-tooth (the traced outline's pilot): error ∝ rtol.
+    tooth = SimpleNamespace(space=np.array([3.3e-3]), time=np.array([2.65e-2]))
+    safe = plan(64, PILOT_RTOL, tooth, 1.6e-3, unit=32, M0=64)
+    linear = plan(64, PILOT_RTOL, tooth, 1.6e-3, unit=32, M0=64, size=1.6)
+    assert safe["rtol"] == pytest.approx(PILOT_RTOL * (8e-4 / 2.65e-2) ** 2)
+    assert linear["rtol"] == pytest.approx(PILOT_RTOL * 8e-4 / 2.65e-2) and linear["M"] == safe["M"] == 128
+    # ... but not an accuracy-limited one (three-bumps' pilot: 6.7e-4 at rtol 1e-3 on a bud of size 2).
+    assert plan(48, PILOT_RTOL, SimpleNamespace(space=np.array([1e-3]), time=np.array([6.7e-4])), 1e-3,
+                size=2.0)["rtol"] == pytest.approx(PILOT_RTOL * (5e-4 / 6.7e-4) ** 2)
