@@ -42,7 +42,12 @@ def test_files_written(run):
 @pytest.mark.parametrize("case", CASES)
 def test_front_is_non_empty_and_non_dominated(run, case):
     res, _ = run
-    rows = [r for r in res[case] if r["status"] == "finished" and np.isfinite(r["error"])]
+    finished = [r for r in res[case] if r["status"] == "finished" and np.isfinite(r["error"])]
+    # The front is of the hand-tuned runs; the numerics.tol runs are a series of their own, which must
+    # meet their tolerance (they may be off the front on either side of it).
+    rows = [r for r in finished if not np.isfinite(r["tol"])]
+    tol_runs = [r for r in finished if np.isfinite(r["tol"])]
+    assert tol_runs and all(r["error"] <= r["tol"] for r in tol_runs), [(r["tol"], r["error"]) for r in tol_runs]
     front = res["fronts"][case]
     assert front
     for f in front:
