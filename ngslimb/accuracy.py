@@ -109,11 +109,14 @@ def check(scene) -> None:
 
 
 def is_convex(points) -> bool:
-    """Whether the polygon A0…AM turns left at every point (Ω convex; Γ1 runs from its bottom end up)."""
+    """Whether the polygon A0…AM turns left at every point (Ω convex; Γ1 runs from its bottom end up):
+    the discrete curvature of each corner, chord to chord, is ≥ 0 up to round-off of the length L."""
+    from .boundary import plane_curvature
+
     P = np.asarray(points, dtype=float)
     d = np.diff(P, axis=0)
-    cross = d[:-1, 0] * d[1:, 1] - d[:-1, 1] * d[1:, 0]
-    return bool(np.all(cross > -1e-12 * np.einsum("ij,ij->i", d, d).max()))
+    L = np.linalg.norm(d, axis=1).sum()
+    return bool(np.all(plane_curvature(d[:-1], np.diff(d, axis=0)) * L > -1e-9))
 
 
 def family_of(scene, family: dict = FAMILY) -> dict:
@@ -193,32 +196,32 @@ def run_to_tolerance(scene, tol: float, run):
     -------
     Result
         The last run, its ``estimate`` its companions'; its message names the chosen
-        settings and says whether the tolerance is met. ``tol_runs`` lists
-        ``(M, n_axis, rtol, estimated error, seconds)`` of every run, ``tolerance`` the
-        same as a dict with ``tol`` and ``met`` (``summary.json``'s ``"tolerance"``).
+        settings and says whether the tolerance is met. ``tolerance`` holds ``tol``,
+        ``met`` and ``runs``: ``M``, ``n_axis``, ``rtol``, ``estimate``, ``seconds`` and
+        ``family`` of every run (``summary.json``'s ``"tolerance"``; ``tol_runs`` the
+        same as tuples).
     """
     check(scene)
     b0 = scene.make_boundary()
-    M0, n_axis0 = b0.M, scene.numerics["n_axis"]
+    M0, n_axis0, size = b0.M, scene.numerics["n_axis"], bud_size(b0.points)
     families = [("accurate", FAMILY, M0)]
     if is_convex(b0.points):
         families.insert(0, ("convex", CONVEX_FAMILY, max(M_MIN, M0 // 2)))
-    history = []
+    runs = []
     for name, keys, M in families:
-        res, reliable = _runs_of_family(scene, tol, run, name, keys, M, M0, n_axis0, history)
-        if reliable:
+        # Every family but the last hands over when its estimates do not hold.
+        res, held = _runs_of_family(scene, tol, run, name, keys, M, M0, n_axis0, size, runs,
+                                    may_hand_over=name != families[-1][0])
+        if held:
             break
         log.info("numerics.tol = %g: the %s family's estimate is not to be trusted here; the accurate family next",
                  tol, name)
-    M, n_axis, rtol, reached = history[-1][:4]
-    res.tol_runs = [h[:5] for h in history]
-    met = res.status == "finished" and reached <= tol
-    keys = ("M", "n_axis", "rtol", "estimate", "seconds", "family")
-    res.tolerance = {"tol": tol, "met": bool(met),
-                     "runs": [{k: v if k == "family" else (int if k in ("M", "n_axis") else float)(v)
-                               for k, v in zip(keys, h, strict=True)} for h in history]}
-    what = (f"numerics.tol = {tol:g}: {len(history)} run(s), the last in the {history[-1][5]} family at M = {M}, "
-            f"n_axis = {n_axis}, rtol = {rtol:.3g}; estimated error {reached:.3g}")
+    last = runs[-1]
+    met = res.status == "finished" and last["estimate"] <= tol
+    res.tolerance = {"tol": tol, "met": bool(met), "runs": runs}
+    what = (f"numerics.tol = {tol:g}: {len(runs)} run(s), the last in the {last['family']} family at "
+            f"M = {last['M']}, n_axis = {last['n_axis']}, rtol = {last['rtol']:.3g}; estimated error "
+            f"{last['estimate']:.3g}")
     if res.status == "finished":
         res.message = f"{res.message}; {what}" + ("" if met else ", ABOVE the tolerance (not met in the runs allowed)")
     else:
@@ -226,17 +229,16 @@ def run_to_tolerance(scene, tol: float, run):
     return res
 
 
-def _runs_of_family(scene, tol, run, name, keys, M, M0, n_axis0, history):
+def _runs_of_family(scene, tol, run, name, keys, M, M0, n_axis0, size, runs, may_hand_over):
     """Up to :data:`MAX_RUNS` runs of one family from M, each planned from the last one's estimate; appends
-    ``(M, n_axis, rtol, estimate, seconds, name)`` to `history`. Returns the last result and whether the
-    family's estimates hold: for the convex family, a run that failed or whose observed spatial order is
-    below its nominal one (a shape it does not resolve) does not."""
+    ``{M, n_axis, rtol, estimate, seconds, family}`` of each to `runs`. Returns the last result and whether
+    the family's estimates held: with `may_hand_over`, a run that failed or whose observed spatial order is
+    below its nominal one (a shape it does not resolve) ends the family's runs, not holding."""
     family = {**family_of(scene, keys), "numerics.tol": 0.0, "numerics.tol_rel": 0.0, "numerics.estimate": "companions"}
     num = scene.with_values(family).compose()
     exponent = nominal_order(num) - 0.5
     step_exponent = (num.integrator.error_order or num.integrator.order) + 1
     rtol, M_pilot = PILOT_RTOL, M
-    size = bud_size(scene.make_boundary().points)
     for k in range(MAX_RUNS):
         n_axis = max(2, round(n_axis0 * M / M0))
         t0 = time.perf_counter()
@@ -244,13 +246,14 @@ def _runs_of_family(scene, tol, run, name, keys, M, M0, n_axis0, history):
                                      "numerics.atol": rtol / 100}), True)
         est = res.estimate
         reached = float(est.total[-1]) if est is not None else math.nan
-        history.append((M, n_axis, rtol, reached, time.perf_counter() - t0, name))
+        runs.append({"M": int(M), "n_axis": int(n_axis), "rtol": float(rtol), "estimate": reached,
+                     "seconds": time.perf_counter() - t0, "family": name})
         log.info("numerics.tol = %g, %s family, run %d: M = %d, n_axis = %d, rtol = %.3g: estimated error %.3g", tol,
                  name, k + 1, M, n_axis, rtol, reached)
-        if name != "accurate" and (res.status != "finished" or not np.isfinite(reached)
-                                   or est.order_observed < est.order_space - 0.5):
+        ok = res.status == "finished" and np.isfinite(reached)
+        if may_hand_over and (not ok or est.order_observed < est.order_space - 0.5):
             return res, False
-        if res.status != "finished" or not np.isfinite(reached) or reached <= tol:
+        if not ok or reached <= tol:
             break
         p = plan(M, rtol, est, tol, unit=max(1, M0 // 2), exponent=exponent, M0=M_pilot,
                  step_exponent=step_exponent, size=size)

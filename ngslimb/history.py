@@ -78,8 +78,8 @@ class Result:
         The estimated time, spatial and total errors (``numerics.estimate``).
     tolerance : dict or None
         For a run under ``numerics.tol``: ``tol`` (absolute), ``met`` and ``runs``, one dict per
-        run (``M``, ``n_axis``, ``rtol``, ``estimate``, ``seconds``), the last the result's own
-        (``ngslimb.accuracy``); ``tol_runs`` holds the same as tuples.
+        run (``M``, ``n_axis``, ``rtol``, ``estimate``, ``seconds``, ``family``), the last the
+        result's own (``ngslimb.accuracy``); :attr:`tol_runs` reads them as tuples.
     fields : dict
         For a run with fields (``ngslimb.fields``): ``remesh_errors`` (per carry-over, the
         largest relative error of ∫ c before the correction), ``peclet`` (the largest mesh
@@ -111,8 +111,14 @@ class Result:
     interrupted: bool = False
     estimate: object = None
     tolerance: dict = None
-    tol_runs: list = None
     fields: dict = field(default_factory=dict)
+
+    @property
+    def tol_runs(self) -> list | None:
+        """``(M, n_axis, rtol, estimate, seconds)`` of every run under ``numerics.tol`` (None without it)."""
+        if self.tolerance is None:
+            return None
+        return [tuple(r[k] for k in ("M", "n_axis", "rtol", "estimate", "seconds")) for r in self.tolerance["runs"]]
 
     @property
     def success(self) -> bool:

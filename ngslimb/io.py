@@ -39,7 +39,7 @@ def summary(res: Result) -> dict:
     {vertices, triangles}, timings_ms_per_step (per phase), M, dt; for a semicircle
     with constant S: radius_exact (R0 e^{St/2}) and max_radial_error; with
     ``numerics.estimate``: error_estimate (``Estimate.to_json``); with ``numerics.tol``:
-    tolerance {tol, met, runs [{M, n_axis, rtol, estimate, seconds}]}.
+    tolerance {tol, met, runs [{M, n_axis, rtol, estimate, seconds, family}]}.
     """
     P = res.final_boundary
     area, expected = float(res.area[-1]), float(res.area_expected[-1])
