@@ -76,6 +76,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import ngslimb as nl
+from ngslimb.accuracy import CONVEX_FAMILY, FAMILY
 from ngslimb.convergence import hausdorff, markdown_table, pareto_front
 from ngslimb.diagnostics import semicircle_exact
 from ngslimb.grid import Grid
@@ -86,6 +87,8 @@ from ngslimb.pointrun import final_boundary
 # Parameters
 SEMI_T, SEMI_T_QUICK = 0.5, 0.1
 BUMPS_T, BUMPS_T_QUICK = 0.18, 0.001
+KEY_T, KEY_T_QUICK = 0.1, 0.001
+KEYHOLE = Path(__file__).resolve().parent / "outlines" / "keyhole.csv"
 SEMI_TARGET, BUMPS_TARGET = 1e-8, 5e-3
 
 CQ = {"curved": True, "curvature": "quintic", "kappa_at": "quadrature"}
@@ -98,11 +101,15 @@ PER_STEP = {"remesh": "per-step"}  # one mesh per step, moved for the stages
 SEMI = {"surface_tension": "semi-implicit"}  # Bänsch's; with forward Euler only
 PAPER_SEMI = {"M": 32, "n_axis": 20, "integrator": "euler", "dt": 5e-3}
 PAPER_BUMPS = {"M": 48, "n_axis": 20, "integrator": "euler", "dt": 1e-4}
+PAPER_KEY = {"M": 64, "n_axis": 20, "integrator": "euler", "dt": 1e-4}
+# Equal arcs, and points by curvature (more of them) while a bend is sharper than equal arcs resolve.
+TH2_CT = {**TH2, "redistribute": "arclength", "chord_turning": 2.0}
 
 
 # numerics.tol runs (ngslimb.accuracy), from the scene's M and n_axis: a series of their own.
 TOLS_SEMI, TOLS_SEMI_QUICK = [1e-3, 1e-4, 1e-5, 1e-6], [1e-4]
 TOLS_BUMPS, TOLS_BUMPS_QUICK = [1e-2, 3e-3, 1e-3], [1e-2]
+TOLS_KEY, TOLS_KEY_QUICK = [1e-2], [1e-2]
 
 
 def _tol(base, tols):
@@ -194,6 +201,35 @@ REFERENCE_QUICK = {**REFERENCE, "M": 96, "n_axis": 20, "rtol": 1e-7}
 REFERENCE_CHECK_QUICK = {**REFERENCE_QUICK, "M": 72}
 
 
+def keyhole_settings(quick):
+    """Runs of case (c); the first is the paper's setting."""
+    t64 = {"M": 64, "n_axis": 20, **TH2_AL, **PER_STEP}
+    c32, c48, c64 = ({"M": M, "n_axis": 20, **TH2_CT, **PER_STEP} for M in (32, 48, 64))
+    if quick:
+        return ([PAPER_KEY] + _tol({"M": 64, "n_axis": 20}, TOLS_KEY_QUICK) + _adaptive(t64, "rk23", [1e-4], 1e-3)
+                + _adaptive(c32, "rk23", [1e-4], 1e-3))
+    return (
+        [PAPER_KEY]
+        # The accurate setting of (b), equal arcs at a fixed M: the slit the notch closes to keeps a few points.
+        + _adaptive({**t64, "M": 48}, "rk23", [1e-4], 1e-3) + _adaptive(t64, "rk23", [1e-4, 1e-5], 1e-3)
+        + _adaptive({**t64, "M": 96, "n_axis": 30}, "rk23", [1e-5], 1e-3)
+        # The points following the bends (numerics.chord_turning), from equal arcs or from curvature spacing.
+        + _adaptive(c32, "rk23", [1e-4], 1e-3) + _adaptive(c48, "rk23", [1e-3, 1e-4, 1e-5], 1e-3)
+        + _adaptive(c64, "rk23", [1e-4, 1e-5], 1e-3) + _adaptive({**c48, "chord_turning": 1.5}, "rk23", [1e-5], 1e-3)
+        + _adaptive({**c48, "element": "mini", "curved": False}, "rk23", [1e-4], 1e-3)
+        + _tol({"M": 64, "n_axis": 20}, TOLS_KEY)
+    )
+
+
+# Reference of case (c): the points following the bends from 96 (factor 1.5; 3.0e-4 at T = 0.2 from the same from
+# 128 with the points by curvature throughout, M up to 314, which took 491 s).
+KEY_REFERENCE = {"M": 96, "n_axis": 30, **TH2_CT, "chord_turning": 1.5, **PER_STEP, "integrator": "rk45",
+                 "rtol": 1e-6, "dt": 1e-3}
+KEY_REFERENCE_CHECK = {**KEY_REFERENCE, "M": 64, "n_axis": 20}
+KEY_REFERENCE_QUICK = {**KEY_REFERENCE, "M": 48, "n_axis": 20, "rtol": 1e-7}
+KEY_REFERENCE_CHECK_QUICK = {**KEY_REFERENCE_QUICK, "M": 32}
+
+
 def describe(s) -> str:
     """Short name of a setting: element and geometry, resolution, integrator (or the tolerance asked for)."""
     if "tol" in s:
@@ -203,7 +239,8 @@ def describe(s) -> str:
     el = "MINI" if name == "mini" else f"{short[name]}{s.get('order') or 2}"
     geo = "curved" if s.get("curved") else "polygon"
     rep = "quintic/quad" if s.get("curvature") == "quintic" else "spline/nodes"
-    al = " arclength" if s.get("redistribute", "none") != "none" else ""
+    al = {"none": "", "arclength": " arclength", "curvature": " curvature"}[s.get("redistribute", "none")]
+    al += f" turning {s['chord_turning']:g}" if s.get("chord_turning") else ""
     al += " moving-mesh" if s.get("remesh") == "when-needed" else ""
     al += " per-step-mesh" if s.get("remesh") == "per-step" else ""
     al += " semi-implicit" if s.get("surface_tension") == "semi-implicit" else ""
@@ -236,10 +273,17 @@ def reference_levels(quick):
     return {"fine": fine, "check": check, "time": time_check}
 
 
-def _reference(scene, levels, out, reuse, workers=0):
+def keyhole_reference_levels(quick):
+    """The reference levels of case (c); its time check is rk23 at a tenth of the rtol (a fixed step
+    would have to follow the slit's stability limit all the way)."""
+    fine, check = (KEY_REFERENCE_QUICK, KEY_REFERENCE_CHECK_QUICK) if quick else (KEY_REFERENCE, KEY_REFERENCE_CHECK)
+    return {"fine": fine, "check": check, "time": {**check, "integrator": "rk23", "rtol": check["rtol"] / 10}}
+
+
+def _reference(scene, levels, out, reuse, workers=0, label="three_bumps"):
     """Run (or with `reuse`, read back) the reference levels: {name: (points or None, run stats)}."""
     key = repr((scene.numerics["t_end"], [sorted(s.items()) for s in levels.values()]))
-    path = out / "reference_three_bumps.npz"
+    path = out / f"reference_{label}.npz"
     stats = ("nsteps", "nsolves", "wall_time", "status", "message")
     if reuse and path.exists():
         z = np.load(path, allow_pickle=False)
@@ -263,9 +307,10 @@ def _reference(scene, levels, out, reuse, workers=0):
     return got
 
 
-def _row(case, s, res, err, paper=False, estimate=np.nan):
-    if "tol" in s:  # the family numerics.tol runs in (ngslimb.accuracy.FAMILY)
-        s = {**s, **TH2_AL, **PER_STEP, "integrator": "rk23", "rtol": np.nan}
+def _row(case, s, res, err, paper=False, estimate=np.nan, family=""):
+    if "tol" in s:  # the numerics.tol run's last family (ngslimb.accuracy), without the numerics. prefix
+        keys = CONVEX_FAMILY if family == "convex" else FAMILY
+        s = {**s, **{k.split(".", 1)[1]: v for k, v in keys.items()}, "rtol": np.nan}
     return {
         "case": case, "setting": describe(s), "paper": paper,
         "element": s.get("element", "mini"), "order": s.get("order") or (2 if s.get("element") == "taylor-hood" else 1),
@@ -291,7 +336,8 @@ def _sweep(case, scene, settings, error, workers=0):
         ok = r["status"] == "finished"
         err = error(r["final_boundary"]) if ok else np.nan
         st = _stats(r)
-        rows.append(_row(case, s, st, err, paper=k == 0, estimate=r.get("error_estimate", np.nan)))
+        rows.append(_row(case, s, st, err, paper=k == 0, estimate=r.get("error_estimate", np.nan),
+                         family=r.get("tol_family", "")))
         flag = "" if ok else f"  [{r['status']}: {r['message']}]"
         print(f"  {case}: {describe(s):<70s} {st.wall_time:7.2f} s  error {err:.2e}{flag}", flush=True)
     return rows
@@ -412,7 +458,7 @@ def plot(cases, path):
     h = [plt.Line2D([], [], ls="", marker="o", color=colors[n], label=n) for n in integrators]
     h += [plt.Line2D([], [], ls="", marker=m, color="k", mfc="none", label=f"{names[e]} {'curved' if c else 'polygon'}")
           for (e, c), m in markers.items() if (e, c) in shown]
-    h += [plt.Line2D([], [], ls="", marker="o", color="k", label="filled: arc-length points"),
+    h += [plt.Line2D([], [], ls="", marker="o", color="k", label="filled: points re-placed (arc length, curvature)"),
           plt.Line2D([], [], color="k", lw=0.8, label="Pareto front"),
           plt.Line2D([], [], ls="", marker="*", color="gold", mec="k", ms=12, label="paper's setting"),
           plt.Line2D([], [], ls="", marker="X", color="k", ms=9, label="numerics.tol (its whole cost)"),
@@ -479,14 +525,36 @@ def main(argv=None):
     rows_b.append(_row("three-bumps", levels["time"], ref["time"][1],
                        hausdorff(ref["time"][0], P_ref) if ref["time"][0] is not None else np.nan))
 
+    # (c) A bud whose notch closes, against its reference
+    T_c = KEY_T_QUICK if quick else KEY_T
+    key = bumps.with_values({"shape.kind": "points", "shape.file": str(KEYHOLE), "shape.M": 64,
+                             "shape.resample": True, "numerics.t_end": T_c})
+    print(f"(c) keyhole to T = {T_c}: reference levels")
+    levels_c = keyhole_reference_levels(quick)
+    ref_c = _reference(key, levels_c, out, args.reuse_reference, args.workers, label="keyhole")
+    P_ref_c = ref_c["fine"][0]
+    check_c = hausdorff(ref_c["check"][0], P_ref_c)
+    time_c = hausdorff(ref_c["time"][0], ref_c["check"][0]) if ref_c["time"][0] is not None else np.nan
+    ref_unc_c = float(np.nanmax([check_c, time_c]))
+    for name, label in (("fine", "reference"), ("check", "check"), ("time", "time check")):
+        st = ref_c[name][1]
+        print(f"  {label:<10s} {describe(levels_c[name])}: {st.status}, {st.nsolves} solves, {st.wall_time:.1f} s")
+    print(f"  check level to the reference: {check_c:.2e}; time check to check level: {time_c:.1e}")
+    rows_c = _sweep("keyhole", key, keyhole_settings(quick), lambda b: hausdorff(b, P_ref_c), args.workers)
+    rows_c.append(_row("keyhole", levels_c["check"], ref_c["check"][1], check_c))
+    rows_c.append(_row("keyhole", levels_c["time"], ref_c["time"][1],
+                       hausdorff(ref_c["time"][0], P_ref_c) if ref_c["time"][0] is not None else np.nan))
+
     # Report
-    front_a, front_b = _mark_front(rows_a), _mark_front(rows_b)
-    paper_a, paper_b = rows_a[0], rows_b[0]
+    front_a, front_b, front_c = _mark_front(rows_a), _mark_front(rows_b), _mark_front(rows_c)
+    paper_a, paper_b, paper_c = rows_a[0], rows_b[0], rows_c[0]
     _print_rows(f"(a) semicircle, t = {T_a}: end-point error against R0 e^(St/2)", rows_a)
     _print_front("semicircle", front_a, paper_a)
     _print_rows(f"(b) three-bumps, T = {T_b}: Hausdorff distance to the reference "
                 f"(uncertainty {ref_unc:.1e})", rows_b)
     _print_front("three-bumps", front_b, paper_b)
+    _print_rows(f"(c) keyhole, T = {T_c}: Hausdorff distance to the reference (uncertainty {ref_unc_c:.1e})", rows_c)
+    _print_front("keyhole", front_c, paper_c)
 
     print("\n### Targets\n")
     targets = {}
@@ -502,9 +570,9 @@ def main(argv=None):
                      f"({paper['wall_s'] / best['wall_s']:.1f}× faster), error {best['error']:.2e}")
         print(line)
 
-    tols = {"semicircle": tol_table(rows_a), "three-bumps": tol_table(rows_b)}
-    _print_tol("semicircle", tols["semicircle"])
-    _print_tol("three-bumps", tols["three-bumps"])
+    tols = {"semicircle": tol_table(rows_a), "three-bumps": tol_table(rows_b), "keyhole": tol_table(rows_c)}
+    for case, table in tols.items():
+        _print_tol(case, table)
 
     print("\n### Recommended settings (read off the fronts)\n")
     rec_a = recommendations(front_a, paper_a, (1e-3, 1e-6, 1e-8, 1e-10))
@@ -512,25 +580,29 @@ def main(argv=None):
     print("Semicircle-like buds (the exact velocity lies in every space): " + "; ".join(rec_a) + ".")
     print("Non-convex buds: " + "; ".join(rec_b) + f". Errors below about {ref_unc:.1e} "
           "are within the reference's uncertainty.")
-    failed = [r for r in rows_a + rows_b if r["status"] != "finished"]
+    failed = [r for r in rows_a + rows_b + rows_c if r["status"] != "finished"]
     if failed:
         print(f"Not on the chart, {len(failed)} run(s) that did not finish: "
               + "; ".join(f"{r['setting']} ({r['message'].split(' (')[0]})" for r in failed))
 
     # Files
     plot([(f"(a) semicircle, t = {T_a}: end-point error", rows_a, front_a, None),
-          (f"(b) three-bumps, T = {T_b}: Hausdorff distance to reference", rows_b, front_b, ref_unc)],
+          (f"(b) three-bumps, T = {T_b}: Hausdorff distance to reference", rows_b, front_b, ref_unc),
+          (f"(c) keyhole (a closing notch), T = {T_c}: Hausdorff distance to reference", rows_c, front_c, ref_unc_c)],
          out / "work_precision.png")
-    write_csv(out / "work_precision.csv", rows_a + rows_b, FIELDS)
-    write_csv(out / "work_precision_pareto.csv", front_a + front_b, FIELDS)
+    write_csv(out / "work_precision.csv", rows_a + rows_b + rows_c, FIELDS)
+    write_csv(out / "work_precision_pareto.csv", front_a + front_b + front_c, FIELDS)
     wall = time.perf_counter() - wall0
     print(f"\nwrote {out}/work_precision.png, work_precision.csv, work_precision_pareto.csv; {wall:.0f} s in all")
-    return {"semicircle": rows_a, "three-bumps": rows_b, "fronts": {"semicircle": front_a, "three-bumps": front_b},
+    return {"semicircle": rows_a, "three-bumps": rows_b, "keyhole": rows_c,
+            "fronts": {"semicircle": front_a, "three-bumps": front_b, "keyhole": front_c},
             "targets": targets, "tol": tols,
             "reference": {"uncertainty": ref_unc, "check_distance": uncertainty, "richardson": richardson,
                           "time_error": time_error,
                           **{name: describe(st) for name, st in levels.items()},
                           "wall_time": {name: r[1].wall_time for name, r in ref.items()}},
+            "keyhole_reference": {"uncertainty": ref_unc_c, "check_distance": check_c, "time_error": time_c,
+                                  "wall_time": {name: r[1].wall_time for name, r in ref_c.items()}},
             "wall_time": wall}
 
 

@@ -13,9 +13,19 @@ its companions (``ngslimb.estimate``):
    assumes, or the shape is not resolved);
 1. **a pilot** at the scene's M and ``n_axis`` in the accurate family of the
    work–precision chart (:data:`FAMILY`: Taylor–Hood P2 on a curved Γ1 fitted to the
-   quintic spline, κ at quadrature points, points kept at equal arc length, the
-   adaptive pair ``rk23`` at rtol = 1e−3, one mesh per step moved for the stages);
-2. while the estimated error is above the tolerance (at most :data:`MAX_RUNS` runs of a family):
+   quintic spline, κ at quadrature points, points kept at equal arc length, and by
+   curvature, more of them, while a bend is sharper than equal arcs resolve
+   (``numerics.chord_turning = 2``: a notch that closes to a slit needs more points
+   than the bud it started from; three-bumps' notch, which fills, turns by at most 1.57
+   times its Γ1(0)'s on equal arcs at M = 48…144 and keeps them, the keyhole's by 2.15
+   at t = 0.026 and 3.3 later), the adaptive pair ``rk23`` at rtol = 1e−3, one mesh
+   per step moved for the stages). M, below, is the number of points of Γ1(0); the
+   run's own M follows its bends from there;
+2. while the estimated error is above the tolerance (at most :data:`MAX_RUNS` runs of a family;
+   a run of the accurate family that fails on its way, e.g. with a step collapsing where
+   a notch closes, is run again at the same M with rtol a hundredth of its own; one
+   whose M/2 companion fails, with twice the points, and one whose halved steps fail,
+   with a hundredth of its rtol):
    **a run** with M (a multiple of the pilot's M/2; ``n_axis`` in proportion) and
    rtol scaled from the last run's estimate so that each part of the error is half
    the tolerance: the spatial error as M^−q' and the time error as rtol^r, with
@@ -34,7 +44,7 @@ its companions (``ngslimb.estimate``):
 The result is the last run, with its own estimate; its message names the chosen
 settings and says whether the tolerance is met (and if not, what was reached). M,
 ``n_axis``, rtol and atol are chosen under ``tol``; of a family's keys (element,
-order, curved, curvature, kappa_at, redistribute, integrator, remesh) a scene's own value wins
+order, curved, curvature, kappa_at, redistribute, chord_turning, integrator, remesh) a scene's own value wins
 where it is not the default (an adaptive integrator only), and the spatial law then
 follows the numerics' nominal order (q' = nominal − ½).
 """
@@ -55,10 +65,12 @@ __all__ = ["FAMILY", "CONVEX_FAMILY", "MAX_RUNS", "is_convex", "tolerance_of", "
 
 log = logging.getLogger(__name__)
 
-#: The accurate family of the work–precision chart (its Pareto front for non-convex buds).
+#: The accurate family of the work–precision chart (its Pareto front for non-convex buds). With the points at
+#: equal arc length and a fixed M instead, the keyhole's notch closes to a slit that keeps a few points and
+#: stays open to the end, 0.5 from the shape that fills (examples/work_precision.py, case (c)).
 FAMILY = {"numerics.element": "taylor-hood", "numerics.order": 2, "numerics.curved": True,
           "numerics.curvature": "quintic", "numerics.kappa_at": "quadrature", "numerics.redistribute": "arclength",
-          "numerics.integrator": "rk23", "numerics.remesh": "per-step"}
+          "numerics.chord_turning": 2.0, "numerics.integrator": "rk23", "numerics.remesh": "per-step"}
 #: The cheap family for convex buds (the chart's front on the semicircle: the paper's MINI on the moving
 #: mesh with rk45), tried first, at half the scene's M, where Γ1(0) turns one way only.
 CONVEX_FAMILY = {"numerics.integrator": "rk45", "numerics.remesh": "when-needed"}
@@ -73,6 +85,9 @@ TIME_EXPONENT = 0.5
 SAWTOOTH = 10.0
 #: Runs at most under ``numerics.tol`` (the pilot included).
 MAX_RUNS = 3
+# A run that fails under tol is run again at rtol / RETRY_FACTOR (the keyhole's notch at M = 64: rtol = 1e-3 lets
+# the closing slit's tip reach max |κ| = 3.9e3 and the step collapse at t = 0.038; 1e-5 resolves it).
+RETRY_FACTOR = 100.0
 # Bounds of the chosen settings: below 12 chords the companions have nothing to coarsen; rtol beyond.
 M_MIN, M_MAX = 12, 4096
 RTOL_MIN = 1e-10
@@ -253,6 +268,24 @@ def _runs_of_family(scene, tol, run, name, keys, M, M0, n_axis0, size, runs, may
         ok = res.status == "finished" and np.isfinite(reached)
         if may_hand_over and (not ok or est.order_observed < est.order_space - 0.5):
             return res, False
+        if not ok and res.status == "failed" and rtol > RETRY_FACTOR * RTOL_MIN and k + 1 < MAX_RUNS:
+            # A run that failed on its way (a step that collapsed at a cusp forming, a grid-scale wave, a
+            # boundary crossing itself) may have been let there by its step: the same M with smaller steps.
+            log.warning("numerics.tol = %g: the run at M = %d, rtol = %.3g failed (%s); again at rtol = %.3g", tol, M,
+                        rtol, res.message, rtol / RETRY_FACTOR)
+            rtol /= RETRY_FACTOR
+            continue
+        if res.status == "finished" and not np.isfinite(reached) and k + 1 < MAX_RUNS and est is not None:
+            # A companion failed. On M/2 points: those do not follow the shape (a notch closing to a slit),
+            # so the next run has twice the points (its M/2 companion is this run). On halved steps: smaller ones.
+            if not np.isfinite(est.space[-1]) and 2 * M <= M_MAX:
+                log.warning("numerics.tol = %g: the M/2 companion of the run at M = %d failed; M = %d next", tol, M,
+                            2 * M)
+                M *= 2
+                continue
+            if not np.isfinite(est.time[-1]) and rtol > RETRY_FACTOR * RTOL_MIN:
+                rtol /= RETRY_FACTOR
+                continue
         if not ok or reached <= tol:
             break
         p = plan(M, rtol, est, tol, unit=max(1, M0 // 2), exponent=exponent, M0=M_pilot,

@@ -14,7 +14,8 @@ the same scene, run after the main run:
   at its stability limit (where the adaptive pairs settle) would be unstable on
   steps twice as long, and its companion's distance would be the instability's.
 * **space**: the run's own step times replayed on M/2 points (``n_axis`` and a given
-  ``maxh`` coarsened alike); the estimate is d(M, M/2) / (2^q − 1) with q the
+  ``maxh`` coarsened alike; where that fails, the halved steps of the time companion,
+  on which the companion also carries part of the run's time error); the estimate is d(M, M/2) / (2^q − 1) with q the
   nominal order of the numerics (:func:`nominal_order`, the orders measured in the
   README: 2 with κ at the nodes or on the polygon, 3 for curved P2 and 4 for fitted
   P3 with quintic κ at quadrature points, 1 with semi-implicit surface tension). A
@@ -159,8 +160,19 @@ class Companions:
         main = [res.boundary_at(k) for k in K]
         notes: list[str] = []
         runs = {}
+        halved = None
         for label, (sc, resume, integ) in self.companions(scene, res).items():
             r = run(sc, resume, integ)
+            if r.status != "finished" and label != "time":
+                # On fewer points, the run's own steps can be above the companion's stability limit where the
+                # points follow a bend (a slit's tip is as sharp on M/2 points: the keyhole at M = 64, rtol =
+                # 1e-3, whose M/2 companion blew up at t = 0.062): once more on the halved steps. Its distance
+                # then carries part of the run's time error too, on the safe side.
+                from .integrators import replay
+
+                halved = halved or replay(scene.compose().integrator, fine_times(res.t_all))
+                notes.append(f"{label} companion on the run's steps {r.status} ({r.message}); on halved steps")
+                r = run(sc, resume, halved)
             runs[label] = r
             if r.status != "finished":
                 notes.append(f"{label} companion {r.status}: {r.message}")

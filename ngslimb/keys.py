@@ -38,6 +38,9 @@ MEANING = {
     "numerics.motion": ("how the points follow v_h: nodal ((27), the paper's) or flux (the L2 projection of v_h·n, "
                         "so that the polygon's area follows ∫S to round-off)"),
     "numerics.chord_band": "[lo, hi]: when a chord leaves [lo h0, hi h0], re-place M = L/h0 points; []: off",
+    "numerics.chord_turning": ("f > 1: while the usual points would turn a chord by more than f x Γ1(0)'s largest "
+                               "turning (a notch closing, a tip sharpening), place them by curvature, as many as "
+                               "keep every chord within [1/f, f] x that; back to the usual points and M after; 0: off"),
     "numerics.mesh_passes": "Netgen's optimisation passes over a new mesh (0-10; 3, its default, gives the paper's "
                             "meshes; fewer: faster meshing, less regular triangles)",
     "numerics.remesh": "every-step (the paper's: every state and stage), when-needed (move the mesh with Γ1, "
@@ -49,8 +52,8 @@ MEANING = {
                          "written to summary.json and diagnostics.csv (about 2.4 times the run's cost more)",
     "numerics.tol": "wanted accuracy of the boundary positions (a length): runs, each estimated, with M, n_axis and "
                     "rtol chosen from the last until it is met (3 at most per family): a convex bud first in MINI / "
-                    "moving mesh / rk45 while its estimates hold, then curved P2 / quintic / arclength / rk23 / one "
-                    "mesh per step; 0: off",
+                    "moving mesh / rk45 while its estimates hold, then curved P2 / quintic / arclength, points "
+                    "following the bends (chord_turning 2) / rk23 / one mesh per step; 0: off",
     "numerics.tol_rel": "numerics.tol relative to the bud's size (the larger of its height and width); 0: off",
     "numerics.max_chord_change": "refuse a step that would change a chord of Γ1 by more than this fraction of its "
                                  "length (a fold starting): a fixed step fails naming the Δt that would do, an "

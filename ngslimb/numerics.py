@@ -34,7 +34,7 @@ from .linsolve import LinearSolver, linear_solver
 from .meshers import MESHERS
 from .meshing import MeshSettings
 from .motion import MOTIONS, Motion
-from .points import POINTS, PointMode, check_band, point_manager
+from .points import POINTS, PointMode, check_band, check_turning, point_manager
 from .skins import SKINS
 from .tension import TENSION, SurfaceTension
 
@@ -68,6 +68,8 @@ class Numerics:
     motion : Motion
         How the points follow the velocity (27).
     chord_band : tuple or None
+    chord_turning : float
+        0, or the factor of ``numerics.chord_turning`` (M follows the bends, ``ngslimb.points``).
     solver : LinearSolver
     guards : tuple of Guard
     dt, t_end : float
@@ -98,6 +100,7 @@ class Numerics:
     t_end: float
     estimator: object = ESTIMATES["none"]
     max_chord_change: float = 0.5
+    chord_turning: float = 0.0
 
     # -- what a run builds from them ----------------------------------------------------
     def make_mesher(self):
@@ -113,7 +116,7 @@ class Numerics:
 
     def make_point_manager(self, b_initial):
         """``manage(b) -> (b, changed)`` after each step, or None (see ``ngslimb.points``)."""
-        return point_manager(self.points, self.chord_band or [], self.curve, b_initial)
+        return point_manager(self.points, self.chord_band or [], self.curve, b_initial, self.chord_turning)
 
     def schedule(self) -> "Schedule":
         """The steps of a run: fixed (N steps ending exactly at t_end) or adaptive."""
@@ -190,7 +193,8 @@ def compose(numerics: Mapping, *, gamma_uses_s: bool = False, integrator=None, s
         integrator_options=integrator_options(integ, rtol=n["rtol"], atol=n["atol"]),
         mesher=MESHERS.lookup(n["remesh"]), mesh=mesh, points=POINTS.lookup(n["redistribute"]),
         motion=motion,
-        chord_band=check_band(n["chord_band"]), solver=linear_solver(n["inverse"] if solver is None else solver),
+        chord_band=check_band(n["chord_band"]), chord_turning=check_turning(n["chord_turning"]),
+        solver=linear_solver(n["inverse"] if solver is None else solver),
         guards=guards_for(n),
         dt=float(n["dt"]), t_end=float(n["t_end"]), estimator=ESTIMATES.lookup(n["estimate"]),
         max_chord_change=chord_limit(n["max_chord_change"]),

@@ -73,10 +73,13 @@ def row_of(res) -> dict:
 
 def final_boundary(res) -> dict:
     """A ``collect`` for sweeps: ``{"final_boundary": A0…AM at the last step}`` (importable, so it pickles),
-    and ``"error_estimate"`` (the estimated total error at the end) for a run with an estimate."""
+    and ``"error_estimate"`` (the estimated total error at the end) for a run with an estimate, and
+    ``"tol_family"`` (the family of its last run, ``ngslimb.accuracy``) for a run under ``numerics.tol``."""
     out = {"final_boundary": res.final_boundary}
     if getattr(res, "estimate", None) is not None:
         out["error_estimate"] = float(res.estimate.total[-1])
+    if getattr(res, "tolerance", None):
+        out["tol_family"] = res.tolerance["runs"][-1]["family"]
     return out
 
 

@@ -5,8 +5,13 @@ points move by (27) only), ``"arclength"`` and ``"curvature"`` (re-place the poi
 along the run's boundary representation every step, see ``ngslimb.redistribute``).
 ``numerics.chord_band = [lo, hi]`` adds refinement and coarsening to any of them:
 when a chord leaves [lo h0, hi h0] (h0 the initial mean chord), M = L/h0 points are
-placed anew (by arc length for "none"). :func:`point_manager` builds the callable a
-run uses after each step.
+placed anew (by arc length for "none"). ``numerics.chord_turning = f`` (> 1) follows the
+bends instead: while the usual points would turn a chord's tangent by more than f times
+the largest turning of a chord of Γ1(0) (a notch closing to a slit, a tip sharpening),
+they are placed by curvature, as many as keep every chord's turning near Γ1(0)'s, and
+back to the usual spacing at Γ1(0)'s M once the bend has relaxed
+(``redistribute.TurningPoints``). :func:`point_manager` builds the
+callable a run uses after each step.
 """
 
 from __future__ import annotations
@@ -17,7 +22,7 @@ from .boundary import Boundary
 from .errors import ParameterError
 from .registry import Registry
 
-__all__ = ["PointMode", "POINTS", "point_manager", "check_band"]
+__all__ = ["PointMode", "POINTS", "point_manager", "check_band", "check_turning"]
 
 
 class PointMode:
@@ -61,7 +66,15 @@ def check_band(band) -> tuple[float, float] | None:
     return float(band[0]), float(band[1])
 
 
-def point_manager(mode: PointMode, band, curve: str, b_initial: Boundary) -> Callable | None:
+def check_turning(factor) -> float:
+    """``numerics.chord_turning``: 0 (off) or a factor f > 1."""
+    ok = isinstance(factor, (int, float)) and not isinstance(factor, bool) and (factor == 0 or 1 < factor < 1e3)
+    if not ok:
+        raise ParameterError(f"numerics.chord_turning must be 0 (off) or a factor > 1, got {factor!r}")
+    return float(factor)
+
+
+def point_manager(mode: PointMode, band, curve: str, b_initial: Boundary, turning: float = 0.0) -> Callable | None:
     """``manage(b) -> (b, changed)`` after each step, or None when the points move by (27) only.
 
     Parameters
@@ -71,13 +84,27 @@ def point_manager(mode: PointMode, band, curve: str, b_initial: Boundary) -> Cal
     curve : str
         The run's boundary representation: the new points lie on it.
     b_initial : Boundary
-        Γ1(0); its mean chord is the target spacing h0.
+        Γ1(0); its mean chord is the target spacing h0, its largest turning per chord
+        the target of `turning`.
+    turning : float
+        0, or the factor f of ``numerics.chord_turning``.
+
+    Raises
+    ------
+    ParameterError
+        A bad band or factor, or both a band and a factor (each would choose M, and
+        the band would undo what the bends asked for).
     """
     band = check_band(band)
-    if not mode.every_step and band is None:
+    turning = check_turning(turning)
+    if band is not None and turning:
+        raise ParameterError("numerics.chord_band and numerics.chord_turning both choose M: set one of them")
+    if not mode.every_step and band is None and not turning:
         return None
-    from .redistribute import manage_points, redistribute
+    from .redistribute import TurningPoints, manage_points, redistribute
 
+    if turning:
+        return TurningPoints(b_initial, turning, mode=mode.spacing, curve=curve, every_step=mode.every_step)
     h0 = b_initial.length / b_initial.M
 
     def manage(b: Boundary):

@@ -34,6 +34,7 @@ This module is numpy/scipy only.
 from __future__ import annotations
 
 import logging
+import math
 
 import numpy as np
 
@@ -41,7 +42,8 @@ from .boundary import Boundary, plane_curvature
 from .curves import CURVES, Curve, PaperSpline, QuinticSpline
 from .errors import ParameterError
 
-__all__ = ["MODES", "KEYS", "redistribute", "chord_band_violated", "target_M", "manage_points"]
+__all__ = ["MODES", "KEYS", "redistribute", "chord_band_violated", "target_M", "manage_points", "chord_turning",
+           "TurningPoints"]
 
 log = logging.getLogger(__name__)
 
@@ -401,3 +403,107 @@ def manage_points(boundary, h0, band=(0.5, 1.5), mode="arclength", curve="quinti
     if every_step:
         return redistribute(boundary, None, mode, curve, weight), True
     return boundary, False
+
+
+def chord_turning(boundary, curve="quintic") -> np.ndarray:
+    """The turning of the tangent over each piece of Γ1, ∫_piece |κ| ds (radians), shape (M,).
+
+    On the representation `curve` of `boundary` (as in `redistribute`), by the same
+    Gauss rule per piece. A chord that turns its tangent by θ is off its arc by about
+    hθ/8: θ, not the chord length, says whether the points resolve a bend.
+    """
+    boundary = _as_boundary(boundary)
+    g = _Integrand(boundary.curve(_check_curve(curve)), "curvature", 1.0)
+    _, length, mass = g.pieces()
+    return (mass - length) / g.k
+
+
+#: At most this many times Γ1(0)'s points follow a bend (`TurningPoints`).
+MAX_POINTS = 32
+
+
+class TurningPoints:
+    """Points of Γ1 that follow its bends: ``numerics.chord_turning`` (a point manager, ``__call__(b)``).
+
+    θ(b) is the largest turning of a chord of b (`chord_turning`), θ0 that of Γ1(0)
+    with its points spaced as the run spaces them (`mode`) and M0 its number of chords.
+    After every step:
+
+    * the points are spaced as usual (by `mode` at M0, when `every_step`; else they
+      stay as (27) moved them), while that placement has θ ≤ ``factor · θ0``;
+    * when it has not (a notch closing to a slit, a tip sharpening: equal arcs at M0
+      no longer resolve the bend), the points are placed by curvature (equal parts of
+      ∫ (1 + |κ| L/π) ds, `redistribute`), as many as keep θ within [θ0 / factor,
+      factor · θ0]: M' = max(M0, ⌈M θ / θ0⌉), grown until θ ≤ factor · θ0;
+    * and back to the usual spacing at M0 once that would turn by at most θ0 again (the
+      bend has relaxed; between θ0 and factor · θ0 the curvature spacing is kept, so
+      that M does not go back and forth).
+
+    The refinement is local: on the keyhole (``examples/keyhole.toml``) equal arcs would
+    need M = 569 where the slit is sharpest, the curvature spacing 150, from M0 = 64.
+    Three-bumps at M0 = 48 turns by at most 1.42 θ0 on equal arcs and keeps them.
+
+    Parameters
+    ----------
+    b_initial : Boundary
+        Γ1(0).
+    factor : float
+        > 1.
+    mode : {"arclength", "curvature"}
+        The usual spacing.
+    curve, weight
+        As in `redistribute`.
+    every_step : bool
+        Whether the usual spacing re-places the points every step (else they move by (27)).
+    """
+
+    def __init__(self, b_initial, factor=1.5, mode="arclength", curve="quintic", weight=1.0, every_step=True):
+        b_initial = _as_boundary(b_initial)
+        self.mode, self.curve, self.weight = _check_mode(mode), _check_curve(curve), _check_weight(weight)
+        self.factor, self.every_step, self.M0 = float(factor), bool(every_step), b_initial.M
+        b0 = redistribute(b_initial, None, mode, curve, weight) if every_step else b_initial
+        # A straight Γ1(0) turns nowhere: then a chord may turn as much as a semicircle's at M0.
+        self.theta0 = max(float(chord_turning(b0, curve).max()), np.pi / self.M0)
+        self.bent = False  # whether the points follow a bend (placed by curvature)
+
+    def _usual(self, b):
+        if b.M == self.M0 and not self.every_step:
+            return b
+        return redistribute(b, self.M0, self.mode, self.curve, self.weight)
+
+    def _bend(self, b, M):
+        """M points by curvature, or by arc length where the curve through uneven points would turn more
+        (the paper's spline is parametrised by the point's index: it overshoots between uneven points)."""
+        out = redistribute(b, M, "curvature", self.curve, self.weight)
+        theta = float(chord_turning(out, self.curve).max())
+        even = redistribute(b, M, "arclength", self.curve, self.weight)
+        theta_even = float(chord_turning(even, self.curve).max())
+        return (out, theta) if theta <= theta_even else (even, theta_even)
+
+    def __call__(self, b) -> tuple[Boundary, bool]:
+        b = _as_boundary(b)
+        usual = self._usual(b)
+        theta = float(chord_turning(usual, self.curve).max())
+        limit = (self.theta0 if self.bent else self.factor * self.theta0) * (1 + 1e-6)  # (the curve's own error)
+        if theta <= limit:
+            if self.bent:
+                log.info("the bend has relaxed (largest turning %.3g rad on the usual points): M = %d -> %d",
+                         theta, b.M, self.M0)
+            self.bent = False
+            return usual, usual is not b
+        out, theta = self._bend(b, b.M if self.bent else self.M0)
+        f, theta0 = self.factor, self.theta0
+        for _ in range(3):  # the proportion, then again while the band does not hold
+            if theta0 / f <= theta <= f * theta0 or (theta < theta0 / f and out.M == self.M0):
+                break
+            # At most 4x more per step and MAX_POINTS x M0 in all: a cusp forming would ask for ever more
+            # (the step guard then stops the run, naming it).
+            Mn = min(max(self.M0, math.ceil(out.M * theta / theta0 - 1e-9)), 4 * out.M, MAX_POINTS * self.M0)
+            if Mn == out.M:
+                break
+            out, theta = self._bend(b, Mn)
+        if not self.bent or out.M != b.M:
+            log.info("Γ1 bends more than its points resolve: %d points (largest turning %.3g rad, target %.3g)",
+                     out.M, theta, theta0)
+        self.bent = True
+        return out, True

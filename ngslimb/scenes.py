@@ -55,6 +55,7 @@ NUMERICS = {
     "redistribute": (str, "none"),  # move the points along Γ1 every step: "none", "arclength", "curvature"
     "motion": (str, "nodal"),  # how the points follow v_h: "nodal" (27, the paper's) or "flux" (area-exact)
     "chord_band": (FLOATS, []),  # [lo, hi]: re-place M = L/h0 points when a chord leaves [lo h0, hi h0]
+    "chord_turning": (float, 0.0),  # f > 1: points by curvature (and more) where a chord turns > f x Γ1(0)'s
     "mesh_passes": (int, 3),  # Netgen's optimisation passes over a new mesh (3: its default, the paper's meshes)
     "remesh": (str, "every-step"),  # "when-needed": move the mesh with Γ1; "per-step": moved for the stages
     "min_gap": (float, 0.1),  # stop when two non-neighbouring parts of Γ1 come closer (in chord lengths); 0: off
@@ -185,7 +186,7 @@ class Scene:
     numerics : dict
         dt, t_end, n_axis, maxh ("auto" or a number), element, order (0 = default),
         integrator, rtol, atol, curved, curvature, kappa_at, surface_tension, redistribute, motion,
-        chord_band, remesh, min_gap, max_chord_change, inverse.
+        chord_band, chord_turning, remesh, min_gap, max_chord_change, inverse.
     output : dict
         save_every (0: every step, thinned to 2000 saved steps for longer runs).
 

@@ -230,3 +230,70 @@ def test_a_sawtooth_time_error_tightens_rtol_linearly():
     # ... but not an accuracy-limited one (three-bumps' pilot: 6.7e-4 at rtol 1e-3 on a bud of size 2).
     assert plan(48, PILOT_RTOL, SimpleNamespace(space=np.array([1e-3]), time=np.array([6.7e-4])), 1e-3,
                 size=2.0)["rtol"] == pytest.approx(PILOT_RTOL * (5e-4 / 6.7e-4) ** 2)
+
+
+def _fake_runs(outcomes):
+    """A ``run(scene, final)`` for run_to_tolerance that answers from `outcomes` ((status, space, time) per
+    run, in order) and records each run's (M, rtol)."""
+    from types import SimpleNamespace
+
+    asked = []
+
+    def run(scene, final):
+        status, space, tm = outcomes[len(asked)]
+        asked.append((scene.shape["M"], scene.numerics["rtol"]))
+        est = SimpleNamespace(space=np.array([space]), time=np.array([tm]), total=np.array([space + tm]),
+                              order_observed=np.nan, order_space=3)
+        return SimpleNamespace(status=status, message=f"run {len(asked)} {status}", estimate=est)
+
+    return run, asked
+
+
+@pytest.mark.parametrize("first, second", [
+    (("failed", 1e-3, 1e-3), (48, 1e-5)),  # failed on its way (a cusp forming): smaller steps, same points
+    (("finished", np.nan, 1e-4), (96, 1e-3)),  # the M/2 companion failed: twice the points
+    (("finished", 1e-4, np.nan), (48, 1e-5)),  # the halved steps failed: smaller steps
+])
+def test_a_tolerance_run_that_fails_is_run_again_finer(first, second):
+    from ngslimb.accuracy import PILOT_RTOL, run_to_tolerance
+
+    run, asked = _fake_runs([first, ("finished", 1e-4, 1e-4)])
+    res = run_to_tolerance(nl.scenes.load("three-bumps"), 1e-3, run)
+    assert asked == [(48, PILOT_RTOL), second]
+    assert res.tolerance["met"] and [r["M"] for r in res.tolerance["runs"]] == [48, second[0]]
+
+
+def test_a_tolerance_run_that_keeps_failing_says_so():
+    from ngslimb.accuracy import MAX_RUNS, run_to_tolerance
+
+    run, asked = _fake_runs([("failed", np.nan, np.nan)] * MAX_RUNS)
+    res = run_to_tolerance(nl.scenes.load("three-bumps"), 1e-3, run)
+    assert len(asked) == MAX_RUNS and res.status == "failed" and not res.tolerance["met"]
+    assert f"numerics.tol = 0.001: {MAX_RUNS} run(s)" in res.message
+
+
+def test_a_spatial_companion_that_fails_on_the_runs_steps_goes_again_on_halved_steps():
+    from types import SimpleNamespace
+
+    from ngslimb.estimate import ESTIMATES
+
+    sc = _small_semicircle().with_values({"numerics.estimate": "companions", "numerics.t_end": 0.04})
+    res = nl.simulate(sc.with_values({"numerics.estimate": "none"}))
+    M = res.final_boundary.shape[0] - 1
+    calls = []
+
+    def run(scene, start, integ):
+        first_half = scene.shape["M"] == M // 2 and not any(m == M // 2 for m, _ in calls)
+        if first_half:  # M/2 on the run's own steps: say it blew up
+            calls.append((M // 2, 0))
+            return SimpleNamespace(status="failed", message="a step blew up")
+        r = nl.simulate(scene, integrator=integ, resume=start)
+        calls.append((scene.shape["M"], r.nsteps))
+        return r
+
+    est = ESTIMATES["companions"].estimate(sc, res, run)
+    assert [m for m, _ in calls] == [M, M // 2, M // 2, M // 4]
+    assert calls[2][1] == calls[0][1] == 2 * res.nsteps  # M/2 again, on the time companion's halved steps
+    assert calls[3][1] == res.nsteps  # M/4 on the run's own
+    assert np.isfinite(est.space[-1]) and np.isfinite(est.total[-1])
+    assert any("on halved steps" in n for n in est.notes)

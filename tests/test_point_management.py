@@ -50,3 +50,83 @@ def test_curvature_weighted_redistribution_runs_three_bumps():
                                                  "numerics.redistribute": "curvature", "numerics.curvature": "quintic"})
     res = simulate(sc)
     assert res.success and res.managed == res.nsteps
+
+
+def test_chord_turning_grows_M_as_the_tip_sharpens():
+    # Growth at the tip sharpens it: once the points (moved by (27)) turn a chord by more than 1.3x
+    # Γ1(0)'s largest, they are placed by curvature, and more of them when that is not enough (M 12 -> 16).
+    from ngslimb.redistribute import chord_turning
+
+    sc = scenes.load("tip-growth").with_values({"shape.M": 12, "numerics.n_axis": 6, "numerics.chord_turning": 1.3,
+                                                "numerics.t_end": 0.16, "numerics.dt": 4e-3})
+    res = simulate(sc)
+    assert res.success and res.managed >= 2
+    M = res.npoints - 1
+    assert M[0] == 12 and M[-1] > 12 and np.all(np.diff(M) >= 0)
+    curve = sc.numerics["curvature"]
+    theta0 = chord_turning(res.boundary_at(0), curve).max()
+    theta = np.array([chord_turning(res.boundary_at(k), curve).max() for k in range(len(res.t))])
+    assert theta.max() <= 1.3 * theta0 * (1 + 1e-6)  # every state after a step is inside the band
+    assert theta.max() > 1.1 * theta0  # and the bend did sharpen between re-placements
+
+
+def test_chord_turning_leaves_a_semicircle_alone():
+    # Uniform growth of a semicircle turns every chord by π/M for ever: M stays, nothing is re-placed.
+    sc = scenes.load("semicircle").with_values({"shape.M": 12, "numerics.n_axis": 6, "numerics.t_end": 0.05,
+                                                "numerics.chord_turning": 1.2})
+    res = simulate(sc)
+    assert res.success and res.managed == 0 and set(res.npoints) == {13}
+
+
+@pytest.mark.parametrize("values, match", [
+    ({"numerics.chord_turning": 1.0}, "chord_turning must be 0 .off. or a factor > 1"),
+    ({"numerics.chord_turning": -2.0}, "chord_turning must be 0"),
+    ({"numerics.chord_turning": 1.5, "numerics.chord_band": [0.5, 1.5]}, "both choose M"),
+])
+def test_chord_turning_bad_values(values, match):
+    from ngslimb import ParameterError
+
+    with pytest.raises(ParameterError, match=match):
+        simulate(scenes.load("semicircle").with_values({"numerics.t_end": 0.005, **values}))
+
+
+def test_the_keyhole_scene_is_a_valid_outline():
+    from pathlib import Path
+
+    sc = nl_scene("keyhole.toml")
+    b = sc.make_boundary()
+    assert sc.warnings == [] and b.M == 48 and sc.numerics["chord_turning"] == 2.0
+    assert b.points[0, 0] == 0.0 and b.points[-1, 0] == 0.0
+    assert Path(sc.shape["file"]).name == "keyhole.csv"
+
+
+def nl_scene(name):
+    from pathlib import Path
+
+    import ngslimb as nl
+
+    return nl.Scene.from_toml(Path(__file__).resolve().parents[1] / "examples" / name)
+
+
+def _slit_depth(points) -> float:
+    """x of Γ1 where it crosses the x axis nearest the axis of symmetry's far side: the notch's bottom."""
+    P = np.asarray(points)
+    i = np.argmin(np.abs(P[:, 1]) + 10 * (P[:, 0] < 0.3))
+    return float(P[i, 0])
+
+
+@pytest.mark.slow
+def test_a_closing_notch_fills_only_where_the_points_follow_the_bend():
+    # The keyhole's notch closes to a slit by t = 0.03. Equal arcs at M = 48 keep a few points in it and the
+    # slit stays to t = 0.2 (its bottom at x = 0.9); following the bend, the notch fills (x = 1.45, the
+    # reference of examples/work_precision.py case (c)).
+    sc = nl_scene("keyhole.toml")
+    follow = simulate(sc)
+    fixed = simulate(sc.with_values({"numerics.chord_turning": 0.0}))
+    assert follow.success and fixed.success
+    # By curvature while the slit is sharp (uneven chords), and back to equal arcs once it has filled.
+    chords = [np.linalg.norm(np.diff(follow.boundary_at(k), axis=0), axis=1) for k in range(len(follow.t))]
+    ratios = [c.min() / c.max() for c in chords]
+    assert min(ratios) < 0.3 and ratios[-1] > 0.8
+    assert _slit_depth(follow.final_boundary) > 1.4
+    assert _slit_depth(fixed.final_boundary) < 1.1

@@ -7,7 +7,8 @@ from scipy.special import ellipeinc
 from ngslimb import Boundary, BoundaryError, ParameterError
 from ngslimb.boundary import BoundarySpline
 from ngslimb.curves import CURVES, Curve, PaperSpline
-from ngslimb.redistribute import KEYS, chord_band_violated, manage_points, redistribute, target_M
+from ngslimb.redistribute import (KEYS, TurningPoints, chord_band_violated, chord_turning, manage_points, redistribute,
+                                   target_M)
 from ngslimb.shapes import half_ellipse, semicircle, three_bumps
 
 
@@ -229,3 +230,55 @@ def test_bad_arguments(call, key):
 def test_keys_name_numerics():
     assert KEYS["mode"] == "numerics.redistribute"
     assert KEYS["band"] == "numerics.chord_band"
+
+
+# -- turning per chord, and M following the bends --------------------------------------------
+@pytest.mark.parametrize("M", [16, 64])
+def test_chord_turning_of_a_semicircle_is_pi_over_M(M):
+    t = chord_turning(semicircle(M))
+    assert t.shape == (M,)
+    assert np.abs(t - np.pi / M).max() < 1e-9 and abs(t.sum() - np.pi) < 1e-9
+
+
+def test_chord_turning_of_an_ellipse_peaks_at_the_tip():
+    # x = a cos φ, y = b sin φ with a = 2, b = 1: the tip (y = 0, κ = a/b² = 2) turns most.
+    b = redistribute(half_ellipse(32, 2.0, 1.0))
+    t = chord_turning(b)
+    assert abs(t.sum() - np.pi) < 1e-6
+    assert np.argmax(t) in (15, 16) and t.max() > 1.5 * np.pi / 32
+
+
+def test_turning_points_keep_equal_arcs_while_they_resolve_the_bend():
+    tp = TurningPoints(semicircle(16), 1.5)
+    assert tp.theta0 == pytest.approx(np.pi / 16)
+    out, changed = tp(semicircle(16))
+    assert out.M == 16 and not tp.bent
+    # A half ellipse 1.2x as long as wide: its tip turns 1.3x a semicircle's on equal arcs, inside the band.
+    out, _ = tp(half_ellipse(16, 1.2, 1.0))
+    assert out.M == 16 and not tp.bent and out.chords.max() / out.chords.min() < 1.01  # equal arcs
+
+
+def test_turning_points_follow_a_sharp_bend_by_curvature_and_go_back():
+    tp = TurningPoints(semicircle(16), 1.5)
+    sharp = half_ellipse(16, 3.0, 1.0)  # tip κ = 3: equal arcs at M = 16 turn 3.5x a semicircle's there
+    assert chord_turning(redistribute(sharp, 16)).max() > 1.5 * tp.theta0
+    out, changed = tp(sharp)
+    assert changed and tp.bent and out.M > 16
+    assert chord_turning(out).max() <= 1.5 * tp.theta0 * (1 + 1e-9)
+    # Placed by curvature, not by equal arcs: the tip chords are the shortest.
+    h = out.chords
+    assert h[out.M // 2 - 1: out.M // 2 + 1].max() < 0.5 * h.max()
+    # Still sharp: M is kept while the band holds (no back and forth).
+    again, _ = tp(out)
+    assert again.M == out.M and tp.bent
+    # Relaxed to a semicircle: back to equal arcs at M0.
+    back, changed = tp(semicircle(out.M))
+    assert changed and not tp.bent and back.M == 16
+    assert back.chords.max() / back.chords.min() < 1.001
+def test_turning_points_every_step_redistributes_and_none_leaves_the_points():
+    b0 = _bunched_ellipse(32)
+    out, changed = TurningPoints(b0, 1.5)(b0)
+    assert changed and out.M == 32
+    assert out.chords.max() / out.chords.min() < 1.01
+    same, changed = TurningPoints(b0, 1.5, every_step=False)(b0)  # points moved by (27) only
+    assert same is b0 and not changed
