@@ -7,14 +7,20 @@ spline with κ at the quadrature points), a resolution (M chords of Γ1, n_axis 
 Γ2, the mesh size follows), a time integrator with its Δt or tolerance (rtol, atol =
 rtol / 10), and for some the points kept at equal arc length along Γ1
 (``redistribute = "arclength"``, a tangential motion that leaves the curve alone).
-Two cases:
+Three cases:
 
 (a) the expanding semicircle (SPEC §4.1) to t = 0.5, error = the end-point error
     |max(|y0|, |yM|) − R0 e^{St/2}| against the exact radius;
 (b) the non-convex bud (SPEC §4.2) to T = 0.18, error = the Hausdorff distance
     between the final Γ1 and the reference Γ1, both taken as their quintic spline
     curves, about 6000 points each, from every point to the other polyline, both ways
-    (the polyline is off the curve by O(spacing² κ), below 1e−6 here).
+    (the polyline is off the curve by O(spacing² κ), below 1e−6 here);
+(c) a bud whose notch closes (``outlines/keyhole.csv``: two lobes overhanging a keyhole
+    notch, the paper's physics of (b), M = 64 equal arcs of the outline) to T = 0.1,
+    when the slit the mouth closes to by t = 0.03 has filled; error as in (b), against
+    its own reference (the points following the bends, ``chord_turning = 1.5``, from
+    M = 96, rk45 at rtol 1e−6; the check level from M = 64, the time check that at
+    rk23, rtol 1e−7). Equal arcs at a fixed M keep the slit open to the end.
 
 The reference of (b): TH2 on a curved Γ1 fitted to the quintic spline, κ at the
 quadrature points, equal-arc-length points, M = 192 and 40 edges on Γ2, DOPRI5 (rk45)
@@ -65,6 +71,7 @@ T = 0.001, for the tests) about 4 s.
 """
 
 import argparse
+import dataclasses
 import os
 import time
 from pathlib import Path
@@ -527,8 +534,8 @@ def main(argv=None):
 
     # (c) A bud whose notch closes, against its reference
     T_c = KEY_T_QUICK if quick else KEY_T
-    key = bumps.with_values({"shape.kind": "points", "shape.file": str(KEYHOLE), "shape.M": 64,
-                             "shape.resample": True, "numerics.t_end": T_c})
+    key = dataclasses.replace(bumps.with_values({"shape.kind": "points", "shape.file": str(KEYHOLE), "shape.M": 64,
+                                                 "shape.resample": True, "numerics.t_end": T_c}), name="keyhole")
     print(f"(c) keyhole to T = {T_c}: reference levels")
     levels_c = keyhole_reference_levels(quick)
     ref_c = _reference(key, levels_c, out, args.reuse_reference, args.workers, label="keyhole")

@@ -6,7 +6,7 @@ import pytest
 from conftest import load_example
 from ngslimb import convergence
 
-CASES = ("semicircle", "three-bumps")
+CASES = ("semicircle", "three-bumps", "keyhole")
 
 # The example's quick run (4 s) is slow for the default suite's minute; its pieces (Hausdorff
 # distance, Pareto front) are tested in milliseconds in test_convergence.py.
@@ -89,7 +89,7 @@ def test_example_uses_the_package_helpers(wp):
 
 def test_tolerance_runs_are_their_own_series(run):
     res, out = run
-    for case in ("semicircle", "three-bumps"):
+    for case in CASES:
         table = res["tol"][case]
         assert table and all(np.isfinite(t["error"]) and np.isfinite(t["estimate"]) for t in table)
         rows = [r for r in res[case] if np.isfinite(r["tol"])]
