@@ -65,9 +65,10 @@ Run::
 
     python examples/work_precision.py [--quick] [--out DIR] [--reuse-reference] [--workers N]
 
-About 7 minutes on 2 cores (2.3 of them the reference levels, 1.3 the paper's
-1800-step bud run); ``--quick`` (fewer settings, the semicircle to t = 0.1 and the bud to
-T = 0.001, for the tests) about 4 s.
+About 10 minutes on 2 cores for (a) and (b) with ``--reuse-reference`` (their
+reference levels 3.6 more), and for (c) its reference levels about 10 more (measured:
+287, 113 and 228 s of a worker) and its runs; ``--quick`` (fewer settings, the
+semicircle to t = 0.1 and the buds to T = 0.001, for the tests) about 15 s.
 """
 
 import argparse
@@ -116,7 +117,10 @@ TH2_CT = {**TH2, "redistribute": "arclength", "chord_turning": 2.0}
 # numerics.tol runs (ngslimb.accuracy), from the scene's M and n_axis: a series of their own.
 TOLS_SEMI, TOLS_SEMI_QUICK = [1e-3, 1e-4, 1e-5, 1e-6], [1e-4]
 TOLS_BUMPS, TOLS_BUMPS_QUICK = [1e-2, 3e-3, 1e-3], [1e-2]
-TOLS_KEY, TOLS_KEY_QUICK = [1e-2], [1e-2]
+# The keyhole under numerics.tol = 1e-2 is not in the full chart: its pilot (M = 64, rtol = 1e-3) estimates 7.9e-2
+# (its M/2 companion keeps the slit), the run it plans (M = 192, rtol = 3.7e-5) meets a cusp at t = 0.036 (max |κ|
+# 2.1e5) and its third, at rtol = 3.7e-7, had not ended after 6 minutes of a 2 s step (measured, then stopped).
+TOLS_KEY, TOLS_KEY_QUICK = [], [1e-2]
 
 
 def _tol(base, tols):
