@@ -268,24 +268,12 @@ def _runs_of_family(scene, tol, run, name, keys, M, M0, n_axis0, size, runs, may
         ok = res.status == "finished" and np.isfinite(reached)
         if may_hand_over and (not ok or est.order_observed < est.order_space - 0.5):
             return res, False
-        if not ok and res.status == "failed" and rtol > RETRY_FACTOR * RTOL_MIN and k + 1 < MAX_RUNS:
-            # A run that failed on its way (a step that collapsed at a cusp forming, a grid-scale wave, a
-            # boundary crossing itself) may have been let there by its step: the same M with smaller steps.
-            log.warning("numerics.tol = %g: the run at M = %d, rtol = %.3g failed (%s); again at rtol = %.3g", tol, M,
-                        rtol, res.message, rtol / RETRY_FACTOR)
-            rtol /= RETRY_FACTOR
+        finer = _finer(res, est, M, rtol) if k + 1 < MAX_RUNS else None
+        if finer is not None:
+            log.warning("numerics.tol = %g: the run at M = %d, rtol = %.3g: %s; again at M = %d, rtol = %.3g", tol, M,
+                        rtol, finer[2], finer[0], finer[1])
+            M, rtol = finer[:2]
             continue
-        if res.status == "finished" and not np.isfinite(reached) and k + 1 < MAX_RUNS and est is not None:
-            # A companion failed. On M/2 points: those do not follow the shape (a notch closing to a slit),
-            # so the next run has twice the points (its M/2 companion is this run). On halved steps: smaller ones.
-            if not np.isfinite(est.space[-1]) and 2 * M <= M_MAX:
-                log.warning("numerics.tol = %g: the M/2 companion of the run at M = %d failed; M = %d next", tol, M,
-                            2 * M)
-                M *= 2
-                continue
-            if not np.isfinite(est.time[-1]) and rtol > RETRY_FACTOR * RTOL_MIN:
-                rtol /= RETRY_FACTOR
-                continue
         if not ok or reached <= tol:
             break
         p = plan(M, rtol, est, tol, unit=max(1, M0 // 2), exponent=exponent, M0=M_pilot,
@@ -294,3 +282,24 @@ def _runs_of_family(scene, tol, run, name, keys, M, M0, n_axis0, size, runs, may
             break  # at the bounds: nothing more to refine
         M, rtol = p["M"], p["rtol"]
     return res, True
+
+
+def _finer(res, est, M: int, rtol: float):
+    """(M, rtol, why) of the run to try instead of one that failed, or None.
+
+    A run that failed on its way (a step that collapsed at a cusp forming, a grid-scale wave, a
+    boundary crossing itself) may have been let there by its step: the same M with smaller steps.
+    A finished run whose estimate a companion could not give: on M/2 points, those do not follow
+    the shape (a notch closing to a slit), so twice the points (their M/2 companion is this run);
+    on halved steps, smaller steps.
+    """
+    smaller = rtol / RETRY_FACTOR if rtol > RETRY_FACTOR * RTOL_MIN else None
+    if res.status == "failed":
+        return None if smaller is None else (M, smaller, f"failed ({res.message})")
+    if res.status != "finished" or est is None or np.isfinite(est.total[-1]):
+        return None
+    if not np.isfinite(est.space[-1]) and 2 * M <= M_MAX:
+        return 2 * M, rtol, "its M/2 companion failed"
+    if not np.isfinite(est.time[-1]) and smaller is not None:
+        return M, smaller, "its halved-step companion failed"
+    return None

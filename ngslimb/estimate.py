@@ -160,17 +160,15 @@ class Companions:
         main = [res.boundary_at(k) for k in K]
         notes: list[str] = []
         runs = {}
-        halved = None
-        for label, (sc, resume, integ) in self.companions(scene, res).items():
+        companions = self.companions(scene, res)
+        halved = companions["time"][2]  # the run's steps halved
+        for label, (sc, resume, integ) in companions.items():
             r = run(sc, resume, integ)
             if r.status != "finished" and label != "time":
                 # On fewer points, the run's own steps can be above the companion's stability limit where the
                 # points follow a bend (a slit's tip is as sharp on M/2 points: the keyhole at M = 64, rtol =
                 # 1e-3, whose M/2 companion blew up at t = 0.062): once more on the halved steps. Its distance
                 # then carries part of the run's time error too, on the safe side.
-                from .integrators import replay
-
-                halved = halved or replay(scene.compose().integrator, fine_times(res.t_all))
                 notes.append(f"{label} companion on the run's steps {r.status} ({r.message}); on halved steps")
                 r = run(sc, resume, halved)
             runs[label] = r

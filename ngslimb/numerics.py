@@ -69,7 +69,7 @@ class Numerics:
         How the points follow the velocity (27).
     chord_band : tuple or None
     chord_turning : float
-        0, or the factor of ``numerics.chord_turning`` (M follows the bends, ``ngslimb.points``).
+        0, or the factor of ``numerics.chord_turning`` (the points follow the bends, ``ngslimb.points``).
     solver : LinearSolver
     guards : tuple of Guard
     dt, t_end : float

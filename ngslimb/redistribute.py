@@ -439,9 +439,10 @@ class TurningPoints:
       bend has relaxed; between θ0 and factor · θ0 the curvature spacing is kept, so
       that M does not go back and forth).
 
-    The refinement is local: on the keyhole (``examples/keyhole.toml``) equal arcs would
-    need M = 569 where the slit is sharpest, the curvature spacing 150, from M0 = 64.
-    Three-bumps at M0 = 48 turns by at most 1.42 θ0 on equal arcs and keeps them.
+    The refinement is local: on the keyhole (``examples/keyhole.toml``, M0 = 48 and 64)
+    the curvature spacing keeps M0 points through the slit, where equal arcs in
+    proportion would need 569 (from M0 = 64). Three-bumps turns by at most 1.57 θ0 on
+    equal arcs (M0 = 48…144) and keeps them at f = 2.
 
     Parameters
     ----------
@@ -471,14 +472,16 @@ class TurningPoints:
             return b
         return redistribute(b, self.M0, self.mode, self.curve, self.weight)
 
-    def _bend(self, b, M):
+    def _bend(self, b, M, even=None):
         """M points by curvature, or by arc length where the curve through uneven points would turn more
-        (the paper's spline is parametrised by the point's index: it overshoots between uneven points)."""
+        (the paper's spline is parametrised by the point's index: it overshoots between uneven points);
+        `even`: (the arc-length points at M, their turning) when the caller has them."""
         out = redistribute(b, M, "curvature", self.curve, self.weight)
         theta = float(chord_turning(out, self.curve).max())
-        even = redistribute(b, M, "arclength", self.curve, self.weight)
-        theta_even = float(chord_turning(even, self.curve).max())
-        return (out, theta) if theta <= theta_even else (even, theta_even)
+        if even is None:
+            points = redistribute(b, M, "arclength", self.curve, self.weight)
+            even = points, float(chord_turning(points, self.curve).max())
+        return (out, theta) if theta <= even[1] else even
 
     def __call__(self, b) -> tuple[Boundary, bool]:
         b = _as_boundary(b)
@@ -491,7 +494,10 @@ class TurningPoints:
                          theta, b.M, self.M0)
             self.bent = False
             return usual, usual is not b
-        out, theta = self._bend(b, b.M if self.bent else self.M0)
+        M = b.M if self.bent else self.M0
+        # The usual points are the arc-length ones at M0 unless (27) moved them: then they serve _bend too.
+        even = (usual, theta) if M == self.M0 and usual is not b and self.mode == "arclength" else None
+        out, theta = self._bend(b, M, even)
         f, theta0 = self.factor, self.theta0
         for _ in range(3):  # the proportion, then again while the band does not hold
             if theta0 / f <= theta <= f * theta0 or (theta < theta0 / f and out.M == self.M0):
