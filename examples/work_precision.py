@@ -112,6 +112,7 @@ PAPER_BUMPS = {"M": 48, "n_axis": 20, "integrator": "euler", "dt": 1e-4}
 PAPER_KEY = {"M": 64, "n_axis": 20, "integrator": "euler", "dt": 1e-4}
 # Equal arcs, and points by curvature (more of them) while a bend is sharper than equal arcs resolve.
 TH2_CT = {**TH2, "redistribute": "arclength", "chord_turning": 2.0}
+GRADED = {"mesh_size": "estimate"}  # each mesh graded by a recovery estimate of the last solve (ngslimb.sizing)
 
 
 # numerics.tol runs (ngslimb.accuracy), from the scene's M and n_axis: a series of their own.
@@ -119,7 +120,9 @@ TOLS_SEMI, TOLS_SEMI_QUICK = [1e-3, 1e-4, 1e-5, 1e-6], [1e-4]
 TOLS_BUMPS, TOLS_BUMPS_QUICK = [1e-2, 3e-3, 1e-3], [1e-2]
 # The keyhole under numerics.tol = 1e-2 is not in the full chart: its pilot (M = 64, rtol = 1e-3) estimates 7.9e-2
 # (its M/2 companion keeps the slit), the run it plans (M = 192, rtol = 3.7e-5) meets a cusp at t = 0.036 (max |κ|
-# 2.1e5) and its third, at rtol = 3.7e-7, had not ended after 6 minutes of a 2 s step (measured, then stopped).
+# 2.1e5) and its third, at rtol = 3.7e-7, had not ended after 6 minutes of a 2 s step (measured on uniform meshes,
+# n_axis in proportion to M, then stopped). M = 192 at rtol = 1e-5 passes the closing (max |κ| 210) in 674 steps and
+# 806 s, 5.1e-4 from the reference.
 TOLS_KEY, TOLS_KEY_QUICK = [], [1e-2]
 
 
@@ -171,10 +174,12 @@ def bumps_settings(quick):
     """Runs of case (b); the first is the paper's setting."""
     m48, m96 = {"M": 48, "n_axis": 20}, {"M": 96, "n_axis": 40}
     t96 = {"M": 96, "n_axis": 20, **TH2_AL}
+    g48 = {**t96, **PER_STEP, **GRADED, "M": 48}
     if quick:
         return ([PAPER_BUMPS] + _tol(m48, TOLS_BUMPS_QUICK) + _fixed(m48, "euler", [1e-3])
                 + _adaptive(m48, "rk23", [1e-4], 1e-3)
-                + _adaptive(t96, "rk23", [1e-4], 2e-3) + _adaptive({**t96, **CR2}, "rk23", [1e-4], 2e-3))
+                + _adaptive(t96, "rk23", [1e-4], 2e-3) + _adaptive({**t96, **CR2}, "rk23", [1e-4], 2e-3)
+                + _adaptive(g48, "rk23", [1e-3], 2e-3))
     return (
         [PAPER_BUMPS]
         + _fixed(m48, "euler", [1e-3]) + _adaptive(m48, "rk23", [1e-4], 1e-3)
@@ -201,6 +206,11 @@ def bumps_settings(quick):
         # One mesh per step, moved for the stages, in TH2's best settings.
         + _adaptive({**t96, **PER_STEP}, "rk23", [1e-4, 1e-5], 2e-3) + _fixed({**t96, **PER_STEP}, "heun", [5e-3])
         + _fixed({**t96, **PER_STEP, "M": 144, "n_axis": 30}, "heun", [2.5e-3])
+        # Those meshes graded by the estimate of the last solve (finer where the notch bends, chords split there).
+        + _adaptive({**g48, "M": 24, "n_axis": 10}, "rk23", [1e-3, 1e-4], 2e-3)
+        + _adaptive({**g48, "M": 32}, "rk23", [1e-3, 1e-4], 2e-3)
+        + _adaptive(g48, "rk23", [1e-3, 1e-4, 1e-5], 2e-3) + _adaptive({**g48, "M": 72}, "rk23", [1e-4], 2e-3)
+        + _adaptive({**g48, "M": 96}, "rk23", [1e-4, 1e-5], 2e-3)
         + _tol(m48, TOLS_BUMPS)
     )
 
@@ -228,6 +238,8 @@ def keyhole_settings(quick):
         + _adaptive(c32, "rk23", [1e-4], 1e-3) + _adaptive(c48, "rk23", [1e-3, 1e-4, 1e-5], 1e-3)
         + _adaptive(c64, "rk23", [1e-4, 1e-5], 1e-3) + _adaptive({**c48, "chord_turning": 1.5}, "rk23", [1e-5], 1e-3)
         + _adaptive({**c48, "element": "mini", "curved": False}, "rk23", [1e-4], 1e-3)
+        # Graded by the estimate of the last solve.
+        + _adaptive({**c48, **GRADED}, "rk23", [1e-4], 1e-3) + _adaptive({**c64, **GRADED}, "rk23", [1e-5], 1e-3)
         + _tol({"M": 64, "n_axis": 20}, TOLS_KEY)
     )
 
@@ -255,6 +267,7 @@ def describe(s) -> str:
     al += " moving-mesh" if s.get("remesh") == "when-needed" else ""
     al += " per-step-mesh" if s.get("remesh") == "per-step" else ""
     al += " semi-implicit" if s.get("surface_tension") == "semi-implicit" else ""
+    al += " graded" if s.get("mesh_size") == "estimate" else ""
     step = f"dt={s['dt']:g}" if "rtol" not in s else f"rtol={s['rtol']:g}"
     return f"{el} {geo} {rep}{al}, M={s['M']} n_axis={s['n_axis']}, {s['integrator']} {step}"
 
@@ -327,6 +340,7 @@ def _row(case, s, res, err, paper=False, estimate=np.nan, family=""):
         "element": s.get("element", "mini"), "order": s.get("order") or (2 if s.get("element") == "taylor-hood" else 1),
         "curved": bool(s.get("curved", False)), "curvature": s.get("curvature", "spline"),
         "kappa_at": s.get("kappa_at", "nodes"), "redistribute": s.get("redistribute", "none"),
+        "mesh_size": s.get("mesh_size", "uniform"),
         "M": s["M"], "n_axis": s["n_axis"], "integrator": s["integrator"],
         "dt": s.get("dt", np.nan) if "rtol" not in s else np.nan, "rtol": s.get("rtol", np.nan),
         "nsteps": res.nsteps, "nsolves": res.nsolves, "wall_s": res.wall_time, "status": res.status,
@@ -449,7 +463,9 @@ def plot(cases, path):
                             xytext=(6, 2), fontsize=7)
             elif r["status"] == "finished" and np.isfinite(r["error"]):
                 ax.loglog(r["wall_s"], max(r["error"], 1e-16), markers[(r["element"], r["curved"])], ms=7,
-                          color=colors.get(r["integrator"], "k"), mfc="none" if r["redistribute"] == "none" else None)
+                          color=colors.get(r["integrator"], "k"), mfc="none" if r["redistribute"] == "none" else None,
+                          mec="k" if r.get("mesh_size") == "estimate" else None,
+                          mew=1.8 if r.get("mesh_size") == "estimate" else None)
         ax.loglog([r["wall_s"] for r in front], [max(r["error"], 1e-16) for r in front], "k-", lw=0.8, zorder=0,
                   drawstyle="steps-post")
         paper = next(r for r in rows if r["paper"])
@@ -470,6 +486,7 @@ def plot(cases, path):
     h += [plt.Line2D([], [], ls="", marker=m, color="k", mfc="none", label=f"{names[e]} {'curved' if c else 'polygon'}")
           for (e, c), m in markers.items() if (e, c) in shown]
     h += [plt.Line2D([], [], ls="", marker="o", color="k", label="filled: points re-placed (arc length, curvature)"),
+          plt.Line2D([], [], ls="", marker="o", color="w", mec="k", mew=1.8, label="black edge: graded mesh"),
           plt.Line2D([], [], color="k", lw=0.8, label="Pareto front"),
           plt.Line2D([], [], ls="", marker="*", color="gold", mec="k", ms=12, label="paper's setting"),
           plt.Line2D([], [], ls="", marker="X", color="k", ms=9, label="numerics.tol (its whole cost)"),
@@ -481,8 +498,8 @@ def plot(cases, path):
 
 
 FIELDS = ["case", "setting", "paper", "pareto", "element", "order", "curved", "curvature", "kappa_at", "redistribute",
-          "M", "n_axis", "integrator", "dt", "rtol", "nsteps", "nsolves", "wall_s", "status", "error", "message",
-          "tol", "estimate"]
+          "mesh_size", "M", "n_axis", "integrator", "dt", "rtol", "nsteps", "nsolves", "wall_s", "status", "error",
+          "message", "tol", "estimate"]
 
 
 def main(argv=None):

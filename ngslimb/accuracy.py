@@ -13,7 +13,10 @@ its companions (``ngslimb.estimate``):
    assumes, or the shape is not resolved);
 1. **a pilot** at the scene's M and ``n_axis`` in the accurate family of the
    work–precision chart (:data:`FAMILY`: Taylor–Hood P2 on a curved Γ1 fitted to the
-   quintic spline, κ at quadrature points, points kept at equal arc length, and by
+   quintic spline, κ at quadrature points, each mesh graded by a recovery estimate of
+   the last solve (``numerics.mesh_size = "estimate"``, ``ngslimb.sizing``: three-bumps
+   at M = 48, rk23 at 1e−3, is 5.2e−4 from its reference in 6.1 s, 7.8e−3 in 2.4 s on
+   the uniform mesh), points kept at equal arc length, and by
    curvature, more of them, while a bend is sharper than equal arcs resolve
    (``numerics.chord_turning = 2``: a notch that closes to a slit needs more points
    than the bud it started from; three-bumps' notch, which fills, turns by at most 1.57
@@ -26,7 +29,7 @@ its companions (``ngslimb.estimate``):
    a notch closes, is run again at the same M with rtol a hundredth of its own; one
    whose M/2 companion fails, with twice the points, and one whose halved steps fail,
    with a hundredth of its rtol):
-   **a run** with M (a multiple of the pilot's M/2; ``n_axis`` in proportion) and
+   **a run** with M (a multiple of the pilot's M/2; ``n_axis`` the scene's, :func:`axis_edges`) and
    rtol scaled from the last run's estimate so that each part of the error is half
    the tolerance: the spatial error as M^−q' and the time error as rtol^r, with
    exponents below the nominal ones to stay on the safe side (q' = 2.5 for the
@@ -39,12 +42,16 @@ its companions (``ngslimb.estimate``):
    grows with M, which the pilot's estimate at its own M cannot foresee. So where M
    grows, rtol is also held at most 1e−3 · (M0/M)^k (k = 3 for ``rk23``, :func:`plan`),
    which keeps the pair's accuracy-limited step in the pilot's proportion to its
-   stability limit; the next run's own estimate checks the rest.
+   stability limit; the next run's own estimate checks the rest. A run that may
+   not be the last gets its time companion only where its spatial estimate alone
+   is within the tolerance (else it cannot be the result, and the companion costs
+   twice the run: three-bumps' pilot at M = 48, 3.1 s instead of 7.8 s); the next
+   rtol then follows the cap alone.
 
 The result is the last run, with its own estimate; its message names the chosen
 settings and says whether the tolerance is met (and if not, what was reached). M,
 ``n_axis``, rtol and atol are chosen under ``tol``; of a family's keys (element,
-order, curved, curvature, kappa_at, redistribute, chord_turning, integrator, remesh) a scene's own value wins
+order, curved, curvature, kappa_at, redistribute, chord_turning, integrator, remesh, mesh_size) a scene's own value wins
 where it is not the default (an adaptive integrator only), and the spatial law then
 follows the numerics' nominal order (q' = nominal − ½).
 """
@@ -61,7 +68,7 @@ from .errors import ParameterError
 from .estimate import nominal_order
 
 __all__ = ["FAMILY", "CONVEX_FAMILY", "MAX_RUNS", "is_convex", "tolerance_of", "check", "family_of", "plan",
-           "run_to_tolerance"]
+           "axis_edges", "run_to_tolerance"]
 
 log = logging.getLogger(__name__)
 
@@ -70,7 +77,8 @@ log = logging.getLogger(__name__)
 #: stays open to the end, 0.5 from the shape that fills (examples/work_precision.py, case (c)).
 FAMILY = {"numerics.element": "taylor-hood", "numerics.order": 2, "numerics.curved": True,
           "numerics.curvature": "quintic", "numerics.kappa_at": "quadrature", "numerics.redistribute": "arclength",
-          "numerics.chord_turning": 2.0, "numerics.integrator": "rk23", "numerics.remesh": "per-step"}
+          "numerics.chord_turning": 2.0, "numerics.integrator": "rk23", "numerics.remesh": "per-step",
+          "numerics.mesh_size": "estimate"}
 #: The cheap family for convex buds (the chart's front on the semicircle: the paper's MINI on the moving
 #: mesh with rk45), tried first, at half the scene's M, where Γ1(0) turns one way only.
 CONVEX_FAMILY = {"numerics.integrator": "rk45", "numerics.remesh": "when-needed"}
@@ -204,17 +212,19 @@ def run_to_tolerance(scene, tol: float, run):
     scene : Scene
     tol : float
         The absolute tolerance (:func:`tolerance_of`).
-    run : callable ``run(scene, final) -> Result``
-        Runs one scene (``final``: a run that may be the result, which gets the observers).
+    run : callable ``run(scene, final, above) -> Result``
+        Runs one scene (``final``: a run that may be the result, which gets the observers;
+        ``above``: ``simulate``'s `estimate_above`, or None).
 
     Returns
     -------
     Result
         The last run, its ``estimate`` its companions'; its message names the chosen
         settings and says whether the tolerance is met. ``tolerance`` holds ``tol``,
-        ``met`` and ``runs``: ``M``, ``n_axis``, ``rtol``, ``estimate``, ``seconds`` and
-        ``family`` of every run (``summary.json``'s ``"tolerance"``; ``tol_runs`` the
-        same as tuples).
+        ``met`` and ``runs``: ``M``, ``n_axis``, ``rtol``, ``estimate``, ``seconds``,
+        ``family`` and ``time_estimated`` of every run (False: its time companion was not
+        run, and ``estimate`` is the spatial part alone, above ``tol``); ``summary.json``'s
+        ``"tolerance"``, and ``tol_runs`` the same as tuples.
     """
     check(scene)
     b0 = scene.make_boundary()
@@ -253,18 +263,25 @@ def _runs_of_family(scene, tol, run, name, keys, M, M0, n_axis0, size, runs, may
     num = scene.with_values(family).compose()
     exponent = nominal_order(num) - 0.5
     step_exponent = (num.integrator.error_order or num.integrator.order) + 1
-    rtol, M_pilot = PILOT_RTOL, M
+    rtol, M_pilot, full = PILOT_RTOL, M, False
     for k in range(MAX_RUNS):
-        n_axis = max(2, round(n_axis0 * M / M0))
+        n_axis = axis_edges(M, M0, n_axis0)
+        # A run that may not be the last is not given its time companion where its spatial estimate alone is
+        # above tol: it cannot be the result, and the companion costs twice the run (three-bumps' pilot at
+        # M = 48: 4.5 s of its 7.8 s); the next rtol then follows the cap of plan.
+        above = tol if k + 1 < MAX_RUNS and not full else None
         t0 = time.perf_counter()
         res = run(scene.with_values({**family, "shape.M": M, "numerics.n_axis": n_axis, "numerics.rtol": rtol,
-                                     "numerics.atol": rtol / 100}), True)
+                                     "numerics.atol": rtol / 100}), True, above)
         est = res.estimate
-        reached = float(est.total[-1]) if est is not None else math.nan
+        skipped = est is not None and not est.time_run
+        # Without its time part, the spatial part: a lower bound of the total, above tol.
+        reached = float(est.space[-1] if skipped else est.total[-1]) if est is not None else math.nan
         runs.append({"M": int(M), "n_axis": int(n_axis), "rtol": float(rtol), "estimate": reached,
-                     "seconds": time.perf_counter() - t0, "family": name})
-        log.info("numerics.tol = %g, %s family, run %d: M = %d, n_axis = %d, rtol = %.3g: estimated error %.3g", tol,
-                 name, k + 1, M, n_axis, rtol, reached)
+                     "seconds": time.perf_counter() - t0, "family": name, "time_estimated": not skipped})
+        log.info("numerics.tol = %g, %s family, run %d: M = %d, n_axis = %d, rtol = %.3g: estimated error %s%.3g%s",
+                 tol, name, k + 1, M, n_axis, rtol, "at least " if skipped else "", reached,
+                 " (its spatial part; the time companion not run)" if skipped else "")
         ok = res.status == "finished" and np.isfinite(reached)
         if may_hand_over and (not ok or est.order_observed < est.order_space - 0.5):
             return res, False
@@ -279,9 +296,23 @@ def _runs_of_family(scene, tol, run, name, keys, M, M0, n_axis0, size, runs, may
         p = plan(M, rtol, est, tol, unit=max(1, M0 // 2), exponent=exponent, M0=M_pilot,
                  step_exponent=step_exponent, size=size)
         if (p["M"], p["rtol"]) == (M, rtol):
-            break  # at the bounds: nothing more to refine
+            if not skipped or k + 1 == MAX_RUNS:
+                break  # at the bounds: nothing more to refine
+            full = True  # the result: the same run again, with its time companion
         M, rtol = p["M"], p["rtol"]
     return res, True
+
+
+def axis_edges(M: int, M0: int, n_axis0: int) -> int:
+    """``n_axis`` of a run with M points: the scene's `n_axis0`, in proportion below the scene's `M0`.
+
+    Not in proportion above it: the interior mesh is graded to the chords of Γ1 anyway, and
+    more points on Γ1 buy more accuracy than more edges on the axis. Measured on three-bumps
+    (the accurate family, rk23 at 1e−5, T = 0.18, from its reference): M = 96 with n_axis =
+    10, 20, 40 is 1.0e−3, 8.4e−4, 5.5e−4 from it in 6.1, 7.4, 20.3 s; M = 192 with 20 and 40
+    is 1.6e−4 in 16.5 s and 9.0e−5 in 34.9 s.
+    """
+    return max(2, min(n_axis0, round(n_axis0 * M / M0)))
 
 
 def _finer(res, est, M: int, rtol: float):
@@ -296,7 +327,7 @@ def _finer(res, est, M: int, rtol: float):
     smaller = rtol / RETRY_FACTOR if rtol > RETRY_FACTOR * RTOL_MIN else None
     if res.status == "failed":
         return None if smaller is None else (M, smaller, f"failed ({res.message})")
-    if res.status != "finished" or est is None or np.isfinite(est.total[-1]):
+    if res.status != "finished" or est is None or np.isfinite(est.total[-1]) or not est.time_run:
         return None
     if not np.isfinite(est.space[-1]) and 2 * M <= M_MAX:
         return 2 * M, rtol, "its M/2 companion failed"

@@ -41,6 +41,9 @@ Estimates are made at up to :data:`N_TIMES` of the saved times (always the last)
 The observed order is not fitted where the spatial distance is below a thousandth
 of the time estimate.
 A companion that fails leaves its part NaN, and the estimate says why.
+The spatial companions run first; ``numerics.tol``'s runs that may not be the last
+skip the time companion where the spatial part alone is above the tolerance
+(``skip_time_above``: such a run cannot be the result).
 """
 
 from __future__ import annotations
@@ -85,6 +88,9 @@ class Estimate:
         Wall seconds of the companion runs.
     notes : list of str
         What went wrong with a companion, or a fit outside its range.
+    time_run : bool
+        False where the time companion was not run (``Companions.estimate``'s
+        `skip_time_above`): ``time`` and ``total`` are NaN, and not for a failure.
     """
 
     t: np.ndarray
@@ -97,6 +103,7 @@ class Estimate:
     ratio_time: float = math.nan
     cost_s: float = 0.0
     notes: list = field(default_factory=list)
+    time_run: bool = True
 
     def columns(self, steps) -> dict:
         """``ESTIMATE_COLUMNS`` over the states `steps` (a diagnostics table's): NaN but at the estimated ones."""
@@ -118,6 +125,7 @@ class Estimate:
         return {"method": "companions", **last, "order_space": clean(self.order_space)[0],
                 "order_observed": clean(self.order_observed)[0],
                 "ratio_time": clean(self.ratio_time)[0], "cost_s": self.cost_s, "notes": list(self.notes),
+                "time_run": bool(self.time_run),
                 "at": {"t": clean(self.t), "step": [int(s) for s in self.steps], "time": clean(self.time),
                        "space": clean(self.space), "total": clean(self.total)}}
 
@@ -147,8 +155,13 @@ class Companions:
             raise ParameterError(f"numerics.estimate = companions needs M >= 12 chords (its coarsest companion "
                                  f"has M/4 >= 3), got M = {boundary.M}")
 
-    def estimate(self, scene, res, run) -> Estimate:
+    def estimate(self, scene, res, run, skip_time_above: float | None = None) -> Estimate:
         """Run the companions of `res` (a Result of `scene`) with ``run(scene, resume, integrator) -> Result``.
+
+        The spatial companions run first; with `skip_time_above`, where the spatial estimate
+        at the last time is already above it, the time companion is not run and the time
+        part is NaN (``Estimate.time_run`` False): ``numerics.tol``'s runs that cannot be
+        its result (``ngslimb.accuracy``) save its cost, twice the run's.
 
         Returns
         -------
@@ -162,7 +175,17 @@ class Companions:
         runs = {}
         companions = self.companions(scene, res)
         halved = companions["time"][2]  # the run's steps halved
-        for label, (sc, resume, integ) in companions.items():
+        num = scene.compose()
+        nominal = nominal_order(num)
+        # The nominal order, not the observed one: M/4 is often too coarse to show the order (three-bumps
+        # at M = 48: 1.1 for a true 3), and the observed order would overestimate such runs 6-fold.
+        q = nominal
+        for label in ("space M/2", "space M/4", "time"):
+            if label == "time" and skip_time_above is not None and _last(runs["space"]) > skip_time_above:
+                notes.append(f"time companion not run: the spatial estimate alone, {_last(runs['space']):.3g}, is "
+                             f"above {skip_time_above:.3g}")
+                break
+            sc, resume, integ = companions[label]
             r = run(sc, resume, integ)
             if r.status != "finished" and label != "time":
                 # On fewer points, the run's own steps can be above the companion's stability limit where the
@@ -174,25 +197,24 @@ class Companions:
             runs[label] = r
             if r.status != "finished":
                 notes.append(f"{label} companion {r.status}: {r.message}")
-        num = scene.compose()
+            if label == "space M/2":
+                half = _states(r, t)
+                d1 = _distances(main, half)
+                runs["space"] = d1 / (2.0**q - 1.0)
+        time_run = "time" in runs
         ratio = 2.0 ** -num.integrator.order
-        time_err = _distances(main, _states(runs["time"], t)) / (1.0 - ratio)
-        half = _states(runs["space M/2"], t)
-        d1 = _distances(main, half)
+        time_err = (_distances(main, _states(runs["time"], t)) / (1.0 - ratio) if time_run
+                    else np.full(len(t), np.nan))
         d2 = _distances(half, _states(runs["space M/4"], t))
-        nominal = nominal_order(num)
         seen = _observed_order(d1, d2, time_err)
-        # The nominal order, not the observed one: M/4 is often too coarse to show the order (three-bumps
-        # at M = 48: 1.1 for a true 3), and the observed order would overestimate such runs 6-fold.
-        q = nominal
         if np.isfinite(seen) and seen < nominal - 0.5:
             notes.append(f"observed spatial order {seen:.2f} (M, M/2, M/4) is below the nominal {nominal}: M/4 "
                          "may be too coarse to show it, or the error does not shrink with M as it should (an "
                          "error that does not shrink at all no self-convergence estimate can see)")
-        space_err = d1 / (2.0**q - 1.0)
+        space_err = runs["space"]
         est = Estimate(t=t, steps=res.steps[K], time=time_err, space=space_err, total=time_err + space_err,
                        order_space=q, order_observed=seen, ratio_time=ratio, cost_s=time.perf_counter() - t0,
-                       notes=notes)
+                       notes=notes, time_run=time_run)
         log.info("error estimate at t = %.6g: time %.3g, space %.3g (order %d, observed %.2f), total %.3g; "
                  "companions %.3g s", t[-1], est.time[-1], est.space[-1], q, seen, est.total[-1], est.cost_s)
         return est
@@ -293,6 +315,11 @@ def _state_at(res, t: float) -> np.ndarray | None:
     P = np.array([res.boundary_at(i) for i in idx])
     w = np.array([np.prod([(t - T[m]) / (T[i] - T[m]) for m in idx if m != i]) for i in idx])
     return np.tensordot(w, P, axes=(0, 0))
+
+
+def _last(a) -> float:
+    """The last value of an estimate's array (NaN: not known there)."""
+    return float(np.asarray(a)[-1])
 
 
 def _states(res, t: np.ndarray) -> list:

@@ -43,6 +43,9 @@ MEANING = {
                                "keep every chord within [1/f, f] x that; back to the usual points and M after; 0: off"),
     "numerics.mesh_passes": "Netgen's optimisation passes over a new mesh (0-10; 3, its default, gives the paper's "
                             "meshes; fewer: faster meshing, less regular triangles)",
+    "numerics.mesh_size": ("uniform (one interior size: a Γ2 edge, every chord one mesh edge) or estimate (each "
+                           "new mesh graded by a recovery estimate of the last solve's velocity gradient; chords "
+                           "split where it asks for it)"),
     "numerics.remesh": "every-step (the paper's: every state and stage), when-needed (move the mesh with Γ1, "
                        "remesh when it degrades) or per-step (a new mesh per step, moved for its stages)",
     "numerics.wave_check": "stop when a grid-scale wave of Γ1 grows at every one of 10 steps, 3-fold in all, at "
@@ -53,7 +56,8 @@ MEANING = {
     "numerics.tol": "wanted accuracy of the boundary positions (a length): runs, each estimated, with M, n_axis and "
                     "rtol chosen from the last until it is met (3 at most per family): a convex bud first in MINI / "
                     "moving mesh / rk45 while its estimates hold, then curved P2 / quintic / arclength, points "
-                    "following the bends (chord_turning 2) / rk23 / one mesh per step; 0: off",
+                    "following the bends (chord_turning 2) / rk23 / one mesh per step, graded by the estimate "
+                    "(mesh_size); 0: off",
     "numerics.tol_rel": "numerics.tol relative to the bud's size (the larger of its height and width); 0: off",
     "numerics.max_chord_change": "refuse a step that would change a chord of Γ1 by more than this fraction of its "
                                  "length (a fold starting): a fixed step fails naming the Δt that would do, an "

@@ -6,7 +6,8 @@ every state (the paper's, SPEC §3; every stage of a Runge–Kutta step too);
 one degrades (``ngslimb.moving``); ``"per-step"`` builds a new mesh for the state each
 step starts from and moves it for the step's other stages (for one-stage methods the
 same meshes as ``"every-step"``). Both
-take the run's :class:`~ngslimb.meshing.MeshSettings` and give
+take the run's :class:`~ngslimb.meshing.MeshSettings` (and its sizing, ``ngslimb.sizing``,
+whose local sizes each new mesh gets) and give
 ``domain(boundary, timings=None) -> MeshedDomain``, ``new_step()`` (called when a step
 ends) and a count ``nremesh``.
 """
@@ -25,13 +26,14 @@ class EveryStep:
 
     name = "every-step"
 
-    def __init__(self, settings: MeshSettings):
-        self.settings = settings
+    def __init__(self, settings: MeshSettings, sizing=None):
+        self.settings, self.sizing = settings, sizing
         self.nremesh = 0
 
     def domain(self, boundary: Boundary, timings: dict | None = None) -> MeshedDomain:
         self.nremesh += 1
-        return mesh_domain(boundary, self.settings, timings=timings)
+        field = None if self.sizing is None else self.sizing.field()
+        return mesh_domain(boundary, self.settings, timings=timings, size_field=field)
 
     def new_step(self) -> None:
         """A step ends (nothing to do: every state gets its own mesh)."""
@@ -43,24 +45,24 @@ class _Entry:
     def __init__(self, name: str, make):
         self.name, self._make = name, make
 
-    def make(self, settings: MeshSettings):
-        """The mesher for a run with these settings."""
-        return self._make(settings)
+    def make(self, settings: MeshSettings, sizing=None):
+        """The mesher for a run with these settings (and its sizing, ``ngslimb.sizing``: local sizes)."""
+        return self._make(settings, sizing)
 
     def __repr__(self) -> str:
         return f"<mesher {self.name}>"
 
 
-def _moving(settings: MeshSettings):
+def _moving(settings: MeshSettings, sizing=None):
     from .moving import MovingMesh
 
-    return MovingMesh(settings)
+    return MovingMesh(settings, sizing=sizing)
 
 
-def _per_step(settings: MeshSettings):
+def _per_step(settings: MeshSettings, sizing=None):
     from .moving import MovingMesh
 
-    return MovingMesh(settings, fresh_each_step=True)
+    return MovingMesh(settings, fresh_each_step=True, sizing=sizing)
 
 
 #: Meshers by name (``numerics.remesh``).

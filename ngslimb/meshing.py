@@ -356,7 +356,7 @@ def _spline_geometry(boundary: Boundary, n_axis: int, C, bent):
 
 
 def mesh_domain(boundary: Boundary, settings: MeshSettings | None = None, *, curve=None, timings: dict | None = None,
-                split_ok: bool | None = None, **options) -> MeshedDomain:
+                split_ok: bool | None = None, size_field=None, **options) -> MeshedDomain:
     """Triangulate Ω_h bounded by Γ1 (the points A0…AM) and the axis Γ2 (SPEC §3).
 
     Parameters
@@ -373,6 +373,9 @@ def mesh_domain(boundary: Boundary, settings: MeshSettings | None = None, *, cur
         If given, seconds spent are added under "geometry" and "meshing".
     split_ok : bool, optional
         The opposite of ``whole_chords`` (kept for older scripts).
+    size_field : (ndarray (n, 2), ndarray (n,)), optional
+        Local mesh sizes at points (``ngslimb.sizing``), below the uniform size; a
+        chord longer than the size there is split, on purpose (no whole-chord retries).
     **options
         Fields of :class:`MeshSettings` (n_axis, maxh, grading, geometry_order, fit,
         whole_chords, time_limit, split), when `settings` is not given.
@@ -408,8 +411,10 @@ def mesh_domain(boundary: Boundary, settings: MeshSettings | None = None, *, cur
     geo = _spline_geometry(boundary, settings.n_axis, C, bent)
     t1 = time.perf_counter()
     params = dict(maxh=h, grading=settings.grading, optsteps2d=settings.passes, **geometry.mesher_options())
+    if size_field is not None:
+        params = {"mp": _local_sizes(params, h, *size_field)}
     ngmesh = _generate(geo, settings.time_limit or TIME_LIMIT, **params)
-    if settings.whole_chords and settings.maxh is None and _splits_chords(ngmesh, boundary.M):
+    if size_field is None and settings.whole_chords and settings.maxh is None and _splits_chords(ngmesh, boundary.M):
         ngmesh = _whole_chord_mesh(boundary, settings, C, bent, h, ngmesh)
     _check_triangles(ngmesh)
     if settings.split is not None:
@@ -437,6 +442,17 @@ def _whole_chord_mesh(boundary, settings, C, bent, h, first):
             return ngmesh
     log.info("Netgen splits chords of Γ1 even with a free grading: the multiplier is tied on the split chords")
     return first
+
+
+def _local_sizes(params: dict, h: float, xy, sizes):
+    """Netgen's meshing parameters `params` with the local sizes below `h` at the points `xy`."""
+    from netgen.meshing import MeshingParameters
+
+    mp = MeshingParameters(**params)
+    for (x, y), hk in zip(np.asarray(xy, dtype=float), np.asarray(sizes, dtype=float), strict=True):
+        if hk < h:
+            mp.RestrictH(x=float(x), y=float(y), z=0.0, h=float(hk))
+    return mp
 
 
 def _splits_chords(ngmesh, M: int) -> bool:

@@ -151,6 +151,10 @@ class MovingMesh:
         reference mesh's smallest angle, at least 10°.
     max_stretch : float
         Largest factor by which a triangle's area may grow or shrink (default 4).
+    fresh_each_step : bool
+        A new mesh for every step, moved for its other stages (``"per-step"``).
+    sizing : optional
+        The run's sizing (``ngslimb.sizing``): local sizes for each new mesh.
 
     Attributes
     ----------
@@ -161,7 +165,7 @@ class MovingMesh:
     """
 
     def __init__(self, settings: MeshSettings | dict | None = None, min_angle: float | None = None,
-                 max_stretch: float = 4.0, fresh_each_step: bool = False):
+                 max_stretch: float = 4.0, fresh_each_step: bool = False, sizing=None):
         if not isinstance(settings, MeshSettings):
             settings = MeshSettings(**dict(settings or {}))
         if not max_stretch > 1:
@@ -170,6 +174,7 @@ class MovingMesh:
         self.min_angle = min_angle
         self.max_stretch = float(max_stretch)
         self.fresh_each_step = bool(fresh_each_step)
+        self.sizing = sizing
         self.nremesh = 0
         self.nmoves = 0
         self._ref: _Reference | None = None
@@ -206,10 +211,12 @@ class MovingMesh:
             if timings is not None:
                 timings["meshing"] = timings.get("meshing", 0.0) + (time.perf_counter() - t0)
             return moved
+        # The local sizes first: from the last solve, on the mesh still in that solve's position.
+        field = None if self.sizing is None else self.sizing.field()
         if self._ref is not None:
             log.debug("moving mesh: remesh after %d moves", self.nmoves)
             self._ref.domain.mesh.UnsetDeformation()
-        new = mesh_domain(boundary, self.settings, timings=timings)
+        new = mesh_domain(boundary, self.settings, timings=timings, size_field=field)
         # A fresh mesh is its own state (with the fit of a curved Γ1, if any).
         self._ref, self._new, self._fresh = None, replace(new, coordinates=new.vertex_coordinates()), False
         self.nremesh += 1

@@ -32,6 +32,7 @@ from .integrators import chord_limit, get_integrator, integrator_options
 from .kappa import KAPPA, KappaSource
 from .linsolve import LinearSolver, linear_solver
 from .meshers import MESHERS
+from .sizing import MESH_SIZES
 from .meshing import MeshSettings
 from .motion import MOTIONS, Motion
 from .points import POINTS, PointMode, check_band, check_turning, point_manager
@@ -75,6 +76,8 @@ class Numerics:
     dt, t_end : float
     estimator : NoEstimate or Companions
         How the run's errors are estimated (``ngslimb.estimate``).
+    mesh_size : registry entry of ``sizing.MESH_SIZES``
+        How each new mesh is sized: uniformly, or graded by an estimate of the last solve.
     max_chord_change : float
         The largest change of a chord in one step, relative to its length (0: no
         limit); see ``Integrator.max_chord_change``.
@@ -101,11 +104,18 @@ class Numerics:
     estimator: object = ESTIMATES["none"]
     max_chord_change: float = 0.5
     chord_turning: float = 0.0
+    mesh_size: object = MESH_SIZES["uniform"]
 
     # -- what a run builds from them ----------------------------------------------------
-    def make_mesher(self):
-        """The mesher of a run: ``domain(boundary, timings=None)`` and ``nremesh``."""
-        return self.mesher.make(self.mesh)
+    def make_sizing(self):
+        """A run's sizing: ``observe(solution)`` after each solve, ``field()`` for the next mesh
+        (``ngslimb.sizing``)."""
+        return self.mesh_size.make(self.order)
+
+    def make_mesher(self, sizing=None):
+        """The mesher of a run: ``domain(boundary, timings=None)`` and ``nremesh``; each new mesh gets the local
+        sizes of `sizing` (:meth:`make_sizing`), if given."""
+        return self.mesher.make(self.mesh, sizing)
 
     def make_solver(self, physics):
         """The :class:`~ngslimb.stokes.StokesSolver` of these numerics."""
@@ -142,8 +152,9 @@ class Numerics:
         """One line: the choice on every axis."""
         geo = self.geometry.name + (f" {self.geometry.order}" if self.geometry.curved else "")
         return (f"{self.element.name} {self.order}, {geo}, {self.curve} curvature at {self.kappa.name}, "
-                f"{self.tension.name} surface tension, {self.integrator.name}, {self.mesher.name} meshing, "
-                f"points {self.points.name}, {self.motion.name} motion, {self.solver.name}"
+                f"{self.tension.name} surface tension, {self.integrator.name}, {self.mesher.name} meshing"
+                + ("" if not self.mesh_size.graded else f" graded by the {self.mesh_size.name}")
+                + f", points {self.points.name}, {self.motion.name} motion, {self.solver.name}"
                 + ("" if self.skin.name == "paper" else f", {self.skin.name} skin"))
 
 
@@ -197,7 +208,7 @@ def compose(numerics: Mapping, *, gamma_uses_s: bool = False, integrator=None, s
         solver=linear_solver(n["inverse"] if solver is None else solver),
         guards=guards_for(n),
         dt=float(n["dt"]), t_end=float(n["t_end"]), estimator=ESTIMATES.lookup(n["estimate"]),
-        max_chord_change=chord_limit(n["max_chord_change"]),
+        max_chord_change=chord_limit(n["max_chord_change"]), mesh_size=MESH_SIZES.lookup(n["mesh_size"]),
     )
 
 

@@ -67,7 +67,8 @@ class RightHandSide:
         self.physics = physics
         self.curve = numerics.curve
         self.motion = numerics.motion
-        self.mesher = numerics.make_mesher()
+        self.sizing, self.graded = numerics.make_sizing(), numerics.mesh_size.graded
+        self.mesher = numerics.make_mesher(self.sizing)
         self.solver = numerics.make_solver(physics)
         self.uses_dt = numerics.tension.implicit
         self.dt = numerics.dt  # the step size of a solve that is not part of a step
@@ -113,6 +114,9 @@ class RightHandSide:
             sol = self.solver.solve(domain, t, curve=curve, dt=self.dt if dt is None else dt)
             for k, v in sol.timings.items():
                 tm[k] = tm.get(k, 0.0) + v
+            if self.graded:
+                self.sizing.observe(sol)  # the next mesh's local sizes come from it
+                tm["sizing"] = self.sizing.seconds
         first = self.solved(boundary) is None
         # The growth integral now, while a moving mesh is in this state's position.
         if first and np.isnan(known) and growth:

@@ -57,6 +57,7 @@ NUMERICS = {
     "chord_band": (FLOATS, []),  # [lo, hi]: re-place M = L/h0 points when a chord leaves [lo h0, hi h0]
     "chord_turning": (float, 0.0),  # f > 1: points by curvature (and more) where a chord turns > f x Γ1(0)'s
     "mesh_passes": (int, 3),  # Netgen's optimisation passes over a new mesh (3: its default, the paper's meshes)
+    "mesh_size": (str, "uniform"),  # "estimate": graded by a recovery estimate of the last solve (ngslimb.sizing)
     "remesh": (str, "every-step"),  # "when-needed": move the mesh with Γ1; "per-step": moved for the stages
     "min_gap": (float, 0.1),  # stop when two non-neighbouring parts of Γ1 come closer (in chord lengths); 0: off
     "max_chord_change": (float, 0.5),  # refuse a step changing a chord by more than this of its length; 0: off

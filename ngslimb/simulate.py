@@ -38,7 +38,7 @@ log = logging.getLogger(__name__)
 
 
 def simulate(scene, *, integrator=None, solver=None, callback=None, observers=(), resume: Checkpoint | None = None,
-             **numerics) -> Result:
+             estimate_above: float | None = None, **numerics) -> Result:
     """Run a scene: a mesh and a Stokes solve per stage, the boundary moved by (27).
 
     Parameters
@@ -55,6 +55,10 @@ def simulate(scene, *, integrator=None, solver=None, callback=None, observers=()
         Receive every state (:class:`Frame`), e.g. file writers and progress bars.
     resume : Checkpoint, optional
         Go on from this state instead of Γ1(0); steps are numbered on from it.
+    estimate_above : float, optional
+        With ``numerics.estimate = "companions"``: where the spatial estimate alone is
+        above this, the time companion is not run (its part NaN; ``numerics.tol``'s runs
+        that cannot be its result, ``ngslimb.accuracy``).
     **numerics
         Overrides of the scene's keys by name (``dt=1e-3``, ``element="taylor-hood"``),
         as in :meth:`Scene.replace`.
@@ -79,9 +83,9 @@ def simulate(scene, *, integrator=None, solver=None, callback=None, observers=()
         # they finish once, with the result that carries the tolerance's outcome.
         held = [_Unfinished(ob) for ob in observers]
 
-        def one(sc, final):
+        def one(sc, final, above=None):
             return simulate(sc, integrator=integrator, solver=solver, callback=callback if final else None,
-                            observers=held if final else ())
+                            observers=held if final else (), estimate_above=above)
 
         res = run_to_tolerance(scene, tol, one)
         res.wall_time = time.perf_counter() - wall0
@@ -94,7 +98,8 @@ def simulate(scene, *, integrator=None, solver=None, callback=None, observers=()
     if estimator.active and not res.interrupted and len(res.t) > 1:
         # Companion runs of the same scene (ngslimb.estimate), with the same overrides.
         res.estimate = estimator.estimate(
-            scene, res, lambda sc, start, integ: simulate(sc, integrator=integ, solver=solver, resume=start))
+            scene, res, lambda sc, start, integ: simulate(sc, integrator=integ, solver=solver, resume=start),
+            skip_time_above=estimate_above)
         res.diagnostics.update(res.estimate.columns(res.diagnostics["step"]))
     res.wall_time = time.perf_counter() - wall0
     (log.info if res.status == "finished" else log.warning)(
@@ -305,7 +310,8 @@ def solve_state(scene, points, t: float = 0.0):
     Returns
     -------
     StokesSolution
-        With ``.domain`` the mesh it was solved on.
+        With ``.domain`` the mesh it was solved on (with ``numerics.mesh_size =
+        "estimate"``, graded by the estimate of a first solve on the uniform mesh).
 
     Raises
     ------
@@ -318,4 +324,11 @@ def solve_state(scene, points, t: float = 0.0):
                              "saved state does not hold: the run's own files have its solutions (RunWriter)")
     b = points if isinstance(points, Boundary) else Boundary(points)
     num = scene.compose()
-    return num.make_solver(scene.make_physics()).solve(mesh_domain(b, num.mesh), t, dt=num.dt)
+    solver = num.make_solver(scene.make_physics())
+    sol = solver.solve(mesh_domain(b, num.mesh), t, dt=num.dt)
+    if num.mesh_size.graded:
+        # A graded run's mesh comes from the solve before it: this state's own on the uniform mesh, here.
+        sizing = num.make_sizing()
+        sizing.observe(sol)
+        sol = solver.solve(mesh_domain(b, num.mesh, size_field=sizing.field()), t, dt=num.dt)
+    return sol

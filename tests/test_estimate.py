@@ -233,17 +233,20 @@ def test_a_sawtooth_time_error_tightens_rtol_linearly():
 
 
 def _fake_runs(outcomes):
-    """A ``run(scene, final)`` for run_to_tolerance that answers from `outcomes` ((status, space, time) per
-    run, in order) and records each run's (M, rtol)."""
+    """A ``run(scene, final, above)`` for run_to_tolerance that answers from `outcomes` ((status, space, time) per
+    run, in order) and records each run's (M, rtol, above); as the companions do, a run whose spatial part is
+    above `above` has no time part."""
     from types import SimpleNamespace
 
     asked = []
 
-    def run(scene, final):
+    def run(scene, final, above=None):
         status, space, tm = outcomes[len(asked)]
-        asked.append((scene.shape["M"], scene.numerics["rtol"]))
+        asked.append((scene.shape["M"], scene.numerics["rtol"], above))
+        timed = above is None or not space > above
+        tm = tm if timed else np.nan
         est = SimpleNamespace(space=np.array([space]), time=np.array([tm]), total=np.array([space + tm]),
-                              order_observed=np.nan, order_space=3)
+                              order_observed=np.nan, order_space=3, time_run=timed)
         return SimpleNamespace(status=status, message=f"run {len(asked)} {status}", estimate=est)
 
     return run, asked
@@ -259,7 +262,7 @@ def test_a_tolerance_run_that_fails_is_run_again_finer(first, second):
 
     run, asked = _fake_runs([first, ("finished", 1e-4, 1e-4)])
     res = run_to_tolerance(nl.scenes.load("three-bumps"), 1e-3, run)
-    assert asked == [(48, PILOT_RTOL), second]
+    assert [a[:2] for a in asked] == [(48, PILOT_RTOL), second]
     assert res.tolerance["met"] and [r["M"] for r in res.tolerance["runs"]] == [48, second[0]]
 
 
@@ -292,8 +295,55 @@ def test_a_spatial_companion_that_fails_on_the_runs_steps_goes_again_on_halved_s
         return r
 
     est = ESTIMATES["companions"].estimate(sc, res, run)
-    assert [m for m, _ in calls] == [M, M // 2, M // 2, M // 4]
-    assert calls[2][1] == calls[0][1] == 2 * res.nsteps  # M/2 again, on the time companion's halved steps
-    assert calls[3][1] == res.nsteps  # M/4 on the run's own
+    assert [m for m, _ in calls] == [M // 2, M // 2, M // 4, M]
+    assert calls[1][1] == calls[3][1] == 2 * res.nsteps  # M/2 again, on the time companion's halved steps
+    assert calls[2][1] == res.nsteps  # M/4 on the run's own
     assert np.isfinite(est.space[-1]) and np.isfinite(est.total[-1])
     assert any("on halved steps" in n for n in est.notes)
+
+
+def test_a_run_whose_spatial_estimate_alone_is_too_large_gets_no_time_companion():
+    from ngslimb.estimate import ESTIMATES
+
+    sc = _ellipse().with_values({"shape.M": 12, "numerics.n_axis": 6, "numerics.t_end": 0.008})
+    res = nl.simulate(sc)
+    labels = []
+
+    def run(scene, start, integ):
+        labels.append(scene.shape["M"])
+        return nl.simulate(scene, integrator=integ, resume=start)
+
+    full = ESTIMATES["companions"].estimate(sc, res, run)
+    assert labels == [6, 3, 12] and full.time_run and np.isfinite(full.total[-1]) and full.space[-1] > 0
+    labels.clear()
+    lean = ESTIMATES["companions"].estimate(sc, res, run, skip_time_above=0.5 * full.space[-1])
+    assert labels == [6, 3]  # no time companion
+    assert not lean.time_run and np.isnan(lean.time[-1]) and np.isnan(lean.total[-1])
+    assert lean.space[-1] == pytest.approx(full.space[-1], rel=1e-12)
+    assert any("time companion not run" in n for n in lean.notes)
+
+
+def test_under_a_tolerance_a_run_that_cannot_be_the_result_is_not_time_estimated():
+    from ngslimb.accuracy import MAX_RUNS, PILOT_RTOL, run_to_tolerance
+
+    tol = 1e-3
+    # The pilot's spatial part alone is above tol: no time companion; the next run's rtol follows the cap.
+    run, asked = _fake_runs([("finished", 4e-3, 1e-4), ("finished", 2e-4, 1e-4)])
+    res = run_to_tolerance(nl.scenes.load("three-bumps"), tol, run)
+    assert [a[2] for a in asked] == [tol, tol]
+    assert res.tolerance["met"] and [r["time_estimated"] for r in res.tolerance["runs"]] == [False, True]
+    assert res.tolerance["runs"][0]["estimate"] == 4e-3  # the spatial part: a lower bound
+    assert asked[1][0] > 48 and asked[1][1] < PILOT_RTOL
+    # The last run allowed is always estimated in full.
+    run, asked = _fake_runs([("finished", 4e-3, 1e-4)] * MAX_RUNS)
+    res = run_to_tolerance(nl.scenes.load("three-bumps"), tol, run)
+    assert [a[2] for a in asked] == [tol] * (MAX_RUNS - 1) + [None] and not res.tolerance["met"]
+    assert np.isfinite(res.tolerance["runs"][-1]["estimate"]) and res.tolerance["runs"][-1]["time_estimated"]
+
+
+def test_a_finer_run_keeps_the_scenes_axis_edges():
+    """n_axis in proportion below the scene's M (the convex pilot at M/2), the scene's own above it."""
+    from ngslimb.accuracy import axis_edges
+
+    assert [axis_edges(M, 48, 20) for M in (12, 24, 48, 96, 480)] == [5, 10, 20, 20, 20]
+    assert axis_edges(4, 48, 20) == 2
