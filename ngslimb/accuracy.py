@@ -44,7 +44,8 @@ its companions (``ngslimb.estimate``):
    which keeps the pair's accuracy-limited step in the pilot's proportion to its
    stability limit; the next run's own estimate checks the rest. A run that may
    not be the last gets its time companion only where its spatial estimate alone
-   is within the tolerance (else it cannot be the result, and the companion costs
+   is within the tolerance (else, or where its M/2 companion failed, it cannot be
+   the result, and the companion costs
    twice the run: three-bumps' pilot at M = 48, 3.1 s instead of 7.8 s); the next
    rtol then follows the cap alone.
 
@@ -327,10 +328,10 @@ def _finer(res, est, M: int, rtol: float):
     smaller = rtol / RETRY_FACTOR if rtol > RETRY_FACTOR * RTOL_MIN else None
     if res.status == "failed":
         return None if smaller is None else (M, smaller, f"failed ({res.message})")
-    if res.status != "finished" or est is None or np.isfinite(est.total[-1]) or not est.time_run:
+    if res.status != "finished" or est is None or np.isfinite(est.total[-1]):
         return None
     if not np.isfinite(est.space[-1]) and 2 * M <= M_MAX:
         return 2 * M, rtol, "its M/2 companion failed"
-    if not np.isfinite(est.time[-1]) and smaller is not None:
+    if est.time_run and not np.isfinite(est.time[-1]) and smaller is not None:
         return M, smaller, "its halved-step companion failed"
-    return None
+    return None  # its time companion not run (the spatial part alone above tol): planned as usual

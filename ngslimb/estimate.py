@@ -159,9 +159,10 @@ class Companions:
         """Run the companions of `res` (a Result of `scene`) with ``run(scene, resume, integrator) -> Result``.
 
         The spatial companions run first; with `skip_time_above`, where the spatial estimate
-        at the last time is already above it, the time companion is not run and the time
-        part is NaN (``Estimate.time_run`` False): ``numerics.tol``'s runs that cannot be
-        its result (``ngslimb.accuracy``) save its cost, twice the run's.
+        at the last time is above it (or not known: the M/2 companion failed), the time
+        companion is not run and the time part is NaN (``Estimate.time_run`` False):
+        ``numerics.tol``'s runs that cannot be its result (``ngslimb.accuracy``) save its
+        cost, twice the run's.
 
         Returns
         -------
@@ -180,10 +181,12 @@ class Companions:
         # The nominal order, not the observed one: M/4 is often too coarse to show the order (three-bumps
         # at M = 48: 1.1 for a true 3), and the observed order would overestimate such runs 6-fold.
         q = nominal
+        space_err = np.full(len(t), np.nan)
         for label in ("space M/2", "space M/4", "time"):
-            if label == "time" and skip_time_above is not None and _last(runs["space"]) > skip_time_above:
-                notes.append(f"time companion not run: the spatial estimate alone, {_last(runs['space']):.3g}, is "
-                             f"above {skip_time_above:.3g}")
+            if label == "time" and skip_time_above is not None and not _last(space_err) <= skip_time_above:
+                # Above the bound, or not known (the M/2 companion failed): no total within it either.
+                notes.append(f"time companion not run: the spatial estimate alone, {_last(space_err):.3g}, is "
+                             f"not within {skip_time_above:.3g}")
                 break
             sc, resume, integ = companions[label]
             r = run(sc, resume, integ)
@@ -200,7 +203,7 @@ class Companions:
             if label == "space M/2":
                 half = _states(r, t)
                 d1 = _distances(main, half)
-                runs["space"] = d1 / (2.0**q - 1.0)
+                space_err = d1 / (2.0**q - 1.0)
         time_run = "time" in runs
         ratio = 2.0 ** -num.integrator.order
         time_err = (_distances(main, _states(runs["time"], t)) / (1.0 - ratio) if time_run
@@ -211,7 +214,6 @@ class Companions:
             notes.append(f"observed spatial order {seen:.2f} (M, M/2, M/4) is below the nominal {nominal}: M/4 "
                          "may be too coarse to show it, or the error does not shrink with M as it should (an "
                          "error that does not shrink at all no self-convergence estimate can see)")
-        space_err = runs["space"]
         est = Estimate(t=t, steps=res.steps[K], time=time_err, space=space_err, total=time_err + space_err,
                        order_space=q, order_observed=seen, ratio_time=ratio, cost_s=time.perf_counter() - t0,
                        notes=notes, time_run=time_run)

@@ -243,7 +243,7 @@ def _fake_runs(outcomes):
     def run(scene, final, above=None):
         status, space, tm = outcomes[len(asked)]
         asked.append((scene.shape["M"], scene.numerics["rtol"], above))
-        timed = above is None or not space > above
+        timed = above is None or space <= above
         tm = tm if timed else np.nan
         est = SimpleNamespace(space=np.array([space]), time=np.array([tm]), total=np.array([space + tm]),
                               order_observed=np.nan, order_space=3, time_run=timed)
@@ -254,7 +254,7 @@ def _fake_runs(outcomes):
 
 @pytest.mark.parametrize("first, second", [
     (("failed", 1e-3, 1e-3), (48, 1e-5)),  # failed on its way (a cusp forming): smaller steps, same points
-    (("finished", np.nan, 1e-4), (96, 1e-3)),  # the M/2 companion failed: twice the points
+    (("finished", np.nan, 1e-4), (96, 1e-3)),  # the M/2 companion failed: twice the points (no time companion)
     (("finished", 1e-4, np.nan), (48, 1e-5)),  # the halved steps failed: smaller steps
 ])
 def test_a_tolerance_run_that_fails_is_run_again_finer(first, second):
@@ -347,3 +347,15 @@ def test_a_finer_run_keeps_the_scenes_axis_edges():
 
     assert [axis_edges(M, 48, 20) for M in (12, 24, 48, 96, 480)] == [5, 10, 20, 20, 20]
     assert axis_edges(4, 48, 20) == 2
+
+
+def test_a_run_at_the_bounds_without_its_time_part_is_run_again_with_it(monkeypatch):
+    """Where nothing is left to refine (here M_MAX = the pilot's M) a run whose time companion was skipped is
+    the result: the same run once more, with it."""
+    from ngslimb import accuracy
+
+    monkeypatch.setattr(accuracy, "M_MAX", 48)
+    run, asked = _fake_runs([("finished", 4e-3, 1e-4), ("finished", 4e-3, 1e-4)])
+    res = accuracy.run_to_tolerance(nl.scenes.load("three-bumps"), 1e-3, run)
+    assert asked == [(48, accuracy.PILOT_RTOL, 1e-3), (48, accuracy.PILOT_RTOL, None)]
+    assert res.tolerance["runs"][-1]["time_estimated"] and not res.tolerance["met"]
