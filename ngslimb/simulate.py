@@ -57,8 +57,9 @@ def simulate(scene, *, integrator=None, solver=None, callback=None, observers=()
         Go on from this state instead of Γ1(0); steps are numbered on from it.
     estimate_above : float, optional
         With ``numerics.estimate = "companions"``: where the spatial estimate alone is
-        above this, the time companion is not run (its part NaN; ``numerics.tol``'s runs
-        that cannot be its result, ``ngslimb.accuracy``).
+        above this, the time companion is not run (its part NaN), and a run that fails
+        is not estimated (``numerics.tol``'s runs that cannot be its result,
+        ``ngslimb.accuracy``).
     **numerics
         Overrides of the scene's keys by name (``dt=1e-3``, ``element="taylor-hood"``),
         as in :meth:`Scene.replace`.
@@ -95,7 +96,9 @@ def simulate(scene, *, integrator=None, solver=None, callback=None, observers=()
     run = _Run(scene, scene.compose(integrator=integrator, solver=solver), resume, observers, callback)
     res = run.execute()
     estimator = run.num.estimator
-    if estimator.active and not res.interrupted and len(res.t) > 1:
+    # Under numerics.tol (estimate_above given) a failed run is run again, not estimated.
+    wanted = estimate_above is None or res.status == "finished"
+    if estimator.active and wanted and not res.interrupted and len(res.t) > 1:
         # Companion runs of the same scene (ngslimb.estimate), with the same overrides.
         res.estimate = estimator.estimate(
             scene, res, lambda sc, start, integ: simulate(sc, integrator=integ, solver=solver, resume=start),

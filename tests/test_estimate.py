@@ -359,3 +359,12 @@ def test_a_run_at_the_bounds_without_its_time_part_is_run_again_with_it(monkeypa
     res = accuracy.run_to_tolerance(nl.scenes.load("three-bumps"), 1e-3, run)
     assert asked == [(48, accuracy.PILOT_RTOL, 1e-3), (48, accuracy.PILOT_RTOL, None)]
     assert res.tolerance["runs"][-1]["time_estimated"] and not res.tolerance["met"]
+
+
+def test_under_a_tolerance_a_run_that_does_not_finish_is_not_estimated():
+    """Its companions would estimate a history the retry replaces; without a tolerance it is estimated."""
+    sc = _semicircle(**{"numerics.dt": 0.02})
+    stop = lambda integrator: integrator.nsteps < 3  # noqa: E731 -- stops the run after step 3
+    assert nl.simulate(sc, callback=stop, estimate_above=1.0).estimate is None
+    res = nl.simulate(sc, callback=stop)
+    assert res.status == "stopped" and res.estimate is not None
