@@ -51,7 +51,7 @@ its companions (``ngslimb.estimate``):
 
 The result is the last run, with its own estimate; its message names the chosen
 settings and says whether the tolerance is met (and if not, what was reached). M,
-``n_axis``, rtol and atol are chosen under ``tol``; of a family's keys (element,
+rtol and atol are chosen under ``tol`` (``n_axis`` follows M below the scene's); of a family's keys (element,
 order, curved, curvature, kappa_at, redistribute, chord_turning, integrator, remesh, mesh_size) a scene's own value wins
 where it is not the default (an adaptive integrator only), and the spatial law then
 follows the numerics' nominal order (q' = nominal − ½).
