@@ -53,7 +53,7 @@ MEANING = {
     "numerics.estimate": "none, or companions: estimate the time and spatial error of the boundary positions "
                          "from three companion runs (the run's steps halved; its steps on M/2 and M/4 points), "
                          "written to summary.json and diagnostics.csv (about 2.4 times the run's cost more)",
-    "numerics.tol": "wanted accuracy of the boundary positions (a length): runs, each estimated, with M, n_axis and "
+    "numerics.tol": "wanted accuracy of the boundary positions (a length): runs, each estimated, with M and "
                     "rtol chosen from the last until it is met (3 at most per family): a convex bud first in MINI / "
                     "moving mesh / rk45 while its estimates hold, then curved P2 / quintic / arclength, points "
                     "following the bends (chord_turning 2) / rk23 / one mesh per step, graded by the estimate "
