@@ -32,6 +32,7 @@ def option_axes() -> dict[str, list]:
     from .meshers import MESHERS
     from .motion import MOTIONS
     from .points import POINTS
+    from .sizing import MESH_SIZES
     from .tension import TENSION
 
     return {
@@ -42,6 +43,7 @@ def option_axes() -> dict[str, list]:
         "numerics.integrator": list(INTEGRATORS),
         "numerics.surface_tension": list(TENSION),
         "numerics.remesh": list(MESHERS),
+        "numerics.mesh_size": list(MESH_SIZES),
         "numerics.redistribute": list(POINTS),
         "numerics.motion": list(MOTIONS),
         "numerics.inverse": list(SOLVERS),
