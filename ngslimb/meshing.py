@@ -26,8 +26,8 @@ from .boundary import Boundary
 from .errors import MeshingError, ParameterError
 from .geometry import Geometry, geometry_of
 
-__all__ = ["MeshSettings", "MeshedDomain", "SPLITS", "mesh_domain", "check_mesh_size", "matched_n_axis", "triangles",
-           "triangle_quality"]
+__all__ = ["MeshSettings", "MeshedDomain", "SPLITS", "SPLIT_CHILDREN", "mesh_domain", "check_mesh_size",
+           "matched_n_axis", "triangles", "triangle_quality"]
 
 log = logging.getLogger(__name__)
 
@@ -43,6 +43,9 @@ MAX_TRIANGLES = 2_000_000
 #: splits every triangle at its barycentre into three (Netgen keeps the vertex
 #: numbers and the boundary segments, and appends the barycentres).
 SPLITS = {"alfeld": lambda ngmesh: ngmesh.SplitAlfeld()}
+#: Triangles each split makes of one of Netgen's (a local size measured on the split mesh is
+#: √(this) times smaller than the size Netgen meshed at).
+SPLIT_CHILDREN = {"alfeld": 3}
 
 # Netgen rounds a segment's length over the local mesh size to a number of pieces:
 # measured, a chord stays whole up to 1.45 × maxh and splits from 1.5 × maxh on.

@@ -110,7 +110,7 @@ class Numerics:
     def make_sizing(self):
         """A run's sizing: ``observe(solution)`` after each solve, ``field()`` for the next mesh
         (``ngslimb.sizing``)."""
-        return self.mesh_size.make(self.order)
+        return self.mesh_size.make(self.order, split=self.mesh.split)
 
     def make_mesher(self, sizing=None):
         """The mesher of a run: ``domain(boundary, timings=None)`` and ``nremesh``; each new mesh gets the local

@@ -63,7 +63,7 @@ class Uniform:
     name = "uniform"
     graded = False
 
-    def make(self, order: int):
+    def make(self, order: int, split: str | None = None):
         """The sizing of one run."""
         return _Fixed()
 
@@ -81,9 +81,12 @@ class Recovery:
     #: Smallest size, relative to the shortest chord of Γ1.
     FLOOR = 0.25
 
-    def make(self, order: int):
-        """The sizing of one run whose velocity has polynomial order `order`."""
-        return _Graded(max(1, int(order)), self)
+    def make(self, order: int, split: str | None = None):
+        """The sizing of one run whose velocity has polynomial order `order`, on meshes refined by
+        `split` (a key of ``meshing.SPLITS``, or None)."""
+        from .meshing import SPLIT_CHILDREN
+
+        return _Graded(max(1, int(order)), self, SPLIT_CHILDREN.get(split, 1) if split else 1)
 
     def __repr__(self) -> str:
         return "<mesh size estimate>"
@@ -92,8 +95,10 @@ class Recovery:
 class _Graded:
     """One run's graded sizing: the field of the last solve observed."""
 
-    def __init__(self, order: int, rule: Recovery):
+    def __init__(self, order: int, rule: Recovery, children: int = 1):
         self.order, self.rule = order, rule
+        # A split mesh's triangles are `children` to each of Netgen's: sizes are Netgen's, √children larger.
+        self.scale = math.sqrt(children)
         self._field = self._last = None
         self.seconds = 0.0  # spent on the estimate
 
@@ -119,7 +124,7 @@ class _Graded:
         domain = solution.domain
         eta = self.indicators(solution)
         area = _areas(domain.mesh)
-        h = np.sqrt(4.0 * area / math.sqrt(3.0))  # the side of an equilateral triangle of that area
+        h = self.scale * np.sqrt(4.0 * area / math.sqrt(3.0))  # the side of an equilateral triangle of that area
         ok = np.isfinite(eta) & (eta > 0)
         if not ok.any() or math.sqrt(float(np.sum(eta[ok] ** 2))) <= RESOLVED * _gradient_norm(solution.velocity,
                                                                                                   domain.mesh):

@@ -50,14 +50,9 @@ def test_a_graded_mesh_is_finer_where_the_bud_bends():
     its smallest near Γ1's notch, where it splits chords; the uniform mesh splits none."""
     import ngsolve as ng
 
-    from ngslimb.rhs import RightHandSide
-
-    sc = _bumps(**{"numerics.mesh_size": "estimate", "numerics.element": "taylor-hood"})
-    rhs = RightHandSide(sc.make_physics(), sc.compose())
-    b = sc.make_boundary()
-    first = rhs.solve(0.0, b).domain  # no solve before it: the uniform mesh
-    rhs.keep_only(b)
-    graded = rhs.solve(0.0, nl.Boundary(b.points.copy())).domain  # the same boundary, meshed after the solve
+    # The first mesh has no solve before it (uniform); the second, of the same boundary, is graded by its solve.
+    first, graded = _graded_after_one_solve(_bumps(**{"numerics.mesh_size": "estimate",
+                                                      "numerics.element": "taylor-hood"}))
     assert len(first.inserted) == 0 and len(graded.inserted) > 0
     assert graded.mesh.ne > first.mesh.ne
     area = np.asarray(ng.Integrate(ng.CF(1.0), graded.mesh, element_wise=True).NumPy())
@@ -104,3 +99,24 @@ def test_a_graded_mesh_is_closer_to_a_fine_reference_than_the_uniform_one():
         assert res.status == "finished", res.message
         err[ms] = hausdorff(res.final_boundary, ref.final_boundary)
     assert err["estimate"] < err["uniform"] / 5, err
+
+
+def _graded_after_one_solve(sc):
+    from ngslimb.rhs import RightHandSide
+
+    rhs = RightHandSide(sc.make_physics(), sc.compose())
+    b = sc.make_boundary()
+    first = rhs.solve(0.0, b).domain
+    rhs.keep_only(b)
+    return first, rhs.solve(0.0, nl.Boundary(b.points.copy())).domain
+
+
+def test_a_split_mesh_is_graded_at_netgens_sizes():
+    """Scott–Vogelius meshes are Alfeld splits (3 triangles of each of Netgen's): graded from the split mesh,
+    the next mesh has about 3x the triangles of the Taylor–Hood one, not ever more."""
+    counts = {}
+    for el in ("taylor-hood", "scott-vogelius"):
+        first, graded = _graded_after_one_solve(_bumps(**{"numerics.mesh_size": "estimate", "numerics.element": el}))
+        counts[el] = (first.mesh.ne, graded.mesh.ne)
+    assert counts["scott-vogelius"][0] == 3 * counts["taylor-hood"][0]
+    assert 2.5 <= counts["scott-vogelius"][1] / counts["taylor-hood"][1] <= 3.5, counts
