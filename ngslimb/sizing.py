@@ -11,7 +11,8 @@
   h_T (η̄ / η_T)^(1/(k+1)) (η ∝ h^(k+1) in 2D; η̄ the root mean square of the η_T),
   at most halved or doubled a step, and at least a quarter of the shortest chord.
   Netgen gets it as local sizes at the triangles' centroids (``RestrictH``), below
-  the uniform size, which stays the largest. Where the next size is below a chord's
+  the uniform size, which stays the largest (on a split mesh, ``meshing.SPLITS``, the
+  sizes are Netgen's: √(children) times its own triangles'). Where the next size is below a chord's
   length Netgen splits the chord: the mesh is finer than the points along Γ1 there.
 
 A run's sizing is a small object with ``observe(solution)`` after each solve and
