@@ -163,4 +163,5 @@ def test_every_combination_that_composes_also_builds_its_parts(verdicts, tiny):
         assert num.mesh.geometry_order == num.geometry.order and num.mesh.curve == v["numerics.curvature"]
         assert num.mesh.whole_chords == num.element.whole_chords
         assert num.integrator.name == v["numerics.integrator"] and num.mesher.name == v["numerics.remesh"]
+        assert num.mesh_size.name == v["numerics.mesh_size"]
         assert isinstance(num.describe(), str) and Boundary  # noqa: B015 -- the import is used
