@@ -87,7 +87,7 @@ class Recovery:
         `split` (a key of ``meshing.SPLITS``, or None)."""
         from .meshing import SPLIT_CHILDREN
 
-        return _Graded(max(1, int(order)), self, SPLIT_CHILDREN.get(split, 1) if split else 1)
+        return _Graded(max(1, int(order)), self, SPLIT_CHILDREN.get(split, 1))
 
     def __repr__(self) -> str:
         return "<mesh size estimate>"
@@ -127,15 +127,17 @@ class _Graded:
         area = _areas(domain.mesh)
         h = self.scale * np.sqrt(4.0 * area / math.sqrt(3.0))  # the side of an equilateral triangle of that area
         ok = np.isfinite(eta) & (eta > 0)
-        if not ok.any() or math.sqrt(float(np.sum(eta[ok] ** 2))) <= RESOLVED * _gradient_norm(solution.velocity,
-                                                                                                  domain.mesh):
+        total = math.sqrt(float(np.sum(eta[ok] ** 2)))
+        if not total > RESOLVED * _gradient_norm(solution.velocity, domain.mesh):
             return None  # ∇v recovered to round-off (a linear velocity: the semicircle's): nothing to grade
         ref = math.sqrt(float(np.mean(eta[ok] ** 2)))
         factor = np.ones_like(h)
         factor[ok] = (ref / eta[ok]) ** (1.0 / (self.order + 1))
         r = self.rule
         floor = r.FLOOR * float(domain.boundary.chords.min())
-        return _centroids(domain), np.maximum(h * np.clip(factor, r.SHRINK, r.GROW), floor)
+        sizes = np.maximum(h * np.clip(factor, r.SHRINK, r.GROW), floor)
+        log.debug("graded mesh: estimate %.3g, sizes %.3g to %.3g", total, sizes.min(), sizes.max())
+        return _centroids(domain), sizes
 
     def indicators(self, solution) -> np.ndarray:
         """η_T of every triangle of the solve's mesh (:func:`recovery_indicators`)."""
