@@ -297,7 +297,7 @@ def _runs_of_family(scene, tol, run, name, keys, M, M0, n_axis0, size, runs, may
         p = plan(M, rtol, est, tol, unit=max(1, M0 // 2), exponent=exponent, M0=M_pilot,
                  step_exponent=step_exponent, size=size)
         if (p["M"], p["rtol"]) == (M, rtol):
-            if not skipped or k + 1 == MAX_RUNS:
+            if not skipped:  # (the last run allowed is never skipped)
                 break  # at the bounds: nothing more to refine
             full = True  # the result: the same run again, with its time companion
         M, rtol = p["M"], p["rtol"]

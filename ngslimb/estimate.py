@@ -173,7 +173,6 @@ class Companions:
         t = res.t[K]
         main = [res.boundary_at(k) for k in K]
         notes: list[str] = []
-        runs = {}
         companions = self.companions(scene, res)
         halved = companions["time"][2]  # the run's steps halved
         num = scene.compose()
@@ -181,34 +180,34 @@ class Companions:
         # The nominal order, not the observed one: M/4 is often too coarse to show the order (three-bumps
         # at M = 48: 1.1 for a true 3), and the observed order would overestimate such runs 6-fold.
         q = nominal
-        space_err = np.full(len(t), np.nan)
-        for label in ("space M/2", "space M/4", "time"):
-            if label == "time" and skip_time_above is not None and not _last(space_err) <= skip_time_above:
-                # Above the bound, or not known (the M/2 companion failed): no total within it either.
-                notes.append(f"time companion not run: the spatial estimate alone, {_last(space_err):.3g}, is "
-                             f"not within {skip_time_above:.3g}")
-                break
+
+        def companion(label, steps=None):
             sc, resume, integ = companions[label]
-            r = run(sc, resume, integ)
-            if r.status != "finished" and label != "time":
+            r = run(sc, resume, integ if steps is None else steps)
+            if r.status != "finished" and label != "time" and steps is None:
                 # On fewer points, the run's own steps can be above the companion's stability limit where the
                 # points follow a bend (a slit's tip is as sharp on M/2 points: the keyhole at M = 64, rtol =
                 # 1e-3, whose M/2 companion blew up at t = 0.062): once more on the halved steps. Its distance
                 # then carries part of the run's time error too, on the safe side.
                 notes.append(f"{label} companion on the run's steps {r.status} ({r.message}); on halved steps")
-                r = run(sc, resume, halved)
-            runs[label] = r
+                return companion(label, halved)
             if r.status != "finished":
                 notes.append(f"{label} companion {r.status}: {r.message}")
-            if label == "space M/2":
-                half = _states(r, t)
-                d1 = _distances(main, half)
-                space_err = d1 / (2.0**q - 1.0)
-        time_run = "time" in runs
+            return r
+
+        half = _states(companion("space M/2"), t)
+        quarter = _states(companion("space M/4"), t)
+        d1 = _distances(main, half)
+        space_err = d1 / (2.0**q - 1.0)
+        # Above the bound, or not known (the M/2 companion failed): no total within it either.
+        time_run = skip_time_above is None or _last(space_err) <= skip_time_above
+        if not time_run:
+            notes.append(f"time companion not run: the spatial estimate alone, {_last(space_err):.3g}, is "
+                         f"not within {skip_time_above:.3g}")
         ratio = 2.0 ** -num.integrator.order
-        time_err = (_distances(main, _states(runs["time"], t)) / (1.0 - ratio) if time_run
+        time_err = (_distances(main, _states(companion("time"), t)) / (1.0 - ratio) if time_run
                     else np.full(len(t), np.nan))
-        d2 = _distances(half, _states(runs["space M/4"], t))
+        d2 = _distances(half, quarter)
         seen = _observed_order(d1, d2, time_err)
         if np.isfinite(seen) and seen < nominal - 0.5:
             notes.append(f"observed spatial order {seen:.2f} (M, M/2, M/4) is below the nominal {nominal}: M/4 "

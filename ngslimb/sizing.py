@@ -186,9 +186,9 @@ def _areas(mesh) -> np.ndarray:
 
 def _centroids(domain) -> np.ndarray:
     """The triangles' centroids in this state's position, shape (number of triangles, 2)."""
-    X = domain.vertex_coordinates()
-    tri = domain.mesh.ngmesh.Elements2D().NumPy()["nodes"][:, :3].astype(int) - 1
-    return X[tri].mean(axis=1)
+    from .meshing import triangles
+
+    return domain.vertex_coordinates()[triangles(domain.mesh.ngmesh)].mean(axis=1)
 
 
 #: How each new mesh is sized (``numerics.mesh_size``).

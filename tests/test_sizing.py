@@ -7,6 +7,7 @@ pytest.importorskip("ngsolve")
 
 import ngslimb as nl
 from ngslimb.errors import ParameterError
+from ngslimb.meshing import triangles
 from ngslimb.sizing import MESH_SIZES, recovery_indicators
 
 
@@ -57,7 +58,7 @@ def test_a_graded_mesh_is_finer_where_the_bud_bends():
     assert graded.mesh.ne > first.mesh.ne
     area = np.asarray(ng.Integrate(ng.CF(1.0), graded.mesh, element_wise=True).NumPy())
     X = graded.vertex_coordinates()
-    tri = graded.mesh.ngmesh.Elements2D().NumPy()["nodes"][:, :3].astype(int) - 1
+    tri = triangles(graded.mesh.ngmesh)
     small = X[tri].mean(axis=1)[area <= np.quantile(area, 0.05)]
     # Three-bumps' notch (at M = 24 the points (0.827, 0.3) and (0.827, 0.5)); the axis is x = 0.
     assert np.all(np.hypot(small[:, 0] - 0.83, small[:, 1] - 0.4) < 0.35), small
