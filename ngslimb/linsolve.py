@@ -11,8 +11,10 @@ breaks down on this indefinite system (NaN) and pardiso is absent from the pip
 wheels, so neither is offered.
 
 When a mesh splits chords the multiplier is tied (``elements.multiplier_ties``) and
-the reduced system Eᵀ K E goes through scipy whatever the solver; for "umfpack",
-scipy's SuperLU then factorises it.
+the reduced system Eᵀ K E is formed by scipy on the first solve on a mesh and factorised
+once (``solve_csc``). From the second solve on the same mesh it is formed by a map
+fixed with the mesh (``ngslimb.tied``) and ``LinearSolver.refactorisable`` factorises it:
+"umfpack" in NGSolve, refactorised in place, the others through ``solve_csc`` each time.
 """
 
 from __future__ import annotations
@@ -65,8 +67,66 @@ class LinearSolver:
         x = lu.solve(b)
         return x + lu.solve(b - K @ x)
 
+    def refactorisable(self, indptr, indices, n) -> EachTime:
+        """Solves of systems of one CSR pattern (n × n) whose values change (``ngslimb.tied``):
+        here each through :meth:`solve_csc`."""
+        return EachTime(self, indptr, indices, n)
+
     def __repr__(self) -> str:
         return f"<linear solver {self.name}>"
+
+
+class EachTime:
+    """Systems of one pattern, each factorised from scratch by its solver's ``solve_csc``."""
+
+    def __init__(self, solver, indptr, indices, n):
+        self.solver, self.indptr, self.indices, self.n = solver, indptr, indices, n
+
+    def solve(self, values, b) -> np.ndarray:
+        import scipy.sparse as sps
+
+        K = sps.csr_matrix((values, self.indices, self.indptr), shape=(self.n, self.n))
+        return self.solver.solve_csc(K.tocsc(), b)
+
+
+class InPlace:
+    """Systems of one pattern in one NGSolve matrix, factorised once and refactorised in place.
+
+    The matrix is made once from the pattern (ngcore arrays filled through their buffers:
+    NGSolve's conversion of numpy arrays goes entry by entry, 12 ms for 75 000 of them);
+    each solve writes the values into it. Measured on three-bumps' graded meshes (TH2,
+    2 900 unknowns): UMFPACK 19 ms to factorise, 13 ms to refactorise, against 27–32 ms
+    for SuperLU each time.
+    """
+
+    def __init__(self, indptr, indices, n, inverse: str):
+        import ngsolve as ng
+        from pyngcore import Array_D_S, Array_I_S
+
+        def array(kind, values):
+            a = kind(len(values))
+            np.asarray(a)[:] = values
+            return a
+
+        rows = np.repeat(np.arange(n), np.diff(indptr))
+        self.mat = ng.la.SparseMatrixd.CreateFromCOO(array(Array_I_S, rows), array(Array_I_S, indices),
+                                                     array(Array_D_S, np.ones(len(indices))), n, n)
+        if self.mat.nze != len(indices):
+            raise SolverError(f"the tied system's pattern did not carry over to NGSolve ({self.mat.nze} of "
+                              f"{len(indices)} entries)")
+        self.values = self.mat.AsVector().FV().NumPy()
+        self.inverse, self.inv = inverse, None
+        self.b, self.x = self.mat.CreateColVector(), self.mat.CreateColVector()
+
+    def solve(self, values, b) -> np.ndarray:
+        self.values[:] = values
+        if self.inv is None:
+            self.inv = self.mat.Inverse(inverse=self.inverse)
+        else:
+            self.inv.Update()  # the same pattern: the symbolic analysis kept
+        self.b.FV().NumPy()[:] = b
+        self.x.data = self.inv * self.b
+        return self.x.FV().NumPy().copy()
 
 
 class Umfpack(LinearSolver):
@@ -77,6 +137,17 @@ class Umfpack(LinearSolver):
 
     def factor(self, mat, free):
         return mat.Inverse(free, inverse="umfpack")
+
+    def solve_csc(self, K, b):
+        """x with K x = b, K a scipy sparse matrix: UMFPACK in NGSolve (:class:`InPlace`, once)."""
+        import scipy.sparse as sps
+
+        K = sps.csr_matrix(K)
+        K.sum_duplicates()  # sorted, unique: the order NGSolve keeps its entries in
+        return InPlace(K.indptr, K.indices, K.shape[0], "umfpack").solve(K.data, b)
+
+    def refactorisable(self, indptr, indices, n) -> InPlace:
+        return InPlace(indptr, indices, n, "umfpack")
 
 
 class SuperLU(LinearSolver):

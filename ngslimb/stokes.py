@@ -353,7 +353,7 @@ class StokesSolver:
             log.debug("%s: %d iterations", self.linear_solver.name, self.iterations)
             gfu.vec.FV().NumPy()[:] = x
         else:
-            gfu.vec.FV().NumPy()[:] = self._scipy_solve(a, F, c["free"], c["ties"])
+            gfu.vec.FV().NumPy()[:] = self._scipy_solve(a, F, c)
         if self.condense:
             gfu.vec.data += a.harmonic_extension * gfu.vec
             gfu.vec.data += a.inner_solve * F
@@ -413,12 +413,33 @@ class StokesSolver:
         c["blocks"] = (version, blocks)
         return blocks
 
-    def _scipy_solve(self, a, F, free, ties) -> np.ndarray:
-        """Solve Eᵀ K E y = Eᵀ F, u = E y: E keeps the free dofs and writes the tied ones through masters."""
+    def _scipy_solve(self, a, F, c: dict) -> np.ndarray:
+        """Solve Eᵀ K E y = Eᵀ F, u = E y: E keeps the free dofs and writes the tied ones through masters.
+
+        The first solve on a mesh forms Eᵀ K E and factorises it once (a mesh solved once, a new
+        mesh every step of a one-stage integrator, pays nothing more). From the second on (the
+        stages of a step on the moved mesh) the map to Eᵀ K E and its factorisation are kept
+        with the mesh and refactorised in place (``ngslimb.tied``).
+        """
+        from .tied import TiedSystem
+
+        E = c.get("E")
+        if E is None:
+            E = c["E"] = self._embedding(a.mat.height, c["free"], c["ties"])
+        if c["solves"] == 1:
+            K = self._csr(a)
+            return E @ self.linear_solver.solve_csc((E.T @ K @ E).tocsc(), E.T @ F.FV().NumPy())
+        vals, cols, indptr = (np.asarray(v) for v in a.mat.CSR())
+        tied = c.get("tied")
+        if tied is None or not tied.fits(indptr, cols):
+            tied = c["tied"] = TiedSystem(indptr, cols, E, self.linear_solver)
+        return tied.solve(vals, F.FV().NumPy())
+
+    @staticmethod
+    def _embedding(n: int, free, ties):
+        """E (n × width, scipy CSR): the identity on the free dofs, the tied ones through their masters."""
         import scipy.sparse as sps
 
-        K = self._csr(a)
-        n = K.shape[0]
         keep = np.flatnonzero(np.array(list(free), dtype=bool))
         col_of = np.full(n, -1)
         col_of[keep] = np.arange(len(keep))
@@ -429,9 +450,7 @@ class StokesSolver:
             master = np.where(ties.cols < ties.ndof, col_of[np.minimum(ties.cols, n - 1)], extra)
             rows.append(ties.rows), cs.append(master), ws.append(ties.weights)
             width += ties.nextra
-        E = sps.csr_matrix((np.concatenate(ws), (np.concatenate(rows), np.concatenate(cs))), shape=(n, width))
-        y = self.linear_solver.solve_csc((E.T @ K @ E).tocsc(), E.T @ F.FV().NumPy())
-        return E @ y
+        return sps.csr_matrix((np.concatenate(ws), (np.concatenate(rows), np.concatenate(cs))), shape=(n, width))
 
 
 def _tie_constraints(ties, tied: np.ndarray, ndof: int):

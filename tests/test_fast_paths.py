@@ -134,8 +134,8 @@ def test_schur_cg_gives_the_direct_solution_in_as_many_iterations_at_every_size(
 
 def test_ties_as_constraints_on_a_mesh_solved_again(monkeypatch):
     # maxh = 0.07 splits 16 chords of three-bumps (M = 48): the first solve on the mesh is the
-    # tied system through scipy, bit for bit; the next ones factorise the untied system in
-    # NGSolve and impose the ties as constraints: the same solution to round-off.
+    # tied system Eᵀ K E (UMFPACK here, SuperLU for the reference); the next ones factorise the
+    # untied system in NGSolve and impose the ties as constraints: the same solution to round-off.
     import ngslimb.stokes as stokes
 
     monkeypatch.setattr(stokes, "MAX_CONSTRAINTS", 16)
@@ -146,7 +146,7 @@ def test_ties_as_constraints_on_a_mesh_solved_again(monkeypatch):
     solver = StokesSolver(ph)
     first = solver.solve(dom).gfu.vec.FV().NumPy()
     assert solver._cache["constraints"].shape[0] == 16
-    assert np.array_equal(first, ref)
+    assert np.abs(first - ref).max() < 1e-10 * np.abs(ref).max()
     for _ in range(2):
         again = solver.solve(dom).gfu.vec.FV().NumPy()
         assert np.abs(again - ref).max() < 1e-10 * np.abs(ref).max()
