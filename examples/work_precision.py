@@ -118,11 +118,10 @@ GRADED = {"mesh_size": "estimate"}  # each mesh graded by a recovery estimate of
 # numerics.tol runs (ngslimb.accuracy), from the scene's M and n_axis: a series of their own.
 TOLS_SEMI, TOLS_SEMI_QUICK = [1e-3, 1e-4, 1e-5, 1e-6], [1e-4]
 TOLS_BUMPS, TOLS_BUMPS_QUICK = [1e-2, 3e-3, 1e-3], [1e-2]
-# The keyhole under numerics.tol = 1e-2 is not in the full chart: it meets it (1.1e-3, inside the reference's
-# uncertainty) in 34 min. Its pilot's M/2 companion (32 points) crosses itself where the slit closes, so the next
-# run has twice the points; at M = 128 and rtol 1e-3 the step collapses at t = 0.035, and at 1e-5 the closing
-# slit's tip holds the step at its capillary limit (362 steps) and the halved-step companion doubles that.
-TOLS_KEY, TOLS_KEY_QUICK = [], [1e-2]
+# The keyhole under numerics.tol = 1e-2: its pilot's M/2 companion (32 points) crosses itself where the slit
+# closes, so the next run has twice the points; at M = 128 and rtol 1e-3 the step collapses at t = 0.035, and at
+# 1e-5 the closing slit's tip holds the step at its capillary limit (362 steps): 34 min measured alone.
+TOLS_KEY, TOLS_KEY_QUICK = [1e-2], [1e-2]
 
 
 def _tol(base, tols):

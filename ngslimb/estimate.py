@@ -12,7 +12,11 @@ the same scene, run after the main run:
   (two steps of h/2 for each of h, whatever the run's steps), and the estimate is
   d(main, companion) / (1 − R). Halving, not doubling, the steps: an explicit run
   at its stability limit (where the adaptive pairs settle) would be unstable on
-  steps twice as long, and its companion's distance would be the instability's.
+  steps twice as long, and its companion's distance would be the instability's
+  (measured on three-bumps, curved P2 graded, M = 48 and 96: doubled steps fail at rtol
+  1e−3 and 1.25e−4 and read 3.4–7.8× the true time error at 1e−4 and 1e−5, where the
+  halved ones read 0.88–1.58×; the same replays on a cheaper discretisation, MINI or
+  uniform meshes, are unstable or 1.5–115× over: ``benchmarks/time_companions.py``).
 * **space**: the run's own step times replayed on M/2 points (``n_axis`` and a given
   ``maxh`` coarsened alike; where that fails, the halved steps of the time companion,
   on which the companion also carries part of the run's time error); the estimate is d(M, M/2) / (2^q − 1) with q the

@@ -1,0 +1,82 @@
+"""Cheaper time companions, measured against the halved steps ``numerics.estimate`` uses.
+
+Three-bumps in the accurate family of ``numerics.tol`` to t = 0.18 at M = 48, 96 and
+rtol 1e−3 … 1e−5 (atol rtol/100). The true time error of a run is its distance (points to
+the quintic curve, ``ngslimb.estimate``) to the same run at rtol 1e−8. Time estimates:
+
+* ``halved``: the run's steps halved (``estimate.fine_times``), d / (1 − 2^−p);
+* ``doubled``: every other one of the run's step times, d / (2^p − 1), half the cost;
+* ``mini`` / ``th2-uniform``: a cheaper discretisation (MINI on the polygon, or TH2 on
+  uniform meshes) on the run's points, replayed on the run's steps and on halved steps:
+  the distance of those two, d / (1 − 2^−p).
+
+Run::
+
+    python benchmarks/time_companions.py
+
+Prints one line per run: its true time error and each estimate (×: estimate / true).
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import time
+
+import numpy as np
+
+import ngslimb as nl
+from ngslimb.accuracy import FAMILY
+from ngslimb.estimate import _distances, _states, _times, fine_times
+from ngslimb.integrators import replay
+
+CHEAPER = {"mini": {"numerics.element": "mini", "numerics.order": 1, "numerics.curved": False,
+                    "numerics.curvature": "spline", "numerics.kappa_at": "nodes", "numerics.mesh_size": "uniform"},
+           "th2-uniform": {"numerics.mesh_size": "uniform"}}
+RUNS = [(48, 1e-3), (48, 1e-4), (96, 1.25e-4), (96, 1e-5)]
+
+
+def every_other(T) -> np.ndarray:
+    """Every other step time of a run, its last kept: its steps doubled."""
+    T = np.asarray(T, dtype=float)
+    return np.r_[T[:-1:2], T[-1]] if len(T) > 2 else T
+
+
+def measure(M: int, rtol: float) -> str:
+    scene = nl.scenes.load("three-bumps").with_values(
+        {**FAMILY, "numerics.t_end": 0.18, "shape.M": M, "numerics.rtol": rtol, "numerics.atol": rtol / 100,
+         "output.save_every": 1})
+    res = nl.simulate(scene)
+    integ = scene.compose().integrator
+    p = integ.order
+    K = _times(res)
+    t = res.t[K]
+    main = [res.boundary_at(k) for k in K]
+    fixed = scene.with_values({"numerics.estimate": "none", "numerics.t_end": float(res.t_all[-1])})
+    ref = nl.simulate(fixed.with_values({"numerics.rtol": 1e-8, "numerics.atol": 1e-10}))
+    true = float(_distances([ref.final_boundary], [main[-1]])[0])
+    line = f"M = {M}, rtol = {rtol:g}: {res.nsteps} steps, true time error {true:.3g}"
+    for name, times, R in (("halved", fine_times(res.t_all), 2.0**-p), ("doubled", every_other(res.t_all), 2.0**p)):
+        t0 = time.perf_counter()
+        r = nl.simulate(fixed, integrator=replay(integ, times))
+        est = float(_distances(main[-1:], _states(r, t[-1:]))[0]) / abs(1 - R)
+        line += f"; {name} {est:.3g} ({est / true:.2f}×, {time.perf_counter() - t0:.1f} s, {r.status})"
+    for name, values in CHEAPER.items():
+        cheap = fixed.with_values(values)
+        t0 = time.perf_counter()
+        a = nl.simulate(cheap, integrator=replay(integ, res.t_all))
+        b = nl.simulate(cheap, integrator=replay(integ, fine_times(res.t_all)))
+        est = float(_distances(_states(b, t[-1:]), _states(a, t[-1:]))[0]) / (1 - 2.0**-p)
+        line += f"; {name} {est:.3g} ({est / true:.2f}×, {time.perf_counter() - t0:.1f} s, {a.status}/{b.status})"
+    return line
+
+
+def main():
+    for M, rtol in RUNS:
+        print(measure(M, rtol), flush=True)
+
+
+if __name__ == "__main__":
+    main()
