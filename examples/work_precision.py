@@ -120,7 +120,7 @@ TOLS_SEMI, TOLS_SEMI_QUICK = [1e-3, 1e-4, 1e-5, 1e-6], [1e-4]
 TOLS_BUMPS, TOLS_BUMPS_QUICK = [1e-2, 3e-3, 1e-3], [1e-2]
 # The keyhole under numerics.tol = 1e-2: its pilot's M/2 companion (32 points) crosses itself where the slit
 # closes, so the next run has twice the points; at M = 128 and rtol 1e-3 the step collapses at t = 0.035, and at
-# 1e-5 the closing slit's tip holds the step at its capillary limit (362 steps): 34 min measured alone.
+# 1e-5 the closing slit's tip holds the step at its capillary limit: 22 min in the chart's run.
 TOLS_KEY, TOLS_KEY_QUICK = [1e-2], [1e-2]
 
 

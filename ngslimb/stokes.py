@@ -277,6 +277,7 @@ class StokesSolver:
                 self._factor_and_solve(c, c["a"], L, gfu)
         except Exception as exc:
             c["inv"] = None
+            c.pop("tied", None)  # its factorisation too: the next solve starts afresh
             raise SolverError(f"the direct solver ({self.inverse}) failed: {exc}") from None
         if not np.all(np.isfinite(gfu.vec.FV().NumPy())):
             c["inv"] = None
