@@ -94,9 +94,9 @@ class InPlace:
 
     The matrix is made once from the pattern (ngcore arrays filled through their buffers:
     NGSolve's conversion of numpy arrays goes entry by entry, 12 ms for 75 000 of them);
-    each solve writes the values into it. Measured on three-bumps' graded meshes (TH2,
-    2 900 unknowns): UMFPACK 19 ms to factorise, 13 ms to refactorise, against 27–32 ms
-    for SuperLU each time.
+    each solve writes the values into it. Measured in runs on three-bumps' graded meshes
+    (TH2, 2 900 unknowns): UMFPACK about 23 ms to factorise and 19 ms to refactorise,
+    against 27–32 ms for SuperLU each time (``benchmarks/tied_solve.py``).
     """
 
     def __init__(self, indptr, indices, n, inverse: str):
@@ -112,7 +112,7 @@ class InPlace:
         self.mat = ng.la.SparseMatrixd.CreateFromCOO(array(Array_I_S, rows), array(Array_I_S, indices),
                                                      array(Array_D_S, np.ones(len(indices))), n, n)
         if self.mat.nze != len(indices):
-            raise SolverError(f"the tied system's pattern did not carry over to NGSolve ({self.mat.nze} of "
+            raise SolverError(f"the sparse pattern did not carry over to NGSolve ({self.mat.nze} of "
                               f"{len(indices)} entries)")
         self.values = self.mat.AsVector().FV().NumPy()
         self.inverse, self.inv = inverse, None
