@@ -76,3 +76,28 @@ def test_taylor_hood_on_split_chords_solves_as_before_and_again_on_the_same_mesh
         x = solver.solve(dom).gfu.vec.FV().NumPy()
         assert np.abs(x - ref).max() < 1e-10 * np.abs(ref).max()
     assert solver._cache["tied"].factor.inv is not None
+
+
+def test_a_callable_solver_gets_every_tied_system_as_a_scipy_matrix():
+    # scikit-fem's solver=: the tied systems of the second and later solves on a mesh reach it too,
+    # each a CSC matrix with the same solution as SuperLU's.
+    pytest.importorskip("ngsolve")
+    from ngslimb import shapes
+    from ngslimb.meshing import mesh_domain
+    from ngslimb.physics import Physics
+    from ngslimb.stokes import StokesSolver
+
+    seen = []
+
+    def solver(K, b):
+        seen.append(K.format)
+        return spla.spsolve(K, b)
+
+    ph = Physics(1.0, 2.0, 0.5)
+    dom = mesh_domain(shapes.three_bumps(M=48), n_axis=20, maxh=0.07)
+    ref = StokesSolver(ph, element="taylor-hood", inverse="superlu").solve(dom).gfu.vec.FV().NumPy().copy()
+    s = StokesSolver(ph, element="taylor-hood", inverse=solver)
+    for _ in range(3):
+        x = s.solve(dom).gfu.vec.FV().NumPy()
+        assert np.abs(x - ref).max() < 1e-10 * np.abs(ref).max()
+    assert seen == ["csc"] * 3
