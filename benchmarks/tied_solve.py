@@ -28,6 +28,7 @@ import numpy as np
 
 import ngslimb as nl
 from ngslimb.accuracy import FAMILY
+from ngslimb.integrators import replay
 
 PHASES = ("meshing", "assembly", "solve", "sizing")
 
@@ -35,8 +36,6 @@ PHASES = ("meshing", "assembly", "solve", "sizing")
 def measure(M: int, inverse: str, times=None) -> dict:
     """One run (on the step times `times`, if given); its steps, wall time, ms per step in all and by
     phase, the solve phase per solve, and the final boundary."""
-    from ngslimb.integrators import replay
-
     scene = nl.scenes.load("three-bumps").with_values(
         {**FAMILY, "shape.M": M, "numerics.t_end": 0.18, "numerics.rtol": 1e-3, "numerics.atol": 1e-5,
          "numerics.inverse": inverse})
@@ -47,7 +46,7 @@ def measure(M: int, inverse: str, times=None) -> dict:
            "ms_per_step": 1e3 * wall / max(res.nsteps, 1), "triangles": res.diagnostics["triangles"][-1]}
     row.update({k: 1e3 * res.timings.get(k, 0.0) / max(res.nsteps, 1) for k in PHASES})
     row["solves"] = res.nsolves
-    row["ms_per_solve"] = row["solve"] * res.nsteps / max(res.nsolves, 1)
+    row["ms_per_solve"] = 1e3 * res.timings.get("solve", 0.0) / max(res.nsolves, 1)
     row["final"], row["t_all"] = res.final_boundary, res.t_all
     return row
 

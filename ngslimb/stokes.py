@@ -427,14 +427,13 @@ class StokesSolver:
         E = c.get("E")
         if E is None:
             E = c["E"] = self._embedding(a.mat.height, c["free"], c["ties"])
+        K = self._csr(a)
         if c["solves"] == 1:
-            K = self._csr(a)
             return E @ self.linear_solver.solve_csc((E.T @ K @ E).tocsc(), E.T @ F.FV().NumPy())
-        vals, cols, indptr = (np.asarray(v) for v in a.mat.CSR())
         tied = c.get("tied")
-        if tied is None or not tied.fits(indptr, cols):
-            tied = c["tied"] = TiedSystem(indptr, cols, E, self.linear_solver)
-        return tied.solve(vals, F.FV().NumPy())
+        if tied is None or not tied.fits(K.indptr, K.indices):
+            tied = c["tied"] = TiedSystem(K.indptr, K.indices, E, self.linear_solver)
+        return tied.solve(K.data, F.FV().NumPy())
 
     @staticmethod
     def _embedding(n: int, free, ties):
