@@ -31,12 +31,6 @@ __all__ = ["StokesSolver", "StokesSolution"]
 
 log = logging.getLogger(__name__)
 
-# Ties made constraints at most (`StokesSolver._constrained`: one solve each). Measured on
-# three-bumps: with 1 or 2 ties (2 300 unknowns) a solve costs 4.3 ms against 6.7 through
-# scipy's factorisation of the tied system; 16 ties on 4 000 unknowns, 24 ms either way;
-# 74 on 9 600, 110 ms against 49.
-MAX_CONSTRAINTS = 8
-
 
 @dataclass(eq=False)
 class StokesSolution:
@@ -313,42 +307,24 @@ class StokesSolver:
             # Without v·τ = 0 a slide along the axis (v = (0, c)) is free: v2 = 0 at the
             # middle of Γ2, where the bud meets the body, fixes it.
             free.Clear(int(sp.V.ndof // 2 + self.skin.anchor(domain)))
-        untied = constraints = None
-        tied = np.unique(ties.rows) if ties is not None else ()
-        if ties is not None and ties.nextra == 0 and self.linear_solver.ngsolve and len(tied) <= MAX_CONSTRAINTS:
-            # Ties through chord ends only (a P1 multiplier): on a mesh solved again (a moved
-            # mesh), the tied dofs stay in the system and the ties become constraints
-            # (`_constrained`): NGSolve's factorisation, refactorised in place, instead of
-            # scipy's of Eᵀ K E from scratch every time.
-            untied = ng.BitArray(free)
-            for d in tied:
-                untied.Set(int(d))
-            constraints = _tie_constraints(ties, tied, sp.X.ndof)
         if self.condense:
             free &= sp.X.FreeDofs(coupling=True)
-            if untied is not None:
-                untied &= sp.X.FreeDofs(coupling=True)
         K = ng.H1(mesh, order=1, definedon=mesh.Boundaries("gamma1"))
-        return dict(mesh=mesh, sp=sp, a=a, free=free, ties=ties, untied=untied, constraints=constraints, inv=None,
-                    solves=0, kappa=ng.GridFunction(K), s=ng.GridFunction(K))
+        return dict(mesh=mesh, sp=sp, a=a, free=free, ties=ties, inv=None, solves=0, kappa=ng.GridFunction(K),
+                    s=ng.GridFunction(K))
 
     def _factor_and_solve(self, c: dict, a, L, gfu) -> None:
         """Factorise (or refactorise) and solve into gfu."""
         F = L.vec
         if self.condense:
             F.data += a.harmonic_extension_trans * F
-        # The first solve on a mesh with ties goes through scipy (as a new mesh every step
-        # always does); from the second on, through NGSolve with the ties as constraints.
-        constrained = c["constraints"] is not None and c["solves"] > 0
         c["solves"] += 1
-        if (c["ties"] is None or constrained) and self.linear_solver.ngsolve:
+        if c["ties"] is None and self.linear_solver.ngsolve:
             if c["inv"] is None:
-                c["inv"] = self.linear_solver.factor(a.mat, c["untied"] if constrained else c["free"])
+                c["inv"] = self.linear_solver.factor(a.mat, c["free"])
             else:
                 c["inv"].Update()  # same pattern, new values
             gfu.vec.data = c["inv"] * F
-            if constrained:
-                self._constrained(c, gfu.vec)
         elif c["ties"] is None and self.linear_solver.blocks:
             x, self.iterations = self.linear_solver.solve_blocks(self._csr(a), F.FV().NumPy(), self._blocks(c))
             log.debug("%s: %d iterations", self.linear_solver.name, self.iterations)
@@ -358,27 +334,6 @@ class StokesSolver:
         if self.condense:
             gfu.vec.data += a.harmonic_extension * gfu.vec
             gfu.vec.data += a.inner_solve * F
-
-    @staticmethod
-    def _constrained(c: dict, x) -> None:
-        """Correct the solution x of K x = F (tied dofs free) to the tied one, in place.
-
-        The tied problem is K restricted to the subspace {x : T x = 0} (Galerkin: trial and
-        test functions in it), which is K x + Tᵀ μ = F, T x = 0: with x0 = K⁻¹F and
-        Z = K⁻¹ Tᵀ, μ = (T Z)⁻¹ T x0 and x = x0 − Z μ, one solve per tied dof with the
-        factorisation at hand (a few of them: the inserted vertices of Γ1).
-        """
-        import ngsolve as ng
-
-        T = c["constraints"]
-        cols = ng.la.MultiVector(x, T.shape[0])
-        for j, row in enumerate(T.toarray()):
-            cols[j].FV().NumPy()[:] = row
-        sols = ng.la.MultiVector(x, T.shape[0])
-        sols[:] = c["inv"] * cols
-        Z = np.column_stack([sols[j].FV().NumPy() for j in range(T.shape[0])])
-        xv = x.FV().NumPy()
-        xv -= Z @ np.linalg.solve(T @ Z, T @ xv)
 
     @staticmethod
     def _csr(a):
@@ -451,14 +406,3 @@ class StokesSolver:
             rows.append(ties.rows), cs.append(master), ws.append(ties.weights)
             width += ties.nextra
         return sps.csr_matrix((np.concatenate(ws), (np.concatenate(rows), np.concatenate(cs))), shape=(n, width))
-
-
-def _tie_constraints(ties, tied: np.ndarray, ndof: int):
-    """The ties as constraint rows T x = 0: x_r − Σ w x_c = 0 for each tied dof r of `tied` (sorted; scipy CSR)."""
-    import scipy.sparse as sps
-
-    rows = np.r_[np.arange(len(tied)), np.searchsorted(tied, ties.rows)]
-    cols = np.r_[tied, ties.cols]
-    vals = np.r_[np.ones(len(tied)), -np.asarray(ties.weights, dtype=float)]
-    return sps.csr_matrix((vals, (rows, cols)), shape=(len(tied), ndof))
-

@@ -132,23 +132,21 @@ def test_schur_cg_gives_the_direct_solution_in_as_many_iterations_at_every_size(
     assert 5 <= min(counts) and max(counts) <= 1.25 * min(counts) + 2, counts
 
 
-def test_ties_as_constraints_on_a_mesh_solved_again(monkeypatch):
-    # maxh = 0.07 splits 16 chords of three-bumps (M = 48): the first solve on the mesh is the
-    # tied system Eᵀ K E (UMFPACK here, SuperLU for the reference); the next ones factorise the
-    # untied system in NGSolve and impose the ties as constraints: the same solution to round-off.
-    import ngslimb.stokes as stokes
-
-    monkeypatch.setattr(stokes, "MAX_CONSTRAINTS", 16)
+def test_split_chords_on_a_mesh_solved_again():
+    # maxh = 0.07 splits 16 chords of three-bumps (M = 48): the first solve on the mesh factorises
+    # the tied system Eᵀ K E (UMFPACK here, SuperLU for the reference); the next ones refactorise
+    # it in place through the kept map K -> Eᵀ K E (ngslimb.tied): the same solution to round-off.
     ph = Physics(1.0, 2.0, 0.5)
     dom = mesh_domain(shapes.three_bumps(M=48), n_axis=20, maxh=0.07)
     assert len(dom.inserted) == 16
     ref = StokesSolver(ph, inverse="superlu").solve(dom).gfu.vec.FV().NumPy()
     solver = StokesSolver(ph)
     first = solver.solve(dom).gfu.vec.FV().NumPy()
-    assert solver._cache["constraints"].shape[0] == 16
+    assert "tied" not in solver._cache
     assert np.abs(first - ref).max() < 1e-10 * np.abs(ref).max()
     for _ in range(2):
         again = solver.solve(dom).gfu.vec.FV().NumPy()
+        assert "tied" in solver._cache
         assert np.abs(again - ref).max() < 1e-10 * np.abs(ref).max()
 
 
