@@ -10,9 +10,16 @@ the quintic curve, ``ngslimb.estimate``) to the same run at rtol 1e−8. Time es
   uniform meshes) on the run's points, replayed on the run's steps and on halved steps:
   the distance of those two, d / (1 − 2^−p).
 
+With ``--halvings`` (at M = 24 … 96), the halved-step companion as the result instead: the run, and its
+steps halved one, two and three times (h, h/2, h/4, h/8, replayed on the run's step
+times). It prints the ratios of the successive distances d(h/2, h/4) / d(h, h/2) and
+d(h/4, h/8) / d(h/2, h/4) (2^−p where the error is the scheme's), the h run's error
+against the h/8 run, and the h/2 run's estimate from the pair (h, h/2), d / (2^p − 1),
+against its distance to the h/8 run.
+
 Run::
 
-    python benchmarks/time_companions.py
+    python benchmarks/time_companions.py [--halvings]
 
 Prints one line per run: its true time error and each estimate (×: estimate / true).
 """
@@ -36,6 +43,7 @@ CHEAPER = {"mini": {"numerics.element": "mini", "numerics.order": 1, "numerics.c
                     "numerics.curvature": "spline", "numerics.kappa_at": "nodes", "numerics.mesh_size": "uniform"},
            "th2-uniform": {"numerics.mesh_size": "uniform"}}
 RUNS = [(48, 1e-3), (48, 1e-4), (96, 1.25e-4), (96, 1e-5)]
+HALVINGS = [(24, 1e-3), (48, 1e-3), (48, 1e-4), (96, 1.25e-4)]
 
 
 def every_other(T) -> np.ndarray:
@@ -73,9 +81,38 @@ def measure(M: int, rtol: float) -> str:
     return line
 
 
-def main():
-    for M, rtol in RUNS:
-        print(measure(M, rtol), flush=True)
+def halvings(M: int, rtol: float) -> str:
+    """The run, its steps halved 1-3 times: how the differences fall, and the h/2 run's estimate (docstring)."""
+    scene = nl.scenes.load("three-bumps").with_values(
+        {**FAMILY, "numerics.t_end": 0.18, "shape.M": M, "numerics.rtol": rtol, "numerics.atol": rtol / 100,
+         "output.save_every": 1})
+    runs = [nl.simulate(scene)]
+    integ = scene.compose().integrator
+    R = 2.0**-integ.order
+    t = runs[0].t[_times(runs[0])][-1:]
+    fixed = scene.with_values({"numerics.estimate": "none", "numerics.t_end": float(runs[0].t_all[-1])})
+    times, walls = runs[0].t_all, [runs[0].wall_time]
+    for _ in range(3):
+        times = fine_times(times)
+        runs.append(nl.simulate(fixed, integrator=replay(integ, times)))
+        walls.append(runs[-1].wall_time)
+    S = [_states(r, t) for r in runs]
+    d = [float(_distances(S[i], S[i + 1])[0]) for i in range(3)]
+    h8 = [float(_distances(S[i], S[3])[0]) for i in range(2)]
+    return (f"M = {M}, rtol = {rtol:g}: {runs[0].nsteps} steps, walls {', '.join(f'{w:.1f}' for w in walls)} s; "
+            f"d(h/2,h/4)/d(h,h/2) = {d[1] / d[0]:.3f}, d(h/4,h/8)/d(h/2,h/4) = {d[2] / d[1]:.3f} (2^-p = {R:g}); "
+            f"h: estimate {d[0] / (1 - R):.3g}, from h/8 {h8[0]:.3g}; "
+            f"h/2: estimate {d[0] / (1 / R - 1):.3g}, from h/8 {h8[1]:.3g}")
+
+
+def main(argv=None):
+    import argparse
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--halvings", action="store_true", help="the halved-step run as the result (docstring)")
+    args = parser.parse_args(argv)
+    for M, rtol in HALVINGS if args.halvings else RUNS:
+        print((halvings if args.halvings else measure)(M, rtol), flush=True)
 
 
 if __name__ == "__main__":

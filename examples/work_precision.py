@@ -117,6 +117,8 @@ GRADED = {"mesh_size": "estimate"}  # each mesh graded by a recovery estimate of
 
 # numerics.tol runs (ngslimb.accuracy), from the scene's M and n_axis: a series of their own.
 TOLS_SEMI, TOLS_SEMI_QUICK = [1e-3, 1e-4, 1e-5, 1e-6], [1e-4]
+# Three-bumps' reference here is known to about 1.4e-4: tighter tolerances are measured against a graded reference
+# in benchmarks/tight_tol.py.
 TOLS_BUMPS, TOLS_BUMPS_QUICK = [1e-2, 3e-3, 1e-3], [1e-2]
 # The keyhole under numerics.tol = 1e-2: its pilot's M/2 companion (32 points) crosses itself where the slit
 # closes, so the next run has twice the points; at M = 128 and rtol 1e-3 the step collapses at t = 0.035, and at
