@@ -17,9 +17,14 @@ d(h/4, h/8) / d(h/2, h/4) (2^−p where the error is the scheme's), the h run's 
 against the h/8 run, and the h/2 run's estimate from the pair (h, h/2), d / (2^p − 1),
 against its distance to the h/8 run.
 
+With ``--local``, the adaptive pair's own local error estimates as a time estimate (free:
+the pair computes them): their sum over the accepted steps up to each saved time (the
+largest point move of h Σ E_i k_i), against the true time error there (the distance to
+the same run at rtol 1e−8), at M = 24 and 48, rtol 1e−3.
+
 Run::
 
-    python benchmarks/time_companions.py [--halvings]
+    python benchmarks/time_companions.py [--halvings | --local]
 
 Prints one line per run: its true time error and each estimate (×: estimate / true).
 """
@@ -37,13 +42,14 @@ import numpy as np
 import ngslimb as nl
 from ngslimb.accuracy import FAMILY
 from ngslimb.estimate import _distances, _states, _times, fine_times
-from ngslimb.integrators import replay
+from ngslimb.integrators import BogackiShampine23, replay
 
 CHEAPER = {"mini": {"numerics.element": "mini", "numerics.order": 1, "numerics.curved": False,
                     "numerics.curvature": "spline", "numerics.kappa_at": "nodes", "numerics.mesh_size": "uniform"},
            "th2-uniform": {"numerics.mesh_size": "uniform"}}
 RUNS = [(48, 1e-3), (48, 1e-4), (96, 1.25e-4), (96, 1e-5)]
 HALVINGS = [(24, 1e-3), (48, 1e-3), (48, 1e-4), (96, 1.25e-4)]
+LOCAL = [(24, 1e-3), (48, 1e-3)]
 
 
 def every_other(T) -> np.ndarray:
@@ -105,14 +111,55 @@ def halvings(M: int, rtol: float) -> str:
             f"h/2: estimate {d[0] / (1 / R - 1):.3g}, from h/8 {h8[1]:.3g}")
 
 
+class _Recording(BogackiShampine23):
+    """rk23 that keeps the largest point move of each accepted step's error estimate h Σ E_i k_i."""
+
+    def __init__(self, *args, **kwargs):
+        self._tries = {}
+        type(self).last = self  # the run's integrator, for local_errors
+        super().__init__(*args, **kwargs)
+
+    def _error_norm(self, e, y, y_new):
+        e = np.array(e, dtype=float)
+        e[[0, -1], 0] = 0.0  # as the norm does: the ends slide along the axis
+        self._tries[self.t] = float(np.linalg.norm(e, axis=1).max())  # the last try from t is the accepted one
+        return super()._error_norm(e, y, y_new)
+
+
+def local_errors(M: int, rtol: float) -> str:
+    """The pair's local error estimates summed, against the true time error (docstring)."""
+    scene = nl.scenes.load("three-bumps").with_values(
+        {**FAMILY, "numerics.t_end": 0.18, "shape.M": M, "numerics.rtol": rtol, "numerics.atol": rtol / 100,
+         "output.save_every": 1})
+    res = nl.simulate(scene, integrator=_Recording)
+    K = _times(res)
+    t = res.t[K]
+    ref = nl.simulate(scene.with_values({"numerics.rtol": 1e-8, "numerics.atol": 1e-10,
+                                         "numerics.t_end": float(res.t_all[-1])}))
+    true = _distances(_states(ref, t), [res.boundary_at(k) for k in K])
+    tries = _Recording.last._tries
+    starts = np.array(sorted(tries))
+    sums = np.cumsum([tries[x] for x in starts])
+    summed = np.array([sums[i - 1] if i > 0 else 0.0 for i in np.searchsorted(starts, t, side="left")])
+    ratios = ", ".join(f"{r:.2f}" for r in summed / true)
+    return (f"M = {M}, rtol = {rtol:g}: {res.nsteps} steps; summed local errors / true time error at "
+            f"t = {', '.join(f'{x:.3g}' for x in t)}: {ratios} (true at the end {true[-1]:.3g})")
+
+
 def main(argv=None):
     import argparse
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--halvings", action="store_true", help="the halved-step run as the result (docstring)")
+    mode = parser.add_mutually_exclusive_group()
+    mode.add_argument("--halvings", action="store_true", help="the halved-step run as the result (docstring)")
+    mode.add_argument("--local", action="store_true", help="the pair's local error estimates summed (docstring)")
     args = parser.parse_args(argv)
-    for M, rtol in HALVINGS if args.halvings else RUNS:
-        print((halvings if args.halvings else measure)(M, rtol), flush=True)
+    if args.local:
+        runs, how = LOCAL, local_errors
+    else:
+        runs, how = (HALVINGS, halvings) if args.halvings else (RUNS, measure)
+    for M, rtol in runs:
+        print(how(M, rtol), flush=True)
 
 
 if __name__ == "__main__":
