@@ -26,8 +26,6 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse
-import time
-
 import ngslimb as nl
 from ngslimb.accuracy import FAMILY
 from ngslimb.convergence import hausdorff, markdown_table
@@ -48,14 +46,12 @@ def family(M: int, n_axis: int, integrator: str, rtol: float):
                     "numerics.rtol": rtol, "numerics.atol": rtol / 100, "numerics.dt": 2e-3})
 
 
-def timed(scene):
-    """(result, wall seconds) of one run; a failed run is an error here."""
-    t0 = time.perf_counter()
+def finished(scene):
+    """The result of one run (its ``wall_time`` the cost); a failed run is an error here."""
     res = nl.simulate(scene)
-    wall = time.perf_counter() - t0
     if res.status != "finished":
         raise RuntimeError(f"{scene.name}: {res.message}")
-    return res, wall
+    return res
 
 
 def main(argv=None):
@@ -63,27 +59,27 @@ def main(argv=None):
     ap.add_argument("--tols", type=float, nargs="+", default=[1e-3, 1e-4, 1e-5])
     args = ap.parse_args(argv)
 
-    ref = {name: timed(family(M, n, "rk45", 1e-7)) for name, (M, n) in LEVELS.items()}
-    P = ref["fine"][0].final_boundary
-    unc = hausdorff(ref["check"][0].final_boundary, P)
-    axis = hausdorff(ref["axis"][0].final_boundary, P)
+    ref = {name: finished(family(M, n, "rk45", 1e-7)) for name, (M, n) in LEVELS.items()}
+    P = ref["fine"].final_boundary
+    unc = hausdorff(ref["check"].final_boundary, P)
+    axis = hausdorff(ref["axis"].final_boundary, P)
     print("reference levels (accurate family, graded, rk45 1e-7):")
     for name, (M, n) in LEVELS.items():
-        r, w = ref[name]
-        print(f"  {name}: M = {M}, n_axis = {n}: {r.nsteps} steps, {w:.1f} s")
+        print(f"  {name}: M = {M}, n_axis = {n}: {ref[name].nsteps} steps, {ref[name].wall_time:.1f} s")
     print(f"  check to fine (the fine level's uncertainty): {unc:.2e}; n_axis 20 to 40 at M = 384: {axis:.2e}")
 
     hand = []
     for M, rtol in HAND:
-        r, w = timed(family(M, 20, "rk23", rtol))
-        hand.append({"M": M, "rtol": rtol, "wall": w, "error": hausdorff(r.final_boundary, P)})
+        r = finished(family(M, 20, "rk23", rtol))
+        hand.append({"M": M, "rtol": rtol, "wall": r.wall_time, "error": hausdorff(r.final_boundary, P)})
     print("\nhand-tuned, graded, rk23:\n")
     print(markdown_table(["M", "rtol", "wall (s)", "error"],
                          [[str(h["M"]), f"{h['rtol']:g}", f"{h['wall']:.1f}", f"{h['error']:.2e}"] for h in hand]))
 
     rows = []
     for tol in args.tols:
-        r, w = timed(bumps(**{"numerics.tol": tol}))
+        r = finished(bumps(**{"numerics.tol": tol}))
+        w = r.wall_time
         err = hausdorff(r.final_boundary, P)
         runs = "; ".join(f"{x['M']}, {x['rtol']:.2g}" for x in r.tolerance["runs"])
         best = min((h for h in hand if h["error"] <= err), key=lambda h: h["wall"], default=None)

@@ -58,18 +58,33 @@ def every_other(T) -> np.ndarray:
     return np.r_[T[:-1:2], T[-1]] if len(T) > 2 else T
 
 
-def measure(M: int, rtol: float) -> str:
-    scene = nl.scenes.load("three-bumps").with_values(
+def bumps(M: int, rtol: float):
+    """Three-bumps in the accurate family to t = 0.18 at M points and rtol (atol rtol/100), every step saved."""
+    return nl.scenes.load("three-bumps").with_values(
         {**FAMILY, "numerics.t_end": 0.18, "shape.M": M, "numerics.rtol": rtol, "numerics.atol": rtol / 100,
          "output.save_every": 1})
+
+
+def replaying(scene, res):
+    """`scene` to exactly `res`'s last time, without an estimate: for replays of `res`'s steps."""
+    return scene.with_values({"numerics.estimate": "none", "numerics.t_end": float(res.t_all[-1])})
+
+
+def reference(scene, res):
+    """The same run at rtol 1e-8: its distance to `res` is `res`'s true time error."""
+    return nl.simulate(replaying(scene, res).with_values({"numerics.rtol": 1e-8, "numerics.atol": 1e-10}))
+
+
+def measure(M: int, rtol: float) -> str:
+    scene = bumps(M, rtol)
     res = nl.simulate(scene)
     integ = scene.compose().integrator
     p = integ.order
     K = _times(res)
     t = res.t[K]
     main = [res.boundary_at(k) for k in K]
-    fixed = scene.with_values({"numerics.estimate": "none", "numerics.t_end": float(res.t_all[-1])})
-    ref = nl.simulate(fixed.with_values({"numerics.rtol": 1e-8, "numerics.atol": 1e-10}))
+    fixed = replaying(scene, res)
+    ref = reference(scene, res)
     true = float(_distances([ref.final_boundary], [main[-1]])[0])
     line = f"M = {M}, rtol = {rtol:g}: {res.nsteps} steps, true time error {true:.3g}"
     for name, times, R in (("halved", fine_times(res.t_all), 2.0**-p), ("doubled", every_other(res.t_all), 2.0**p)):
@@ -89,14 +104,12 @@ def measure(M: int, rtol: float) -> str:
 
 def halvings(M: int, rtol: float) -> str:
     """The run, its steps halved 1-3 times: how the differences fall, and the h/2 run's estimate (docstring)."""
-    scene = nl.scenes.load("three-bumps").with_values(
-        {**FAMILY, "numerics.t_end": 0.18, "shape.M": M, "numerics.rtol": rtol, "numerics.atol": rtol / 100,
-         "output.save_every": 1})
+    scene = bumps(M, rtol)
     runs = [nl.simulate(scene)]
     integ = scene.compose().integrator
     R = 2.0**-integ.order
     t = runs[0].t[_times(runs[0])][-1:]
-    fixed = scene.with_values({"numerics.estimate": "none", "numerics.t_end": float(runs[0].t_all[-1])})
+    fixed = replaying(scene, runs[0])
     times, walls = runs[0].t_all, [runs[0].wall_time]
     for _ in range(3):
         times = fine_times(times)
@@ -115,29 +128,25 @@ class _Recording(BogackiShampine23):
     """rk23 that keeps the largest point move of each accepted step's error estimate h Σ E_i k_i."""
 
     def __init__(self, *args, **kwargs):
-        self._tries = {}
-        type(self).last = self  # the run's integrator, for local_errors
+        self.tries = {}
         super().__init__(*args, **kwargs)
 
     def _error_norm(self, e, y, y_new):
         e = np.array(e, dtype=float)
         e[[0, -1], 0] = 0.0  # as the norm does: the ends slide along the axis
-        self._tries[self.t] = float(np.linalg.norm(e, axis=1).max())  # the last try from t is the accepted one
+        self.tries[self.t] = float(np.linalg.norm(e, axis=1).max())  # the last try from t is the accepted one
         return super()._error_norm(e, y, y_new)
 
 
 def local_errors(M: int, rtol: float) -> str:
     """The pair's local error estimates summed, against the true time error (docstring)."""
-    scene = nl.scenes.load("three-bumps").with_values(
-        {**FAMILY, "numerics.t_end": 0.18, "shape.M": M, "numerics.rtol": rtol, "numerics.atol": rtol / 100,
-         "output.save_every": 1})
-    res = nl.simulate(scene, integrator=_Recording)
+    scene = bumps(M, rtol)
+    seen = []  # the run's integrator, handed to the callback after every step
+    res = nl.simulate(scene, integrator=_Recording, callback=seen.append)
     K = _times(res)
     t = res.t[K]
-    ref = nl.simulate(scene.with_values({"numerics.rtol": 1e-8, "numerics.atol": 1e-10,
-                                         "numerics.t_end": float(res.t_all[-1])}))
-    true = _distances(_states(ref, t), [res.boundary_at(k) for k in K])
-    tries = _Recording.last._tries
+    true = _distances(_states(reference(scene, res), t), [res.boundary_at(k) for k in K])
+    tries = seen[-1].tries
     starts = np.array(sorted(tries))
     sums = np.cumsum([tries[x] for x in starts])
     summed = np.array([sums[i - 1] if i > 0 else 0.0 for i in np.searchsorted(starts, t, side="left")])
@@ -154,10 +163,7 @@ def main(argv=None):
     mode.add_argument("--halvings", action="store_true", help="the halved-step run as the result (docstring)")
     mode.add_argument("--local", action="store_true", help="the pair's local error estimates summed (docstring)")
     args = parser.parse_args(argv)
-    if args.local:
-        runs, how = LOCAL, local_errors
-    else:
-        runs, how = (HALVINGS, halvings) if args.halvings else (RUNS, measure)
+    how, runs = (local_errors, LOCAL) if args.local else (halvings, HALVINGS) if args.halvings else (measure, RUNS)
     for M, rtol in runs:
         print(how(M, rtol), flush=True)
 

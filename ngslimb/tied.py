@@ -88,8 +88,7 @@ class TiedSystem:
 
     def fits(self, indptr, indices) -> bool:
         """Whether K of this pattern is the one the map was made for."""
-        return (len(indices) == len(self.indices) and np.array_equal(indptr, self.indptr)
-                and np.array_equal(indices, self.indices))
+        return np.array_equal(indptr, self.indptr) and np.array_equal(indices, self.indices)
 
     def solve(self, data, F) -> np.ndarray:
         """u = E y with Eᵀ K E y = Eᵀ F, K's entries `data` (in the pattern's order)."""
