@@ -57,6 +57,9 @@ RHS = Callable[[float, Boundary], np.ndarray]
 # Smallest step an adaptive integrator may take, relative to max(1, |t|): far below
 # any physical time scale, far above the spacing of floats near t.
 MIN_STEP_REL = 1e-12
+#: ``numerics.first_step`` of the adaptive integrators: "given" (numerics.dt is the first try) or "auto"
+#: (chosen from the velocities at the start, :meth:`StepControl._choose_first`).
+FIRST_STEPS = ("given", "auto")
 
 
 def _positive(name: str, value, *, allow_inf: bool = False) -> float:
@@ -213,7 +216,7 @@ class Integrator:
             Why the step failed (None on success). On failure t, boundary and
             nsteps are unchanged.
         """
-        h = self.dt if dt is None else _positive("the step size dt", dt)
+        h = self._proposal() if dt is None else _positive("the step size dt", dt)
         landing = False
         if self.t_end is not None:
             left = self.t_end - self.t
@@ -233,6 +236,10 @@ class Integrator:
             self.last_dt = h_taken
             self.nsteps += 1
         return success, message
+
+    def _proposal(self) -> float:
+        """The size of the next step when the caller gives none."""
+        return self.dt
 
     def _step_impl(self, h: float) -> tuple[bool, str | None, float]:
         raise NotImplementedError
@@ -462,11 +469,16 @@ class StepControl:
 
     def __init__(self, rhs: RHS, boundary: Boundary, t0: float = 0.0, dt: float = 1e-3, *,
                  t_end: float | None = None, rtol: float | None = None, atol: float | None = None,
-                 max_dt: float | None = None, controller: str | None = None, max_chord_change: float | None = None):
+                 max_dt: float | None = None, controller: str | None = None, max_chord_change: float | None = None,
+                 first_step: str = "given"):
         super().__init__(rhs, boundary, t0, dt, t_end=t_end, max_chord_change=max_chord_change)
-        self._init_control(rtol, atol, max_dt, controller)
+        self._init_control(rtol, atol, max_dt, controller, first_step)
 
-    def _init_control(self, rtol, atol, max_dt, controller) -> None:
+    def _init_control(self, rtol, atol, max_dt, controller, first_step="given") -> None:
+        if first_step not in FIRST_STEPS:
+            raise ParameterError(f"numerics.first_step must be one of {list(FIRST_STEPS)}, got {first_step!r}")
+        # "auto": the first try is chosen on the first step (_choose_first), `dt` only bounds the trial move.
+        self._choose = first_step == "auto"
         self.rtol = _positive("numerics.rtol", self.rtol if rtol is None else rtol)
         self.atol = _positive("numerics.atol", self.atol if atol is None else atol)
         self.max_dt = _positive("numerics.max_dt", self.max_dt if max_dt is None else max_dt, allow_inf=True)
@@ -476,6 +488,53 @@ class StepControl:
         self.controller = controller
         self.dt = min(self.dt, self.max_dt)
         self._err_prev = 1.0
+
+    def _proposal(self) -> float:
+        # While the first try is still to be chosen, the given dt does not bound it.
+        return math.inf if self._choose else self.dt
+
+    def _choose_first(self, k1: np.ndarray, h_max: float) -> None:
+        """Set the first try ``dt`` from the velocities k1 at the start (``first_step = "auto"``).
+
+        Hairer, Nørsett & Wanner's starting step (§II.4), in the norm of the error
+        control: with d0 = ‖y0‖, d1 = ‖k1‖, a trial Euler step h0 = 0.01 d0/d1 and
+        d2 = ‖f(y0 + h0 k1) − k1‖ / h0, the first try is min(100 h0, (0.01 / max(d1, d2))^(1/(q+1))),
+        q the error estimate's order: a step whose local error is about a hundredth of the
+        tolerance, the controller taking it from there. One solve more than a given first
+        try; a trial move that is not a valid boundary (a step far too large) halves h0.
+        A given ``dt`` far below the step the tolerance allows costs a few steps of the
+        controller's tenfold growth (three-bumps, curved P2 graded, M = 48, rk23 at 1e−3:
+        13 steps from Δt = 1e−4, 9 from the chosen 7.8e−3) — but those small first steps
+        also resolve the start more accurately than a loose rtol asks (there 6.1e−4 from the
+        reference against 1.5e−3), which is why ``numerics.tol`` keeps the scene's ``dt``.
+        """
+        self._choose = False
+        y = self.boundary.points
+        scale = self.atol + self.rtol * np.abs(y)
+
+        def norm(v):
+            v = np.array(v, dtype=float)
+            v[[0, -1], 0] = 0.0  # the ends move along the axis only (as in _error_norm)
+            return float(np.sqrt(np.mean((v / scale) ** 2)))
+
+        d0, d1 = norm(y), norm(k1)
+        h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
+        h0 = min(h0, h_max, self.max_dt)
+        for _ in range(20):
+            try:
+                b1 = self._move(self.boundary, h0 * k1)
+                break
+            except (BoundaryError, StepTooLarge):
+                h0 /= 2
+        else:
+            return  # no valid trial move: the given first try stays
+        k2 = self.rhs(self.t + h0, b1, h0)
+        if not np.all(np.isfinite(k2)):
+            return
+        d2 = norm(k2 - k1) / h0
+        big = max(d1, d2)
+        h1 = max(1e-6, h0 * 1e-3) if big <= 1e-15 else (0.01 / big) ** (1.0 / (self.error_order + 1))
+        self.dt = min(100 * h0, h1, self.max_dt)
 
     def _error_norm(self, e: np.ndarray, y: np.ndarray, y_new: np.ndarray) -> float:
         e = np.array(e, dtype=float)
@@ -587,6 +646,8 @@ class EmbeddedRungeKutta(StepControl, ExplicitRungeKutta):
                 return False, f"non-finite velocities on the current boundary at t = {t:.6g}", 0.0
             # Kept for a retry after a failed step, which leaves b and t as they are.
             self._cache = (b, t, k1)
+        if self._choose:
+            self._choose_first(k1, h_max)
 
         def attempt(h):
             K, b_last = self._stages(h, k1)
@@ -783,6 +844,11 @@ class AdaptiveExtrapolation(StepControl, Extrapolation):
         k0 = self._first(min(self.dt, h_max))
         if k0 is not None and not np.all(np.isfinite(k0)):
             return False, f"non-finite velocities on the current boundary at t = {self.t:.6g}", 0.0
+        if self._choose:
+            if k0 is None:  # a solve that depends on h (semi-implicit tension): the given first try
+                self._choose = False
+            else:
+                self._choose_first(k0, h_max)
 
         def attempt(h):
             T = self._table(h, k0)
@@ -849,6 +915,8 @@ def replay(integrator, times) -> type[Integrator]:
             # The given steps are taken as they are (a companion of a run must step where the run
             # stepped): only the validity of each new boundary is checked, whatever chord limit
             # the run's numerics ask for.
+            # ... and the first of them too (no first try to choose).
+            tolerances = {k: v for k, v in tolerances.items() if k != "first_step"}
             super().__init__(rhs, boundary, t0=t0, dt=dt, t_end=t_end, max_chord_change=0.0,
                              **(tolerances if cls.adaptive else {}))
 
@@ -892,7 +960,7 @@ def chord_limit(value) -> float:
     return float(value)
 
 
-def integrator_options(integrator, rtol=None, atol=None, max_dt=None) -> dict:
+def integrator_options(integrator, rtol=None, atol=None, max_dt=None, first_step=None) -> dict:
     """The keyword options to pass to an integrator class, validated.
 
     Parameters
@@ -903,6 +971,9 @@ def integrator_options(integrator, rtol=None, atol=None, max_dt=None) -> dict:
         The scene's ``numerics.rtol``, ``numerics.atol``, ``numerics.max_dt``. Each
         given value must be positive and finite (``max_dt`` may be inf), whatever
         the integrator, so a bad scene fails early.
+    first_step : {"given", "auto"}, optional
+        ``numerics.first_step``: "auto" (adaptive integrators only) chooses the first
+        try from the velocities at the start instead of taking ``numerics.dt``.
 
     Returns
     -------
@@ -924,7 +995,13 @@ def integrator_options(integrator, rtol=None, atol=None, max_dt=None) -> dict:
         given["atol"] = _positive("numerics.atol", atol)
     if max_dt is not None:
         given["max_dt"] = _positive("numerics.max_dt", max_dt, allow_inf=True)
+    if first_step is not None and first_step not in FIRST_STEPS:
+        raise ParameterError(f"numerics.first_step must be one of {list(FIRST_STEPS)}, got {first_step!r}")
     if not cls.adaptive:
+        if first_step == "auto":
+            raise ParameterError(f"numerics.first_step = 'auto' chooses an adaptive integrator's first try; "
+                                 f"{cls.name!r} takes steps of numerics.dt")
         return {}
     return {"rtol": given.get("rtol", cls.rtol), "atol": given.get("atol", cls.atol),
-            **({"max_dt": given["max_dt"]} if "max_dt" in given else {})}
+            **({"max_dt": given["max_dt"]} if "max_dt" in given else {}),
+            **({"first_step": first_step} if first_step not in (None, "given") else {})}

@@ -26,6 +26,8 @@ MEANING = {
                             "ex12, ex23"),
     "numerics.rtol": "relative tolerance of the adaptive integrators on the point positions",
     "numerics.atol": "absolute tolerance of the adaptive integrators on the point positions",
+    "numerics.first_step": ("the adaptive integrators' first try: given (numerics.dt) or auto (chosen from the "
+                             "velocities at the start, one solve more)"),
     "numerics.curved": "curved Γ1: spline3 per chord, mesh.Curve(k), fitted onto the boundary representation",
     "numerics.curvature": ("boundary representation for κ, ν and a curved Γ1: spline (the paper's, order 2) or "
                            "quintic (order 4)"),

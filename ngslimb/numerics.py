@@ -201,7 +201,7 @@ def compose(numerics: Mapping, *, gamma_uses_s: bool = False, integrator=None, s
     return Numerics(
         element=element, order=order, geometry=geometry, curve=n["curvature"], kappa=KAPPA.lookup(n["kappa_at"]),
         tension=tension, skin=SKINS.lookup(n["skin"]), integrator=integ,
-        integrator_options=integrator_options(integ, rtol=n["rtol"], atol=n["atol"]),
+        integrator_options=integrator_options(integ, rtol=n["rtol"], atol=n["atol"], first_step=n["first_step"]),
         mesher=MESHERS.lookup(n["remesh"]), mesh=mesh, points=POINTS.lookup(n["redistribute"]),
         motion=motion,
         chord_band=check_band(n["chord_band"]), chord_turning=check_turning(n["chord_turning"]),

@@ -47,6 +47,7 @@ NUMERICS = {
     "integrator": (str, "euler"),
     "rtol": (float, 1e-5),  # adaptive integrators: relative tolerance on the boundary positions
     "atol": (float, 1e-7),  # adaptive integrators: absolute tolerance on the boundary positions
+    "first_step": (str, "given"),  # adaptive integrators' first try: "given" (numerics.dt) or "auto" (chosen)
     "curved": (bool, False),  # Γ1 curved (spline3 per chord, mesh.Curve(k), fitted to the curve)
     "curvature": (str, "spline"),  # boundary representation: "spline" (the paper's) or "quintic"
     "kappa_at": (str, "nodes"),  # κ in (24): "nodes" (P1 interpolant, the paper's) or "quadrature"

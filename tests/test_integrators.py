@@ -147,6 +147,54 @@ def test_integrator_options_only_for_adaptive_and_validated():
         ForwardEuler(growth_rhs, B0, dt=0.1, rtol=1e-3)  # unknown options raise
 
 
+def test_first_step_option_validated():
+    assert integrator_options("rk23", first_step="auto")["first_step"] == "auto"
+    assert "first_step" not in integrator_options("rk23", first_step="given")
+    with pytest.raises(ParameterError, match="numerics.first_step = 'auto'.*'euler' takes steps of numerics.dt"):
+        integrator_options("euler", first_step="auto")
+    with pytest.raises(ParameterError, match="numerics.first_step must be one of"):
+        integrator_options("rk45", first_step="large")
+    with pytest.raises(ParameterError, match="numerics.first_step"):
+        INTEGRATORS["rk45"](growth_rhs, B0, dt=0.1, first_step="large")
+
+
+@pytest.mark.parametrize("name", ADAPTIVE)
+def test_first_step_auto_replaces_a_first_try_far_too_small(name):
+    # From dt = 1e-7 the controller needs several steps of its tenfold growth; the chosen first
+    # try (Hairer–Nørsett–Wanner's starting step) is about the step of the tolerance at once.
+    cls, T, tol = INTEGRATORS[name], 1.0, {"rtol": 1e-4, "atol": 1e-6}
+
+    def run(first_step):
+        s = cls(growth_rhs, B0, dt=1e-7, t_end=T, first_step=first_step, **tol)
+        firsts = []
+        while s.t < T:
+            ok, msg = s.step()
+            assert ok, msg
+            firsts.append(s.last_dt)
+        return s, firsts
+
+    given, g = run("given")
+    auto, a = run("auto")
+    assert g[0] == 1e-7 and a[0] > 1e3 * g[0]
+    # Not beyond the tolerance's step either: the first try is accepted, and the steps that follow are
+    # within a factor of 10 of it (the controller's bound), so it was not far too small.
+    assert auto.nrejected <= 1 and a[1] <= 10 * a[0]
+    assert auto.nsteps < given.nsteps
+    assert auto.nsolves <= (auto.stages + 1) * (auto.nsteps + auto.nrejected) + 1  # one solve more, once
+    assert np.abs(auto.boundary.points - growth_exact(T)).max() < 1e-3
+
+
+@pytest.mark.parametrize("name", EMBEDDED)
+def test_first_step_auto_on_a_stiff_relaxation(name):
+    # Fast relaxation: the starting step sees the large second derivative (not the given dt = 1,
+    # h λ = 1000) and starts inside the explicit stability interval.
+    s = INTEGRATORS[name](relax_rhs, B0, dt=1.0, t_end=0.05, first_step="auto", rtol=1e-4, atol=1e-6)
+    ok, msg = s.step()
+    assert ok, msg
+    # (HNW's estimate is of the local error's order only: rk45's first try is rejected twice here.)
+    assert s.last_dt * LAM < 1 and s.nrejected <= 2
+
+
 # -- fixed step --------------------------------------------------------------------------
 def test_euler_is_bit_identical_to_27():
     rng = np.random.default_rng(0)

@@ -71,3 +71,22 @@ def test_paper_three_bumps_runs_all_1800_steps():
     assert abs(res.area[-1] - res.area_expected[-1]) / res.area[-1] < 1e-4
     # It grows along Oy: both ends have moved out.
     assert res.boundaries[-1][0, 1] < -1.2 and res.boundaries[-1][-1, 1] > 1.2
+
+
+def test_first_step_auto_in_a_run_and_refused_for_a_fixed_step():
+    # The semicircle's velocity is exact: rk45 from a first try of 1e-6 climbs by tenfold steps,
+    # numerics.first_step = "auto" starts at the tolerance's step, and both end on the exact radius.
+    base = scenes.load("semicircle").with_values({"shape.M": 12, "numerics.n_axis": 6, "numerics.t_end": 0.2,
+                                                  "numerics.integrator": "rk45", "numerics.rtol": 1e-6,
+                                                  "numerics.atol": 1e-8, "numerics.dt": 1e-6,
+                                                  "numerics.remesh": "when-needed"})
+    given, auto = (simulate(base.with_values({"numerics.first_step": f})) for f in ("given", "auto"))
+    assert given.status == auto.status == "finished"
+    assert auto.nsteps <= given.nsteps - 3, (auto.nsteps, given.nsteps)
+    R = np.exp(2.0 * 0.2 / 2)
+    for res in (given, auto):
+        assert abs(np.linalg.norm(res.boundaries[-1], axis=1).max() - R) < 1e-5
+    from ngslimb.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="first_step = 'auto'.*'euler'"):
+        simulate(base.with_values({"numerics.integrator": "euler", "numerics.first_step": "auto"}))
