@@ -1,8 +1,9 @@
 """``numerics.tol`` below the work–precision chart's reference: three-bumps against a graded one.
 
-The chart's three-bumps reference (uniform meshes, M = 192) is known to about 1.4e−4, so
-it cannot judge tolerances of 1e−4 and below. The meshes graded by the estimate reach
-smaller errors for less (the chart's front), so this reference is graded too: the accurate
+The chart's earlier three-bumps reference (uniform meshes, M = 192) was known to about
+1.4e−4, so it could not judge tolerances of 1e−4 and below. The meshes graded by the
+estimate reach smaller errors for less (the chart's front), so this reference is graded
+too (and the chart's now is the same): the accurate
 family of ``numerics.tol`` (``ngslimb.accuracy.FAMILY``) with ``rk45`` at rtol 1e−7, at
 M = 384 (the fine level) and 192 (the check level, whose distance to the fine level is the
 fine level's uncertainty: an upper bound where the error falls as M^−q, q ≥ 1), both with

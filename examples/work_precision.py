@@ -19,32 +19,33 @@ Three cases:
     notch, the paper's physics of (b), M = 64 equal arcs of the outline) to T = 0.1,
     when the slit the mouth closes to by t = 0.03 has filled; error as in (b), against
     its own reference (the points following the bends, ``chord_turning = 1.5``, from
-    M = 96, rk45 at rtol 1e−6; the check level from M = 64, the time check that at
-    rk23, rtol 1e−7). Equal arcs at a fixed M keep the slit open to the end.
+    M = 128 on graded meshes, rk45 at rtol 1e−7; the check level from M = 96, the time
+    check that at rtol 1e−8). Equal arcs at a fixed M keep the slit open to the end.
 
-The reference of (b): TH2 on a curved Γ1 fitted to the quintic spline, κ at the
-quadrature points, equal-arc-length points, M = 192 and 40 edges on Γ2, DOPRI5 (rk45)
-at rtol = 1e−6, atol = 1e−7. Its uncertainty comes from two more runs: the same at
-M = 144 and 30 edges (the check level; Hausdorff distance to the reference 1.2e−4,
-so about 1.5e−4 for the reference itself if the error is O(h²), as that of the
-quintic curve through the initial points is) and the check level with RK4 at
-Δt = 2.5e−3 instead of rk45 (1.1e−5 from it: the time error is a tenth of the spatial
-one). Both check runs are points of the chart too.
+The reference of (b): ``numerics.tol``'s accurate family (TH2 on a curved Γ1 fitted to
+the quintic spline, κ at the quadrature points, equal-arc-length points, one mesh per
+step graded by the estimate of the last solve), M = 384 and 40 edges on Γ2, DOPRI5
+(rk45) at rtol = 1e−7, atol = 1e−9. Its uncertainty comes from two more runs: the
+same at M = 192 (the check level, whose distance to the reference bounds the
+reference's own error where that falls as M^−q, q ≥ 1) and the check level at
+rtol = 1e−8 (its distance to the check level is the time error). Both check runs are
+points of the chart too.
 
 What to look at (measured, 2 cores): on (a) MINI is exact in space at every M, so
 the fastest runs are the coarsest M with a high-order integrator (rk45, rtol 1e−7,
-M = 16: 1.6e−9 in 0.26 s; the paper's setting 2.1e−3 in 1.9 s). On (b) the paper's
-setting (MINI, polygon, points moved along the normal only) is 0.37 from the
-reference, and refining it does not help (M = 96, 40 edges: 0.37): where the notch
+M = 16, moving mesh: 1.6e−9 in 0.11 s; the paper's setting 2.1e−3 in 3.7 s). On (b)
+the paper's setting (MINI, polygon, points moved along the normal only) is 0.37 from
+the reference, and refining it does not help (M = 96, 40 edges: 0.37): where the notch
 closes the points crowd together and the run converges to a different shape with a
-deep cusp. The same MINI run with equal-arc-length points is 0.039 from the
-reference, MINI on the curved boundary 0.033 (M = 96) and 0.012 (M = 144); TH2
-curved reaches 9e−4 at M = 96 in 5 s, 15 times faster than the paper's setting, and
-with one Netgen mesh per step (``remesh = "per-step"``, the stages on the moved mesh)
-8.3e−4 in 4.6 s (rk23, rtol 1e−5) or 1.35e−3 in 3.2 s: those runs make the front below
-5e−3. The discontinuous-pressure elements (CR2, SV2: mass balanced per triangle) are on
-the chart at the settings of TH2's best runs, to show what that balance costs. Failed
-runs are listed and left off the chart.
+deep cusp. The same MINI run with equal-arc-length points is 0.038 from the
+reference, MINI on the curved boundary 0.033 (M = 96) and 0.013 (M = 144); TH2
+curved reaches 8.4e−4 at M = 96 in 6.8 s, 13 times faster than the paper's setting,
+and with one Netgen mesh per step (``remesh = "per-step"``, the stages on the moved
+mesh) each graded by the estimate of the last solve, 9.8e−4 in 2.4 s (M = 48, rk23 at
+rtol 1e−3) down to 1.3e−5 in 46 s (M = 192, rtol 1e−6): those runs make the front
+below 1e−2. The discontinuous-pressure elements (CR2, SV2: mass balanced per triangle)
+are on the chart at the settings of TH2's best runs, to show what that balance costs.
+Failed runs are listed and left off the chart.
 
 Prints, per case, the runs, the Pareto front (the runs no other run beats in both
 wall time and error) as markdown tables, "recommended settings" read off the front,
@@ -52,8 +53,9 @@ and the targets: the fastest semicircle run with error ≤ 1e−8 and the fastes
 with error ≤ 5e−3, each against the paper's setting (``*`` in the tables, a star in
 the chart). Writes into ``--out`` (default ``out/work_precision``):
 work_precision.png, work_precision.csv (one row per run), work_precision_pareto.csv
-and reference_three_bumps.npz (the reference levels; ``--reuse-reference`` reads it
-instead of recomputing, if it holds the same definition).
+and reference_three_bumps.npz, reference_keyhole.npz (the reference levels;
+``--reuse-reference`` reads them instead of recomputing, where they hold the same
+definition).
 
 The runs are one sweep per case (``ngslimb.sweep``): one after another in this process
 by default, or with ``--workers N`` on N Dask processes (one run per core; the numbers
@@ -65,10 +67,11 @@ Run::
 
     python examples/work_precision.py [--quick] [--out DIR] [--reuse-reference] [--workers N]
 
-About 10 minutes on 2 cores for (a) and (b) with ``--reuse-reference`` (their
-reference levels 3.6 more), and for (c) its reference levels about 10 more (measured:
-287, 113 and 228 s of a worker) and its runs; ``--quick`` (fewer settings, the
-semicircle to t = 0.1 and the buds to T = 0.001, for the tests) about 15 s.
+About 80 minutes in one process with ``--reuse-reference`` (measured: 4 744 s, of which
+the keyhole's two ``numerics.tol`` runs took 43 minutes and three-bumps' five 11), and
+the reference levels 8 more for (b) (212, 108, 168 s) and 20 for (c) (440, 293, 448 s);
+``--quick`` (fewer settings, the semicircle to t = 0.1 and the buds to T = 0.001, for
+the tests) about 20 s.
 """
 
 import argparse
@@ -116,14 +119,13 @@ GRADED = {"mesh_size": "estimate"}  # each mesh graded by a recovery estimate of
 
 
 # numerics.tol runs (ngslimb.accuracy), from the scene's M and n_axis: a series of their own.
-TOLS_SEMI, TOLS_SEMI_QUICK = [1e-3, 1e-4, 1e-5, 1e-6], [1e-4]
-# Three-bumps' reference here is known to about 1.4e-4: tighter tolerances are measured against a graded reference
-# in benchmarks/tight_tol.py.
-TOLS_BUMPS, TOLS_BUMPS_QUICK = [1e-2, 3e-3, 1e-3], [1e-2]
+TOLS_SEMI, TOLS_SEMI_QUICK = [1e-2, 1e-3, 1e-4, 1e-5, 1e-6], [1e-4]
+# Three-bumps' reference is known to about 6e-6: 1e-6 is beyond it.
+TOLS_BUMPS, TOLS_BUMPS_QUICK = [1e-2, 3e-3, 1e-3, 1e-4, 1e-5], [1e-2]
 # The keyhole under numerics.tol = 1e-2: its pilot's M/2 companion (32 points) crosses itself where the slit
 # closes, so the next run has twice the points; at M = 128 and rtol 1e-3 the step collapses at t = 0.035, and at
 # 1e-5 the closing slit's tip holds the step at its capillary limit: 22 min in the chart's run.
-TOLS_KEY, TOLS_KEY_QUICK = [1e-2], [1e-2]
+TOLS_KEY, TOLS_KEY_QUICK = [1e-2, 1e-3], [1e-2]
 
 
 def _tol(base, tols):
@@ -210,15 +212,18 @@ def bumps_settings(quick):
         + _adaptive({**g48, "M": 24, "n_axis": 10}, "rk23", [1e-3, 1e-4], 2e-3)
         + _adaptive({**g48, "M": 32}, "rk23", [1e-3, 1e-4], 2e-3)
         + _adaptive(g48, "rk23", [1e-3, 1e-4, 1e-5], 2e-3) + _adaptive({**g48, "M": 72}, "rk23", [1e-4], 2e-3)
-        + _adaptive({**g48, "M": 96}, "rk23", [1e-4, 1e-5], 2e-3)
+        + _adaptive({**g48, "M": 96}, "rk23", [1e-4, 1e-5], 2e-3) + _adaptive({**g48, "M": 144}, "rk23", [1e-5], 2e-3)
+        + _adaptive({**g48, "M": 192}, "rk23", [1e-5, 1e-6], 2e-3)
         + _tol(m48, TOLS_BUMPS)
     )
 
 
-# Reference of case (b): the fine level and the check level (see the docstring).
-REFERENCE = {"M": 192, "n_axis": 40, **TH2_AL, "integrator": "rk45", "rtol": 1e-6, "dt": 2e-3}
-REFERENCE_CHECK = {**REFERENCE, "M": 144, "n_axis": 30}
-REFERENCE_QUICK = {**REFERENCE, "M": 96, "n_axis": 20, "rtol": 1e-7}
+# Reference of case (b): the fine level and the check level (see the docstring), numerics.tol's accurate family
+# on graded meshes (benchmarks/tight_tol.py's reference).
+REFERENCE = {"M": 384, "n_axis": 40, **TH2_CT, **PER_STEP, **GRADED, "integrator": "rk45", "rtol": 1e-7,
+             "atol": 1e-9, "dt": 2e-3}
+REFERENCE_CHECK = {**REFERENCE, "M": 192}
+REFERENCE_QUICK = {**REFERENCE, "M": 96, "n_axis": 20}
 REFERENCE_CHECK_QUICK = {**REFERENCE_QUICK, "M": 72}
 
 
@@ -239,16 +244,16 @@ def keyhole_settings(quick):
         + _adaptive(c64, "rk23", [1e-4, 1e-5], 1e-3) + _adaptive({**c48, "chord_turning": 1.5}, "rk23", [1e-5], 1e-3)
         + _adaptive({**c48, "element": "mini", "curved": False}, "rk23", [1e-4], 1e-3)
         # Graded by the estimate of the last solve.
-        + _adaptive({**c48, **GRADED}, "rk23", [1e-4], 1e-3) + _adaptive({**c64, **GRADED}, "rk23", [1e-5], 1e-3)
+        + _adaptive({**c48, **GRADED}, "rk23", [1e-4], 1e-3) + _adaptive({**c64, **GRADED}, "rk23", [1e-5, 1e-6], 1e-3)
+        + _adaptive({**c64, **GRADED, "M": 96, "n_axis": 30}, "rk23", [1e-5], 1e-3)
         + _tol({"M": 64, "n_axis": 20}, TOLS_KEY)
     )
 
 
-# Reference of case (c): the points following the bends from 96 (factor 1.5; 3.0e-4 at T = 0.2 from the same from
-# 128 with the points by curvature throughout, M up to 314, which took 491 s).
-KEY_REFERENCE = {"M": 96, "n_axis": 30, **TH2_CT, "chord_turning": 1.5, **PER_STEP, "integrator": "rk45",
-                 "rtol": 1e-6, "dt": 1e-3}
-KEY_REFERENCE_CHECK = {**KEY_REFERENCE, "M": 64, "n_axis": 20}
+# Reference of case (c): the points following the bends from 128 (factor 1.5), on graded meshes.
+KEY_REFERENCE = {"M": 128, "n_axis": 30, **TH2_CT, "chord_turning": 1.5, **PER_STEP, **GRADED, "integrator": "rk45",
+                 "rtol": 1e-7, "atol": 1e-9, "dt": 1e-3}
+KEY_REFERENCE_CHECK = {**KEY_REFERENCE, "M": 96}
 KEY_REFERENCE_QUICK = {**KEY_REFERENCE, "M": 48, "n_axis": 20, "rtol": 1e-7}
 KEY_REFERENCE_CHECK_QUICK = {**KEY_REFERENCE_QUICK, "M": 32}
 
@@ -273,10 +278,11 @@ def describe(s) -> str:
 
 
 def point(scene, s) -> dict:
-    """The sweep point of setting `s`: its keys by section (atol = rtol / 10 for the adaptive pairs)."""
+    """The sweep point of setting `s`: its keys by section (atol = rtol / 10 for the adaptive pairs, unless
+    given)."""
     kw = dict(s)
     if "rtol" in kw:
-        kw["atol"] = kw["rtol"] / 10
+        kw.setdefault("atol", kw["rtol"] / 10)
     return scene.dotted(**kw)
 
 
@@ -292,16 +298,14 @@ def reference_levels(quick):
     """Settings of the reference levels of case (b): "fine" (the reference), "check" (coarser in
     space, same time control) and "time" (the check level with another time integrator)."""
     fine, check = (REFERENCE_QUICK, REFERENCE_CHECK_QUICK) if quick else (REFERENCE, REFERENCE_CHECK)
-    time_check = ({k: v for k, v in check.items() if k != "rtol"}
-                  | {"integrator": "rk4", "dt": 1e-3 if quick else 2.5e-3})
-    return {"fine": fine, "check": check, "time": time_check}
+    return {"fine": fine, "check": check, "time": {**check, "rtol": check["rtol"] / 10, "atol": check["atol"] / 10}}
 
 
 def keyhole_reference_levels(quick):
-    """The reference levels of case (c); its time check is rk23 at a tenth of the rtol (a fixed step
-    would have to follow the slit's stability limit all the way)."""
+    """The reference levels of case (c); its time check is the check level at a tenth of its rtol and atol (a
+    fixed step would have to follow the slit's stability limit all the way)."""
     fine, check = (KEY_REFERENCE_QUICK, KEY_REFERENCE_CHECK_QUICK) if quick else (KEY_REFERENCE, KEY_REFERENCE_CHECK)
-    return {"fine": fine, "check": check, "time": {**check, "integrator": "rk23", "rtol": check["rtol"] / 10}}
+    return {"fine": fine, "check": check, "time": {**check, "rtol": check["rtol"] / 10, "atol": check["atol"] / 10}}
 
 
 def _reference(scene, levels, out, reuse, workers=0, label="three_bumps"):
@@ -456,12 +460,19 @@ def plot(cases, path):
     colors = dict(zip(integrators, plt.cm.tab10.colors, strict=False))
     fig, axes = plt.subplots(1, len(cases), figsize=(6 * len(cases), 5), squeeze=False)
     for ax, (title, rows, front, floor) in zip(axes[0], cases, strict=False):
+        # The tol runs that end on the same setting (the same error) are labelled once, with their range of tol.
+        same = {}
         for r in rows:
             if r["status"] == "finished" and np.isfinite(r["error"]) and np.isfinite(r["tol"]):
                 ax.loglog(r["wall_s"], max(r["error"], 1e-16), "X", color="k", ms=10, zorder=6)
-                ax.annotate(f"tol {r['tol']:g}", (r["wall_s"], r["error"]), textcoords="offset points",
-                            xytext=(6, 2), fontsize=7)
-            elif r["status"] == "finished" and np.isfinite(r["error"]):
+                same.setdefault(f"{r['error']:.3e}", []).append(r)
+        for group in same.values():
+            tols = sorted(g["tol"] for g in group)
+            label = f"tol {tols[0]:g}" + (f"…{tols[-1]:g}" if len(tols) > 1 else "")
+            at = min(group, key=lambda g: g["wall_s"])
+            ax.annotate(label, (at["wall_s"], at["error"]), textcoords="offset points", xytext=(6, 2), fontsize=7)
+        for r in rows:
+            if r["status"] == "finished" and np.isfinite(r["error"]) and not np.isfinite(r["tol"]):
                 ax.loglog(r["wall_s"], max(r["error"], 1e-16), markers[(r["element"], r["curved"])], ms=7,
                           color=colors.get(r["integrator"], "k"), mfc="none" if r["redistribute"] == "none" else None,
                           mec="k" if r.get("mesh_size") == "estimate" else None,
@@ -604,7 +615,7 @@ def main(argv=None):
 
     print("\n### Recommended settings (read off the fronts)\n")
     rec_a = recommendations(front_a, paper_a, (1e-3, 1e-6, 1e-8, 1e-10))
-    rec_b = recommendations(front_b, paper_b, (1e-1, 1e-2, 5e-3, 1e-3, 2.5e-4), floor=ref_unc)
+    rec_b = recommendations(front_b, paper_b, (1e-1, 1e-2, 5e-3, 1e-3, 2.5e-4, 2.5e-5), floor=ref_unc)
     print("Semicircle-like buds (the exact velocity lies in every space): " + "; ".join(rec_a) + ".")
     print("Non-convex buds: " + "; ".join(rec_b) + f". Errors below about {ref_unc:.1e} "
           "are within the reference's uncertainty.")
