@@ -62,6 +62,13 @@ MIN_STEP_REL = 1e-12
 FIRST_STEPS = ("given", "auto")
 
 
+def _first_step(value) -> str:
+    """``numerics.first_step``, checked: one of :data:`FIRST_STEPS`."""
+    if value not in FIRST_STEPS:
+        raise ParameterError(f"numerics.first_step must be one of {list(FIRST_STEPS)}, got {value!r}")
+    return value
+
+
 def _positive(name: str, value, *, allow_inf: bool = False) -> float:
     """`value` as a float if it is a positive (finite) number, else ParameterError naming `name`."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
@@ -475,10 +482,8 @@ class StepControl:
         self._init_control(rtol, atol, max_dt, controller, first_step)
 
     def _init_control(self, rtol, atol, max_dt, controller, first_step="given") -> None:
-        if first_step not in FIRST_STEPS:
-            raise ParameterError(f"numerics.first_step must be one of {list(FIRST_STEPS)}, got {first_step!r}")
-        # "auto": the first try is chosen on the first step (_choose_first), `dt` only bounds the trial move.
-        self._choose = first_step == "auto"
+        # "auto": the first try is chosen on the first step (_choose_first); the given `dt` is not used.
+        self._choose = _first_step(first_step) == "auto"
         self.rtol = _positive("numerics.rtol", self.rtol if rtol is None else rtol)
         self.atol = _positive("numerics.atol", self.atol if atol is None else atol)
         self.max_dt = _positive("numerics.max_dt", self.max_dt if max_dt is None else max_dt, allow_inf=True)
@@ -995,8 +1000,8 @@ def integrator_options(integrator, rtol=None, atol=None, max_dt=None, first_step
         given["atol"] = _positive("numerics.atol", atol)
     if max_dt is not None:
         given["max_dt"] = _positive("numerics.max_dt", max_dt, allow_inf=True)
-    if first_step is not None and first_step not in FIRST_STEPS:
-        raise ParameterError(f"numerics.first_step must be one of {list(FIRST_STEPS)}, got {first_step!r}")
+    if first_step is not None:
+        _first_step(first_step)
     if not cls.adaptive:
         if first_step == "auto":
             raise ParameterError(f"numerics.first_step = 'auto' chooses an adaptive integrator's first try; "
