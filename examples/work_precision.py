@@ -218,10 +218,14 @@ def bumps_settings(quick):
     )
 
 
+def _short(keys) -> dict:
+    """Dotted numerics keys (``numerics.rtol``) as this script's settings name them (``rtol``)."""
+    return {k.split(".", 1)[1]: v for k, v in keys.items()}
+
+
 # Reference of case (b): the fine level and the check level (see the docstring), numerics.tol's accurate family
 # on graded meshes (benchmarks/tight_tol.py's reference).
-REFERENCE = {"M": 384, "n_axis": 40, **TH2_CT, **PER_STEP, **GRADED, "integrator": "rk45", "rtol": 1e-7,
-             "atol": 1e-9, "dt": 2e-3}
+REFERENCE = {**_short(FAMILY), "M": 384, "n_axis": 40, "integrator": "rk45", "rtol": 1e-7, "atol": 1e-9, "dt": 2e-3}
 REFERENCE_CHECK = {**REFERENCE, "M": 192}
 REFERENCE_QUICK = {**REFERENCE, "M": 96, "n_axis": 20}
 REFERENCE_CHECK_QUICK = {**REFERENCE_QUICK, "M": 72}
@@ -294,18 +298,22 @@ def run_all(scene, settings, workers):
     return res.rows
 
 
-def reference_levels(quick):
-    """Settings of the reference levels of case (b): "fine" (the reference), "check" (coarser in
-    space, same time control) and "time" (the check level with another time integrator)."""
-    fine, check = (REFERENCE_QUICK, REFERENCE_CHECK_QUICK) if quick else (REFERENCE, REFERENCE_CHECK)
+def _levels(fine, check) -> dict:
+    """Reference levels: "fine" (the reference), "check" (coarser in space, the same time control) and "time"
+    (the check level at a tenth of its rtol and atol; a fixed step would have to follow the stability limit
+    of the shortest chords all the way)."""
     return {"fine": fine, "check": check, "time": {**check, "rtol": check["rtol"] / 10, "atol": check["atol"] / 10}}
+
+
+def reference_levels(quick):
+    """The reference levels of case (b) (:func:`_levels`)."""
+    return _levels(*((REFERENCE_QUICK, REFERENCE_CHECK_QUICK) if quick else (REFERENCE, REFERENCE_CHECK)))
 
 
 def keyhole_reference_levels(quick):
-    """The reference levels of case (c); its time check is the check level at a tenth of its rtol and atol (a
-    fixed step would have to follow the slit's stability limit all the way)."""
-    fine, check = (KEY_REFERENCE_QUICK, KEY_REFERENCE_CHECK_QUICK) if quick else (KEY_REFERENCE, KEY_REFERENCE_CHECK)
-    return {"fine": fine, "check": check, "time": {**check, "rtol": check["rtol"] / 10, "atol": check["atol"] / 10}}
+    """The reference levels of case (c) (:func:`_levels`)."""
+    return _levels(*((KEY_REFERENCE_QUICK, KEY_REFERENCE_CHECK_QUICK) if quick
+                     else (KEY_REFERENCE, KEY_REFERENCE_CHECK)))
 
 
 def _reference(scene, levels, out, reuse, workers=0, label="three_bumps"):
@@ -338,7 +346,7 @@ def _reference(scene, levels, out, reuse, workers=0, label="three_bumps"):
 def _row(case, s, res, err, paper=False, estimate=np.nan, family=""):
     if "tol" in s:  # the numerics.tol run's last family (ngslimb.accuracy), without the numerics. prefix
         keys = CONVEX_FAMILY if family == "convex" else FAMILY
-        s = {**s, **{k.split(".", 1)[1]: v for k, v in keys.items()}, "rtol": np.nan}
+        s = {**s, **_short(keys), "rtol": np.nan}
     return {
         "case": case, "setting": describe(s), "paper": paper,
         "element": s.get("element", "mini"), "order": s.get("order") or (2 if s.get("element") == "taylor-hood" else 1),

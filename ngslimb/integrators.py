@@ -515,12 +515,9 @@ class StepControl:
         """
         self._choose = False
         y = self.boundary.points
-        scale = self.atol + self.rtol * np.abs(y)
 
-        def norm(v):
-            v = np.array(v, dtype=float)
-            v[[0, -1], 0] = 0.0  # the ends move along the axis only (as in _error_norm)
-            return float(np.sqrt(np.mean((v / scale) ** 2)))
+        def norm(v):  # the error control's norm, scaled at y
+            return self._error_norm(v, y, y)
 
         d0, d1 = norm(y), norm(k1)
         h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
