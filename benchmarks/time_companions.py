@@ -22,9 +22,17 @@ the pair computes them): their sum over the accepted steps up to each saved time
 largest point move of h Σ E_i k_i), against the true time error there (the distance to
 the same run at rtol 1e−8), at M = 24 and 48, rtol 1e−3.
 
+With ``--loosened``, a companion that is the same adaptive run at a looser tolerance (rtol
+and atol × 8 and × 64, its own steps: cheaper where the steps are accuracy-limited, and
+stable where they are not): for a pair whose global error follows rtol^r, the run's
+time error is d(run, ×8) / (8^r − 1). Printed at every estimated time, against the true
+time error there: the estimate with r = ⅔ (the middle of the 0.5–0.8 measured on the
+semicircle) and with r fitted from the three runs, 8^r = d(×8, ×64) / d(run, ×8) (kept
+within 1.5 … 16), at M = 48, rtol 1e−3 and 1e−4.
+
 Run::
 
-    python benchmarks/time_companions.py [--halvings | --local]
+    python benchmarks/time_companions.py [--halvings | --local | --loosened]
 
 Prints one line per run: its true time error and each estimate (×: estimate / true).
 """
@@ -50,6 +58,8 @@ CHEAPER = {"mini": {"numerics.element": "mini", "numerics.order": 1, "numerics.c
 RUNS = [(48, 1e-3), (48, 1e-4), (96, 1.25e-4), (96, 1e-5)]
 HALVINGS = [(24, 1e-3), (48, 1e-3), (48, 1e-4), (96, 1.25e-4)]
 LOCAL = [(24, 1e-3), (48, 1e-3)]
+LOOSENED = [(48, 1e-3), (48, 1e-4)]
+LOOSER = 8.0  # each looser companion's rtol over the last one's
 
 
 def every_other(T) -> np.ndarray:
@@ -155,6 +165,34 @@ def local_errors(M: int, rtol: float) -> str:
             f"t = {', '.join(f'{x:.3g}' for x in t)}: {ratios} (true at the end {true[-1]:.3g})")
 
 
+def loosened(M: int, rtol: float) -> str:
+    """The same run at rtol × 8 and × 64 as time companions, against the true time error (docstring)."""
+    scene = bumps(M, rtol)
+    res = nl.simulate(scene)
+    K = _times(res)
+    t = res.t[K]
+    main = [res.boundary_at(k) for k in K]
+    fixed = replaying(scene, res)
+    looser = [nl.simulate(fixed.with_values({"numerics.rtol": rtol * f, "numerics.atol": rtol * f / 100}))
+              for f in (LOOSER, LOOSER**2)]
+    true = _distances(_states(reference(scene, res), t), main)
+    d1 = _distances(_states(looser[0], t), main)
+    d2 = _distances(_states(looser[1], t), _states(looser[0], t))
+    known = true > 0  # where the looser run has not yet left the run's steps, its estimate is 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        fixed_r = d1 / (LOOSER ** (2 / 3) - 1) / true
+        fitted = np.where(d1 > 0, d1 / (np.clip(d2 / d1, 1.5, 2 * LOOSER) - 1), 0.0) / true
+
+    def span(a):
+        a = a[known]
+        return f"{a.min():.2f}–{a.max():.2f}"
+
+    return (f"M = {M}, rtol = {rtol:g}: {res.nsteps} steps in {res.wall_time:.1f} s; ×8: {looser[0].nsteps} steps "
+            f"in {looser[0].wall_time:.1f} s, ×64: {looser[1].nsteps} in {looser[1].wall_time:.1f} s; at "
+            f"{known.sum()} times, estimate / true time error with r = 2/3: {span(fixed_r)}, with r fitted: "
+            f"{span(fitted)} (at the end {fixed_r[-1]:.2f}, {fitted[-1]:.2f}; true {true[-1]:.3g})")
+
+
 def main(argv=None):
     import argparse
 
@@ -162,8 +200,13 @@ def main(argv=None):
     mode = parser.add_mutually_exclusive_group()
     mode.add_argument("--halvings", action="store_true", help="the halved-step run as the result (docstring)")
     mode.add_argument("--local", action="store_true", help="the pair's local error estimates summed (docstring)")
+    mode.add_argument("--loosened", action="store_true", help="the same run at looser rtol (docstring)")
     args = parser.parse_args(argv)
-    how, runs = (local_errors, LOCAL) if args.local else (halvings, HALVINGS) if args.halvings else (measure, RUNS)
+    how, runs = (measure, RUNS)
+    for flag, pair in ((args.local, (local_errors, LOCAL)), (args.halvings, (halvings, HALVINGS)),
+                       (args.loosened, (loosened, LOOSENED))):
+        if flag:
+            how, runs = pair
     for M, rtol in runs:
         print(how(M, rtol), flush=True)
 
