@@ -67,7 +67,8 @@ def main(argv=None):
           f"{true(res.final_boundary) if res.status == 'finished' else ''}", flush=True)
     if res.status != "finished":
         return
-    integ, q = scene.compose().integrator, nominal_order(scene.compose())
+    num = scene.compose()
+    integ, q = num.integrator, nominal_order(num)
     base = {"numerics.t_end": float(res.t_all[-1]), "output.save_every": 1}
     for Mc in (3 * M // 4, M // 2):
         sc = scene.with_values({**base, "shape.M": Mc, "numerics.n_axis": max(2, round(N_AXIS * Mc / M))})

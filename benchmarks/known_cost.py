@@ -29,7 +29,6 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse
 import csv
-import dataclasses
 import importlib.util
 import time
 from pathlib import Path
@@ -54,11 +53,8 @@ def cases(wp, out: Path, long: bool):
     """(case, scene, setting, error of a final boundary, the tol values it is the cheapest for, the chart's
     setting of those tol runs)."""
     semi = nl.scenes.load("semicircle").replace(t_end=wp.SEMI_T)
-    R_T = float(np.exp(semi.physics["S"] * wp.SEMI_T / 2) * semi.shape["R0"])
     bumps = nl.scenes.load("three-bumps").replace(t_end=wp.BUMPS_T)
-    key = dataclasses.replace(bumps.with_values({"shape.kind": "points", "shape.file": str(wp.KEYHOLE),
-                                                 "shape.M": 64, "shape.resample": True,
-                                                 "numerics.t_end": wp.KEY_T}), name="keyhole")
+    key = wp.keyhole_scene(bumps, wp.KEY_T)
 
     def against(label):
         path = out / f"reference_{label}.npz"
@@ -69,7 +65,7 @@ def cases(wp, out: Path, long: bool):
 
     g48 = {"M": 48, "n_axis": 20, **wp.TH2_AL, **wp.PER_STEP, **wp.GRADED, "integrator": "rk23", "dt": 2e-3}
     yield ("semicircle", semi, {"M": 16, "n_axis": 10, **wp.MOVING, "integrator": "rk45", "rtol": 1e-7, "dt": 0.05},
-           lambda b: float(abs(max(abs(b[0, 1]), abs(b[-1, 1])) - R_T)), wp.TOLS_SEMI, {"M": 32, "n_axis": 20})
+           wp.semicircle_error(semi), wp.TOLS_SEMI, {"M": 32, "n_axis": 20})
     bump_error, m48 = against("three_bumps"), {"M": 48, "n_axis": 20}
     yield "three-bumps", bumps, {**g48, "rtol": 1e-4}, bump_error, [1e-2, 3e-3], m48
     yield "three-bumps", bumps, {**g48, "M": 96, "rtol": 1e-4}, bump_error, [1e-3], m48

@@ -176,8 +176,9 @@ def loosened(M: int, rtol: float) -> str:
     looser = [nl.simulate(fixed.with_values({"numerics.rtol": rtol * f, "numerics.atol": rtol * f / 100}))
               for f in (LOOSER, LOOSER**2)]
     true = _distances(_states(reference(scene, res), t), main)
-    d1 = _distances(_states(looser[0], t), main)
-    d2 = _distances(_states(looser[1], t), _states(looser[0], t))
+    at8 = _states(looser[0], t)
+    d1 = _distances(at8, main)
+    d2 = _distances(_states(looser[1], t), at8)
     known = true > 0  # where the looser run has not yet left the run's steps, its estimate is 0
     with np.errstate(divide="ignore", invalid="ignore"):
         fixed_r = d1 / (LOOSER ** (2 / 3) - 1) / true
@@ -193,20 +194,24 @@ def loosened(M: int, rtol: float) -> str:
             f"{span(fitted)} (at the end {fixed_r[-1]:.2f}, {fitted[-1]:.2f}; true {true[-1]:.3g})")
 
 
+#: The runs of each mode (None: the cheaper companions against the halved steps).
+MODES = {None: (measure, RUNS), "halvings": (halvings, HALVINGS), "local": (local_errors, LOCAL),
+         "loosened": (loosened, LOOSENED)}
+
+
 def main(argv=None):
     import argparse
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     mode = parser.add_mutually_exclusive_group()
-    mode.add_argument("--halvings", action="store_true", help="the halved-step run as the result (docstring)")
-    mode.add_argument("--local", action="store_true", help="the pair's local error estimates summed (docstring)")
-    mode.add_argument("--loosened", action="store_true", help="the same run at looser rtol (docstring)")
+    mode.add_argument("--halvings", dest="mode", action="store_const", const="halvings",
+                      help="the halved-step run as the result (docstring)")
+    mode.add_argument("--local", dest="mode", action="store_const", const="local",
+                      help="the pair's local error estimates summed (docstring)")
+    mode.add_argument("--loosened", dest="mode", action="store_const", const="loosened",
+                      help="the same run at looser rtol (docstring)")
     args = parser.parse_args(argv)
-    how, runs = (measure, RUNS)
-    for flag, pair in ((args.local, (local_errors, LOCAL)), (args.halvings, (halvings, HALVINGS)),
-                       (args.loosened, (loosened, LOOSENED))):
-        if flag:
-            how, runs = pair
+    how, runs = MODES[args.mode]
     for M, rtol in runs:
         print(how(M, rtol), flush=True)
 

@@ -262,6 +262,18 @@ KEY_REFERENCE_QUICK = {**KEY_REFERENCE, "M": 48, "n_axis": 20, "rtol": 1e-7}
 KEY_REFERENCE_CHECK_QUICK = {**KEY_REFERENCE_QUICK, "M": 32}
 
 
+def semicircle_error(scene):
+    """The error of case (a) at the scene's t_end: |max(|y0|, |yM|) − R0 e^{St/2}| of a final boundary."""
+    R_T = float(semicircle_exact(scene.numerics["t_end"], scene.shape["R0"], scene.physics["S"])["R"])
+    return lambda b: float(abs(max(abs(b[0, 1]), abs(b[-1, 1])) - R_T))
+
+
+def keyhole_scene(bumps, T):
+    """Case (c): the keyhole outline with the physics of `bumps` (three-bumps), M = 64 equal arcs, to T."""
+    return dataclasses.replace(bumps.with_values({"shape.kind": "points", "shape.file": str(KEYHOLE), "shape.M": 64,
+                                                  "shape.resample": True, "numerics.t_end": T}), name="keyhole")
+
+
 def describe(s) -> str:
     """Short name of a setting: element and geometry, resolution, integrator (or the tolerance asked for)."""
     if "tol" in s:
@@ -539,11 +551,7 @@ def main(argv=None):
     # (a) The semicircle against its exact radius
     T_a = SEMI_T_QUICK if quick else SEMI_T
     semi = nl.scenes.load("semicircle").replace(t_end=T_a)
-    R_T = float(semicircle_exact(T_a, semi.shape["R0"], semi.physics["S"])["R"])
-
-    def semi_error(b):
-        return float(abs(max(abs(b[0, 1]), abs(b[-1, 1])) - R_T))
-
+    semi_error = semicircle_error(semi)
     print(f"(a) semicircle to t = {T_a}")
     rows_a = _sweep("semicircle", semi, semicircle_settings(quick), semi_error, args.workers)
 
@@ -574,8 +582,7 @@ def main(argv=None):
 
     # (c) A bud whose notch closes, against its reference
     T_c = KEY_T_QUICK if quick else KEY_T
-    key = dataclasses.replace(bumps.with_values({"shape.kind": "points", "shape.file": str(KEYHOLE), "shape.M": 64,
-                                                 "shape.resample": True, "numerics.t_end": T_c}), name="keyhole")
+    key = keyhole_scene(bumps, T_c)
     print(f"(c) keyhole to T = {T_c}: reference levels")
     levels_c = keyhole_reference_levels(quick)
     ref_c = _reference(key, levels_c, out, args.reuse_reference, args.workers, label="keyhole")
