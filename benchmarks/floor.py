@@ -37,8 +37,8 @@ import scipy.sparse as sps
 import scipy.sparse.linalg as spla
 
 import ngslimb as nl
-from ngslimb.stokes import StokesSolver
-from ngslimb.threads import single_blas_thread
+from ngslimb.fem.stokes import StokesSolver
+from ngslimb.fem.threads import single_blas_thread
 
 
 def timed(f, n=300) -> float:

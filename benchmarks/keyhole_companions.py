@@ -9,7 +9,7 @@ companion on 3M/4 points, d(M, 3M/4) / ((4/3)^q − 1), would keep the pilot's M
 followed the slit. Prints, for each companion (3M/4 and M/2, on the run's step times and,
 where that fails, on halved ones, as the estimate does) and for the time companion (the
 run's steps halved): how it ended, its wall time, its distance to the run at the end
-(points to the quintic curve, ``ngslimb.estimate``) and, with the chart's reference in
+(points to the quintic curve, ``ngslimb.accuracy.estimate``) and, with the chart's reference in
 ``--reference`` (``reference_keyhole.npz``), the true errors of the run and the companion.
 
 Run::
@@ -32,10 +32,10 @@ from pathlib import Path
 import numpy as np
 
 import ngslimb as nl
-from ngslimb.accuracy import FAMILY, PILOT_RTOL
-from ngslimb.convergence import hausdorff
-from ngslimb.estimate import _distances, fine_times, nominal_order
-from ngslimb.integrators import replay
+from ngslimb.accuracy.estimate import _distances, fine_times, nominal_order
+from ngslimb.accuracy.tol import FAMILY, PILOT_RTOL
+from ngslimb.stepping.integrator import replay
+from ngslimb.verify.distance import hausdorff
 
 KEYHOLE = Path(__file__).resolve().parents[1] / "examples" / "outlines" / "keyhole.csv"
 M, N_AXIS, T = 64, 20, 0.1

@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 import ngslimb as nl
-from ngslimb.convergence import hausdorff
+from ngslimb.verify.distance import hausdorff
 
 ROOT = Path(__file__).resolve().parents[1]
 

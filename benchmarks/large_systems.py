@@ -32,7 +32,7 @@ class Count(logging.Handler):
         if "iterations" in record.getMessage():
             its.append(int(record.getMessage().split(": ")[1].split()[0]))
 
-log = logging.getLogger("ngslimb.stokes")
+log = logging.getLogger("ngslimb.fem.stokes")
 log.setLevel(logging.DEBUG)
 log.addHandler(Count())
 sc = nl.scenes.Scene("large", shape={"kind": "perturbed-semicircle", "M": M, "R0": 1.0, "amplitude": 0.02, "mode": 8},

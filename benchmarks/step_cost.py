@@ -11,7 +11,7 @@ follows the boundary (``n_axis`` scaled with M from the paper's 20), so the numb
 dofs grows like M². Paths:
 
 * ``remesh``: a new mesh every step, the paper's algorithm (the default);
-* ``moving``: ``numerics.remesh = "when-needed"`` (``ngslimb.moving``);
+* ``moving``: ``numerics.remesh = "when-needed"`` (``ngslimb.mesh.moving``);
 * ``plain``: the remesh path without static condensation (the code before it was added).
 
 Run::
@@ -39,9 +39,9 @@ from pathlib import Path
 import numpy as np
 
 import ngslimb as nl
-from ngslimb.diagnostics import fitted_order
-from ngslimb.io import write_csv
-from ngslimb.simulate import PHASES
+from ngslimb.output.tables import write_csv
+from ngslimb.simulation.result import PHASES
+from ngslimb.verify.convergence import fitted_order
 
 SCENES = {"semicircle": (32, 20), "three-bumps": (48, 20)}  # paper M and n_axis
 
@@ -61,7 +61,7 @@ def measure(name: str, M: int, element: str = "mini", path: str = "remesh", step
     """Time `steps` steps; ms per step by phase, plus sizes of the system."""
     scene = _scene(name, M, element, path, steps)
     if path == "plain":
-        from ngslimb.numerics import Numerics
+        from ngslimb.simulation.numerics import Numerics
 
         orig = Numerics.make_solver
         Numerics.make_solver = lambda num, ph: nl.StokesSolver(ph, element=num.element.name, order=num.order,

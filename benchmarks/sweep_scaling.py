@@ -30,8 +30,8 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import distributed
 
 import ngslimb as nl
-from ngslimb.engines import THREAD_ENV
-from ngslimb.sweeps import sweep
+from ngslimb.studies.engines import THREAD_ENV
+from ngslimb.studies.sweep import sweep
 
 NUMBERS = ("steps", "solves", "x0", "y0", "xM", "yM", "area", "area_expected", "vertices", "triangles",
            "max_radial_error", "min_chord", "max_chord", "max_abs_kappa")

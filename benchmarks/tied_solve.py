@@ -1,4 +1,4 @@
-"""Cost of a step on graded meshes, whose split chords tie the multiplier (``ngslimb.tied``).
+"""Cost of a step on graded meshes, whose split chords tie the multiplier (``ngslimb.fem.tied``).
 
 Three-bumps in the accurate family of ``numerics.tol`` (Taylor–Hood P2 on a curved Γ1,
 quintic κ at quadrature points, points at equal arcs, one mesh per step moved for the
@@ -27,8 +27,8 @@ import time
 import numpy as np
 
 import ngslimb as nl
-from ngslimb.accuracy import FAMILY
-from ngslimb.integrators import replay
+from ngslimb.accuracy.tol import FAMILY
+from ngslimb.stepping.integrator import replay
 
 PHASES = ("meshing", "assembly", "solve", "sizing")
 

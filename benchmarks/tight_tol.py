@@ -4,7 +4,7 @@ The chart's earlier three-bumps reference (uniform meshes, M = 192) was known to
 1.4e−4, so it could not judge tolerances of 1e−4 and below. The meshes graded by the
 estimate reach smaller errors for less (the chart's front), so this reference is graded
 too (and the chart's now is the same): the accurate
-family of ``numerics.tol`` (``ngslimb.accuracy.FAMILY``) with ``rk45`` at rtol 1e−7, at
+family of ``numerics.tol`` (``ngslimb.accuracy.tol.FAMILY``) with ``rk45`` at rtol 1e−7, at
 M = 384 (the fine level) and 192 (the check level, whose distance to the fine level is the
 fine level's uncertainty: an upper bound where the error falls as M^−q, q ≥ 1), both with
 40 edges on Γ2, and the fine level with 20 (the axis' share).
@@ -12,7 +12,7 @@ fine level's uncertainty: an upper bound where the error falls as M^−q, q ≥ 
 Then, at t = 0.18: the ``numerics.tol`` runs of three-bumps at the tolerances asked for
 (whole cost: every run and its companions), and hand-tuned runs of the same family on
 graded meshes (rk23), each against the fine level (Hausdorff distance of the quintic
-curves, ``ngslimb.convergence.hausdorff``). Prints the reference levels, the hand-tuned
+curves, ``ngslimb.verify.convergence.hausdorff``). Prints the reference levels, the hand-tuned
 runs, and a table of the tol runs with the cheapest hand-tuned run at least as accurate.
 
 Run::
@@ -27,9 +27,11 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse
+
 import ngslimb as nl
-from ngslimb.accuracy import FAMILY
-from ngslimb.convergence import hausdorff, markdown_table
+from ngslimb.accuracy.tol import FAMILY
+from ngslimb.verify.convergence import markdown_table
+from ngslimb.verify.distance import hausdorff
 
 T_END = 0.18
 LEVELS = {"fine": (384, 40), "check": (192, 40), "axis": (384, 20)}

@@ -2,7 +2,7 @@
 
 Three-bumps in the accurate family of ``numerics.tol`` to t = 0.18 at M = 48, 96 and
 rtol 1e−3 … 1e−5 (atol rtol/100). The true time error of a run is its distance (points to
-the quintic curve, ``ngslimb.estimate``) to the same run at rtol 1e−8. Time estimates:
+the quintic curve, ``ngslimb.accuracy.estimate``) to the same run at rtol 1e−8. Time estimates:
 
 * ``halved``: the run's steps halved (``estimate.fine_times``), d / (1 − 2^−p);
 * ``doubled``: every other one of the run's step times, d / (2^p − 1), half the cost;
@@ -48,9 +48,10 @@ import time
 import numpy as np
 
 import ngslimb as nl
-from ngslimb.accuracy import FAMILY
-from ngslimb.estimate import _distances, _states, _times, fine_times
-from ngslimb.integrators import BogackiShampine23, replay
+from ngslimb.accuracy.estimate import _distances, _states, _times, fine_times
+from ngslimb.accuracy.tol import FAMILY
+from ngslimb.stepping.integrator import replay
+from ngslimb.stepping.runge_kutta import BogackiShampine23
 
 CHEAPER = {"mini": {"numerics.element": "mini", "numerics.order": 1, "numerics.curved": False,
                     "numerics.curvature": "spline", "numerics.kappa_at": "nodes", "numerics.mesh_size": "uniform"},

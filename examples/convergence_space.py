@@ -9,14 +9,14 @@ b = 1, θ ∈ [−π/2, π/2], M equal-angle chords (``shapes.half_ellipse``); �
 with ν_i the normal of the case's own boundary representation (the one the motion
 (27) would use) and ν_ref the exact normal. The reference is Taylor–Hood P3/P2 with a
 P3 multiplier on a mesh of geometry order 3 fitted to the exact ellipse (the
-:class:`ngslimb.exact.ExactEllipse` curve, also its curvature, at quadrature points) at M = 256
+:class:`ngslimb.verify.exact.ExactEllipse` curve, also its curvature, at quadrature points) at M = 256
 (``--quick``: 128); the points of every level M are points of the reference, since
 M divides M_ref. Its uncertainty is stated as the difference to the same scheme at
 M_ref / 2 (a bound: the scheme converges at order ≈ 4, so the true error of the
 reference is about 16 times smaller).
 
 **2. Manufactured solution on the unit semicircle** (one solve per M, no time stepping;
-``ngslimb.exact.mms_*``). With μ = 1, γ = 1 and E = e^{y/2}, c = cos x, s = sin x:
+``ngslimb.verify.exact.mms_*``). With μ = 1, γ = 1 and E = e^{y/2}, c = cos x, s = sin x:
 
     v  = h (x, y),  h = cos(x) e^{y/2}                    (radial: v·τ = 0 on Γ1, v1 = 0 on Γ2)
     S  = div v = E [(2 + y/2) c − x s]                     (> 0.2 on the half disc)
@@ -81,7 +81,7 @@ from pathlib import Path
 # The factorisations here are small (at most 0.3 M dofs): threaded OpenBLAS adds only
 # overhead, and on a loaded 2-core machine it made UMFPACK up to 20 times slower
 # (measured). Run as a script, this keeps BLAS single-threaded from the start;
-# `main` also switches it at run time (`ngslimb.threads.single_blas_thread`), for
+# `main` also switches it at run time (`ngslimb.fem.threads.single_blas_thread`), for
 # callers that imported NGSolve first.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
@@ -89,13 +89,13 @@ import ngsolve as ng
 import numpy as np
 
 from ngslimb import Physics, StokesSolver, mesh_domain
-from ngslimb.elements import ELEMENTS
-from ngslimb.meshing import matched_n_axis
-from ngslimb.convergence import fitted_order, markdown_table
-from ngslimb.exact import ExactEllipse, mms_coefficients, mms_velocity
-from ngslimb.io import write_csv
-from ngslimb.threads import single_blas_thread
-from ngslimb.shapes import half_ellipse, semicircle
+from ngslimb.curve.shapes import half_ellipse, semicircle
+from ngslimb.fem.element import ELEMENTS
+from ngslimb.fem.threads import single_blas_thread
+from ngslimb.mesh.domain import matched_n_axis
+from ngslimb.output.tables import write_csv
+from ngslimb.verify.convergence import fitted_order, markdown_table
+from ngslimb.verify.exact import ExactEllipse, mms_coefficients, mms_velocity
 
 # Parameters
 A, B = 1.5, 1.0  # semi-axes of the half-ellipse
@@ -113,7 +113,7 @@ _SHORT = {"taylor-hood": "th", "crouzeix-raviart": "cr", "scott-vogelius": "sv"}
 class Case:
     """One discretisation: element, geometry of Γ1, boundary representation, where κ is taken."""
 
-    element: str  # a key of ngslimb.elements.ELEMENTS
+    element: str  # a key of ngslimb.fem.element.ELEMENTS
     order: int  # velocity order (1: MINI)
     geometry: str  # "polygon", "conic" (tangent-matched quadratics) or "fitted"
     curvature: str  # "spline", "quintic" or "exact"
@@ -264,7 +264,7 @@ def _errors_job(item) -> dict:
 
 def _errors_on_workers(todo, workers: int) -> list:
     """The rows of `todo` ((problem, reference, case, M) each) on `workers` Dask processes, in order."""
-    from ngslimb.engines import map_jobs
+    from ngslimb.studies.engines import map_jobs
 
     return map_jobs(_errors_job, [(p.name, r, c, M) for p, r, c, M in todo], workers)
 

@@ -56,12 +56,12 @@ from types import SimpleNamespace
 import numpy as np
 
 import ngslimb as nl
-from ngslimb.convergence import fitted_order_or_nan, markdown_table
-from ngslimb.diagnostics import euler_semicircle_radius, radial_error, semicircle_exact
-from ngslimb.grid import Grid
-from ngslimb.integrators import INTEGRATORS
-from ngslimb.io import write_csv
-from ngslimb.pointrun import final_boundary
+from ngslimb.output.tables import write_csv
+from ngslimb.stepping.integrator import INTEGRATORS
+from ngslimb.studies.grid import Grid
+from ngslimb.studies.pointrun import final_boundary
+from ngslimb.verify.convergence import fitted_order_or_nan, markdown_table
+from ngslimb.verify.exact import euler_semicircle_radius, radial_error, semicircle_exact
 
 # Parameters
 SEMI_T = 0.5

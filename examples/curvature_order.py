@@ -1,7 +1,7 @@
 """Convergence order of the curvature κ itself, for every curve representation in CURVES.
 
 κ enters the surface-tension term of (24) and the normal ν the motion (27); both come
-from a curve through the tracked points A0…AM (SPEC §3, ``ngslimb.curves``). This
+from a curve through the tracked points A0…AM (SPEC §3, ``ngslimb.curve.curvature``). This
 example measures how fast κ converges as M grows, on the half-ellipse a = 1.5, b = 1
 (x = a cos θ, y = b sin θ, θ ∈ [−π/2, π/2]), whose curvature is exact:
 
@@ -35,11 +35,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ngslimb import exact
-from ngslimb.convergence import fitted_order, markdown_table
-from ngslimb.curves import CURVES
-from ngslimb.io import write_csv
-from ngslimb.shapes import half_ellipse
+from ngslimb.curve.curvature import CURVES
+from ngslimb.curve.shapes import half_ellipse
+from ngslimb.output.tables import write_csv
+from ngslimb.verify import exact
+from ngslimb.verify.convergence import fitted_order, markdown_table
 
 # Parameters
 A, B = 1.5, 1.0

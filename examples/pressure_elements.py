@@ -8,7 +8,7 @@ quadrature points) on the curved Γ1. Per element:
 
 1. **Mass balance of one solve**, on the paper's bud at t = 0 (M = 48, 20 axis edges,
    S = 2): the local defect max_K |∫_K div v_h − ∫_K S| / max_K ∫_K S, the global
-   one (∫_Γ1 v_h·n − ∫_Ω S) / ∫_Ω S, and ‖div v_h − S‖ / ‖S‖ (``ngslimb.balance``).
+   one (∫_Γ1 v_h·n − ∫_Ω S) / ∫_Ω S, and ‖div v_h − S‖ / ‖S‖ (``ngslimb.verify.balance``).
 2. **Area balance of runs.** The tracked polygon moves by (27), A_i' = (v_h(A_i)·ν_i) ν_i,
    not with the flux: the rate at which (27) changes its area, against S |Ω_h|, is the
    space part of the area balance (``balance.motion_area_rate``; zero on the
@@ -17,9 +17,9 @@ quadrature points) on the curved Γ1. Per element:
    each also with RK4 at Δt = 0.01 and 5e−4 (the time integrator's part then far below
    the Euler runs'): |area − area_expected| / area at T for both, and the largest rate
    defect of (27) over the RK4 run's states; on the polygon the same RK4 runs with
-   ``motion = "flux"`` (``ngslimb.motion``), whose rate defect is round-off.
+   ``motion = "flux"`` (``ngslimb.stepping.motion``), whose rate defect is round-off.
 3. **Cost**: ms per step of those runs (every step remeshed), and unknowns.
-4. **Inf-sup constant** β_h (``ngslimb.infsup``: the smallest generalised eigenvalue of
+4. **Inf-sup constant** β_h (``ngslimb.verify.infsup``: the smallest generalised eigenvalue of
    the Schur complement, velocities constrained by the multiplier) on the semicircle,
    M = 8, 16, 32, 64.
 
@@ -47,14 +47,14 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np
 
 import ngslimb as nl
-from ngslimb.balance import divergence_error, flux_balance, local_mass_balance, motion_area_rate
-from ngslimb.convergence import fitted_order, markdown_table
-from ngslimb.elements import ELEMENTS
-from ngslimb.infsup import infsup_constant
-from ngslimb.io import write_csv
-from ngslimb.meshing import MeshSettings, matched_n_axis, mesh_domain
-from ngslimb.motion import MOTIONS
-from ngslimb.observers import Observer
+from ngslimb.fem.element import ELEMENTS
+from ngslimb.mesh.domain import MeshSettings, matched_n_axis, mesh_domain
+from ngslimb.output.tables import write_csv
+from ngslimb.simulation.observers import Observer
+from ngslimb.stepping.motion import MOTIONS
+from ngslimb.verify.balance import divergence_error, flux_balance, local_mass_balance, motion_area_rate
+from ngslimb.verify.convergence import fitted_order, markdown_table
+from ngslimb.verify.infsup import infsup_constant
 
 # Parameters
 CQ = {"numerics.curved": True, "numerics.curvature": "quintic", "numerics.kappa_at": "quadrature"}

@@ -28,9 +28,9 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # small problems: threads on
 import numpy as np
 
 from ngslimb import Boundary, scenes, simulate
-from ngslimb.convergence import markdown_table
 from ngslimb.errors import BoundaryError
-from ngslimb.io import write_csv
+from ngslimb.output.tables import write_csv
+from ngslimb.verify.convergence import markdown_table
 
 SIZES = (0.5, 1.0, 2.0)  # R0
 KINDS = (

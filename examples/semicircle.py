@@ -28,8 +28,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import ngslimb as nl
-from ngslimb import io, plotting
-from ngslimb.diagnostics import euler_semicircle_radius
+from ngslimb import plotting
+from ngslimb.output.summary import save
+from ngslimb.verify.exact import euler_semicircle_radius
 
 
 def main(argv=None):
@@ -46,7 +47,7 @@ def main(argv=None):
 
     # Run
     res = nl.simulate(scene)
-    summary = io.save(res, args.out)
+    summary = save(res, args.out)
 
     # Check against the exact discrete growth and the continuum solution
     N = res.nsteps

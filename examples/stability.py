@@ -41,7 +41,7 @@ stable there (otherwise it is bracketed downwards by halving). A cell's guess re
 only the cells before it in the tables' order that it depends on (its own column at
 the smaller M, Euler at its M), so the searches of cells that do not depend on each
 other run at once: with ``--workers N`` their trials (and the adaptive runs) go to N
-Dask processes (the sweep engine, ``ngslimb.engines``), with the same brackets.
+Dask processes (the sweep engine, ``ngslimb.studies.engines``), with the same brackets.
 
 The linear theory for a spectrum on the negative real axis predicts the explicit
 schemes' limits in the ratio of their real stability intervals: Euler 2, Heun 2,
@@ -96,14 +96,29 @@ from pathlib import Path
 import numpy as np
 
 import ngslimb as nl
-from ngslimb.convergence import fitted_order, fitted_order_or_nan, markdown_table
-from ngslimb.io import write_csv
-# The case (perturbed semicircle, S = 0), the measures, the criterion and the search.
-from ngslimb.stability import (
-    DEPTH, EPS, FLOOR, K_LAST, MAXH, MODE, MU, N_STEPS, R0, S, SEMI, make_scene, roughness, roughness_rms, wave,
+from ngslimb.output.tables import write_csv
+from ngslimb.studies.stability import (
+    DEPTH,
+    EPS,
+    FLOOR,
+    K_LAST,
+    MAXH,
+    MODE,
+    MU,
+    N_STEPS,
+    R0,
+    SEMI,
+    S,
+    make_scene,
+    roughness,
+    roughness_rms,
+    wave,
 )
+from ngslimb.verify.convergence import fitted_order, fitted_order_or_nan, markdown_table
 
-# Parameters (the case's and the criterion's are in ngslimb.stability)
+# The case (perturbed semicircle, S = 0), the measures, the criterion and the search.
+
+# Parameters (the case's and the criterion's are in ngslimb.studies.stability)
 BRACKET_SEMI = 2.0  # downward from the cap, where no guess is known
 DEPTH_LAST = 1  # bisections per cell for the largest M (DEPTH for the others)
 SEMI_CAP = 100.0  # semi-implicit Euler is tried at SEMI_CAP × the explicit Euler limit
@@ -180,12 +195,12 @@ def stability_cells(Ms, gammas, columns, *, depth=DEPTH, depth_last=DEPTH_LAST, 
     guesses are known run at once on the sweep engine (``workers`` Dask processes, or
     here one after another for 0). A cell's guess depends only on the cells before it in
     the tables' order that it reads (``_needs``), so the brackets are the same with any
-    number of workers (or any `engine` of ``ngslimb.engines``, which is then left open).
+    number of workers (or any `engine` of ``ngslimb.studies.engines``, which is then left open).
     """
     from collections import deque
 
-    from ngslimb.engines import make_engine
-    from ngslimb.stability import search_steps, trial_job
+    from ngslimb.studies.engines import make_engine
+    from ngslimb.studies.stability import search_steps, trial_job
 
     specs = _cell_specs(Ms, gammas, columns, mesh_check)
     done = {}  # key -> cell, filled as cells finish
@@ -283,7 +298,7 @@ def adaptive_run(M: int, integrator: str = "rk23", T: float = ADAPTIVE_T, rtol: 
 
     rtol, atol default to the integrator's own defaults.
     """
-    from ngslimb.integrators import get_integrator
+    from ngslimb.stepping.integrator import get_integrator
 
     cls = get_integrator(integrator)
     rtol = cls.rtol if rtol is None else rtol
@@ -313,7 +328,7 @@ def _adaptive_job(todo) -> dict:
 
 def _adaptive_runs(todo, workers=0) -> list:
     """:func:`adaptive_run` of each (M, integrator, rtol, atol), on the sweep engine; in `todo`'s order."""
-    from ngslimb.engines import map_jobs
+    from ngslimb.studies.engines import map_jobs
 
     def show(item, a):
         M, name, rtol, _ = item

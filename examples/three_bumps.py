@@ -27,7 +27,8 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 import matplotlib.pyplot as plt
 
 import ngslimb as nl
-from ngslimb import io, plotting
+from ngslimb import plotting
+from ngslimb.output.summary import save
 
 
 def main(argv=None):
@@ -44,7 +45,7 @@ def main(argv=None):
 
     # Run
     res = nl.simulate(scene)
-    s = io.save(res, args.out)
+    s = save(res, args.out)
 
     # Report
     ends = res.boundaries[-1][[0, -1]]

@@ -87,13 +87,14 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import ngslimb as nl
-from ngslimb.accuracy import CONVEX_FAMILY, FAMILY
-from ngslimb.convergence import hausdorff, markdown_table, pareto_front
-from ngslimb.diagnostics import semicircle_exact
-from ngslimb.grid import Grid
-from ngslimb.integrators import INTEGRATORS
-from ngslimb.io import write_csv
-from ngslimb.pointrun import final_boundary
+from ngslimb.accuracy.tol import CONVEX_FAMILY, FAMILY
+from ngslimb.output.tables import write_csv
+from ngslimb.stepping.integrator import INTEGRATORS
+from ngslimb.studies.grid import Grid
+from ngslimb.studies.pointrun import final_boundary
+from ngslimb.verify.convergence import markdown_table, pareto_front
+from ngslimb.verify.distance import hausdorff
+from ngslimb.verify.exact import semicircle_exact
 
 # Parameters
 SEMI_T, SEMI_T_QUICK = 0.5, 0.1
@@ -115,10 +116,10 @@ PAPER_BUMPS = {"M": 48, "n_axis": 20, "integrator": "euler", "dt": 1e-4}
 PAPER_KEY = {"M": 64, "n_axis": 20, "integrator": "euler", "dt": 1e-4}
 # Equal arcs, and points by curvature (more of them) while a bend is sharper than equal arcs resolve.
 TH2_CT = {**TH2, "redistribute": "arclength", "chord_turning": 2.0}
-GRADED = {"mesh_size": "estimate"}  # each mesh graded by a recovery estimate of the last solve (ngslimb.sizing)
+GRADED = {"mesh_size": "estimate"}  # each mesh graded by a recovery estimate of the last solve (ngslimb.mesh.mesh_size)
 
 
-# numerics.tol runs (ngslimb.accuracy), from the scene's M and n_axis: a series of their own.
+# numerics.tol runs (ngslimb.accuracy.tol), from the scene's M and n_axis: a series of their own.
 TOLS_SEMI, TOLS_SEMI_QUICK = [1e-2, 1e-3, 1e-4, 1e-5, 1e-6], [1e-4]
 # Three-bumps' reference is known to about 6e-6: 1e-6 is beyond it.
 TOLS_BUMPS, TOLS_BUMPS_QUICK = [1e-2, 3e-3, 1e-3, 1e-4, 1e-5], [1e-2]
@@ -356,7 +357,7 @@ def _reference(scene, levels, out, reuse, workers=0, label="three_bumps"):
 
 
 def _row(case, s, res, err, paper=False, estimate=np.nan, family=""):
-    if "tol" in s:  # the numerics.tol run's last family (ngslimb.accuracy), without the numerics. prefix
+    if "tol" in s:  # the numerics.tol run's last family (ngslimb.accuracy.tol), without the numerics. prefix
         keys = CONVEX_FAMILY if family == "convex" else FAMILY
         s = {**s, **_short(keys), "rtol": np.nan}
     return {

@@ -1,54 +1,50 @@
 """ngslimb: growth of a 2D limb bud as a free-boundary Stokes flow (Murea & Hentschel 2007).
 
-The pieces, each usable on its own:
+The package's folders are its layers, each importing only those below it:
 
-- :class:`Boundary` — the tracked points A0…AM of Γ1 and the paper's cubic spline;
-- :mod:`ngslimb.shapes` — starting curves (semicircle, three-bumps);
-- :func:`mesh_domain`, :class:`MeshSettings` — a Netgen mesh of Ω from the points;
-- :class:`Physics`, :class:`StokesSolver` — the hybrid Stokes problem (18)–(25);
-- :mod:`ngslimb.curves` — boundary representations (the paper's spline, a quintic);
-- :mod:`ngslimb.integrators` — moving the boundary (27): Euler, Runge–Kutta, extrapolation, adaptive pairs;
-- :class:`MovingMesh`, :mod:`ngslimb.redistribute` — a mesh moved with Γ1, point management;
-- :func:`run` — a scene (or a built-in's name) run, with its files if asked; :class:`Result`, ``Result.save``;
-- :func:`sweep` — a scene run at every point of a grid, on this machine's cores or a Dask cluster;
-- :class:`Scene`, :func:`simulate` — a whole run, composed by :mod:`ngslimb.numerics` from the option
-  registries (``ELEMENTS``, ``INTEGRATORS``, ...).
+- :mod:`ngslimb.curve` — the tracked points A0…AM of Γ1, the boundary representations, shapes, point placement;
+- :mod:`ngslimb.model` — μ, S, γ, f (formulas compiled safely) and the fields' tables;
+- :mod:`ngslimb.mesh` — a Netgen mesh of Ω from the points, or the last one moved;
+- :mod:`ngslimb.fem` — the hybrid Stokes problem (18)–(25) on one mesh, and the fields' step;
+- :mod:`ngslimb.verify` — exact solutions, distances between boundaries, fitted orders, balances;
+- :mod:`ngslimb.stepping` — the integrators of the motion (12), (27);
+- :mod:`ngslimb.simulation` — one run: its numerics composed from the registries, the loop, the Result;
+- :mod:`ngslimb.accuracy.tol` — error estimates, ``numerics.tol``, and :func:`simulate`, which chooses;
+- :mod:`ngslimb.scene` — scenes, their keys, files and the built-in scenes;
+- :mod:`ngslimb.output.writer` — a run's files, figures, ParaView series, progress, and :func:`run`;
+- :mod:`ngslimb.studies` — sweeps over grids of keys, on this machine's cores or a Dask cluster;
+- :mod:`ngslimb.cli` — the ``ngslimb`` command.
+
+This module is the façade: the names a user script needs, from whichever layer holds them.
 """
 
-__version__ = "0.1.0"
-
-from .boundary import Boundary, BoundarySpline
+from ._version import __version__
+from .accuracy.driver import simulate
+from .curve import shapes
+from .curve.boundary import Boundary
+from .curve.curvature import CURVES, make_curve
+from .curve.spline import BoundarySpline
 from .errors import BoundaryError, MeshingError, NgslimbError, ParameterError, SolverError
-from .integrators import INTEGRATORS, ForwardEuler, Integrator
-from .curves import CURVES, make_curve
-from .elements import ELEMENTS
-from .meshing import MeshedDomain, MeshSettings, mesh_domain
-from .moving import MovingMesh
-from .numerics import Numerics, compose
-from .physics import Physics
-from .runner import run
-from .scenes import Scene
-from .simulate import Result, simulate, solve_state
-from .sweeps import sweep
-from .stokes import StokesSolution, StokesSolver
-from . import curves, diagnostics, io, redistribute, scenes, shapes
-
-# Modules that import matplotlib or are seldom needed load when first named:
-# ``ngslimb.plotting.plot_field(...)`` works without an import of its own.
-_LAZY = ("plotting", "fieldplot", "output", "vtk", "convergence", "exact", "stability", "keys", "combinations")
-
-
-def __getattr__(name):
-    if name in _LAZY:
-        import importlib
-
-        return importlib.import_module(f"{__name__}.{name}")
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+from .fem.element import ELEMENTS
+from .fem.stokes import StokesSolution, StokesSolver
+from .mesh.domain import MeshedDomain, MeshSettings, mesh_domain
+from .mesh.moving import MovingMesh
+from .model.physics import Physics
+from .output import plotting
+from .output.runner import run
+from .scene import Scene
+from .scene import builtin as scenes
+from .simulation.numerics import Numerics, compose
+from .simulation.result import Result
+from .simulation.state import solve_state
+from .stepping.base import ForwardEuler, Integrator
+from .stepping.integrator import INTEGRATORS
+from .studies.sweep import sweep
 
 __all__ = [
     "Boundary", "BoundarySpline", "BoundaryError", "MeshingError", "NgslimbError", "ParameterError",
     "SolverError", "INTEGRATORS", "ForwardEuler", "Integrator", "CURVES", "make_curve", "MeshedDomain",
-    "MeshSettings", "mesh_domain", "MovingMesh", "Numerics", "compose", "Physics", "Scene", "Result", "run", "simulate",
-    "sweep", "solve_state", "ELEMENTS", "StokesSolution", "StokesSolver", "curves", "diagnostics", "io", "redistribute",
-    "scenes", "shapes", "__version__",
+    "MeshSettings", "mesh_domain", "MovingMesh", "Numerics", "compose", "Physics", "Scene", "Result", "run",
+    "simulate", "sweep", "solve_state", "ELEMENTS", "StokesSolution", "StokesSolver", "scenes", "shapes",
+    "plotting", "__version__",
 ]

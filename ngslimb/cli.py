@@ -19,8 +19,19 @@ import signal
 import sys
 from pathlib import Path
 
-from . import __version__
+from ._version import __version__
+from .accuracy.driver import simulate
 from .errors import NgslimbError, ParameterError
+from .output.checkpoint import FILENAME, read_checkpoint
+from .output.figures import redraw
+from .output.runner import attach
+from .output.writer import clear_run
+from .scene.builtin import BUILTIN, DESCRIPTIONS, as_scene
+from .scene.keys import commented_toml, key_table
+from .scene.scene import Scene
+from .scene.schema import parse_value
+from .studies.grid import Grid
+from .studies.sweep import resume_sweep, sweep
 
 __all__ = ["main"]
 
@@ -28,7 +39,6 @@ INTERRUPTED = 130  # 128 + SIGINT, the shell's code for a command stopped by Ctr
 
 
 def _parse_sets(items: list[str]) -> dict:
-    from .scenes import parse_value
 
     values = {}
     for item in items:
@@ -41,9 +51,6 @@ def _parse_sets(items: list[str]) -> dict:
 
 def _scene_and_folder(args):
     """(scene, output folder, checkpoint or None) of ``ngslimb run``'s arguments."""
-    from .checkpoint import FILENAME, read_checkpoint
-    from .runner import as_scene
-    from .scenes import Scene
 
     if args.resume:
         out = Path(args.resume)
@@ -57,8 +64,6 @@ def _scene_and_folder(args):
 
 
 def _cmd_run(args) -> int:
-    from .runner import attach, clear_run
-    from .simulate import simulate
 
     scene, out, checkpoint = _scene_and_folder(args)
     say = (lambda *a, **k: None) if args.quiet else print
@@ -84,9 +89,6 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_sweep(args) -> int:
-    from .grid import Grid
-    from .runner import as_scene
-    from .sweeps import resume_sweep, sweep
 
     if args.workers is not None and args.scheduler:
         raise ParameterError("give --workers N or --scheduler ADDRESS, not both")
@@ -169,21 +171,17 @@ def _report(data: dict, res, out: Path, say) -> None:
 
 
 def _cmd_scenes(args) -> int:
-    from . import scenes
-    from .keys import commented_toml
-    from .runner import as_scene
 
     if args.name:
         print(commented_toml(as_scene(args.name)), end="")
         return 0
-    width = max(map(len, scenes.BUILTIN))
-    for name in sorted(scenes.BUILTIN):
-        print(f"{name:<{width}}  {scenes.DESCRIPTIONS.get(name, '')}")
+    width = max(map(len, BUILTIN))
+    for name in sorted(BUILTIN):
+        print(f"{name:<{width}}  {DESCRIPTIONS.get(name, '')}")
     return 0
 
 
 def _cmd_keys(args) -> int:
-    from .keys import key_table
 
     rows = key_table()
     width = max(len(k) for k, _, _ in rows)
@@ -194,7 +192,6 @@ def _cmd_keys(args) -> int:
 
 
 def _cmd_plot(args) -> int:
-    from .output import redraw
 
     out = Path(args.dir)
     if not (out / "boundaries.npz").is_file():

@@ -38,13 +38,12 @@ def load_example(name: str):
 def run_cli(args, out):
     """``ngslimb run ARGS --out OUT --quiet`` through ``cli.main``: (exit code, the Result it ran).
 
-    The Result is caught on its way out of ``ngslimb.simulate.simulate`` (the CLI returns only
-    its exit code), so a test can look at the CLI's files and at the run behind them.
+    The Result is caught on its way out of ``ngslimb.simulate`` as the CLI calls it (the CLI
+    returns only its exit code), so a test can look at the CLI's files and at the run behind them.
     """
     from ngslimb import cli
 
-    sim = importlib.import_module("ngslimb.simulate")
-    results, real = [], sim.simulate
+    results, real = [], cli.simulate
 
     def spy(*a, **kw):
         res = real(*a, **kw)
@@ -52,7 +51,7 @@ def run_cli(args, out):
         return res
 
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(sim, "simulate", spy)
+        mp.setattr(cli, "simulate", spy)
         code = cli.main(["run", *args, "--out", str(out), "--quiet"])
     assert len(results) <= 1
     return code, (results[0] if results else None)

@@ -3,6 +3,7 @@
 import io
 import json
 import re
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -10,9 +11,10 @@ import pytest
 pytest.importorskip("ngsolve")
 
 import ngslimb as nl
-from ngslimb import cli
-from ngslimb.output import read_diagnostics
-from ngslimb.progress import ProgressBar
+from ngslimb.cli import main
+from ngslimb.output.diagnostics import read_diagnostics
+from ngslimb.output.display import register_notebook_display
+from ngslimb.output.progress import ProgressBar
 
 QUICK = {"shape.M": 12, "numerics.t_end": 0.02}
 
@@ -29,7 +31,7 @@ def test_result_save_writes_what_the_cli_writes(tmp_path):
     out = {"output.figures": ["velocity"], "output.animation": False}
     res = nl.run(nl.scenes.load("semicircle").with_values({**QUICK, **out}))
     saved = res.save(tmp_path / "py")
-    assert cli.main(["run", "semicircle", "--set", "shape.M=12", "--set", "numerics.t_end=0.02",
+    assert main(["run", "semicircle", "--set", "shape.M=12", "--set", "numerics.t_end=0.02",
                      "--set", "output.figures=['velocity']", "--set", "output.animation=false",
                      "--out", str(tmp_path / "cli"), "--quiet"]) == 0
     names = lambda d: sorted(p.relative_to(d).as_posix() for p in d.rglob("*") if p.is_file())  # noqa: E731
@@ -42,11 +44,25 @@ def test_result_save_writes_what_the_cli_writes(tmp_path):
     assert sa["endpoints"] == sb["endpoints"] and sa["mesh"] == sb["mesh"]
 
 
+class _Formatter:
+    """IPython's HTML formatter, as far as the display registers with it."""
+
+    def __init__(self):
+        self.types = {}
+
+    def for_type(self, cls, func):
+        self.types[cls] = func
+
+
 def test_a_result_and_a_scene_show_as_tables_in_a_notebook():
+    html = _Formatter()
+    shell = SimpleNamespace(display_formatter=SimpleNamespace(formatters={"text/html": html}))
+    assert register_notebook_display(shell) and set(html.types) == {nl.Result, nl.Scene}
+    assert not register_notebook_display()  # no IPython kernel here: nothing to register with
     res = nl.run(nl.scenes.load("semicircle").with_values(QUICK))
-    h = res._repr_html_()
+    h = html.types[nl.Result](res)
     assert "<table>" in h and "finished" in h and "end points" in h and "exact radius" in h
-    s = res.scene._repr_html_()
+    s = html.types[nl.Scene](res.scene)
     assert "numerics.integrator" in s and "shape.M" in s and "Γ1(0)" in s
     assert repr(res).startswith("Result('semicircle', status='finished'")
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from ngslimb import Boundary, BoundaryError
-from ngslimb.shapes import semicircle, three_bumps
+from ngslimb.curve.shapes import semicircle, three_bumps
 
 
 def test_spline_curvature_of_circle_converges_to_one_over_R():

@@ -7,7 +7,7 @@ import pytest
 ng = pytest.importorskip("ngsolve")
 
 from ngslimb import Physics, StokesSolver, mesh_domain, scenes, shapes, simulate
-from ngslimb.convergence import fitted_order
+from ngslimb.verify.convergence import fitted_order
 
 S, GAMMA, R0 = 2.0, 1.0, 1.3
 
@@ -163,10 +163,10 @@ def test_a_callable_linear_solver_is_used_and_gives_umfpacks_result():
 
 def test_the_cost_model_estimates_the_size_of_a_run():
     sc = scenes.load("semicircle")
-    est = sc.compose().estimate(sc.make_boundary())
+    est = sc.compose().cost(sc.make_boundary())
     res = simulate(sc.with_values({"numerics.t_end": 0.005}))
     # The paper's mesh: 346 triangles; an equilateral estimate of the same size is close.
     assert 0.7 < est["triangles"] / res.mesh_triangles[0] < 1.5, (est, res.mesh_triangles[0])
     assert est["solves_per_step"] == 1
     th3 = sc.with_values({"numerics.element": "taylor-hood", "numerics.order": 3, "numerics.curved": True})
-    assert th3.compose().estimate(sc.make_boundary())["unknowns"] > 3 * est["unknowns"]
+    assert th3.compose().cost(sc.make_boundary())["unknowns"] > 3 * est["unknowns"]

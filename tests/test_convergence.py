@@ -1,13 +1,12 @@
-"""ngslimb.convergence: curve distances against closed forms, Pareto fronts, order fits, tables."""
+"""ngslimb.verify.convergence: curve distances against closed forms, Pareto fronts, order fits, tables."""
 
 import numpy as np
 import pytest
 
-from ngslimb import diagnostics
-from ngslimb.convergence import (
-    _to_polyline, curve_samples, fitted_order, fitted_order_or_nan, hausdorff, markdown_table, pareto_front,
-)
-from ngslimb.shapes import semicircle
+from ngslimb.curve.shapes import semicircle
+from ngslimb.verify.convergence import fitted_order, fitted_order_or_nan, markdown_table, pareto_front
+from ngslimb.verify.distance import to_polyline
+from ngslimb.verify.distance import curve_samples, hausdorff
 
 
 def _circle(M, R=1.0, dy=0.0):
@@ -35,7 +34,7 @@ def test_hausdorff_of_identical_curves_is_far_below_the_chord_sagitta():
     assert hausdorff(P, P) == 0.0
     sagitta = 1 - np.cos(np.pi / 40)  # of the chords of Q: 3.1e-3, h²κ/8 (SPEC §4.3)
     # Chord to chord, the distance would be the sagitta itself (this is what the curves avoid) ...
-    assert _to_polyline(curve_samples(P), Q).max() == pytest.approx(sagitta, rel=1e-3)
+    assert to_polyline(curve_samples(P), Q).max() == pytest.approx(sagitta, rel=1e-3)
     # ... curve to curve it is the quintic spline's O(h⁴) error only.
     assert hausdorff(P, Q) < 1e-3 * sagitta
 
@@ -56,7 +55,7 @@ def test_distance_to_polyline():
     Y = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [2.0, 1.0], [2.0, 2.0]])
     X = np.array([[0.5, 0.2], [1.5, -0.3], [-1.0, 0.0], [2.5, 1.5], [1.8, 0.1], [3.0, 3.0]])
     expected = [0.2, 0.3, 1.0, 0.5, 0.1, np.sqrt(2)]  # foot on a segment, or the nearest end
-    assert np.allclose(_to_polyline(X, Y), expected, atol=1e-15)
+    assert np.allclose(to_polyline(X, Y), expected, atol=1e-15)
 
 
 # Pareto front
@@ -85,8 +84,7 @@ def test_pareto_front_against_brute_force():
 
 
 # Orders and tables
-def test_fitted_order_is_the_diagnostics_one():
-    assert fitted_order is diagnostics.fitted_order
+def test_fitted_order_is_the_slope_of_the_log_log_fit():
     h = np.array([0.4, 0.2, 0.1, 0.05])
     assert fitted_order(h, 3 * h**2) == pytest.approx(2.0, abs=1e-12)
 

@@ -13,10 +13,10 @@ import csv
 
 import numpy as np
 import pytest
-
 from conftest import load_example
-from ngslimb import exact
-from ngslimb.elements import ELEMENTS
+
+from ngslimb.fem.element import ELEMENTS
+from ngslimb.verify.exact import ExactEllipse, mms_coefficients, mms_velocity
 
 cs = load_example("convergence_space")
 ORDER_TOL = 0.2
@@ -130,9 +130,9 @@ def test_solver_meets_the_manufactured_solution(study):
 
 
 def test_example_uses_the_package_solution():
-    # One copy of the exact data: the example's names are ngslimb.exact's.
-    assert cs.ExactEllipse is exact.ExactEllipse and cs.mms_velocity is exact.mms_velocity
-    assert cs.mms_coefficients is exact.mms_coefficients
+    # One copy of the exact data: the example's names are ngslimb.verify.exact's.
+    assert cs.ExactEllipse is ExactEllipse and cs.mms_velocity is mms_velocity
+    assert cs.mms_coefficients is mms_coefficients
 
 
 def test_csv_written(study):

@@ -7,10 +7,10 @@ as at the paper's M = 32 remeshed every step), at a seventh of the cost per solv
 
 import numpy as np
 import pytest
-
-from ngslimb.diagnostics import euler_semicircle_radius, radial_error
 from conftest import load_example
-from ngslimb.integrators import INTEGRATORS
+
+from ngslimb.stepping.integrator import INTEGRATORS
+from ngslimb.verify.exact import euler_semicircle_radius, radial_error
 
 FIXED = sorted(n for n, c in INTEGRATORS.items() if not c.adaptive)
 ADAPTIVE = sorted(n for n, c in INTEGRATORS.items() if c.adaptive)

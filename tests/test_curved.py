@@ -6,12 +6,12 @@ import pytest
 ng = pytest.importorskip("ngsolve")
 
 from ngslimb import shapes
-from ngslimb.boundary_cf import chord_polynomial_cf, chord_polynomials
 from ngslimb.errors import ParameterError
-from ngslimb.geometry import control_points
-from ngslimb.meshing import mesh_domain
-from ngslimb.physics import Physics
-from ngslimb.stokes import StokesSolver
+from ngslimb.fem.stokes import StokesSolver
+from ngslimb.mesh.chord_functions import chord_polynomial_cf, chord_polynomials
+from ngslimb.mesh.curved import control_points
+from ngslimb.mesh.domain import mesh_domain
+from ngslimb.model.physics import Physics
 
 
 def test_control_points_of_a_circle_are_the_tangent_intersections():

@@ -1,14 +1,14 @@
-"""Curve representations (ngslimb.curves): one interface, orders measured per registry entry."""
+"""Curve representations (ngslimb.curve.curvature): one interface, orders measured per registry entry."""
 
 
 import numpy as np
 import pytest
+from conftest import load_example
 from scipy.interpolate import make_interp_spline
 
-from conftest import load_example
 from ngslimb import Boundary, BoundarySpline, ParameterError
-from ngslimb.curves import CURVES, Curve, PaperSpline, QuinticSpline, make_curve
-from ngslimb.shapes import half_ellipse, semicircle, three_bumps
+from ngslimb.curve.curvature import CURVES, Curve, PaperSpline, QuinticSpline, make_curve
+from ngslimb.curve.shapes import half_ellipse, semicircle, three_bumps
 
 # Curvature order on the half-ellipse a = 1.5, b = 1, M = 16…256 (as in
 # examples/curvature_order.py), at the nodes and at interior points: the theory's 2 for

@@ -1,4 +1,4 @@
-"""Error estimates from companion runs (``numerics.estimate = "companions"``, ngslimb.estimate).
+"""Error estimates from companion runs (``numerics.estimate = "companions"``, ngslimb.accuracy.estimate).
 
 The estimate is checked against true errors: the semicircle's exact radius e^t (its
 error is the integrator's), and a half-ellipse relaxing under surface tension against
@@ -13,12 +13,12 @@ import pytest
 pytest.importorskip("ngsolve")
 
 import ngslimb as nl
-from ngslimb import cli
-from ngslimb.convergence import hausdorff
+from ngslimb.accuracy.estimate import nominal_order
+from ngslimb.cli import main
 from ngslimb.errors import ParameterError
-from ngslimb.estimate import nominal_order
-from ngslimb.integrators import replay
-from ngslimb.output import read_diagnostics
+from ngslimb.output.diagnostics import read_diagnostics
+from ngslimb.stepping.integrator import replay
+from ngslimb.verify.distance import hausdorff
 
 
 def _semicircle(**values):
@@ -92,7 +92,7 @@ def test_summary_and_diagnostics_carry_the_estimate(tmp_path):
     # Going on from that run (further than it went) appends its rows; the estimate is then the resumed run's,
     # its companions started from the checkpoint (every other point of it for M/2).
     res.scene.with_values({"numerics.t_end": 0.24}).write_toml(tmp_path / "o" / "scene.toml")
-    assert cli.main(["run", "--resume", str(tmp_path / "o"), "--quiet"]) == 0
+    assert main(["run", "--resume", str(tmp_path / "o"), "--quiet"]) == 0
     diag = read_diagnostics(tmp_path / "o" / "diagnostics.csv")
     assert list(diag["step"]) == list(range(res.nsteps + 4))
     filled = diag["step"][np.isfinite(diag["err_total"])]
@@ -154,7 +154,7 @@ def test_a_tolerance_is_met_and_says_how(tol, values, tmp_path):
 
 
 def test_only_a_convex_bud_gets_the_cheap_family_first():
-    from ngslimb.accuracy import is_convex
+    from ngslimb.accuracy.tol import is_convex
 
     assert is_convex(nl.scenes.load("semicircle").make_boundary().points)
     assert is_convex(_ellipse().make_boundary().points)
@@ -172,7 +172,7 @@ def test_a_convex_pilot_whose_order_does_not_show_hands_over_to_the_accurate_fam
 
 
 def test_tolerance_keys_are_checked():
-    from ngslimb.accuracy import tolerance_of
+    from ngslimb.accuracy.tol import tolerance_of
 
     sc = _small_semicircle()
     assert tolerance_of(sc.with_values({"numerics.tol_rel": 1e-3})) == pytest.approx(2e-3)  # the height is 2
@@ -187,7 +187,7 @@ def test_tolerance_keys_are_checked():
 
 
 def test_a_scenes_own_numerics_win_under_a_tolerance():
-    from ngslimb.accuracy import FAMILY, family_of
+    from ngslimb.accuracy.tol import FAMILY, family_of
 
     sc = _small_semicircle()
     assert family_of(sc) == FAMILY  # nothing set: the whole family
@@ -201,7 +201,7 @@ def test_a_scenes_own_numerics_win_under_a_tolerance():
 def test_a_finer_run_keeps_rtol_in_the_pilots_proportion_to_its_stability_limit():
     from types import SimpleNamespace
 
-    from ngslimb.accuracy import PILOT_RTOL, plan
+    from ngslimb.accuracy.tol import PILOT_RTOL, plan
 
     # A pilot at M = 48 whose spatial part asks for about twice the points and whose time part is small.
     est = SimpleNamespace(space=np.array([5.3e-3]), time=np.array([6.7e-4]))
@@ -219,7 +219,7 @@ def test_a_finer_run_keeps_rtol_in_the_pilots_proportion_to_its_stability_limit(
 def test_a_sawtooth_time_error_tightens_rtol_linearly():
     from types import SimpleNamespace
 
-    from ngslimb.accuracy import PILOT_RTOL, plan
+    from ngslimb.accuracy.tol import PILOT_RTOL, plan
 
     # A time error far above what rtol allows a step is a saw-tooth (the traced outline's pilot): error ∝ rtol.
     tooth = SimpleNamespace(space=np.array([3.3e-3]), time=np.array([2.65e-2]))
@@ -258,7 +258,7 @@ def _fake_runs(outcomes):
     (("finished", 1e-4, np.nan), (48, 1e-5)),  # the halved steps failed: smaller steps
 ])
 def test_a_tolerance_run_that_fails_is_run_again_finer(first, second):
-    from ngslimb.accuracy import PILOT_RTOL, run_to_tolerance
+    from ngslimb.accuracy.tol import PILOT_RTOL, run_to_tolerance
 
     run, asked = _fake_runs([first, ("finished", 1e-4, 1e-4)])
     res = run_to_tolerance(nl.scenes.load("three-bumps"), 1e-3, run)
@@ -267,7 +267,7 @@ def test_a_tolerance_run_that_fails_is_run_again_finer(first, second):
 
 
 def test_a_tolerance_run_that_keeps_failing_says_so():
-    from ngslimb.accuracy import MAX_RUNS, run_to_tolerance
+    from ngslimb.accuracy.tol import MAX_RUNS, run_to_tolerance
 
     run, asked = _fake_runs([("failed", np.nan, np.nan)] * MAX_RUNS)
     res = run_to_tolerance(nl.scenes.load("three-bumps"), 1e-3, run)
@@ -278,7 +278,7 @@ def test_a_tolerance_run_that_keeps_failing_says_so():
 def test_a_spatial_companion_that_fails_on_the_runs_steps_goes_again_on_halved_steps():
     from types import SimpleNamespace
 
-    from ngslimb.estimate import ESTIMATES
+    from ngslimb.accuracy.estimate import ESTIMATES
 
     sc = _small_semicircle().with_values({"numerics.estimate": "companions", "numerics.t_end": 0.04})
     res = nl.simulate(sc.with_values({"numerics.estimate": "none"}))
@@ -303,7 +303,7 @@ def test_a_spatial_companion_that_fails_on_the_runs_steps_goes_again_on_halved_s
 
 
 def test_a_run_whose_spatial_estimate_alone_is_too_large_gets_no_time_companion():
-    from ngslimb.estimate import ESTIMATES
+    from ngslimb.accuracy.estimate import ESTIMATES
 
     sc = _ellipse().with_values({"shape.M": 12, "numerics.n_axis": 6, "numerics.t_end": 0.008})
     res = nl.simulate(sc)
@@ -324,7 +324,7 @@ def test_a_run_whose_spatial_estimate_alone_is_too_large_gets_no_time_companion(
 
 
 def test_under_a_tolerance_a_run_that_cannot_be_the_result_is_not_time_estimated():
-    from ngslimb.accuracy import MAX_RUNS, PILOT_RTOL, run_to_tolerance
+    from ngslimb.accuracy.tol import MAX_RUNS, PILOT_RTOL, run_to_tolerance
 
     tol = 1e-3
     # The pilot's spatial part alone is above tol: no time companion; the next run's rtol follows the cap.
@@ -343,7 +343,7 @@ def test_under_a_tolerance_a_run_that_cannot_be_the_result_is_not_time_estimated
 
 def test_a_finer_run_keeps_the_scenes_axis_edges():
     """n_axis in proportion below the scene's M (the convex pilot at M/2), the scene's own above it."""
-    from ngslimb.accuracy import axis_edges
+    from ngslimb.accuracy.tol import axis_edges
 
     assert [axis_edges(M, 48, 20) for M in (12, 24, 48, 96, 480)] == [5, 10, 20, 20, 20]
     assert axis_edges(4, 48, 20) == 2
@@ -352,7 +352,7 @@ def test_a_finer_run_keeps_the_scenes_axis_edges():
 def test_a_run_at_the_bounds_without_its_time_part_is_run_again_with_it(monkeypatch):
     """Where nothing is left to refine (here M_MAX = the pilot's M) a run whose time companion was skipped is
     the result: the same run once more, with it."""
-    from ngslimb import accuracy
+    from ngslimb.accuracy import tol as accuracy
 
     monkeypatch.setattr(accuracy, "M_MAX", 48)
     run, asked = _fake_runs([("finished", 4e-3, 1e-4), ("finished", 4e-3, 1e-4)])

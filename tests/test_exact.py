@@ -1,4 +1,4 @@
-"""ngslimb.exact: the manufactured solution solves (6)–(11), the exact ellipse is the ellipse."""
+"""ngslimb.verify.exact: the manufactured solution solves (6)–(11), the exact ellipse is the ellipse."""
 
 import ast
 import math
@@ -7,12 +7,19 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ngslimb import exact
-from ngslimb.exact import (
-    ExactEllipse, closest_theta, ellipse_points, kappa_exact, mms_coefficients, mms_force, mms_pressure, mms_S,
+from ngslimb.curve.shapes import half_ellipse, semicircle
+from ngslimb.verify import exact
+from ngslimb.verify.exact import (
+    ExactEllipse,
+    closest_theta,
+    ellipse_points,
+    kappa_exact,
+    mms_coefficients,
+    mms_force,
+    mms_pressure,
+    mms_S,
     mms_velocity,
 )
-from ngslimb.shapes import half_ellipse, semicircle
 
 MU, GAMMA = 2.5, 0.7  # not 1, so that a lost μ or γ shows
 A, B = 1.5, 1.0

@@ -3,7 +3,6 @@
 from pathlib import Path
 
 import numpy as np
-
 from conftest import load_example
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"

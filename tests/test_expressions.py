@@ -1,4 +1,4 @@
-"""Tests of ngslimb.expressions: the whitelist compiler of user formulas.
+"""Tests of ngslimb.model.expressions: the whitelist compiler of user formulas.
 
 Each formula is checked three ways at a few points of the unit square: the compiled
 CoefficientFunction, :meth:`Expression.evaluate`, and numpy written by hand.
@@ -11,8 +11,8 @@ import pytest
 
 ngsolve = pytest.importorskip("ngsolve")
 
-from ngslimb.errors import ParameterError  # noqa: E402
-from ngslimb.expressions import CONSTANTS, FUNCTIONS, Expression, compile_expression  # noqa: E402
+from ngslimb.errors import ParameterError
+from ngslimb.model.expressions import CONSTANTS, FUNCTIONS, Expression, compile_expression
 
 POINTS = [(0.3, 0.6), (0.7, 0.2), (0.55, 0.85), (0.1, 0.4)]
 X = np.array([p[0] for p in POINTS])
@@ -272,10 +272,10 @@ def test_whitespace_and_newlines_are_one_formula(variables):
 
 
 def test_module_imports_no_ngsolve_at_top_level():
-    # The CLI and the numpy-only modules import ngslimb.expressions; NGSolve loads on first use.
+    # The CLI and the numpy-only modules import ngslimb.model.expressions; NGSolve loads on first use.
     import ast as ast_module
 
-    import ngslimb.expressions as module
+    import ngslimb.model.expressions as module
 
     with open(module.__file__, encoding="utf-8") as file:
         tree = ast_module.parse(file.read())

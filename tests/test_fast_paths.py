@@ -6,10 +6,10 @@ import pytest
 ng = pytest.importorskip("ngsolve")
 
 from ngslimb import scenes, shapes, simulate
-from ngslimb.meshing import mesh_domain
-from ngslimb.moving import MovingMesh
-from ngslimb.physics import Physics
-from ngslimb.stokes import StokesSolver
+from ngslimb.fem.stokes import StokesSolver
+from ngslimb.mesh.domain import mesh_domain
+from ngslimb.mesh.moving import MovingMesh
+from ngslimb.model.physics import Physics
 
 
 @pytest.mark.parametrize("element, order", [("mini", None), ("taylor-hood", 2)])
@@ -99,7 +99,7 @@ def test_per_step_meshing_on_the_bud_is_within_the_mesh_dependence():
 
 def test_fewer_netgen_passes_give_other_meshes_and_the_same_exact_semicircle():
     from ngslimb import ParameterError
-    from ngslimb.meshing import MeshSettings
+    from ngslimb.mesh.domain import MeshSettings
 
     b = shapes.semicircle(M=32)
     full, quick = mesh_domain(b, n_axis=20), mesh_domain(b, MeshSettings(n_axis=20, passes=0))
@@ -135,7 +135,7 @@ def test_schur_cg_gives_the_direct_solution_in_as_many_iterations_at_every_size(
 def test_split_chords_on_a_mesh_solved_again():
     # maxh = 0.07 splits 16 chords of three-bumps (M = 48): the first solve on the mesh factorises
     # the tied system Eᵀ K E (UMFPACK here, SuperLU for the reference); the next ones refactorise
-    # it in place through the kept map K -> Eᵀ K E (ngslimb.tied): the same solution to round-off.
+    # it in place through the kept map K -> Eᵀ K E (ngslimb.fem.tied): the same solution to round-off.
     ph = Physics(1.0, 2.0, 0.5)
     dom = mesh_domain(shapes.three_bumps(M=48), n_axis=20, maxh=0.07)
     assert len(dom.inserted) == 16

@@ -1,4 +1,4 @@
-"""Fields on the growing bud (ngslimb.fields, ngslimb.fieldspec): orders fitted on three levels or more
+"""Fields on the growing bud (ngslimb.fem.fields, ngslimb.model.fieldspec): orders fitted on three levels or more
 against exact solutions, ∫ c through remeshes, the variable-μ Stokes solve, the coupling, the scenes."""
 
 import numpy as np
@@ -7,12 +7,13 @@ import pytest
 ng = pytest.importorskip("ngsolve")
 
 import ngslimb as nl  # noqa: E402
-from ngslimb import ParameterError  # noqa: E402
-from ngslimb.diagnostics import fitted_order  # noqa: E402
-from ngslimb.fields import FieldSet, transfer_p1  # noqa: E402
-from ngslimb.fieldspec import check_fields  # noqa: E402
-from ngslimb.meshing import MeshSettings, matched_n_axis, mesh_domain  # noqa: E402
-from ngslimb.output import RunWriter, read_diagnostics  # noqa: E402
+from ngslimb import ParameterError
+from ngslimb.fem.fields import FieldSet, transfer_p1
+from ngslimb.mesh.domain import MeshSettings, matched_n_axis, mesh_domain
+from ngslimb.model.fieldspec import check_fields
+from ngslimb.output.diagnostics import read_diagnostics
+from ngslimb.output.writer import RunWriter
+from ngslimb.verify.convergence import fitted_order
 
 TOL = 0.2  # |fitted order − expected| on both sides
 
@@ -243,7 +244,7 @@ def test_the_field_scenes_run_shortened(name, tmp_path):
 def test_a_resumed_run_goes_on_with_its_fields(tmp_path):
     """The checkpoint holds the fields (their mesh, values, totals); a resumed run carries them onto its first
     mesh with ∫ c kept, and ends where the uninterrupted run ends to the carry-over's interpolation error."""
-    from ngslimb.checkpoint import read_checkpoint, write_checkpoint
+    from ngslimb.output.checkpoint import read_checkpoint, write_checkpoint
 
     sc = nl.scenes.load("condensation").replace(M=16, n_axis=8, dt=5e-3)
     whole = nl.simulate(sc.replace(t_end=0.04))
@@ -319,7 +320,7 @@ def test_aer_elongates_the_bud_against_uniform_growth_of_the_same_total():
     assert ratio(aer.final_boundary) > ratio(uni.final_boundary) + 0.1
 
 
-# -- the skin condition (ngslimb.skins) --------------------------------------------------------
+# -- the skin condition (ngslimb.fem.skin) --------------------------------------------------------
 @pytest.mark.parametrize("skin, shift", [("paper", 1), ("free-surface", 0)])
 def test_a_perturbed_circle_decays_at_the_closed_form_rate_of_its_skin(skin, shift):
     # r = R(1 + ε cos nφ), S = 0: v_r(R) = −λ_n R ε cos nφ with λ_n = (n − 1)γ/(2μR) for the paper's

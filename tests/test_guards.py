@@ -6,9 +6,9 @@ import pytest
 ng = pytest.importorskip("ngsolve")
 
 from ngslimb import Boundary, scenes, shapes, simulate
-from ngslimb import meshing
 from ngslimb.errors import MeshingError
-from ngslimb.meshing import mesh_domain
+from ngslimb.mesh import domain as meshing
+from ngslimb.mesh.domain import _check_triangles, mesh_domain
 
 
 def _failed(res, *words):
@@ -69,7 +69,7 @@ def test_the_refused_step_names_the_explicit_stability_limit():
     # 0.141-0.154): with the chord limit on, the run stops when a chord would change by
     # more than half its length (step 9, before the wave check's step 11), and names the
     # explicit limit 1.43 μh/γ of the shortest chord, inside the measured bracket.
-    from ngslimb.stability import make_scene
+    from ngslimb.studies.stability import make_scene
 
     res = simulate(make_scene(32, 1.0, "euler", 0.2, 4.0, max_chord_change=0.5))
     _failed(res, "Δt = 0.2 would change chord", "explicit stability limit of euler")
@@ -145,11 +145,11 @@ class _FakeNetgenMesh:
 
 def test_inverted_and_degenerate_triangles_are_reported():
     X = [(0, 0), (1, 0), (0, 1), (2, 1e-9), (2, 1)]
-    meshing._check_triangles(_FakeNetgenMesh(X, [(0, 1, 2), (1, 4, 2)]))  # a good mesh passes
+    _check_triangles(_FakeNetgenMesh(X, [(0, 1, 2), (1, 4, 2)]))  # a good mesh passes
     with pytest.raises(MeshingError, match="inverted triangle near"):
-        meshing._check_triangles(_FakeNetgenMesh(X, [(0, 1, 2), (1, 4, 2), (0, 3, 1)]))
+        _check_triangles(_FakeNetgenMesh(X, [(0, 1, 2), (1, 4, 2), (0, 3, 1)]))
     with pytest.raises(MeshingError, match="degenerate triangle near"):
-        meshing._check_triangles(_FakeNetgenMesh(X, [(0, 1, 2), (1, 4, 2), (0, 1, 3)]))
+        _check_triangles(_FakeNetgenMesh(X, [(0, 1, 2), (1, 4, 2), (0, 1, 3)]))
 
 
 def test_non_finite_solution_stops_the_run():
@@ -166,7 +166,7 @@ def test_non_finite_solution_stops_the_run():
 def test_a_collapsed_adaptive_step_stops_the_run_with_where_the_curvature_is():
     from types import SimpleNamespace
 
-    from ngslimb.guards import StepCollapse, guards_for
+    from ngslimb.simulation.guards import StepCollapse, guards_for
 
     b = shapes.three_bumps(M=48)
     g = StepCollapse(max_steps=1e4)
@@ -182,7 +182,7 @@ def test_a_collapsed_adaptive_step_stops_the_run_with_where_the_curvature_is():
 
 
 def test_saw_tooth_is_the_alternating_turning_only():
-    from ngslimb.guards import saw_tooth
+    from ngslimb.simulation.guards import saw_tooth
 
     assert saw_tooth(shapes.semicircle(M=32).points)[0] < 1e-12  # smooth turning cancels
     P = shapes.semicircle(M=32).points.copy()
@@ -198,7 +198,7 @@ def test_an_explicit_step_above_its_limit_stops_when_the_wave_grows():
     # saw-tooth grows 24-fold in 10 steps and the run stops at step 11 with the reason; at
     # Δt = 0.1 it relaxes and finishes (12 steps: more than the check's window); with the
     # check off the unstable run ends "finished".
-    from ngslimb.stability import make_scene
+    from ngslimb.studies.stability import make_scene
 
     bad = simulate(make_scene(32, 1.0, "euler", 0.2, 4.0, wave_check=True))
     assert bad.status == "failed" and bad.nsteps == 11

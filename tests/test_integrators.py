@@ -8,19 +8,14 @@ is consistent with them (the fields vanish in x at the ends).
 import numpy as np
 import pytest
 
-from ngslimb.boundary import Boundary
+from ngslimb.curve.boundary import Boundary
+from ngslimb.curve.shapes import semicircle
 from ngslimb.errors import BoundaryError, ParameterError
-from ngslimb.integrators import (
-    INTEGRATORS,
-    EmbeddedRungeKutta,
-    ExplicitRungeKutta,
-    Extrapolation,
-    ForwardEuler,
-    StepControl,
-    get_integrator,
-    integrator_options,
-)
-from ngslimb.shapes import semicircle
+from ngslimb.stepping.base import ForwardEuler
+from ngslimb.stepping.extrapolation import Extrapolation
+from ngslimb.stepping.integrator import INTEGRATORS, get_integrator, integrator_options
+from ngslimb.stepping.runge_kutta import EmbeddedRungeKutta, ExplicitRungeKutta
+from ngslimb.stepping.step_control import StepControl
 
 FIXED = sorted(name for name, cls in INTEGRATORS.items() if not cls.adaptive)
 ADAPTIVE = sorted(name for name, cls in INTEGRATORS.items() if cls.adaptive)
@@ -505,7 +500,7 @@ def test_fsal_cache_only_for_the_same_boundary_object(name):
 def test_a_step_beyond_the_chord_limit_is_refused_and_a_replay_takes_it():
     # growth_rhs stretches Γ1 uniformly: at t = 0 a step of h changes every chord by h/2 of its length.
     from ngslimb.errors import StepTooLarge
-    from ngslimb.integrators import replay
+    from ngslimb.stepping.integrator import replay
 
     s = INTEGRATORS["euler"](growth_rhs, B0, dt=1.6)
     with pytest.raises(StepTooLarge, match=r"Δt = 1.6 would change chord .* by 0.8 times its length"):

@@ -15,8 +15,8 @@ import pytest
 pytest.importorskip("ngsolve")
 
 from ngslimb import scenes, shapes, simulate
-from ngslimb.meshing import mesh_domain
-from ngslimb.observers import Observer
+from ngslimb.mesh.domain import mesh_domain
+from ngslimb.simulation.observers import Observer
 
 PATHS = [("every-step", False), ("every-step", True), ("when-needed", False), ("when-needed", True)]
 LIMIT_MB = 4.0

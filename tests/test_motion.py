@@ -7,10 +7,10 @@ import pytest
 ng = pytest.importorskip("ngsolve")
 
 from ngslimb import ParameterError, Physics, StokesSolver, mesh_domain, scenes, shapes, simulate
-from ngslimb.balance import motion_area_rate
-from ngslimb.elements import ELEMENTS
-from ngslimb.meshing import MeshSettings
-from ngslimb.motion import MOTIONS, miter_vectors
+from ngslimb.fem.element import ELEMENTS
+from ngslimb.mesh.domain import MeshSettings
+from ngslimb.stepping.motion import MOTIONS, miter_vectors
+from ngslimb.verify.balance import motion_area_rate
 
 ELEMENT_ORDERS = [("mini", 1), ("taylor-hood", 2), ("crouzeix-raviart", 2), ("scott-vogelius", 2)]
 

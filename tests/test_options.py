@@ -1,6 +1,6 @@
 """Options compose: every axis is a registry, every combination that can run does, and gets the semicircle right.
 
-The axes come from the registries (``ngslimb.combinations.option_axes``), so an
+The axes come from the registries (``ngslimb.simulation.combinations.option_axes``), so an
 option added to a registry is in these tests the day it is added.
 """
 
@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 from ngslimb import ParameterError, scenes
-from ngslimb.boundary import Boundary
-from ngslimb.combinations import as_values, combinations, option_axes, pairwise, valid
-from ngslimb.integrators import INTEGRATORS
-from ngslimb.shapes import semicircle
+from ngslimb.curve.boundary import Boundary
+from ngslimb.curve.shapes import semicircle
+from ngslimb.simulation.combinations import as_values, combinations, option_axes, pairwise, valid
+from ngslimb.stepping.integrator import INTEGRATORS
 
 AXES = option_axes()
 # The tiny case: M = 8, one step of the paper's Δt (an adaptive pair may take several); chords stay
@@ -89,7 +89,7 @@ def test_refused_are_exactly_the_combinations_that_cannot_work(verdicts):
 def _toy_radius(integrator: str, dt: float, t_end: float, rtol: float, atol: float) -> float:
     """The radius the integrator gives on dR/dt = S R / 2, stepped as simulate steps (the exact
     velocity of the semicircle is in every velocity space, SPEC §4.3)."""
-    from ngslimb.numerics import Schedule
+    from ngslimb.simulation.numerics import Schedule
 
     cls = INTEGRATORS[integrator]
     opts = {"rtol": rtol, "atol": atol} if cls.adaptive else {}

@@ -1,4 +1,4 @@
-"""Run output (ngslimb.output): the CSV, the VTU series, the saved files and the figures of a run."""
+"""Run output (ngslimb.output.writer): the CSV, the VTU series, the saved files and the figures of a run."""
 
 import json
 import logging
@@ -10,10 +10,14 @@ import numpy as np
 import pytest
 
 import ngslimb as nl
-from ngslimb import io, output, plotting
 from ngslimb.errors import ParameterError
-from ngslimb.output import COLUMNS, RunWriter, merge_boundaries, read_diagnostics, redraw
-from ngslimb.simulate import Observer
+from ngslimb.output import figures
+from ngslimb.output.boundaries import merge_boundaries, read_boundaries
+from ngslimb.output.diagnostics import read_diagnostics
+from ngslimb.output.figures import redraw
+from ngslimb.output.vtk import read_pvd
+from ngslimb.output.writer import RunWriter, _pvd_from_files
+from ngslimb.simulation.observers import COLUMNS, Observer
 
 PNGS = ("boundary.png", "mesh.png", "velocity.png", "area.png")
 
@@ -30,7 +34,7 @@ class PvdProbe(Observer):
         self.out, self.counts = out, []
 
     def frame(self, frame):
-        self.counts.append(len(output.read_pvd(self.out / "solution.pvd")))
+        self.counts.append(len(read_pvd(self.out / "solution.pvd")))
 
 
 @pytest.fixture(scope="module")
@@ -92,7 +96,7 @@ def test_vtu_series_and_pvd_index(run):
 
 
 def test_a_growing_pvd_index_is_what_write_pvd_writes_at_once(tmp_path):
-    from ngslimb.vtk import PVDIndex, write_pvd
+    from ngslimb.output.vtk import PVDIndex, write_pvd
 
     entries = [(0.0, "vtk/step_000000.vtu"), (0.015000000000000001, "vtk/a&b.vtu")]
     index = PVDIndex(tmp_path / "grown.pvd")
@@ -100,7 +104,7 @@ def test_a_growing_pvd_index_is_what_write_pvd_writes_at_once(tmp_path):
         index.add(t, f)
         assert not list(tmp_path.glob("*.tmp"))  # replaced atomically
     write_pvd(tmp_path / "ref.pvd", entries)
-    assert output.read_pvd(tmp_path / "grown.pvd") == output.read_pvd(tmp_path / "ref.pvd") == entries
+    assert read_pvd(tmp_path / "grown.pvd") == read_pvd(tmp_path / "ref.pvd") == entries
     assert (tmp_path / "grown.pvd").read_text() == (tmp_path / "ref.pvd").read_text()
 
 
@@ -108,7 +112,7 @@ def test_summary_boundaries_and_figures(run):
     out, res, _ = run
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == "finished" and s["steps"] == 4
-    b = io.read_boundaries(out / "boundaries.npz")
+    b = read_boundaries(out / "boundaries.npz")
     np.testing.assert_array_equal(b["step"], res.steps)
     np.testing.assert_array_equal(b["points"], res.boundaries)
     assert_files(out, PNGS, b"\x89PNG\r\n\x1a\n")
@@ -127,10 +131,10 @@ def test_failed_run_keeps_everything_it_reached(failed):
     assert np.all(np.isfinite(np.array([d[c] for c in COLUMNS])))
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == "failed" and s["message"] == res.message
-    np.testing.assert_array_equal(io.read_boundaries(out / "boundaries.npz")["step"], [0, 1, 2])
+    np.testing.assert_array_equal(read_boundaries(out / "boundaries.npz")["step"], [0, 1, 2])
     # the last state is due in the VTU series even though it is not a multiple of vtk_every (3)
     assert res.scene.output["vtk_every"] == 3
-    assert [f for _, f in output.read_pvd(out / "solution.pvd")] == ["vtk/step_000000.vtu", "vtk/step_000002.vtu"]
+    assert [f for _, f in read_pvd(out / "solution.pvd")] == ["vtk/step_000000.vtu", "vtk/step_000002.vtu"]
     assert sorted(p.name for p in (out / "vtk").iterdir()) == ["step_000000.vtu", "step_000002.vtu"]
     assert_files(out, PNGS, b"\x89PNG\r\n\x1a\n")
     assert_files(out, ["growth.gif"], b"GIF89a")
@@ -175,7 +179,7 @@ def test_figure_errors_are_logged_not_raised(tmp_path, monkeypatch, caplog):
     def broken(*args, **kwargs):
         raise RuntimeError("no ink")
 
-    monkeypatch.setattr(plotting, "plot_boundaries", broken)
+    monkeypatch.setattr(figures, "plot_boundaries", broken)
     scene = tiny_scene().with_values({"numerics.t_end": 0.005})
     with caplog.at_level(logging.WARNING, logger="ngslimb.output"):
         nl.simulate(scene, observers=[RunWriter(tmp_path, figures=("boundary", "area"), animation=False)])
@@ -218,11 +222,11 @@ def test_resumed_run_appends(tmp_path):
     assert lines.count(",".join(COLUMNS)) == 1 and lines[0] == ",".join(COLUMNS)
     d = read_diagnostics(tmp_path / "diagnostics.csv")
     np.testing.assert_array_equal(d["step"], [0, 1, 2, 3, 4])
-    b = io.read_boundaries(tmp_path / "boundaries.npz")
+    b = read_boundaries(tmp_path / "boundaries.npz")
     np.testing.assert_array_equal(b["step"], [0, 1, 2, 3, 4])
     s = json.loads((tmp_path / "summary.json").read_text())
     assert s["steps"] == 4 and s["mesh"]["initial"] == initial_mesh and s["resumed_from_step"] == 2
-    assert [f for _, f in output.read_pvd(tmp_path / "solution.pvd")] == [
+    assert [f for _, f in read_pvd(tmp_path / "solution.pvd")] == [
         "vtk/step_000000.vtu", "vtk/step_000002.vtu", "vtk/step_000004.vtu"]
     # The figures of the resumed run are drawn from the whole history, the first run drew none.
     assert_files(tmp_path, ["boundary.png", "mesh.png"], b"\x89PNG\r\n\x1a\n")
@@ -251,7 +255,7 @@ def test_pvd_rebuilt_from_vtu_files_when_missing(run, tmp_path):
     out = tmp_path / "copy"
     shutil.copytree(run[0], out)
     (out / "solution.pvd").unlink()
-    entries = output._pvd_from_files(out)
+    entries = _pvd_from_files(out)
     assert [f for _, f in entries] == ["vtk/step_000000.vtu", "vtk/step_000002.vtu", "vtk/step_000004.vtu"]
     assert all(math.isclose(t, s, abs_tol=1e-15) for (t, _), s in zip(entries, [0.0, 0.01, 0.02], strict=False))
 
@@ -263,8 +267,8 @@ def test_bad_arguments(tmp_path, kwargs):
 
 
 def test_write_csv_and_fitted_order(tmp_path):
-    from ngslimb.diagnostics import fitted_order
-    from ngslimb.io import write_csv
+    from ngslimb.output.tables import write_csv
+    from ngslimb.verify.convergence import fitted_order
 
     h = np.array([0.1, 0.05, 0.025])
     assert fitted_order(h, 3 * h**2) == pytest.approx(2.0, abs=1e-12)

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 import ngslimb as nl
-from ngslimb import io, plotting
+from ngslimb import plotting
 from ngslimb.errors import ParameterError
+from ngslimb.output.boundaries import read_boundaries, write_boundaries
 
 
 @pytest.fixture(scope="module")
@@ -68,8 +69,8 @@ def test_plot_boundaries_spline_passes_through_points_and_closes_on_axis(result)
 
 
 def test_plot_boundaries_from_npz_dict_by_times_polygon(result, tmp_path):
-    io.write_boundaries(result, tmp_path / "boundaries.npz")
-    data = io.read_boundaries(tmp_path / "boundaries.npz")
+    write_boundaries(result, tmp_path / "boundaries.npz")
+    data = read_boundaries(tmp_path / "boundaries.npz")
     fig, given = plt.subplots()
     ax = plotting.plot_boundaries(data, times=[0.0, 0.0099], ax=given, spline=False)
     assert ax is given

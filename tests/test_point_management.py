@@ -5,7 +5,8 @@ import pytest
 
 pytest.importorskip("ngsolve")
 
-from ngslimb import io, scenes, simulate
+from ngslimb import scenes, simulate
+from ngslimb.output.summary import save
 
 
 def test_redistribution_keeps_the_semicircle_exact():
@@ -38,7 +39,7 @@ def test_refinement_keeps_chords_in_the_band_and_files_record_it(tmp_path):
     assert abs(res.final_boundary[-1, 1] - R) < 1e-8
     r = np.linalg.norm(res.final_boundary, axis=1)
     assert np.abs(r - R).max() < 1e-6
-    io.save(res, tmp_path)
+    save(res, tmp_path)
     with np.load(tmp_path / "boundaries.npz") as f:
         assert list(f["npoints"]) == list(res.npoints)
         last = f["points"][-1][: f["npoints"][-1]]
@@ -55,7 +56,7 @@ def test_curvature_weighted_redistribution_runs_three_bumps():
 def test_chord_turning_grows_M_as_the_tip_sharpens():
     # Growth at the tip sharpens it: once the points (moved by (27)) turn a chord by more than 1.3x
     # Γ1(0)'s largest, they are placed by curvature, and more of them when that is not enough (M 12 -> 16).
-    from ngslimb.redistribute import chord_turning
+    from ngslimb.curve.placement import chord_turning
 
     sc = scenes.load("tip-growth").with_values({"shape.M": 12, "numerics.n_axis": 6, "numerics.chord_turning": 1.3,
                                                 "numerics.t_end": 0.16, "numerics.dt": 4e-3})

@@ -14,12 +14,13 @@ import pytest
 ng = pytest.importorskip("ngsolve")
 
 from conftest import load_example
+
 from ngslimb import ParameterError, Physics, StokesSolver, mesh_domain, scenes, shapes, simulate
-from ngslimb.balance import divergence_error, flux_balance, local_mass_balance
-from ngslimb.convergence import fitted_order
-from ngslimb.elements import ELEMENTS
-from ngslimb.infsup import infsup_constant
-from ngslimb.meshing import MeshSettings, matched_n_axis
+from ngslimb.fem.element import ELEMENTS
+from ngslimb.mesh.domain import MeshSettings, matched_n_axis
+from ngslimb.verify.balance import divergence_error, flux_balance, local_mass_balance
+from ngslimb.verify.convergence import fitted_order
+from ngslimb.verify.infsup import infsup_constant
 
 L2_ELEMENTS = [("crouzeix-raviart", 2), ("scott-vogelius", 2)]
 H1_ELEMENTS = [("mini", 1), ("taylor-hood", 2)]

@@ -16,7 +16,7 @@ import pytest
 pytest.importorskip("ngsolve")
 
 import ngslimb as nl
-from ngslimb import cli
+from ngslimb.cli import _parse_sets, main
 
 ROOT = Path(__file__).resolve().parent.parent
 README = (ROOT / "README.md").read_text()
@@ -62,16 +62,16 @@ def test_ngslimb_commands_run(argv, tmp_path, monkeypatch):
     monkeypatch.chdir(ROOT)  # the README's paths are relative to the checkout
     argv = list(argv)
     if argv[0] == "run":
-        scene = nl.runner.as_scene(argv[1]).with_values(cli._parse_sets(_sets(argv)))
+        scene = nl.scenes.as_scene(argv[1]).with_values(_parse_sets(_sets(argv)))
         argv += ["--set", f"numerics.t_end={2 * scene.numerics['dt']!r}", *SHORT, "--out", str(tmp_path / "o"),
                  "--quiet"]
     elif argv[0] == "sweep":  # the same grid, each point two steps long, here in this process
-        scene = nl.runner.as_scene(argv[1]).with_values(cli._parse_sets(_sets(argv)))
+        scene = nl.scenes.as_scene(argv[1]).with_values(_parse_sets(_sets(argv)))
         argv += ["--set", f"numerics.t_end={2 * scene.numerics['dt']!r}", "--workers", "0", "--out",
                  str(tmp_path / "s"), "--quiet"]
         if "--scheduler" in argv:
             del argv[argv.index("--scheduler"):argv.index("--scheduler") + 2]
-    assert cli.main(argv) == 0, argv
+    assert main(argv) == 0, argv
 
 
 def _sets(argv):

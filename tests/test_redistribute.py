@@ -1,15 +1,22 @@
-"""Tangential redistribution, refinement and coarsening of A0…AM (ngslimb.redistribute)."""
+"""Tangential redistribution, refinement and coarsening of A0…AM (ngslimb.curve.placement)."""
 
 import numpy as np
 import pytest
 from scipy.special import ellipeinc
 
 from ngslimb import Boundary, BoundaryError, ParameterError
-from ngslimb.boundary import BoundarySpline
-from ngslimb.curves import CURVES, Curve, PaperSpline
-from ngslimb.redistribute import (KEYS, TurningPoints, chord_band_violated, chord_turning, manage_points, redistribute,
-                                   target_M)
-from ngslimb.shapes import half_ellipse, semicircle, three_bumps
+from ngslimb.curve.curvature import CURVES, Curve, PaperSpline
+from ngslimb.curve.placement import (
+    KEYS,
+    TurningPoints,
+    chord_band_violated,
+    chord_turning,
+    manage_points,
+    redistribute,
+    target_M,
+)
+from ngslimb.curve.shapes import half_ellipse, semicircle, three_bumps
+from ngslimb.curve.spline import BoundarySpline
 
 
 def _bunched_ellipse(M, a=1.5, b=1.0):

@@ -15,10 +15,11 @@ import pytest
 pytest.importorskip("ngsolve")
 
 import ngslimb as nl
-from ngslimb import cli
-from ngslimb.keys import MEANING, SHAPE_MEANING, commented_toml
-from ngslimb.scenes import SECTIONS, _shape_schema
-from ngslimb.shapes import SHAPES
+from ngslimb.cli import main
+from ngslimb.curve.shapes import SHAPES
+from ngslimb.output.vtk import read_pvd
+from ngslimb.scene.keys import MEANING, SHAPE_MEANING, commented_toml
+from ngslimb.scene.schema import SECTIONS, shape_schema
 
 NGSLIMB = [sys.executable, "-m", "ngslimb"]
 
@@ -43,7 +44,7 @@ def _start(tmp_path, *extra):
 def test_bad_outline_file_is_exit_2_naming_both_files(tmp_path, capsys):
     np.savetxt(tmp_path / "off.csv", [[0.2, -1], [1, -0.5], [1, 0.5], [0, 1]], delimiter=",")
     (tmp_path / "bud.toml").write_text('[shape]\nkind = "points"\nfile = "off.csv"\n')
-    assert cli.main(["run", str(tmp_path / "bud.toml"), "--out", str(tmp_path / "o")]) == 2
+    assert main(["run", str(tmp_path / "bud.toml"), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip()
     assert "bud.toml" in err and "off.csv" in err and "off the axis" in err and err.count("\n") == 0
 
@@ -84,7 +85,7 @@ def test_a_killed_run_keeps_its_boundary_history(tmp_path, monkeypatch):
 @pytest.mark.slow  # two processes that each build 8200 spaces (2 s); the CLI's side: test_quiet_run_prints_nothing
 def test_quiet_silences_ngsolves_timer_message_at_its_source():
     code = ("import ngsolve as ng, sys\n"
-            "from ngslimb.threads import quiet_profiler\n"
+            "from ngslimb.fem.threads import quiet_profiler\n"
             "if sys.argv[1] == 'quiet': quiet_profiler()\n"
             "mesh = ng.Mesh(ng.unit_square.GenerateMesh(maxh=0.5))\n"
             "for _ in range(8200): ng.H1(mesh, order=1)\n")
@@ -95,7 +96,7 @@ def test_quiet_silences_ngsolves_timer_message_at_its_source():
 
 
 def test_quiet_run_prints_nothing(tmp_path, capfd):
-    assert cli.main(["run", "semicircle", "--set", "numerics.t_end=0.01", "--out", str(tmp_path), "--quiet"]) == 0
+    assert main(["run", "semicircle", "--set", "numerics.t_end=0.01", "--out", str(tmp_path), "--quiet"]) == 0
     out, err = capfd.readouterr()
     assert out == "" and err == ""
 
@@ -103,19 +104,19 @@ def test_quiet_run_prints_nothing(tmp_path, capfd):
 def test_a_reused_folder_holds_only_the_new_run(tmp_path, capsys):
     base = ["run", "semicircle", "--set", "shape.M=12", "--set", "output.vtk_every=1", "--set", "output.figures=[]",
             "--set", "output.animation=false", "--out", str(tmp_path)]
-    assert cli.main(base + ["--set", "numerics.t_end=0.05"]) == 0  # 10 steps: 11 snapshots
+    assert main(base + ["--set", "numerics.t_end=0.05"]) == 0  # 10 steps: 11 snapshots
     (tmp_path / "notes.txt").write_text("mine")
-    assert cli.main(base + ["--set", "numerics.t_end=0.01"]) == 0  # 2 steps
+    assert main(base + ["--set", "numerics.t_end=0.01"]) == 0  # 2 steps
     assert "held an earlier run" in capsys.readouterr().err
     assert sorted(p.name for p in (tmp_path / "vtk").iterdir()) == [f"step_{k:06d}.vtu" for k in range(3)]
-    assert len(nl.vtk.read_pvd(tmp_path / "solution.pvd")) == 3
+    assert len(read_pvd(tmp_path / "solution.pvd")) == 3
     assert (tmp_path / "notes.txt").read_text() == "mine"  # nothing but the run's own files is touched
     assert json.loads((tmp_path / "summary.json").read_text())["steps"] == 2
 
 
 @pytest.mark.parametrize("name", sorted(nl.scenes.BUILTIN))
 def test_scenes_prints_a_commented_template_with_every_key(name, capsys):
-    assert cli.main(["scenes", name]) == 0
+    assert main(["scenes", name]) == 0
     text = capsys.readouterr().out
     scene = nl.scenes.load(name)
     again = nl.Scene(**tomllib.loads(text))
@@ -134,15 +135,15 @@ def test_every_key_has_a_meaning_and_keys_lists_it(capsys):
     for section, schema in SECTIONS.items():
         assert {f"{section}.{k}" for k in schema} <= set(MEANING)
     for kind in SHAPES:
-        assert set(_shape_schema(kind)) <= set(SHAPE_MEANING)
-    assert cli.main(["keys"]) == 0
+        assert set(shape_schema(kind)) <= set(SHAPE_MEANING)
+    assert main(["keys"]) == 0
     listed = {line.split()[0] for line in capsys.readouterr().out.splitlines()}
     assert set(MEANING) <= listed and "shape.file" in listed and "shape.R0" in listed
 
 
 def test_run_help_points_at_the_key_list(capsys):
     with pytest.raises(SystemExit):
-        cli.main(["run", "--help"])
+        main(["run", "--help"])
     assert "ngslimb keys" in capsys.readouterr().out
 
 

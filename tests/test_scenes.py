@@ -8,7 +8,7 @@ import pytest
 import ngslimb as nl
 from ngslimb import ParameterError, Scene, scenes
 from ngslimb.cli import main
-from ngslimb.simulate import Observer
+from ngslimb.simulation.observers import Observer
 
 
 @pytest.mark.parametrize("name", sorted(scenes.BUILTIN))
@@ -232,8 +232,8 @@ def test_cli_resume_continues_a_stopped_run(semicircle_cli_run, tmp_path):
     full = semicircle_cli_run.out  # the uninterrupted run: 10 steps
     out = tmp_path / "run"
     # A run stopped after 4 steps: the same scene with t_end cut short leaves its checkpoint.
-    from ngslimb.checkpoint import Checkpointer
-    from ngslimb.output import RunWriter
+    from ngslimb.output.checkpoint import Checkpointer
+    from ngslimb.output.writer import RunWriter
 
     sc = Scene.from_toml(full / "scene.toml")
     out.mkdir()

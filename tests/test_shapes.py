@@ -8,9 +8,16 @@ import numpy as np
 import pytest
 
 from ngslimb import BoundaryError, ParameterError
-from ngslimb.scenes import Scene
-from ngslimb.shapes import (SHAPES, half_ellipse, points, right_angle_defect, right_angle_warnings, semicircle,
-                            three_bumps)
+from ngslimb.curve.shapes import (
+    SHAPES,
+    half_ellipse,
+    points,
+    right_angle_defect,
+    right_angle_warnings,
+    semicircle,
+    three_bumps,
+)
+from ngslimb.scene.scene import Scene
 
 # A quarter-circle-ish outline, bottom end first, ends on the axis, chords leaving the axis flat.
 OUTLINE = np.array([[0.0, -1.0], [0.5, -1.0], [1.0, -0.5], [1.0, 0.5], [0.5, 1.0], [0.0, 1.0]])
@@ -71,7 +78,7 @@ def test_npz_points_and_xy_read_back(tmp_path):
 
 def test_clockwise_outline_is_reversed(tmp_path, caplog):
     path = _write_csv(tmp_path / "cw.csv", OUTLINE[::-1])
-    with caplog.at_level(logging.INFO, logger="ngslimb.shapes"):
+    with caplog.at_level(logging.INFO, logger="ngslimb.curve.shapes"):
         b = points(file=str(path))
     assert np.array_equal(b.points, OUTLINE)
     assert "reversed" in caplog.text
@@ -235,7 +242,7 @@ def test_registry_names():
 
 
 def test_perturbed_semicircle():
-    from ngslimb.shapes import perturbed_semicircle, right_angle_defect
+    from ngslimb.curve.shapes import perturbed_semicircle, right_angle_defect
 
     b = perturbed_semicircle(M=64, amplitude=0.02, mode=8)
     r = np.linalg.norm(b.points, axis=1)

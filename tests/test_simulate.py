@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from ngslimb import scenes, simulate
-from ngslimb.meshing import mesh_domain
-from ngslimb.diagnostics import euler_semicircle_radius
+from ngslimb.mesh.domain import mesh_domain
+from ngslimb.verify.exact import euler_semicircle_radius
 
 
 def test_euler_semicircle_is_the_exact_discrete_growth():

@@ -1,4 +1,5 @@
-"""The interior mesh size (``numerics.mesh_size``, ngslimb.sizing): uniform, or graded by a recovery estimate."""
+"""The interior mesh size (``numerics.mesh_size``, ngslimb.mesh.mesh_size): uniform, or graded by a recovery
+estimate."""
 
 import numpy as np
 import pytest
@@ -7,8 +8,8 @@ pytest.importorskip("ngsolve")
 
 import ngslimb as nl
 from ngslimb.errors import ParameterError
-from ngslimb.meshing import triangles
-from ngslimb.sizing import MESH_SIZES, recovery_indicators
+from ngslimb.mesh.domain import triangles
+from ngslimb.mesh.mesh_size import MESH_SIZES, recovery_indicators
 
 
 def _fit(h, e):
@@ -87,8 +88,8 @@ def test_a_graded_mesh_is_closer_to_a_fine_reference_than_the_uniform_one():
     """Three-bumps to T = 0.05 (curved P2, quintic κ at quadrature points, arclength points, one mesh per step,
     rk23): at M = 48 the graded meshes are more than 5x closer to a fine uniform reference (M = 192,
     n_axis = 40) than the uniform ones, at the same points."""
-    from ngslimb.accuracy import FAMILY
-    from ngslimb.convergence import hausdorff
+    from ngslimb.accuracy.tol import FAMILY
+    from ngslimb.verify.distance import hausdorff
 
     sc = nl.scenes.load("three-bumps").replace(t_end=0.05).with_values(
         {**FAMILY, "numerics.chord_turning": 0.0, "numerics.rtol": 1e-5, "numerics.atol": 1e-7})
@@ -103,7 +104,7 @@ def test_a_graded_mesh_is_closer_to_a_fine_reference_than_the_uniform_one():
 
 
 def _graded_after_one_solve(sc):
-    from ngslimb.rhs import RightHandSide
+    from ngslimb.stepping.rhs import RightHandSide
 
     rhs = RightHandSide(sc.make_physics(), sc.compose())
     b = sc.make_boundary()

@@ -1,18 +1,18 @@
 """Stability limits (examples/stability.py, SPEC §4.3): the Euler limit scales like μh/γ,
 semi-implicit surface tension lifts it, and an adaptive pair finds it by itself.
 
-The measures, the criterion and the search of ngslimb.stability without a solve:
+The measures, the criterion and the search of ngslimb.studies.stability without a solve:
 test_stability_measures.py."""
 
 import math
 
 import numpy as np
 import pytest
-
 from conftest import load_example
-from ngslimb import stability as measure
-from ngslimb.diagnostics import fitted_order
-from ngslimb.stability import SEMI
+
+from ngslimb.studies import stability as measure
+from ngslimb.studies.stability import SEMI
+from ngslimb.verify.convergence import fitted_order
 
 # Measured by the full run of examples/stability.py (graded mesh, maxh = 0.25): the
 # explicit Euler limit on the perturbed semicircle at M = 128, γ = 1 (bracket
@@ -157,11 +157,12 @@ def test_adaptive_pair_at_M128_stays_smooth(stability):
 
 
 def test_example_uses_the_package_measurement(stability):
-    # One copy of the criterion and the search: the example's names are ngslimb.stability's,
-    # and its driver runs ngslimb.stability's search and trial (it has none of its own).
+    # One copy of the criterion and the search: the example's names are ngslimb.studies.stability's,
+    # and its driver runs ngslimb.studies.stability's search and trial (it has none of its own).
     import inspect
 
     for name in ("roughness", "roughness_rms", "wave", "make_scene", "SEMI", "N_STEPS"):
         assert getattr(stability, name) is getattr(measure, name), name
     assert not hasattr(stability, "trial") and not hasattr(stability, "search")
-    assert "from ngslimb.stability import search_steps, trial_job" in inspect.getsource(stability.stability_cells)
+    source = inspect.getsource(stability.stability_cells)
+    assert "from ngslimb.studies.stability import search_steps, trial_job" in source

@@ -1,4 +1,4 @@
-"""ngslimb.stability without a solve: roughness measures on synthetic boundaries, the
+"""ngslimb.studies.stability without a solve: roughness measures on synthetic boundaries, the
 stable/unstable criterion on synthetic histories, the search against a fake trial."""
 
 import math
@@ -6,9 +6,22 @@ import math
 import numpy as np
 import pytest
 
-from ngslimb import stability
-from ngslimb.shapes import perturbed_semicircle, semicircle
-from ngslimb.stability import BRACKET, DEPTH, FLOOR, K_LAST, is_stable, roughness, roughness_rms, search, wave
+from ngslimb.curve.shapes import perturbed_semicircle, semicircle
+from ngslimb.studies import stability
+from ngslimb.studies.stability import (
+    BRACKET,
+    DEPTH,
+    EPS,
+    FLOOR,
+    K_LAST,
+    MODE,
+    SEMI,
+    is_stable,
+    roughness,
+    roughness_rms,
+    search,
+    wave,
+)
 
 
 def _radial(r):
@@ -39,20 +52,20 @@ def test_grid_scale_sawtooth_is_measured_as_4aR(a):
 
 
 def test_smooth_wave_and_sawtooth_on_top():
-    M, k = 64, stability.MODE
-    P = perturbed_semicircle(M, R0=1.0, amplitude=stability.EPS, mode=k).points
+    M, k = 64, MODE
+    P = perturbed_semicircle(M, R0=1.0, amplitude=EPS, mode=k).points
     # r_i = 1 + ε cos(k φ_i): second differences ε · 2 (1 − cos(k h)) cos(k φ_i), h = π/M.
-    smooth = stability.EPS * 2 * (1 - np.cos(k * np.pi / M))
+    smooth = EPS * 2 * (1 - np.cos(k * np.pi / M))
     assert roughness(P) == pytest.approx(smooth, rel=1e-10)
     assert roughness_rms(P) < smooth
-    assert wave(P) == pytest.approx(stability.EPS, rel=0.02)
+    assert wave(P) == pytest.approx(EPS, rel=0.02)
     # A saw-tooth of a tenth of the smooth roughness is seen on top of it ...
     r = np.linalg.norm(P, axis=1)
     for a in (smooth / 40, smooth / 4, 2 * smooth):
         rough = roughness(_radial(r + _sawtooth(M, a)))
         assert abs(rough - (smooth + 4 * a)) < 0.05 * smooth
     # ... while the smooth wave itself barely changes it: ρ is a grid-scale measure.
-    assert roughness(_radial(r + 0.1 * stability.EPS * np.cos(k * np.pi * np.arange(M + 1) / M))) < 1.11 * smooth
+    assert roughness(_radial(r + 0.1 * EPS * np.cos(k * np.pi * np.arange(M + 1) / M))) < 1.11 * smooth
 
 
 # The criterion
@@ -154,7 +167,7 @@ class _OutOfOrder:
 def _fake_trial(job):
     # Stable below a limit of the law's form (no solve): C μh/γ × the scheme's ratio.
     a = job["args"]
-    ratio = {"euler": 1.0, "heun": 1.01, "ssprk3": 1.27, "rk4": 1.44, stability.SEMI: 150.0}[a["column"]]
+    ratio = {"euler": 1.0, "heun": 1.01, "ssprk3": 1.27, "rk4": 1.44, SEMI: 150.0}[a["column"]]
     limit = 1.55 * math.pi / a["M"] / a["gamma"] * ratio * (1.04 if a["maxh"] == "auto" else 1.0)
     return {**a, "h": math.pi / a["M"], "integrator": a["column"], "stable": a["dt"] <= limit, "nsolves": 20,
             "status": "finished", "wall_s": 0.0, "message": ""}
@@ -162,7 +175,8 @@ def _fake_trial(job):
 
 def test_the_study_gets_the_same_brackets_whatever_order_its_trials_finish_in(monkeypatch):
     from conftest import load_example
-    from ngslimb.engines import SerialEngine
+
+    from ngslimb.studies.engines import SerialEngine
 
     st = load_example("stability")
     monkeypatch.setattr(stability, "trial_job", _fake_trial)

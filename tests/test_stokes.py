@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from ngslimb import ParameterError, Physics, StokesSolver, mesh_domain
-from ngslimb.shapes import semicircle, three_bumps
-from ngslimb.elements import ELEMENTS
+from ngslimb.curve.shapes import semicircle, three_bumps
+from ngslimb.fem.element import ELEMENTS
 
 S, GAMMA, R0 = 2.0, 1.0, 1.3
 

@@ -7,9 +7,9 @@ pytest.importorskip("ngsolve")
 
 from ngslimb import scenes, shapes, simulate
 from ngslimb.errors import ParameterError
-from ngslimb.meshing import mesh_domain
-from ngslimb.physics import Physics
-from ngslimb.stokes import StokesSolver
+from ngslimb.fem.stokes import StokesSolver
+from ngslimb.mesh.domain import mesh_domain
+from ngslimb.model.physics import Physics
 
 
 @pytest.mark.parametrize("dt", [1e-3, 0.1, 10.0])

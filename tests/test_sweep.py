@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 from ngslimb import ParameterError
-from ngslimb.grid import Grid, parse_axis, read_points
-from ngslimb.sweeps import read_sweep, resume_sweep, sweep
+from ngslimb.studies.grid import Grid, parse_axis, read_points
+from ngslimb.studies.sweep import read_sweep, resume_sweep, sweep
 
 FAST = {"shape.M": 8, "numerics.t_end": 0.02}
 NUMBERS = ("steps", "solves", "x0", "y0", "xM", "yM", "area", "area_expected", "vertices", "triangles",
@@ -153,7 +153,7 @@ def test_dask_local_cluster_gives_the_serial_rows_and_survives_a_dead_worker(tmp
 
 
 def test_map_jobs_keeps_the_order_and_reports_each_result():
-    from ngslimb.engines import map_jobs
+    from ngslimb.studies.engines import map_jobs
 
     seen = []
     squares = map_jobs(lambda x: x * x, range(5), workers=0, on_result=lambda i, r: seen.append((i, r)))

@@ -1,11 +1,11 @@
-"""The tied system Eᵀ K E formed by a map fixed with the mesh (ngslimb.tied), and its in-place refactorisation."""
+"""The tied system Eᵀ K E formed by a map fixed with the mesh (ngslimb.fem.tied), and its in-place refactorisation."""
 
 import numpy as np
 import pytest
 import scipy.sparse as sps
 import scipy.sparse.linalg as spla
 
-from ngslimb.tied import tie_map
+from ngslimb.fem.tied import tie_map
 
 
 def _system(n=60, seed=0):
@@ -38,7 +38,7 @@ def test_the_map_gives_the_product_for_any_values_of_the_pattern():
 
 def test_umfpack_refactorised_in_place_solves_as_superlu_does():
     pytest.importorskip("ngsolve")
-    from ngslimb.linsolve import SOLVERS
+    from ngslimb.fem.inverse import SOLVERS
 
     K, E = _system()
     P_indptr, P_indices, S = tie_map(K.indptr, K.indices, E)
@@ -61,9 +61,9 @@ def test_taylor_hood_on_split_chords_solves_as_before_and_again_on_the_same_mesh
     # UMFPACK, SuperLU's solution to round-off each time.
     pytest.importorskip("ngsolve")
     from ngslimb import shapes
-    from ngslimb.meshing import mesh_domain
-    from ngslimb.physics import Physics
-    from ngslimb.stokes import StokesSolver
+    from ngslimb.fem.stokes import StokesSolver
+    from ngslimb.mesh.domain import mesh_domain
+    from ngslimb.model.physics import Physics
 
     ph = Physics(1.0, 2.0, 0.5)
     dom = mesh_domain(shapes.three_bumps(M=48), n_axis=20, maxh=0.07)
@@ -83,9 +83,9 @@ def test_a_callable_solver_gets_every_tied_system_as_a_scipy_matrix():
     # each a CSC matrix with the same solution as SuperLU's.
     pytest.importorskip("ngsolve")
     from ngslimb import shapes
-    from ngslimb.meshing import mesh_domain
-    from ngslimb.physics import Physics
-    from ngslimb.stokes import StokesSolver
+    from ngslimb.fem.stokes import StokesSolver
+    from ngslimb.mesh.domain import mesh_domain
+    from ngslimb.model.physics import Physics
 
     seen = []
 

@@ -1,4 +1,4 @@
-"""VTK output (ngslimb.vtk): .vtu files ParaView reads, a .pvd index, vertex fields of a solve."""
+"""VTK output (ngslimb.output.vtk): .vtu files ParaView reads, a .pvd index, vertex fields of a solve."""
 
 import xml.etree.ElementTree as ET
 
@@ -7,8 +7,7 @@ import pytest
 
 import ngslimb as nl
 from ngslimb.errors import ParameterError
-from ngslimb.vtk import mesh_arrays, solution_fields, write_pvd, write_vtu
-
+from ngslimb.output.vtk import mesh_arrays, solution_fields, write_pvd, write_vtu
 
 _DTYPES = {"Float64": "<f8", "Float32": "<f4", "Int64": "<i8", "Int32": "<i4", "UInt8": "u1"}
 

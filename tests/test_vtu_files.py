@@ -7,7 +7,7 @@ pytest.importorskip("ngsolve")
 meshio = pytest.importorskip("meshio")
 
 import ngslimb as nl
-from ngslimb.vtk import lagrange_nodes, solution_fields, write_solution_vtu, write_vtu
+from ngslimb.output.vtk import lagrange_nodes, read_pvd, solution_fields, write_solution_vtu, write_vtu
 
 S = 2.0
 
@@ -76,7 +76,7 @@ def test_a_run_series_is_read_by_meshio_state_by_state(tmp_path):
         "shape.M": 12, "numerics.t_end": 0.02, "numerics.element": "taylor-hood", "numerics.curved": True,
         "numerics.remesh": "when-needed", "output.vtk_every": 1, "output.figures": [], "output.animation": False})
     res = nl.run(sc, out=tmp_path)
-    entries = nl.vtk.read_pvd(tmp_path / "solution.pvd")
+    entries = read_pvd(tmp_path / "solution.pvd")
     assert len(entries) == res.nsteps + 1
     for (t, file), k in zip(entries, range(len(entries)), strict=True):
         m = meshio.read(tmp_path / file)

@@ -2,9 +2,10 @@
 
 import numpy as np
 import pytest
-
 from conftest import load_example
-from ngslimb import convergence
+
+from ngslimb.verify.convergence import pareto_front
+from ngslimb.verify.distance import hausdorff
 
 CASES = ("semicircle", "three-bumps", "keyhole")
 
@@ -84,7 +85,7 @@ def test_targets_reported(run):
 
 def test_example_uses_the_package_helpers(wp):
     # The distance and the front are tested in test_convergence.py; the example must use those.
-    assert wp.hausdorff is convergence.hausdorff and wp.pareto_front is convergence.pareto_front
+    assert wp.hausdorff is hausdorff and wp.pareto_front is pareto_front
 
 
 def test_tolerance_runs_are_their_own_series(run):

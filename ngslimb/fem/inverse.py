@@ -1,0 +1,301 @@
+"""Solvers of the symmetric indefinite system of (18)–(25) (``numerics.inverse``).
+
+``SOLVERS`` is the registry. ``"umfpack"`` factorises NGSolve's matrix in place and
+refactorises it when only the values change (a moved mesh); ``"superlu"`` is scipy's
+SuperLU on the same system; ``"schur-cg"`` eliminates the velocities and solves for
+the pressure and the multiplier by preconditioned conjugate gradients (`SchurCG`: a
+factorisation of the velocity block only, for large systems). Any callable ``solver(K, b) -> x`` with K a
+``scipy.sparse.csc_matrix`` and b an ndarray can be passed instead (scikit-fem's
+``solver=``): the system then goes through scipy. NGSolve's ``sparsecholesky``
+breaks down on this indefinite system (NaN) and pardiso is absent from the pip
+wheels, so neither is offered.
+
+When a mesh splits chords the multiplier is tied (``elements.multiplier_ties``) and
+the reduced system Eᵀ K E is formed by scipy on the first solve on a mesh and factorised
+once (``solve_csc``). From the second solve on the same mesh it is formed by a map
+fixed with the mesh (``ngslimb.fem.tied``) and ``LinearSolver.refactorisable`` factorises it:
+"umfpack" in NGSolve, refactorised in place, the others through ``solve_csc`` each time.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ParameterError, SolverError
+from ..registry import Registry
+
+__all__ = ["LinearSolver", "Umfpack", "SuperLU", "SchurCG", "Blocks", "CallableSolver", "SOLVERS", "linear_solver"]
+
+
+#: SuperLU's threshold for keeping a diagonal pivot (``LinearSolver.solve_csc``).
+PIVOT_THRESHOLD = 0.01
+
+
+class LinearSolver:
+    """A direct solver (a registry entry).
+
+    Attributes
+    ----------
+    name : str
+    ngsolve : bool
+        Whether it factorises NGSolve's matrix itself (else scipy gets the system).
+    """
+
+    name = ""
+    ngsolve = False
+    # Whether it solves by blocks (`solve_blocks`, given the `Blocks` of the system).
+    blocks = False
+
+    def factor(self, mat, free):
+        """A factorisation of NGSolve's `mat` on the dofs `free` (for ``ngsolve`` solvers)."""
+        raise NotImplementedError
+
+    def solve_csc(self, K, b):
+        """x with K x = b, K a scipy CSC matrix (SuperLU).
+
+        A diagonal pivot is kept while it is at least 1 % of its column's largest entry
+        (SuperLU's default asks for 100 %): on the saddle-point systems of (18)–(25) this keeps
+        more of COLAMD's ordering. Measured on a graded mesh of three-bumps (TH2, 4 059
+        unknowns): 85 → 29 ms, the fill 976 000 → 656 000. One step of iterative refinement
+        gives back the digits the weaker pivoting loses (the residual 3e-12 → 7e-12 without it).
+        """
+        import scipy.sparse.linalg as spla
+
+        lu = spla.splu(K, diag_pivot_thresh=PIVOT_THRESHOLD)
+        x = lu.solve(b)
+        return x + lu.solve(b - K @ x)
+
+    def refactorisable(self, indptr, indices, n) -> EachTime:
+        """Solves of systems of one CSR pattern (n × n) whose values change (``ngslimb.fem.tied``):
+        here each through :meth:`solve_csc`."""
+        return EachTime(self, indptr, indices, n)
+
+    def __repr__(self) -> str:
+        return f"<linear solver {self.name}>"
+
+
+class EachTime:
+    """Systems of one pattern, each factorised from scratch by its solver's ``solve_csc``."""
+
+    def __init__(self, solver, indptr, indices, n):
+        self.solver, self.indptr, self.indices, self.n = solver, indptr, indices, n
+
+    def solve(self, values, b) -> np.ndarray:
+        import scipy.sparse as sps
+
+        K = sps.csr_matrix((values, self.indices, self.indptr), shape=(self.n, self.n))
+        return self.solver.solve_csc(K.tocsc(), b)
+
+
+class InPlace:
+    """Systems of one pattern in one NGSolve matrix, factorised once and refactorised in place.
+
+    The matrix is made once from the pattern (ngcore arrays filled through their buffers:
+    NGSolve's conversion of numpy arrays goes entry by entry, 12 ms for 75 000 of them);
+    each solve writes the values into it. Measured in runs on three-bumps' graded meshes
+    (TH2, 2 900 unknowns): UMFPACK about 23 ms to factorise and 19 ms to refactorise,
+    against 27–32 ms for SuperLU each time (``benchmarks/tied_solve.py``).
+    """
+
+    def __init__(self, indptr, indices, n, inverse: str):
+        import ngsolve as ng
+        from pyngcore import Array_D_S, Array_I_S
+
+        def array(kind, values):
+            a = kind(len(values))
+            np.asarray(a)[:] = values
+            return a
+
+        rows = np.repeat(np.arange(n), np.diff(indptr))
+        self.mat = ng.la.SparseMatrixd.CreateFromCOO(array(Array_I_S, rows), array(Array_I_S, indices),
+                                                     array(Array_D_S, np.ones(len(indices))), n, n)
+        if self.mat.nze != len(indices):
+            raise SolverError(f"the sparse pattern did not carry over to NGSolve ({self.mat.nze} of "
+                              f"{len(indices)} entries)")
+        self.values = self.mat.AsVector().FV().NumPy()
+        self.inverse, self.inv = inverse, None
+        self.b, self.x = self.mat.CreateColVector(), self.mat.CreateColVector()
+
+    def solve(self, values, b) -> np.ndarray:
+        self.values[:] = values
+        if self.inv is None:
+            self.inv = self.mat.Inverse(inverse=self.inverse)
+        else:
+            self.inv.Update()  # the same pattern: the symbolic analysis kept
+        self.b.FV().NumPy()[:] = b
+        self.x.data = self.inv * self.b
+        return self.x.FV().NumPy().copy()
+
+
+class Umfpack(LinearSolver):
+    """NGSolve's UMFPACK; refactorises in place when the pattern stays (a moved mesh)."""
+
+    name = "umfpack"
+    ngsolve = True
+
+    def factor(self, mat, free):
+        return mat.Inverse(free, inverse="umfpack")
+
+    def solve_csc(self, K, b):
+        """x with K x = b, K a scipy sparse matrix: UMFPACK in NGSolve (:class:`InPlace`, once)."""
+        import scipy.sparse as sps
+
+        K = sps.csr_matrix(K)
+        K.sum_duplicates()  # sorted, unique: the order NGSolve keeps its entries in
+        return InPlace(K.indptr, K.indices, K.shape[0], "umfpack").solve(K.data, b)
+
+    def refactorisable(self, indptr, indices, n) -> InPlace:
+        return InPlace(indptr, indices, n, "umfpack")
+
+
+class SuperLU(LinearSolver):
+    """scipy's SuperLU."""
+
+    name = "superlu"
+
+
+@dataclass(frozen=True)
+class Blocks:
+    """Where the unknowns of (18)–(25) sit in the system, and the pressure's mass matrix.
+
+    Attributes
+    ----------
+    u, p, lam : ndarray of int
+        The free velocity, pressure and multiplier rows (coupling dofs only, when the
+        bubbles are condensed).
+    mass : scipy.sparse.csc_matrix
+        ∫ p q / μ on the free pressure dofs, in the order of `p`.
+    """
+
+    u: np.ndarray
+    p: np.ndarray
+    lam: np.ndarray
+    mass: object
+
+
+class SchurCG(LinearSolver):
+    """Velocities eliminated; CG on the pressure–multiplier Schur complement (large systems).
+
+    With K = [[A, Gᵀ], [G, −D]] (A the velocity block, G the pressure and multiplier
+    rows, D ≥ 0 what condensing the bubbles leaves on the pressure), the solution is
+
+        (G A_ρ⁻¹ Gᵀ + D) y = G A_ρ⁻¹ f_ρ − g,   u = A_ρ⁻¹ (f_ρ − Gᵀ y),
+
+    with A_ρ = A + ρ CᵀC and f_ρ = f + ρ Cᵀ g_λ, C the multiplier rows (an augmented
+    Lagrangian: the multiplier's equation is C u = g_λ, so the solution is unchanged).
+    A alone is singular (with the paper's skin a slide along the axis costs no
+    energy); A_ρ is positive definite and factorised once per solve, a factorisation
+    of a third of the unknowns in place of the whole indefinite system. The
+    conjugate gradients are preconditioned by the pressure mass matrix weighted by
+    1/μ (to which the pressure's Schur complement is spectrally equivalent for an
+    inf-sup stable pair) and by ρ on the multiplier (C A_ρ⁻¹ Cᵀ → I/ρ as ρ grows), so
+    the iteration counts do not grow with the mesh (measured on three-bumps at
+    M = 48, 96, 192: MINI 28–29, Taylor–Hood P2 19–21, Crouzeix–Raviart 29; ρ = 1e3
+    ‖A‖₁/‖C‖₁²: with 1 the P2 multipliers took 183–428 iterations, with 1e4 the
+    solution moved 3e-11 from the direct one).
+
+    Attributes
+    ----------
+    rtol : float
+        Relative residual of the conjugate gradients (1e-12: the solution agrees with a
+        direct solve to about 1e-11 relative).
+    maxiter : int
+    rho : float
+        ρ relative to ‖A‖₁ / ‖C‖₁².
+    """
+
+    name = "schur-cg"
+    blocks = True
+    rtol = 1e-12
+    maxiter = 1000
+    rho = 1e3
+
+    def solve_blocks(self, K, b, blocks: Blocks) -> tuple[np.ndarray, int]:
+        """x with K x = b (zero on the rows not in `blocks`) and the number of CG iterations.
+
+        Raises
+        ------
+        SolverError
+            If the conjugate gradients do not converge, or the multiplier rows couple
+            to the pressure or to themselves (the augmented Lagrangian would change
+            the solution).
+        """
+        import scipy.sparse as sps
+        import scipy.sparse.linalg as spla
+
+        K = sps.csr_matrix(K)
+        u, lam = blocks.u, blocks.lam
+        pl = np.concatenate([blocks.p, lam])
+        Kr = K[pl]
+        A, G, D = K[u][:, u], Kr[:, u], -Kr[:, pl]
+        C = G[len(blocks.p):]
+        if len(lam) and abs(D[len(blocks.p):]).max() > 0:
+            raise SolverError("schur-cg: the multiplier rows couple to the pressure or the multiplier, "
+                              "so the augmented Lagrangian would change the solution")
+        f, g = b[u], b[pl]
+        r = 0.0
+        if C.nnz:
+            r = self.rho * spla.norm(A, 1) / spla.norm(C, 1) ** 2
+            A = A + r * (C.T @ C)
+            f = f + r * (C.T @ b[lam])
+        # A_ρ is symmetric positive definite: a symmetric ordering and no pivoting.
+        lu = spla.splu(sps.csc_matrix(A), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                       options={"SymmetricMode": True})
+        mass = spla.splu(sps.csc_matrix(blocks.mass))
+        n_p = len(blocks.p)
+
+        def schur(y):
+            return G @ lu.solve(G.T @ y) + D @ y
+
+        def precondition(y):
+            out = np.empty_like(y)
+            out[:n_p] = mass.solve(y[:n_p])
+            out[n_p:] = r * y[n_p:]
+            return out
+
+        n = len(pl)
+        count = [0]
+
+        def counted(_):
+            count[0] += 1
+
+        y, info = spla.cg(spla.LinearOperator((n, n), matvec=schur), G @ lu.solve(f) - g,
+                          M=spla.LinearOperator((n, n), matvec=precondition), rtol=self.rtol, maxiter=self.maxiter,
+                          callback=counted)
+        if info != 0 or not np.all(np.isfinite(y)):
+            raise SolverError(f"schur-cg: the conjugate gradients did not converge to rtol = {self.rtol:g} "
+                              f"in {count[0]} iterations")
+        x = np.zeros(K.shape[0])
+        x[u] = lu.solve(f - G.T @ y)
+        x[pl] = y
+        return x, count[0]
+
+
+class CallableSolver(LinearSolver):
+    """A user's ``solver(K, b) -> x`` (K: scipy.sparse.csc_matrix, b: ndarray)."""
+
+    name = "callable"
+
+    def __init__(self, fn):
+        self.fn = fn
+        self.name = getattr(fn, "__name__", "callable")
+
+    def solve_csc(self, K, b):
+        return self.fn(K, b)
+
+
+#: Direct solvers by name (``numerics.inverse``).
+SOLVERS = Registry("numerics.inverse", [Umfpack(), SuperLU(), SchurCG()])
+
+
+def linear_solver(spec) -> LinearSolver:
+    """A LinearSolver from a name in ``SOLVERS``, a LinearSolver, or a callable ``solver(K, b)``."""
+    if isinstance(spec, LinearSolver):
+        return spec
+    if isinstance(spec, str):
+        return SOLVERS.lookup(spec)
+    if callable(spec):
+        return CallableSolver(spec)
+    raise ParameterError(f"numerics.inverse must be one of {sorted(SOLVERS)} or a callable solver(K, b), got {spec!r}")

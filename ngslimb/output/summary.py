@@ -1,0 +1,93 @@
+"""Files a run writes: ``summary.json`` and ``boundaries.npz``; tables as CSV.
+
+The first two files are the contract scripts rely on; fields are only ever added.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+from ..simulation.result import Result
+from ..verify.exact import radial_error, semicircle_exact
+from .boundaries import write_boundaries
+
+__all__ = ["summary", "write_summary", "save"]
+
+
+def _mesh_counts(res: Result, k: int):
+    if len(res.mesh_vertices) == 0:
+        return None
+    return {"vertices": int(res.mesh_vertices[k]), "triangles": int(res.mesh_triangles[k])}
+
+
+def _finite(x):
+    """JSON has no NaN: non-finite numbers become null."""
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def summary(res: Result) -> dict:
+    """The summary of a run as a JSON-ready dict.
+
+    Keys: scene, status, message, t_end (time reached), steps, solves, wall_time_s,
+    ms_per_step, endpoints [[x0, y0], [xM, yM]], area, area_expected,
+    area_balance_rel (|area − area_expected| / area), mesh {initial, final}
+    {vertices, triangles}, timings_ms_per_step (per phase), M, dt; for a semicircle
+    with constant S: radius_exact (R0 e^{St/2}) and max_radial_error; with
+    ``numerics.estimate``: error_estimate (``Estimate.to_json``); with ``numerics.tol``:
+    tolerance {tol, met, runs [{M, n_axis, rtol, estimate, seconds, family}]}.
+    """
+    P = res.final_boundary
+    area, expected = float(res.area[-1]), float(res.area_expected[-1])
+    steps = max(res.nsteps, 1)
+    out = {
+        "scene": res.scene.name,
+        "status": res.status,
+        "message": res.message,
+        "t_end": float(res.t_all[-1]),
+        "steps": int(res.nsteps),
+        "solves": int(res.nsolves),
+        "wall_time_s": res.wall_time,
+        "ms_per_step": res.ms_per_step,
+        "endpoints": [[float(P[0, 0]), float(P[0, 1])], [float(P[-1, 0]), float(P[-1, 1])]],
+        "area": area,
+        "area_expected": _finite(expected),
+        "area_balance_rel": _finite(abs(area - expected) / area),
+        "mesh": {"initial": _mesh_counts(res, 0), "final": _mesh_counts(res, -1)},
+        "M": int(P.shape[0] - 1),
+        "dt": res.scene.numerics["dt"],
+        "timings_ms_per_step": {k: 1e3 * v / steps for k, v in res.timings.items()},
+    }
+    shape, phys = res.scene.shape, res.scene.physics
+    exact_case = all(isinstance(phys[k], float) for k in ("S", "gamma")) and phys["f"] == [0.0, 0.0]
+    if shape["kind"] == "semicircle" and exact_case:
+        R = float(semicircle_exact(out["t_end"], shape["R0"], phys["S"], phys["gamma"])["R"])
+        out["radius_exact"] = R
+        out["max_radial_error"] = radial_error(P, R)
+    if getattr(res, "estimate", None) is not None:
+        out["error_estimate"] = res.estimate.to_json()
+    if getattr(res, "tolerance", None) is not None:
+        tol = res.tolerance
+        out["tolerance"] = {"tol": tol["tol"], "met": tol["met"],
+                            "runs": [{k: _finite(v) if isinstance(v, float) else v for k, v in r.items()}
+                                     for r in tol["runs"]]}
+    return out
+
+
+def write_summary(res: Result, path) -> dict:
+    """Write :func:`summary` as JSON to `path`; returns the dict."""
+    data = summary(res)
+    Path(path).write_text(json.dumps(data, indent=2) + "\n")
+    return data
+
+
+def save(res: Result, out_dir) -> dict:
+    """Write ``summary.json`` and ``boundaries.npz`` into `out_dir` (created); returns the summary."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    write_boundaries(res, out / "boundaries.npz")
+    return write_summary(res, out / "summary.json")
+
+

@@ -1,0 +1,2 @@
+"""Time stepping of the boundary (12), (27): the integrators, how the points follow v_h, one state's velocities.
+"""
