@@ -7,9 +7,12 @@ import os
 from pathlib import Path
 from types import SimpleNamespace
 
+import numpy as np
 import pytest
 
-EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+#: The checkout: examples, benchmarks and docs beside the tests.
+ROOT = Path(__file__).resolve().parent.parent
+EXAMPLES = ROOT / "examples"
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
@@ -100,3 +103,34 @@ def three_bumps_short():
     from ngslimb import scenes, simulate
 
     return simulate(scenes.load("three-bumps").with_values({"numerics.dt": 1e-3, "numerics.t_end": 0.02}))
+
+
+def relaxing_ellipse():
+    """The half-ellipse a = 1, b = 1.6 relaxing under surface tension (S = 0), M = 16: mostly a spatial error."""
+    import ngslimb as nl
+
+    return nl.Scene(name="ellipse", shape={"kind": "half-ellipse", "M": 16, "a": 1.0, "b": 1.6},
+                    physics={"mu": 1.0, "S": 0.0, "gamma": 1.0},
+                    numerics={"dt": 0.004, "t_end": 0.2, "n_axis": 10})
+
+
+def companions_semicircle(**values):
+    """The semicircle at M = 12 to t = 0.12 with its companions' estimate."""
+    import ngslimb as nl
+
+    sc = nl.scenes.load("semicircle")
+    return sc.with_values({"shape.M": 12, "numerics.n_axis": 8, "numerics.t_end": 0.12,
+                           "numerics.estimate": "companions", **values})
+
+
+def radial_error_of(res):
+    """The largest distance of the last boundary from the exact radius e^t (S = 2, R0 = 1)."""
+    return float(np.abs(np.hypot(*res.final_boundary.T) - np.exp(res.t[-1])).max())
+
+
+def small_semicircle(**values):
+    """The semicircle at M = 12, 8 axis edges, to t = 0.2."""
+    import ngslimb as nl
+
+    sc = nl.scenes.load("semicircle")
+    return sc.with_values({"shape.M": 12, "numerics.n_axis": 8, "numerics.t_end": 0.2, **values})

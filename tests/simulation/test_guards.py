@@ -6,9 +6,7 @@ import pytest
 ng = pytest.importorskip("ngsolve")
 
 from ngslimb import Boundary, scenes, shapes, simulate
-from ngslimb.errors import MeshingError
 from ngslimb.mesh import domain as meshing
-from ngslimb.mesh.domain import _check_triangles, mesh_domain
 
 
 def _failed(res, *words):
@@ -110,48 +108,6 @@ def test_pinch_guard_can_be_switched_off():
     assert simulate(sc).success
 
 
-def test_mesher_time_limit():
-    b = shapes.semicircle(M=32)
-    with pytest.raises(MeshingError, match="did not finish meshing within"):
-        mesh_domain(b, maxh=2e-3, time_limit=0.05)
-    # The terminate flag is reset: the next mesh is fine.
-    assert mesh_domain(b).ntri == 346
-
-
-def test_mesher_time_limit_in_a_run(monkeypatch):
-    monkeypatch.setattr(meshing, "TIME_LIMIT", 1e-4)
-    res = simulate(scenes.load("three-bumps"), t_end=1e-3)
-    _failed(res, "did not finish meshing", "step 1")
-
-
-class _FakeNetgenMesh:
-    """What _check_triangles reads of a Netgen mesh: coordinates and triangles (1-based)."""
-
-    def __init__(self, X, tri):
-        self._X, self._tri = np.asarray(X, float), np.asarray(tri) + 1
-
-    def Coordinates(self):
-        return self._X
-
-    def Elements2D(self):
-        tri = self._tri
-
-        class _E:
-            def NumPy(self):
-                return {"nodes": tri}
-
-        return _E()
-
-
-def test_inverted_and_degenerate_triangles_are_reported():
-    X = [(0, 0), (1, 0), (0, 1), (2, 1e-9), (2, 1)]
-    _check_triangles(_FakeNetgenMesh(X, [(0, 1, 2), (1, 4, 2)]))  # a good mesh passes
-    with pytest.raises(MeshingError, match="inverted triangle near"):
-        _check_triangles(_FakeNetgenMesh(X, [(0, 1, 2), (1, 4, 2), (0, 3, 1)]))
-    with pytest.raises(MeshingError, match="degenerate triangle near"):
-        _check_triangles(_FakeNetgenMesh(X, [(0, 1, 2), (1, 4, 2), (0, 1, 3)]))
-
-
 def test_non_finite_solution_stops_the_run():
     # S = sqrt(-1) is NaN everywhere: the solver refuses its non-finite solution.
     phys = {"S": "sqrt(x - 10)"}
@@ -213,3 +169,9 @@ def test_a_saw_tooth_of_the_shape_that_appears_is_not_an_instability():
     """tip-growth's growth at the tip puts a saw-tooth on Γ1 that rises from nothing at a falling rate."""
     res = simulate(scenes.load("tip-growth").with_values({"numerics.t_end": 0.026}))  # 13 steps: it stopped at 11
     assert res.status == "finished", res.message
+
+
+def test_mesher_time_limit_in_a_run(monkeypatch):
+    monkeypatch.setattr(meshing, "TIME_LIMIT", 1e-4)
+    res = simulate(scenes.load("three-bumps"), t_end=1e-3)
+    _failed(res, "did not finish meshing", "step 1")

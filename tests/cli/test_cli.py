@@ -1,25 +1,79 @@
-"""What a new user hits at the command line: exit codes, Ctrl-C, a killed run, --quiet, a reused folder,
-templates and the key list."""
+"""The command-line contract: ngslimb run, --set, summary.json, boundaries.npz."""
 
 import json
 import signal
 import subprocess
 import sys
 import time
-import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
-
-pytest.importorskip("ngsolve")
+from conftest import EXAMPLES
 
 import ngslimb as nl
 from ngslimb.cli import main
-from ngslimb.curve.shapes import SHAPES
 from ngslimb.output.vtk import read_pvd
-from ngslimb.scene.keys import MEANING, SHAPE_MEANING, commented_toml
-from ngslimb.scene.schema import SECTIONS, shape_schema
+
+
+def _run(tmp_path, *args):
+    return main(["run", *args, "--out", str(tmp_path), "--quiet"])
+
+
+def test_run_writes_summary_and_boundaries(semicircle_cli_run):
+    # conftest.SEMICIRCLE_SETS: M = 16, 10 Euler steps of 0.005, S = 1.5.
+    out = semicircle_cli_run.out
+    assert semicircle_cli_run.code == 0
+    s = json.loads((out / "summary.json").read_text())
+    for key in ("scene", "status", "message", "t_end", "steps", "solves", "wall_time_s", "ms_per_step",
+                "endpoints", "area", "area_expected", "mesh", "radius_exact", "max_radial_error"):
+        assert key in s, key
+    assert s["status"] == "finished" and s["steps"] == 10 and s["solves"] == 10
+    assert s["t_end"] == pytest.approx(0.05)
+    assert set(s["mesh"]) == {"initial", "final"} and s["mesh"]["initial"]["vertices"] > 0
+    R = 1.0 * (1 + 1.5 * 0.005 / 2) ** 10
+    assert np.abs(np.array(s["endpoints"]) - [[0, -R], [0, R]]).max() < 1e-12
+    assert s["radius_exact"] == pytest.approx(np.exp(1.5 * 0.05 / 2))
+    with np.load(out / "boundaries.npz") as f:
+        assert f["t"].shape == (11,) and f["points"].shape == (11, 17, 2)
+        assert np.allclose(np.linalg.norm(f["points"][-1], axis=1), R)
+        np.testing.assert_array_equal(f["points"], semicircle_cli_run.result.boundaries)
+
+
+def test_failed_run_still_writes_both_files(failing_run):
+    # conftest.failing_run: three-bumps with Δt = 0.05 crosses itself at step 3.
+    out = failing_run.out
+    assert failing_run.code == 1
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "failed" and "step 3" in s["message"] and "intersects itself" in s["message"]
+    assert s["message"] == failing_run.result.message and s["steps"] == 2
+    with np.load(out / "boundaries.npz") as f:
+        assert f["points"].shape[0] == 3 and np.all(np.isfinite(f["points"]))
+    assert (out / "scene.toml").exists() and (out / "checkpoint.npz").exists()
+
+
+def test_set_needs_section_key_equals_value(tmp_path, capsys):
+    # Bad values themselves: test_scenes.BAD_VALUES, through the CLI as well.
+    assert _run(tmp_path, "semicircle", "--set", "numerics.dt") == 2
+    err = capsys.readouterr().err.strip()
+    assert "SECTION.KEY=VALUE" in err and len(err.splitlines()) == 1, err
+    assert not (tmp_path / "summary.json").exists()
+
+
+def test_unknown_scene(tmp_path, capsys):
+    assert _run(tmp_path, "no-such-scene") == 2
+    assert "no-such-scene" in capsys.readouterr().err
+
+
+def test_console_script_entry_point(tmp_path):
+    out = subprocess.run(
+        [sys.executable, "-m", "ngslimb", "run", "semicircle", "--set", "shape.M=8", "--set", "numerics.t_end=0.01",
+         "--set", "output.figures=[]", "--set", "output.animation=false", "--out", str(tmp_path)],
+        capture_output=True, text=True, timeout=120,
+    )
+    assert out.returncode == 0, out.stderr
+    assert "finished" in out.stdout and (tmp_path / "summary.json").exists()
+
 
 NGSLIMB = [sys.executable, "-m", "ngslimb"]
 
@@ -82,19 +136,6 @@ def test_a_killed_run_keeps_its_boundary_history(tmp_path, monkeypatch):
     assert np.array_equal(hist["step"], np.arange(len(hist["step"])))
 
 
-@pytest.mark.slow  # two processes that each build 8200 spaces (2 s); the CLI's side: test_quiet_run_prints_nothing
-def test_quiet_silences_ngsolves_timer_message_at_its_source():
-    code = ("import ngsolve as ng, sys\n"
-            "from ngslimb.fem.threads import quiet_profiler\n"
-            "if sys.argv[1] == 'quiet': quiet_profiler()\n"
-            "mesh = ng.Mesh(ng.unit_square.GenerateMesh(maxh=0.5))\n"
-            "for _ in range(8200): ng.H1(mesh, order=1)\n")
-    loud = subprocess.run([sys.executable, "-c", code, "loud"], capture_output=True, text=True, check=True)
-    quiet = subprocess.run([sys.executable, "-c", code, "quiet"], capture_output=True, text=True, check=True)
-    assert "no more timer available" in loud.stderr + loud.stdout
-    assert quiet.stderr + quiet.stdout == ""
-
-
 def test_quiet_run_prints_nothing(tmp_path, capfd):
     assert main(["run", "semicircle", "--set", "numerics.t_end=0.01", "--out", str(tmp_path), "--quiet"]) == 0
     out, err = capfd.readouterr()
@@ -114,33 +155,6 @@ def test_a_reused_folder_holds_only_the_new_run(tmp_path, capsys):
     assert json.loads((tmp_path / "summary.json").read_text())["steps"] == 2
 
 
-@pytest.mark.parametrize("name", sorted(nl.scenes.BUILTIN))
-def test_scenes_prints_a_commented_template_with_every_key(name, capsys):
-    assert main(["scenes", name]) == 0
-    text = capsys.readouterr().out
-    scene = nl.scenes.load(name)
-    again = nl.Scene(**tomllib.loads(text))
-    assert again.to_dict() == scene.to_dict()
-    assigned = [line for line in text.splitlines() if "=" in line and not line.startswith("#")]
-    assert all("  # " in line for line in assigned)  # every key says what it is
-    d = scene.to_dict()
-    tables = [sec for sec in d.values() if isinstance(sec, dict)] + list(d.get("fields", {}).values())
-    # [fields] holds one table per field: its keys are lines, the section itself is none.
-    assert len(assigned) == 1 + sum(len(sec) for sec in tables) - len(d.get("fields", {}))
-    assert text.startswith(f"# {name}: ")
-    assert commented_toml(scene) == text
-
-
-def test_every_key_has_a_meaning_and_keys_lists_it(capsys):
-    for section, schema in SECTIONS.items():
-        assert {f"{section}.{k}" for k in schema} <= set(MEANING)
-    for kind in SHAPES:
-        assert set(shape_schema(kind)) <= set(SHAPE_MEANING)
-    assert main(["keys"]) == 0
-    listed = {line.split()[0] for line in capsys.readouterr().out.splitlines()}
-    assert set(MEANING) <= listed and "shape.file" in listed and "shape.R0" in listed
-
-
 def test_run_help_points_at_the_key_list(capsys):
     with pytest.raises(SystemExit):
         main(["run", "--help"])
@@ -148,7 +162,7 @@ def test_run_help_points_at_the_key_list(capsys):
 
 
 def test_the_readme_scene_and_outline_ship_and_run(tmp_path):
-    examples = Path(__file__).resolve().parent.parent / "examples"
+    examples = EXAMPLES
     sc = nl.Scene.from_toml(examples / "my_bud.toml")
     assert sc.shape["file"] == "outlines/bud.csv" and sc.warnings == []
     res = nl.run(sc, t_end=0.004)

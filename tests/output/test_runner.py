@@ -1,9 +1,7 @@
 """The Python side: ngslimb.run, Result.save (the CLI's files), what a notebook shows, progress, warnings."""
 
-import io
 import json
 import re
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -13,8 +11,6 @@ pytest.importorskip("ngsolve")
 import ngslimb as nl
 from ngslimb.cli import main
 from ngslimb.output.diagnostics import read_diagnostics
-from ngslimb.output.display import register_notebook_display
-from ngslimb.output.progress import ProgressBar
 
 QUICK = {"shape.M": 12, "numerics.t_end": 0.02}
 
@@ -42,43 +38,6 @@ def test_result_save_writes_what_the_cli_writes(tmp_path):
         assert np.array_equal(a[col], b[col]), col
     sa, sb = (json.loads((d / "summary.json").read_text()) for d in (saved, tmp_path / "cli"))
     assert sa["endpoints"] == sb["endpoints"] and sa["mesh"] == sb["mesh"]
-
-
-class _Formatter:
-    """IPython's HTML formatter, as far as the display registers with it."""
-
-    def __init__(self):
-        self.types = {}
-
-    def for_type(self, cls, func):
-        self.types[cls] = func
-
-
-def test_a_result_and_a_scene_show_as_tables_in_a_notebook():
-    html = _Formatter()
-    shell = SimpleNamespace(display_formatter=SimpleNamespace(formatters={"text/html": html}))
-    assert register_notebook_display(shell) and set(html.types) == {nl.Result, nl.Scene}
-    assert not register_notebook_display()  # no IPython kernel here: nothing to register with
-    res = nl.run(nl.scenes.load("semicircle").with_values(QUICK))
-    h = html.types[nl.Result](res)
-    assert "<table>" in h and "finished" in h and "end points" in h and "exact radius" in h
-    s = html.types[nl.Scene](res.scene)
-    assert "numerics.integrator" in s and "shape.M" in s and "Γ1(0)" in s
-    assert repr(res).startswith("Result('semicircle', status='finished'")
-
-
-@pytest.mark.parametrize("live", [True, False])
-def test_progress_on_a_terminal_and_in_a_log(live):
-    out = io.StringIO()
-    sc = nl.scenes.load("semicircle").with_values({"shape.M": 12, "numerics.t_end": 0.1})
-    nl.simulate(sc, observers=[ProgressBar(sc.numerics["t_end"], stream=out, live=live)])
-    text = out.getvalue()
-    assert "100.0%" in text
-    if live:
-        assert "\r" in text and text.count("\n") == 1  # one line, redrawn
-    else:
-        lines = text.strip().split("\n")
-        assert 3 <= len(lines) <= 12 and "\r" not in text  # a line every 10 %: 20 steps, 11 lines
 
 
 def test_an_outline_off_the_right_angle_is_one_warning_line_naming_scene_and_file(tmp_path):

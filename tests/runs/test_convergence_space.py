@@ -85,7 +85,7 @@ def test_every_quick_case_has_an_expected_order():
 def test_every_element_order_has_a_convergence_test():
     # Registry-driven: each velocity order of each element has a quick case whose order on
     # the half-ellipse is checked here, or (the discontinuous-pressure elements) whose order on
-    # the manufactured solution is checked in test_pressure_elements.py.
+    # the manufactured solution is checked in runs/test_pressure_elements.py.
     from test_pressure_elements import EXPECTED as PRESSURE_EXPECTED
 
     checked = {(c.element, c.order) for c in cs.QUICK_CASES if ("half-ellipse", c.label, "vn") in EXPECTED}

@@ -1,11 +1,8 @@
 """Every example runs in its quick mode and pins one number."""
 
-from pathlib import Path
 
 import numpy as np
-from conftest import load_example
-
-EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+from conftest import EXAMPLES, load_example
 
 
 def test_semicircle_example(tmp_path):

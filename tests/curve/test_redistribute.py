@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from conftest import EXAMPLES
 
 pytest.importorskip("ngsolve")
 
@@ -102,11 +103,10 @@ def test_the_keyhole_scene_is_a_valid_outline():
 
 
 def nl_scene(name):
-    from pathlib import Path
 
     import ngslimb as nl
 
-    return nl.Scene.from_toml(Path(__file__).resolve().parents[1] / "examples" / name)
+    return nl.Scene.from_toml(EXAMPLES / name)
 
 
 def _slit_depth(points) -> float:

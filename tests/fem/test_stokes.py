@@ -88,3 +88,21 @@ def test_bad_physics_rejected():
                     ({"gamma": -0.5}, "physics.gamma"), ({"S": float("nan")}, "physics.S")]:
         with pytest.raises(ParameterError, match=key):
             Physics(**kw)
+
+
+@pytest.mark.parametrize("element, order", [("mini", None), ("taylor-hood", 2)])
+def test_static_condensation_is_round_off(element, order):
+    b = three_bumps(M=48)
+    dom = mesh_domain(b)
+    ph = Physics(1.0, 2.0, 0.5)
+    u0 = StokesSolver(ph, element, order, condense=False).solve(dom).gfu.vec.FV().NumPy()
+    u1 = StokesSolver(ph, element, order, condense=True).solve(dom).gfu.vec.FV().NumPy()
+    assert np.abs(u1 - u0).max() < 1e-12 * np.abs(u0).max()
+
+
+def test_scipy_superlu_gives_umfpacks_solution():
+    dom = mesh_domain(three_bumps(M=48))
+    ph = Physics(1.0, 2.0, 0.5)
+    u0 = StokesSolver(ph).solve(dom).gfu.vec.FV().NumPy()
+    u1 = StokesSolver(ph, inverse="superlu").solve(dom).gfu.vec.FV().NumPy()
+    assert np.abs(u1 - u0).max() < 1e-10 * np.abs(u0).max()
