@@ -44,6 +44,21 @@ def test_imports_inside_functions_are_for_third_party_packages_only():
     assert not found, found
 
 
+def test_no_module_of_the_package_imports_its_facade():
+    # ngslimb/__init__.py hands on the names of every layer; a module that imported it would import them all.
+    found = []
+    for p in sorted(PACKAGE.rglob("*.py")):
+        if p.parent == PACKAGE and p.name in ("__init__.py", "__main__.py"):
+            continue
+        for node in ast.walk(ast.parse(p.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import) and any(a.name == "ngslimb" for a in node.names):
+                found.append(f"{p.relative_to(ROOT)}:{node.lineno}")
+            elif isinstance(node, ast.ImportFrom) and (node.module == "ngslimb" and node.level == 0 or (
+                    node.module is None and node.level == len(p.relative_to(PACKAGE).parts))):
+                found.append(f"{p.relative_to(ROOT)}:{node.lineno}")
+    assert not found, found
+
+
 def test_each_layer_is_a_folder_with_a_docstring():
     layers = [p for p in PACKAGE.iterdir() if p.is_dir() and (p / "__init__.py").exists()]
     assert {p.name for p in layers} == {"curve", "model", "mesh", "fem", "verify", "stepping", "simulation",

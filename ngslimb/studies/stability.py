@@ -23,12 +23,10 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-# The public API only (ngslimb.scenes.Scene, ngslimb.simulate), looked up when called:
-# the core's module layout may change under it, its public names should not.
-import ngslimb as nl
-
+from ..accuracy.driver import simulate
 from ..curve.shapes import semicircle
 from ..mesh.domain import matched_n_axis
+from ..scene.scene import Scene
 
 __all__ = [
     "R0", "EPS", "MODE", "MU", "S", "MAXH", "N_STEPS", "K_LAST", "FLOOR", "BRACKET", "DEPTH", "SEMI",
@@ -66,7 +64,7 @@ def n_axis(M: int) -> int:
 
 
 def make_scene(M: int, gamma: float = 1.0, integrator: str = "euler", dt: float = 0.01, t_end: float = 0.2,
-               surface_tension: str = "explicit", maxh=MAXH, **numerics) -> nl.Scene:
+               surface_tension: str = "explicit", maxh=MAXH, **numerics) -> Scene:
     """The perturbed semicircle (ε = :data:`EPS`, k = :data:`MODE`, μ = :data:`MU`, S = 0) at M chords.
 
     Parameters
@@ -84,7 +82,7 @@ def make_scene(M: int, gamma: float = 1.0, integrator: str = "euler", dt: float 
     -------
     Scene
     """
-    return nl.scenes.Scene(
+    return Scene(
         "stability",
         shape={"kind": "perturbed-semicircle", "M": M, "R0": R0, "amplitude": EPS, "mode": MODE},
         physics={"mu": MU, "S": S, "gamma": gamma},
@@ -188,7 +186,7 @@ def trial(M: int, gamma: float, column: str, dt: float, maxh=MAXH, nsteps: int =
     semi = column == SEMI
     sc = make_scene(M, gamma, "euler" if semi else column, dt, nsteps * dt,
                     surface_tension="semi-implicit" if semi else "explicit", maxh=maxh)
-    res = nl.simulate(sc)
+    res = simulate(sc)
     rho = [roughness(b) for b in res.boundaries]
     finished = res.status == "finished"
     k = max(0, len(rho) - 1 - K_LAST)
