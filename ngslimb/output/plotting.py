@@ -105,7 +105,7 @@ def plot_boundaries(result_or_arrays, steps=None, times=None, ax=None, curve: st
     Parameters
     ----------
     result_or_arrays : Result or dict
-        A :class:`~ngslimb.simulate.Result`, or a dict with ``"t"`` (K,) and
+        A :class:`~ngslimb.simulation.result.Result`, or a dict with ``"t"`` (K,) and
         ``"points"`` (K, M + 1, 2) and optionally ``"step"`` (K,), as read from
         ``boundaries.npz`` by :func:`ngslimb.output.summary.read_boundaries`.
     steps : sequence of int, optional

@@ -1,6 +1,6 @@
 """A run with its files, as the command line makes it and as ``ngslimb.run`` does from Python.
 
-:func:`run` takes a scene (a :class:`~ngslimb.scenes.Scene`, a built-in name or a scene
+:func:`run` takes a scene (a :class:`~ngslimb.scene.scene.Scene`, a built-in name or a scene
 file), changes keys if asked, and runs it; with ``out`` it writes everything
 ``ngslimb run`` writes (``summary.json``, ``boundaries.npz``, ``diagnostics.csv``, the
 ParaView series, the figures, ``scene.toml``, ``checkpoint.npz``). A folder that holds an
@@ -63,7 +63,7 @@ def run(scene, out=None, *, progress=None, values: dict | None = None, **keys):
     Parameters
     ----------
     scene : Scene, str or Path
-        A Scene, a built-in scene's name (``ngslimb.scenes.BUILTIN``), or a scene file.
+        A Scene, a built-in scene's name (``ngslimb.scene.builtin.BUILTIN``), or a scene file.
     out : str or Path, optional
         Folder for everything ``ngslimb run`` writes; an earlier run's files there are
         removed first. None: no files (``Result.save(dir)`` writes them later).

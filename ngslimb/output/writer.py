@@ -1,7 +1,7 @@
 """The files a run leaves in its folder, written while it runs: :class:`RunWriter`.
 
 A :class:`RunWriter` is an :class:`~ngslimb.simulation.observers.Observer`. Pass it to
-:func:`~ngslimb.simulate.simulate` and the output folder fills up as the run goes:
+:func:`ngslimb.simulate` and the output folder fills up as the run goes:
 
 ===========================  ===========================================================
 ``diagnostics.csv``          one row per state (:data:`COLUMNS`), flushed as it arrives

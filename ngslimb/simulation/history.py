@@ -2,7 +2,7 @@
 
 :class:`History` owns every array a run fills (times, areas, the mass-balance
 prediction, mesh sizes, the saved boundaries) and builds the :class:`Result` at the
-end. The loop (``ngslimb.simulate``) only tells it what happened.
+end. The loop (:mod:`ngslimb.simulation.loop`) only tells it what happened.
 """
 
 from __future__ import annotations

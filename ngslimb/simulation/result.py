@@ -71,7 +71,7 @@ class Result:
     numerics : str
         The composed numerics, one line (``Numerics.describe``).
     diagnostics : dict
-        Column (``observers.COLUMNS``) -> array over the states of the run: what
+        Column (``ngslimb.simulation.observers.COLUMNS``) -> array over the states of the run: what
         ``diagnostics.csv`` holds.
     interrupted : bool
         The user stopped the run (Ctrl-C); writers then skip what takes long (figures).
