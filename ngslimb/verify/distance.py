@@ -12,7 +12,6 @@ numpy/scipy only.
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ..curve.boundary import Boundary
 
@@ -55,6 +54,8 @@ def to_polyline(X: np.ndarray, Y: np.ndarray, k: int = 4) -> np.ndarray:
     Only the segments next to the k nearest vertices of Y are searched: exact when Y is
     dense compared with the distance of X to it, which is the use here.
     """
+    from scipy.spatial import cKDTree  # here: `ngslimb --help` need not load scipy.spatial
+
     _, idx = cKDTree(Y).query(X, k=k)
     best = np.full(len(X), np.inf)
     for j in range(k):
