@@ -3,7 +3,8 @@
 
 The only module that prints. Exit codes: 0 the run finished, 1 it failed (the
 files are written all the same), 2 the input was wrong (a one-line message, the file
-named where it came from a file), 130 the user interrupted it (Ctrl-C: the run's
+named where it came from a file; an output folder that cannot be made or written, found
+before anything runs), 130 the user interrupted it (Ctrl-C: the run's
 files and checkpoint are written, the figures are not; ``ngslimb run --resume DIR``
 goes on). ``ngslimb sweep`` exits 0 when every point finished, 1 when some failed or
 were refused (their rows say why), 2 and 130 as ``run``.
@@ -17,6 +18,7 @@ import json
 import logging
 import signal
 import sys
+import tempfile
 from pathlib import Path
 
 from ._version import __version__
@@ -49,18 +51,40 @@ def _parse_sets(items: list[str]) -> dict:
     return values
 
 
+def _writable_folder(path: Path, option: str, *, exists: bool = False) -> Path:
+    """`path` as a folder the command can write into, made if missing (with its parents; with `exists`, it
+    must be there already): tried for real, by making it and a file in it, before anything runs."""
+
+    def refuse(problem: str):
+        raise ParameterError(f"{option} {path}: {problem}")
+
+    if path.exists() and not path.is_dir():
+        refuse("is a file, not a folder")
+    if exists and not path.is_dir():
+        refuse("no such folder")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=path, prefix=".ngslimb-probe-"):
+            pass
+    except NotADirectoryError:
+        refuse("a part of the path is a file, not a folder")
+    except OSError as exc:
+        refuse(f"cannot write there ({exc.strerror or exc})")
+    return path
+
+
 def _scene_and_folder(args):
-    """(scene, output folder, checkpoint or None) of ``ngslimb run``'s arguments."""
+    """(scene, output folder, checkpoint or None) of ``ngslimb run``'s arguments; the folder is writable."""
 
     if args.resume:
-        out = Path(args.resume)
         if args.scene or args.set or args.out:
             raise ParameterError("--resume DIR takes no scene, --set or --out: it goes on with DIR/scene.toml")
+        out = _writable_folder(Path(args.resume), "--resume", exists=True)
         return Scene.from_toml(out / "scene.toml"), out, read_checkpoint(out / FILENAME)
     if not args.scene:
         raise ParameterError("run needs a SCENE (a built-in name or a .toml file), or --resume DIR")
     scene = as_scene(args.scene).with_values(_parse_sets(args.set))
-    return scene, Path(args.out if args.out else Path("out") / scene.name), None
+    return scene, _writable_folder(Path(args.out if args.out else Path("out") / scene.name), "--out"), None
 
 
 def _cmd_run(args) -> int:
@@ -96,7 +120,7 @@ def _cmd_sweep(args) -> int:
     if args.resume:
         if args.scene or args.grid or args.zip or args.points or args.set or args.out:
             raise ParameterError("--resume DIR takes no scene, --grid, --zip, --points, --set or --out")
-        out = Path(args.resume)
+        out = _writable_folder(Path(args.resume), "--resume", exists=True)
         run = lambda progress: resume_sweep(out, progress=progress, **engine)  # noqa: E731
     else:
         if not args.scene:
@@ -105,7 +129,7 @@ def _cmd_sweep(args) -> int:
         if not grid.points() or grid.points() == [{}]:
             raise ParameterError("sweep needs at least one --grid, --zip or --points")
         scene = as_scene(args.scene).with_values(_parse_sets(args.set))
-        out = Path(args.out if args.out else Path("out") / f"{scene.name}-sweep")
+        out = _writable_folder(Path(args.out if args.out else Path("out") / f"{scene.name}-sweep"), "--out")
         run = lambda progress: sweep(scene, grid, out=out, time_limit=args.time_limit,  # noqa: E731
                                      outputs=args.outputs, progress=progress, **engine)
     say = (lambda *a, **k: None) if args.quiet else print

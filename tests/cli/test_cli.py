@@ -1,6 +1,7 @@
 """The command-line contract: ngslimb run, --set, summary.json, boundaries.npz."""
 
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -169,3 +170,73 @@ def test_the_readme_scene_and_outline_ship_and_run(tmp_path):
     assert res.success, res.message
     readme = (examples.parent / "README.md").read_text()
     assert 'file = "outlines/bud.csv"' in readme and "examples/my_bud.toml" in readme
+
+
+def _no_run(monkeypatch):
+    """Make any run or sweep the CLI starts fail the test."""
+    from ngslimb import cli
+
+    def started(*a, **kw):
+        raise AssertionError("a run started")
+
+    for name in ("simulate", "sweep", "resume_sweep"):
+        monkeypatch.setattr(cli, name, started)
+
+
+@pytest.mark.parametrize("command", [["run", "semicircle"], ["sweep", "semicircle", "--grid", "shape.M=8,12"]])
+@pytest.mark.parametrize("where", ["a file", "under a file"])
+def test_an_output_folder_that_cannot_be_one_is_exit_2_before_anything_runs(tmp_path, capsys, monkeypatch, command,
+                                                                             where):
+    _no_run(monkeypatch)
+    f = tmp_path / "notes.txt"
+    f.write_text("mine")
+    out = f if where == "a file" else f / "sub" / "run"
+    assert main([*command, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and str(out) in err and "not a folder" in err, err
+    assert "Traceback" not in err
+    assert f.read_text() == "mine" and sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
+
+
+@pytest.mark.parametrize("command", ["run", "sweep"])
+def test_resume_of_a_file_or_a_missing_folder_is_exit_2(tmp_path, capsys, monkeypatch, command):
+    _no_run(monkeypatch)
+    (tmp_path / "f").write_text("")
+    for target, problem in ((tmp_path / "f", "not a folder"), (tmp_path / "none", "no such folder")):
+        assert main([command, "--resume", str(target)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert err.count("\n") == 0 and str(target) in err and problem in err, err
+    assert not (tmp_path / "none").exists()
+
+
+def test_an_output_folder_that_cannot_be_written_is_exit_2(tmp_path, capsys, monkeypatch):
+    # Root writes anywhere: the refusal of the file system is simulated where the folder is tried.
+    import tempfile
+
+    _no_run(monkeypatch)
+
+    def refused(*a, **kw):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(tempfile, "TemporaryFile", refused)
+    assert main(["run", "semicircle", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and str(tmp_path / "o") in err and "Permission denied" in err, err
+    assert not list((tmp_path / "o").iterdir())
+
+
+@pytest.mark.skipif(not hasattr(os, "geteuid") or os.geteuid() == 0, reason="root writes into any folder")
+@pytest.mark.parametrize("command", [["run", "semicircle"], ["sweep", "semicircle", "--grid", "shape.M=8,12"]])
+def test_a_read_only_folder_is_exit_2(tmp_path, capsys, monkeypatch, command):
+    _no_run(monkeypatch)
+    parent = tmp_path / "ro"
+    parent.mkdir()
+    parent.chmod(0o500)
+    try:
+        for out in (parent, parent / "sub"):
+            assert main([*command, "--out", str(out)]) == 2
+            err = capsys.readouterr().err.strip()
+            assert err.count("\n") == 0 and str(out) in err and "cannot write" in err, err
+        assert not list(parent.iterdir())
+    finally:
+        parent.chmod(0o700)
