@@ -376,6 +376,16 @@ class FieldSet:
         self._carry_from(self.positions(), self.domain.triangles(),
                          {name: gf.vec.FV().NumPy() for name, gf in new.items()}, totals, new_domain)
 
+    def mark(self) -> tuple:
+        """The present state of the fields, to go back to with :meth:`back_to` (the step a run drops when
+        the user interrupts it). Cheap: a step replaces the values, it never changes them in place."""
+        return (self.domain, self.values, self.disp, self._frozen, dict(self.current_totals),
+                getattr(self, "_angle0", None))
+
+    def back_to(self, mark: tuple) -> None:
+        """The state of :meth:`mark` again."""
+        self.domain, self.values, self.disp, self._frozen, self.current_totals, self._angle0 = mark
+
     def snapshot(self) -> dict:
         """The fields as plain arrays, for a checkpoint: their mesh in its present position
         (``points``, ``triangles``), ``values`` {name: (nv,)} and ``totals`` {name: ∫ c}."""

@@ -126,7 +126,8 @@ class _Run:
         status, message = "running", None
         try:
             if self.fields is not None:
-                domain = self.rhs.solve(st.t, st.boundary, mesh_only=True).domain
+                # A resumed run's growth integral waits for the fields it reads (restored on this mesh).
+                domain = self.rhs.solve(st.t, st.boundary, mesh_only=True, growth=self.resume is None).domain
                 if self.resume is not None and self.resume.fields is not None:
                     self.fields.restore(self.resume.fields, domain)
                 else:
@@ -138,7 +139,8 @@ class _Run:
         except NgslimbError as exc:
             status, message = "failed", f"step {st.nsteps + 1}, from t = {st.t:.6g}: {exc}"
         except KeyboardInterrupt:
-            status, message = "stopped", f"interrupted at step {st.nsteps + 1} (t = {st.t:.6g})"
+            # The step being taken is dropped (advance): the run ends at the last step it completed.
+            status, message = "stopped", f"interrupted after step {st.nsteps} (t = {st.t:.6g})"
             self.res.interrupted = True
         if status == "running":
             status, message = "finished", self._finished_message()
@@ -157,7 +159,27 @@ class _Run:
         return self.res
 
     def advance(self) -> tuple[str, str | None]:
-        """One step: integrate, book the state it started from, manage the points, check."""
+        """One step: integrate, book the state it started from, manage the points, check.
+
+        A Ctrl-C before the new state is booked drops the step: the integrator (and the fields) go back to
+        the state it started from, so that the run's last state, its checkpoint and its area_expected are
+        those of the last step completed, whatever the interrupt cut short (a solve, a file an observer
+        writes, the field step).
+        """
+        st = self.stepper
+        before = (st.boundary, st.t, st.nsteps, st.last_dt)
+        fields = None if self.fields is None else self.fields.mark()
+        booked = len(self.history.t_all)
+        try:
+            return self._advance()
+        except KeyboardInterrupt:
+            if len(self.history.t_all) == booked:
+                st.boundary, st.t, st.nsteps, st.last_dt = before
+                if fields is not None:
+                    self.fields.back_to(fields)
+            raise
+
+    def _advance(self) -> tuple[str, str | None]:
         st, tm = self.stepper, self.res.timings
         b_n, t_n, n = st.boundary, st.t, self.n
         h_req = self.schedule.step_size(n)
@@ -175,9 +197,9 @@ class _Run:
         if self.fields is not None:
             self._step_fields(solve, b_new, st.t, h)
         warning = next((w for w in (g.check(b_new, st) for g in self.guards) if w), None)
-        self.n += 1
         N = self.schedule.N
-        self.history.step(self.n, st.t, b_new, h, last=self.n == N)
+        self.history.step(n + 1, st.t, b_new, h, last=n + 1 == N)
+        self.n = n + 1
         if N is not None and N >= 10 and self.n % max(1, N // 10) == 0:
             log.info("step %d/%d t = %.6g area = %.6g", self.n, N, st.t, b_new.area)
         if warning:
@@ -238,12 +260,11 @@ class _Run:
             return status, message  # a failed step already booked it
         b_end = st.boundary
         solve, rate = self.rhs.solved(b_end), None
-        if solve is not None and solve.solution is None and self.observers:
-            solve = None  # meshed for the fields only: the observers want the solution
-        if self.res.interrupted and solve is None:
-            # The user is waiting: no more meshing or solving; a constant S needs neither.
-            rate = self.physics.S * b_end.area if self.physics.S_is_constant else None
-        elif solve is None:
+        if self.res.interrupted:
+            if solve is None:
+                solve, rate = self._growth_only(st.t, b_end)
+        elif solve is None or solve.solution is None and self.observers:
+            # Not meshed, or meshed for the fields only: the observers want the solution.
             try:
                 solve = self.rhs.solve(st.t, b_end, mesh_only=not self.observers)
             except NgslimbError as exc:
@@ -252,6 +273,18 @@ class _Run:
                 rate = self.physics.S * b_end.area if self.physics.S_is_constant else None
         self._notify(self.history.arrive(st.nsteps, st.t, 0.0, b_end, solve, 0.0, rate, **self._field_state(solve)))
         return status, message
+
+    def _growth_only(self, t: float, b: Boundary):
+        """(Solve or None, rate or None) of a state the user's Ctrl-C left unsolved: its growth integral
+        ∫Ω S, which area_expected needs, without a Stokes solve (the user is waiting): S |Ω_h| for a
+        constant S, else on the state's mesh, made as the run would have made it (one mesh)."""
+        if self.physics.S_is_constant:
+            return None, self.physics.S * b.area
+        try:
+            return self.rhs.solve(t, b, mesh_only=True), None
+        except NgslimbError as exc:
+            log.warning("the last state could not be meshed for its growth integral: %s", exc)
+            return None, None
 
     def _notify(self, frame: Frame) -> None:
         for ob in self.observers:

@@ -14,6 +14,7 @@ from conftest import EXAMPLES
 
 import ngslimb as nl
 from ngslimb.cli import main
+from ngslimb.output.diagnostics import read_diagnostics
 from ngslimb.output.vtk import read_pvd
 
 
@@ -240,3 +241,38 @@ def test_a_read_only_folder_is_exit_2(tmp_path, capsys, monkeypatch, command):
         assert not list(parent.iterdir())
     finally:
         parent.chmod(0o700)
+
+
+TIP_SETS = ("--set", "shape.M=16", "--set", "numerics.n_axis=8", "--set", "numerics.t_end=0.02",
+            "--set", "output.figures=[]", "--set", "output.animation=false", "--set", "output.vtk=false")
+
+
+def _run_interrupted_after(k, args, monkeypatch):
+    """``ngslimb run ARGS`` with a Ctrl-C once step k is done: the exit code."""
+    from ngslimb import cli
+
+    real = cli.simulate
+
+    def callback(stepper):
+        if stepper.nsteps == k:
+            raise KeyboardInterrupt
+
+    with monkeypatch.context() as mp:
+        mp.setattr(cli, "simulate", lambda *a, **kw: real(*a, callback=callback, **kw))
+        return main(["run", *args])
+
+
+def test_ctrl_c_and_resume_of_a_formula_s_keep_area_expected(tmp_path, monkeypatch):
+    # tip-growth: S is a formula, so ∫Ω S of the interrupted state needs its mesh.
+    out = tmp_path / "tip"
+    assert _run_interrupted_after(4, ["tip-growth", *TIP_SETS, "--out", str(out), "-q"], monkeypatch) == 130
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "stopped" and s["steps"] == 4
+    assert s["area_expected"] is not None and s["area_balance_rel"] < 1e-3
+    assert main(["run", "--resume", str(out), "-q"]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "finished" and s["steps"] == 10
+    assert s["area_expected"] is not None and s["area_balance_rel"] < 1e-3
+    d = read_diagnostics(out / "diagnostics.csv")
+    np.testing.assert_array_equal(d["step"], np.arange(11))
+    assert np.isfinite(d["area_expected"]).all()

@@ -258,6 +258,32 @@ def test_a_resumed_run_goes_on_with_its_fields(tmp_path):
     for k in ("fgf", "cartilage"):
         assert rest.diagnostics[f"total_{k}"][-1] == pytest.approx(whole.diagnostics[f"total_{k}"][-1], rel=1e-3)
     assert np.abs(rest.final_boundary - whole.final_boundary).max() < 1e-4
+    # The growth integral of the first state reads the restored fields, not their initial values.
+    assert rest.area_expected[0] == half.area_expected[-1] == whole.area_expected[4]
+    steps = lambda r: np.diff(r.area_expected)  # noqa: E731
+    np.testing.assert_allclose(steps(rest), steps(whole)[4:], rtol=1e-3)
+
+
+def test_a_ctrl_c_in_the_field_step_drops_the_step(monkeypatch):
+    """Interrupted half way through the field step of step 3, the run ends at state 2: its boundary, fields
+    and area_expected together, as the uninterrupted run had them there."""
+    sc = nl.scenes.load("aer-outgrowth").replace(M=12, n_axis=6, t_end=0.02)
+    whole = nl.simulate(sc)
+    real, calls = FieldSet.needs_new_mesh, []
+
+    def interrupted(self, domain):  # called after the step has replaced the values
+        calls.append(domain)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return real(self, domain)
+
+    monkeypatch.setattr(FieldSet, "needs_new_mesh", interrupted)
+    part = nl.simulate(sc)
+    assert part.interrupted and part.nsteps == 2 and part.message.startswith("interrupted after step 2 ")
+    cp = part.checkpoint
+    assert cp.step == 2 and np.array_equal(cp.points, whole.boundaries[2])
+    assert cp.area_expected == whole.area_expected[2]
+    assert cp.fields["totals"]["fgf"] == whole.diagnostics["total_fgf"][2]
 
 
 def test_fields_round_trip_through_toml_and_set(tmp_path):

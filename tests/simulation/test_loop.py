@@ -65,3 +65,64 @@ def test_first_step_auto_in_a_run_and_refused_for_a_fixed_step():
 
     with pytest.raises(ParameterError, match="first_step = 'auto'.*'euler'"):
         simulate(base.with_values({"numerics.integrator": "euler", "numerics.first_step": "auto"}))
+
+
+def _tip(**values):
+    """tip-growth (S a formula) small: M = 16, 8 axis edges, 10 Euler steps of 0.002."""
+    return scenes.load("tip-growth").with_values({"shape.M": 16, "numerics.n_axis": 8, "numerics.t_end": 0.02,
+                                                  **values})
+
+
+@pytest.fixture(scope="module")
+def tip_full():
+    return simulate(_tip())
+
+
+def _interrupt_after(k):
+    def callback(stepper):
+        if stepper.nsteps == k:
+            raise KeyboardInterrupt
+
+    return callback
+
+
+class _InterruptAtFrame:
+    """An observer that is interrupted while it handles the frame of state k (after the step from it)."""
+
+    def __init__(self, k):
+        self.k = k
+
+    def start(self, scene, checkpoint):
+        pass
+
+    def frame(self, f):
+        if f.step == self.k and f.dt != 0:
+            raise KeyboardInterrupt
+
+    def finish(self, result):
+        pass
+
+
+@pytest.mark.parametrize("where", ["after a step", "while a step is booked"])
+def test_a_ctrl_c_keeps_area_expected_of_a_formula_s_and_resume_goes_on_from_it(tip_full, where):
+    # ∫Ω S of a formula needs the state's mesh: the interrupted run makes it (no Stokes solve), so that
+    # area_expected, the checkpoint's and the resumed run's are those of the uninterrupted run.
+    full = tip_full
+    assert not full.scene.make_physics().S_is_constant
+    if where == "after a step":
+        part = simulate(_tip(), callback=_interrupt_after(4))
+        k = 4
+    else:  # the step from state 3 is taken, then cut short while its start is handed to the observers: dropped
+        part = simulate(_tip(), observers=[_InterruptAtFrame(3)])
+        k = 3
+    assert part.interrupted and part.status == "stopped"
+    assert part.message.startswith(f"interrupted after step {k} ") and part.nsteps == k
+    assert part.checkpoint.step == k and part.steps[-1] == k
+    np.testing.assert_array_equal(part.checkpoint.points, full.boundaries[k])
+    assert np.all(np.isfinite(part.area_expected)) and len(part.area_expected) == k + 1
+    assert part.area_expected[-1] == full.area_expected[k] == part.checkpoint.area_expected
+    assert np.isfinite(part.diagnostics["area_expected"]).all()
+    rest = simulate(_tip(), resume=part.checkpoint)
+    assert rest.success and rest.nsteps == full.nsteps
+    np.testing.assert_array_equal(rest.area_expected, full.area_expected[k:])
+    np.testing.assert_array_equal(rest.boundaries[-1], full.boundaries[-1])
