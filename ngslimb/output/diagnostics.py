@@ -85,24 +85,32 @@ def read_diagnostics(path) -> dict:
     return out
 
 
-def prepare_append(path: Path) -> set[int]:
-    """Steps already in an existing CSV; checks its header and drops a half-written last row."""
+def prepare_append(path: Path, extra=(), from_step: int | None = None) -> set[int]:
+    """Make an existing CSV ready for a resumed run to add its rows; returns the steps it keeps.
+
+    Checks its header (:data:`COLUMNS`, then the run's `extra` columns, ``total_NAME`` of its fields),
+    and drops a half-written last row, the columns of an estimate (it was of the earlier run; the resumed
+    one is not estimated yet) and the rows from step `from_step` on (the resumed run's own: its first
+    state gets its step size and mesh, which the earlier run's last row, the end of that run, has not).
+    """
     text = path.read_text()
     if not text:
         return set()
     header = text.split("\n", 1)[0]
     names = header.split(",")
-    extra = names[len(COLUMNS):]
-    if names[: len(COLUMNS)] == list(COLUMNS) and set(extra) & set(ESTIMATE_COLUMNS) and all(
-            c.startswith("total_") or c in ESTIMATE_COLUMNS for c in extra):
-        # An estimated run's file: the estimate was of that run, the resumed one is not estimated yet.
+    own = [c for c in names[len(COLUMNS):] if c not in ESTIMATE_COLUMNS]
+    if names[: len(COLUMNS)] != list(COLUMNS) or own != list(extra):
+        raise ParameterError(f"{path}: cannot append, its columns are {header!r}, expected "
+                             f"{','.join(COLUMNS + tuple(extra))!r}")
+    if len(own) < len(names) - len(COLUMNS):
         diag = read_diagnostics(path)
         write_diagnostics(path, {c: diag[c] for c in diag if c not in ESTIMATE_COLUMNS})
-        return set(int(s) for s in diag["step"])
-    if header != ",".join(COLUMNS):
-        raise ParameterError(f"{path}: cannot append, its columns are {header!r}, expected {','.join(COLUMNS)!r}")
-    if not text.endswith("\n"):
-        # The previous run died in the middle of a row: keep only the complete ones.
-        with open(path, "r+") as fh:
-            fh.truncate(len(text[: text.rfind("\n") + 1].encode()))
-    return set(int(s) for s in read_diagnostics(path)["step"])
+        text = path.read_text()
+        header = text.split("\n", 1)[0]
+    # The last piece is "" after a complete row, or a row the earlier run died in the middle of.
+    rows = text.split("\n")[1:-1]
+    keep = [r for r in rows if from_step is None or int(r.split(",", 1)[0]) < from_step]
+    again = header + "\n" + "".join(r + "\n" for r in keep)
+    if again != text:
+        path.write_text(again)
+    return {int(r.split(",", 1)[0]) for r in keep}

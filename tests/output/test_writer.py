@@ -277,3 +277,18 @@ def test_write_csv_and_fitted_order(tmp_path):
     write_csv(tmp_path / "b.csv", [{"x": 1, "y": 2}])
     assert (tmp_path / "a.csv").read_text().splitlines() == ["x,y", "1,2"]
     assert (tmp_path / "b.csv").read_text().splitlines() == ["x,y", "1,2"]
+
+
+def test_append_keeps_the_rows_before_the_checkpoint_and_a_run_s_field_columns(tmp_path):
+    # The resumed run writes the checkpoint's row again (with its step size and mesh: the earlier run's
+    # last row, the end of that run, has dt = 0); a run with fields has its total_NAME columns.
+    from ngslimb.output.diagnostics import prepare_append
+
+    path = tmp_path / "diagnostics.csv"
+    header = ",".join(COLUMNS + ("total_fgf",))
+    rows = [f"{k},{0.005 * k!r}," + ",".join(["1.0"] * (len(COLUMNS) - 2)) + ",0.5\n" for k in range(4)]
+    path.write_text(header + "\n" + "".join(rows) + "4,0.02,0.0")
+    assert prepare_append(path, ("total_fgf",), from_step=2) == {0, 1}
+    assert path.read_text() == header + "\n" + "".join(rows[:2])
+    with pytest.raises(ParameterError, match="columns"):
+        prepare_append(path, (), from_step=2)  # a run without that field
