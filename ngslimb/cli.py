@@ -190,8 +190,18 @@ def _report(data: dict, res, out: Path, say) -> None:
     mi, mf = data["mesh"]["initial"], data["mesh"]["final"]
     if mi and mf:
         say(f"  mesh {mi['vertices']}/{mi['triangles']} -> {mf['vertices']}/{mf['triangles']} vertices/triangles")
-    say(f"  {data['steps']} steps, {res.nsolves} solves, {data['ms_per_step']:.2f} ms/step, "
-        f"{data['wall_time_s']:.2f} s; results in {out}/")
+    first = data.get("resumed_from_step")
+    if not first:
+        say(f"  {data['steps']} steps, {data['solves']} solves, {data['ms_per_step']:.2f} ms/step, "
+            f"{data['wall_time_s']:.2f} s; results in {out}/")
+        return
+    # Resumed: this run's steps and their cost, then every step from 0 (if the earlier cost is known).
+    say(f"  this run: steps {first + 1}-{data['steps']} ({data['steps'] - first} steps), {data['solves']} solves, "
+        f"{data['ms_per_step']:.2f} ms/step, {data['wall_time_s']:.2f} s")
+    whole = data.get("whole_run")
+    cost = ("the earlier steps' cost is not known" if whole is None else
+            f"{whole['solves']} solves, {whole['ms_per_step']:.2f} ms/step, {whole['wall_time_s']:.2f} s")
+    say(f"  in all: {data['steps']} steps, {cost}; results in {out}/")
 
 
 def _cmd_scenes(args) -> int:

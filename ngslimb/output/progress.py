@@ -28,6 +28,9 @@ def interactive(stream) -> bool:
 class ProgressBar(Observer):
     """``[#####-----]  45%  t = 0.081  dt = 1e-04  area = 3.1  vertices = 310``.
 
+    The last state of a run takes no step and may have no mesh (a run the user interrupted): its
+    line shows the last step size taken and the last mesh size met.
+
     Parameters
     ----------
     t_end : float
@@ -51,6 +54,7 @@ class ProgressBar(Observer):
         self.live = interactive(self.stream) if live is None else bool(live)
         self._last = 0.0
         self._decile = -1
+        self._dt = self._nv = None  # the last step size and mesh size met
 
     def _due(self, f: Frame, frac: float, now: float) -> bool:
         if f.dt == 0:  # the last state
@@ -61,13 +65,18 @@ class ProgressBar(Observer):
 
     def frame(self, f: Frame) -> None:
         now = time.monotonic()
+        if f.dt != 0:
+            self._dt = f.dt
+        if f.domain is not None:
+            self._nv = f.domain.nv
         frac = min(max(f.t / self.t_end, 0.0), 1.0)
         if not self._due(f, frac, now):
             return
         self._last, self._decile = now, int(10 * frac)
         n = int(round(frac * self.width))
-        nv = f.domain.nv if f.domain is not None else "-"
-        line = (f"[{'#' * n}{'-' * (self.width - n)}] {100 * frac:5.1f}%  t = {f.t:.4g}  dt = {f.dt:.2g}  "
+        dt = "-" if self._dt is None else f"{self._dt:.2g}"
+        nv = "-" if self._nv is None else self._nv
+        line = (f"[{'#' * n}{'-' * (self.width - n)}] {100 * frac:5.1f}%  t = {f.t:.4g}  dt = {dt}  "
                 f"area = {f.area:.5g}  vertices = {nv}")
         self.stream.write(f"\r{line}   " if self.live else f"{line}\n")
         self.stream.flush()

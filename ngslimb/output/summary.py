@@ -31,17 +31,20 @@ def _finite(x):
 def summary(res: Result) -> dict:
     """The summary of a run as a JSON-ready dict.
 
-    Keys: scene, status, message, t_end (time reached), steps, solves, wall_time_s,
-    ms_per_step, endpoints [[x0, y0], [xM, yM]], area, area_expected,
+    Keys: scene, status, message, t_end (time reached), steps (the last step reached, from
+    step 0), solves, wall_time_s, ms_per_step, endpoints [[x0, y0], [xM, yM]], area, area_expected,
     area_balance_rel (|area − area_expected| / area), mesh {initial, final}
-    {vertices, triangles}, timings_ms_per_step (per phase), M, dt; for a semicircle
+    {vertices, triangles}, timings_ms_per_step (per phase), M, dt; for a resumed run:
+    resumed_from_step, and solves, wall_time_s, ms_per_step and timings_ms_per_step are of the
+    steps after it, the ones this run took (``ngslimb run --resume`` adds whole_run: the same
+    over every step from 0, when the folder's earlier summary covers the steps before); for a semicircle
     with constant S: radius_exact (R0 e^{St/2}) and max_radial_error; with
     ``numerics.estimate``: error_estimate (``Estimate.to_json``); with ``numerics.tol``:
     tolerance {tol, met, runs [{M, n_axis, rtol, estimate, seconds, family}]}.
     """
     P = res.final_boundary
     area, expected = float(res.area[-1]), float(res.area_expected[-1])
-    steps = max(res.nsteps, 1)
+    steps = max(res.steps_run, 1)
     out = {
         "scene": res.scene.name,
         "status": res.status,
@@ -60,6 +63,8 @@ def summary(res: Result) -> dict:
         "dt": res.scene.numerics["dt"],
         "timings_ms_per_step": {k: 1e3 * v / steps for k, v in res.timings.items()},
     }
+    if res.first_step:
+        out["resumed_from_step"] = int(res.first_step)
     shape, phys = res.scene.shape, res.scene.physics
     exact_case = all(isinstance(phys[k], float) for k in ("S", "gamma")) and phys["f"] == [0.0, 0.0]
     if shape["kind"] == "semicircle" and exact_case:

@@ -212,12 +212,12 @@ class RunWriter(Observer):
         self._csv_steps: set[int] = set()
         pvd_entries = []
         path = out / CSV_NAME
+        self._extra = tuple(f"total_{f.name}" for f in getattr(scene, "field_specs", ()))
         if self.append and path.exists():
-            self._csv_steps = prepare_append(path)
+            self._csv_steps = prepare_append(path, self._extra, None if checkpoint is None else checkpoint.step)
             self._csv = open(path, "a")
         else:
             self._csv = open(path, "w")
-        self._extra = tuple(f"total_{f.name}" for f in getattr(scene, "field_specs", ()))
         if self._csv.tell() == 0:
             self._write(",".join(COLUMNS + self._extra) + "\n")
         if self.append and self.vtk_every:
@@ -310,12 +310,32 @@ class RunWriter(Observer):
         history = merge_boundaries(self._old, new) if self._old is not None else new
         write_history(npz, history)
         data = summary(result)
+        data["resumed_from_step"] = int(result.first_step)
         if js.exists():
+            earlier = json.loads(js.read_text())
             # The resumed result starts at the checkpoint: the first mesh is the earlier run's.
-            data["mesh"]["initial"] = json.loads(js.read_text())["mesh"]["initial"]
-        data["resumed_from_step"] = int(result.steps[0])
+            data["mesh"]["initial"] = earlier["mesh"]["initial"]
+            whole = _whole_run(earlier, result)
+            if whole is not None:
+                data["whole_run"] = whole
         js.write_text(json.dumps(data, indent=2) + "\n")
         return history
+
+
+def _whole_run(earlier: dict, result) -> dict | None:
+    """``steps``, ``solves``, ``wall_time_s`` and ``ms_per_step`` over every step from 0 of a resumed run:
+    its own and those of the `earlier` run's summary (its ``whole_run`` if it was resumed too). None if
+    that summary does not end where the resumed run starts, or does not reach back to step 0."""
+    if earlier.get("steps") != result.first_step:
+        return None
+    before = earlier.get("whole_run")
+    if before is None:
+        if earlier.get("resumed_from_step"):
+            return None
+        before = {k: earlier[k] for k in ("steps", "solves", "wall_time_s", "ms_per_step")}
+    loop_ms = before["ms_per_step"] * before["steps"] + 1e3 * result.loop_time
+    return {"steps": int(result.nsteps), "solves": int(before["solves"] + result.nsolves),
+            "wall_time_s": before["wall_time_s"] + result.wall_time, "ms_per_step": loop_ms / max(result.nsteps, 1)}
 
 
 #: What a run writes into its folder (globs, relative to it); :func:`clear_run` removes these only.

@@ -121,7 +121,7 @@ class History:
         res.managed = self.managed
         res.t_all, res.area, res.area_expected = np.array(self.t_all), np.array(self.areas), np.array(self.expected)
         res.mesh_vertices, res.mesh_triangles = np.array(self.nv, dtype=int), np.array(self.ntri, dtype=int)
-        res.nsteps, res.nsolves = stepper.nsteps, stepper.nsolves
+        res.nsteps, res.first_step, res.nsolves = stepper.nsteps, self.start.step, stepper.nsolves
         table = np.array(self.rows, dtype=float).reshape(-1, len(COLUMNS))
         res.diagnostics = {c: table[:, k] for k, c in enumerate(COLUMNS)}
         res.diagnostics["step"] = table[:, 0].astype(int)

@@ -247,11 +247,14 @@ class _Run:
         return b_new
 
     def _finished_message(self) -> str:
+        """The steps to t_end counted from step 0; a resumed run says which of them it took."""
         st, t_end = self.stepper, self.num.t_end
+        here = "" if not self.n0 else (f"steps {self.n0 + 1}-{st.nsteps} in this run" if st.nsteps > self.n0
+                                       else "no step in this run")
         if self.schedule.adaptive:
-            return (f"reached t_end = {t_end:g} in {st.nsteps - self.n0} steps "
-                    f"({st.nrejected} rejected, {st.nsolves} solves)")
-        return f"reached t_end = {t_end:g} in {self.schedule.N} steps"
+            counts = f"{st.nrejected} rejected, {st.nsolves} solves"
+            return f"reached t_end = {t_end:g} in {st.nsteps} steps ({here + ': ' if here else ''}{counts})"
+        return f"reached t_end = {t_end:g} in {self.schedule.N} steps" + (f" ({here})" if here else "")
 
     def _last_state(self, status: str, message: str) -> tuple[str, str]:
         """Mesh (and, for observers, solve) the last state if no stage did, and hand it on."""

@@ -51,8 +51,14 @@ class Result:
         what mass balance d|Ω|/dt = ∫Ω S dx predicts.
     mesh_vertices, mesh_triangles : ndarray of int, shape (nsteps + 1,)
         Size of the mesh of each step's boundary.
-    nsteps, nsolves : int
-        Steps taken; Stokes solves (right-hand-side evaluations).
+    nsteps : int
+        The last step reached, counted from step 0 (a resumed run's steps before the checkpoint included).
+    first_step : int
+        The step the run started from: 0, or the checkpoint's for a resumed run, which took the steps
+        ``first_step + 1`` … ``nsteps`` (:attr:`steps_run`); ``nsolves``, ``wall_time``, ``loop_time``,
+        ``timings`` and :attr:`ms_per_step` are of those.
+    nsolves : int
+        Stokes solves (right-hand-side evaluations) of this call.
     wall_time : float
         Seconds for the whole call, set-up included.
     checkpoint : Checkpoint
@@ -99,6 +105,7 @@ class Result:
     mesh_vertices: np.ndarray = None
     mesh_triangles: np.ndarray = None
     nsteps: int = 0
+    first_step: int = 0
     nsolves: int = 0
     wall_time: float = 0.0
     loop_time: float = 0.0
@@ -127,9 +134,14 @@ class Result:
         return self.status == "finished"
 
     @property
+    def steps_run(self) -> int:
+        """Steps this call took: ``nsteps`` less a resumed run's ``first_step``."""
+        return self.nsteps - self.first_step
+
+    @property
     def ms_per_step(self) -> float:
-        """Mean wall time of a step in the loop, milliseconds."""
-        return 1e3 * self.loop_time / max(self.nsteps, 1)
+        """Mean wall time of a step in the loop (of the steps this call took), milliseconds."""
+        return 1e3 * self.loop_time / max(self.steps_run, 1)
 
     @property
     def final_boundary(self) -> np.ndarray:

@@ -276,3 +276,27 @@ def test_ctrl_c_and_resume_of_a_formula_s_keep_area_expected(tmp_path, monkeypat
     d = read_diagnostics(out / "diagnostics.csv")
     np.testing.assert_array_equal(d["step"], np.arange(11))
     assert np.isfinite(d["area_expected"]).all()
+
+
+def test_a_resumed_run_reports_its_own_steps_and_the_whole_run(tmp_path, monkeypatch, capsys):
+    out = tmp_path / "tip"
+    assert _run_interrupted_after(4, ["tip-growth", *TIP_SETS, "--out", str(out)], monkeypatch) == 130
+    said = capsys.readouterr().out
+    first = json.loads((out / "summary.json").read_text())
+    # The message names the last step completed, the one summary.json counts and the checkpoint holds.
+    assert first["message"].startswith("interrupted after step 4 ") and first["steps"] == 4
+    assert "interrupted after step 4 " in said and "  4 steps, 4 solves, " in said
+    assert main(["run", "--resume", str(out)]) == 0
+    said = capsys.readouterr().out.splitlines()
+    s = json.loads((out / "summary.json").read_text())
+    assert s["steps"] == 10 and s["resumed_from_step"] == 4 and s["solves"] == 6
+    w = s["whole_run"]
+    assert w["steps"] == 10 and w["solves"] == 10
+    assert w["wall_time_s"] == pytest.approx(first["wall_time_s"] + s["wall_time_s"], rel=1e-12)
+    assert w["ms_per_step"] == pytest.approx((4 * first["ms_per_step"] + 6 * s["ms_per_step"]) / 10, rel=1e-12)
+    assert said[-2] == f"  this run: steps 5-10 (6 steps), 6 solves, {s['ms_per_step']:.2f} ms/step, " \
+                       f"{s['wall_time_s']:.2f} s"
+    assert said[-1].startswith(f"  in all: 10 steps, 10 solves, {w['ms_per_step']:.2f} ms/step, ")
+    # The checkpoint's row is the resumed run's: the step taken from it and its mesh.
+    d = read_diagnostics(out / "diagnostics.csv")
+    assert d["dt"][4] == 0.002 and d["vertices"][4] > 0 and d["dt"][-1] == 0.0

@@ -126,3 +126,12 @@ def test_a_ctrl_c_keeps_area_expected_of_a_formula_s_and_resume_goes_on_from_it(
     assert rest.success and rest.nsteps == full.nsteps
     np.testing.assert_array_equal(rest.area_expected, full.area_expected[k:])
     np.testing.assert_array_equal(rest.boundaries[-1], full.boundaries[-1])
+
+
+def test_a_resumed_run_counts_its_own_steps(tip_full):
+    part = simulate(_tip(), callback=lambda st: st.nsteps < 4)
+    rest = simulate(_tip(), resume=part.checkpoint)
+    assert (rest.nsteps, rest.first_step, rest.steps_run, rest.nsolves) == (10, 4, 6, 6)
+    assert rest.ms_per_step == pytest.approx(1e3 * rest.loop_time / 6, rel=1e-12)
+    assert rest.message == "reached t_end = 0.02 in 10 steps (steps 5-10 in this run)"
+    assert tip_full.message == "reached t_end = 0.02 in 10 steps" and tip_full.first_step == 0
