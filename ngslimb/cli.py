@@ -16,9 +16,12 @@ import argparse
 import contextlib
 import json
 import logging
+import os
+import shutil
 import signal
 import sys
 import tempfile
+import textwrap
 from pathlib import Path
 
 from ._version import __version__
@@ -216,12 +219,23 @@ def _cmd_scenes(args) -> int:
 
 
 def _cmd_keys(args) -> int:
+    """Each key and its default on a line, its meaning below, indented and wrapped to the terminal; a blank
+    line between sections."""
 
     rows = key_table()
+    columns = max(40, shutil.get_terminal_size((100, 24)).columns)
     width = max(len(k) for k, _, _ in rows)
-    dw = max(len(d) for _, d, _ in rows)
+    section = None
     for key, default, meaning in rows:
-        print(f"{key:<{width}}  {default:<{dw}}  {meaning}")
+        if section is not None and key.split(".")[0] != section:
+            print()
+        section = key.split(".")[0]
+        line = f"{key:<{width}}  {default}".rstrip()
+        print(line if len(line) <= columns else f"{key}  {default}")  # a long default: not aligned
+        # "x = 0" stays on one line (textwrap breaks at ASCII spaces only).
+        text = textwrap.fill(meaning.replace(" = ", "\u00a0=\u00a0"), columns, initial_indent="    ",
+                             subsequent_indent="    ", break_on_hyphens=False)
+        print(text.replace("\u00a0", " "))
     return 0
 
 
@@ -303,3 +317,7 @@ def main(argv: list[str] | None = None) -> int:
         # A second Ctrl-C while the run writes its files: the checkpoint is written first.
         print("ngslimb: interrupted", file=sys.stderr)
         return INTERRUPTED
+    except BrokenPipeError:
+        # The reader went away (ngslimb keys | head): nothing more to say, and nothing on exit either.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0

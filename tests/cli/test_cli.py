@@ -300,3 +300,31 @@ def test_a_resumed_run_reports_its_own_steps_and_the_whole_run(tmp_path, monkeyp
     # The checkpoint's row is the resumed run's: the step taken from it and its mesh.
     d = read_diagnostics(out / "diagnostics.csv")
     assert d["dt"][4] == 0.002 and d["vertices"][4] > 0 and d["dt"][-1] == 0.0
+
+
+@pytest.mark.parametrize("columns", [60, 100])
+def test_keys_fit_the_terminal(columns, capsys, monkeypatch):
+    from ngslimb.scene.keys import key_table
+
+    monkeypatch.setenv("COLUMNS", str(columns))
+    assert main(["keys"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert max(map(len, lines)) <= columns
+    # Each key and its default on a line, then its meaning, indented, in as many lines as it takes.
+    entries, key = {}, None
+    for line in lines:
+        if line.startswith("    "):
+            entries[key][1].append(line[4:])
+        elif line:
+            key, _, default = line.partition(" ")
+            entries[key] = (default.strip(), [])
+    rows = key_table()
+    assert list(entries) == [k for k, _, _ in rows]
+    for k, default, meaning in rows:
+        assert entries[k][0] == default and " ".join(entries[k][1]) == meaning, k
+
+
+def test_keys_into_a_pipe_that_closes_early():
+    r = subprocess.run(" ".join(NGSLIMB) + " keys | head -n 1", shell=True, capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 0 and r.stdout.startswith("shape.kind") and r.stderr == "", r.stderr

@@ -35,5 +35,5 @@ def test_every_key_has_a_meaning_and_keys_lists_it(capsys):
     for kind in SHAPES:
         assert set(shape_schema(kind)) <= set(SHAPE_MEANING)
     assert main(["keys"]) == 0
-    listed = {line.split()[0] for line in capsys.readouterr().out.splitlines()}
+    listed = {line.split()[0] for line in capsys.readouterr().out.splitlines() if line.strip()}
     assert set(MEANING) <= listed and "shape.file" in listed and "shape.R0" in listed
