@@ -325,6 +325,8 @@ def test_keys_fit_the_terminal(columns, capsys, monkeypatch):
 
 
 def test_keys_into_a_pipe_that_closes_early():
-    r = subprocess.run(" ".join(NGSLIMB) + " keys | head -n 1", shell=True, capture_output=True, text=True,
-                       timeout=60)
-    assert r.returncode == 0 and r.stdout.startswith("shape.kind") and r.stderr == "", r.stderr
+    # As ngslimb keys | head: the reader is gone before the listing is written.
+    p = subprocess.Popen(NGSLIMB + ["keys"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    p.stdout.close()
+    err = p.stderr.read()
+    assert p.wait(timeout=60) == 0 and err == "", err
