@@ -9,7 +9,7 @@ from ..model.fieldspec import FIELD_KEYS
 from .builtin import DESCRIPTIONS
 from .schema import SECTIONS, shape_schema, toml_value
 
-__all__ = ["MEANING", "SHAPE_MEANING", "FIELD_MEANING", "meaning", "key_table", "commented_toml"]
+__all__ = ["MEANING", "SHAPE_MEANING", "FIELD_MEANING", "OUTLINE", "meaning", "key_table", "commented_toml"]
 
 #: ``section.key`` -> what it is (one line).
 MEANING = {
@@ -107,6 +107,11 @@ SHAPE_MEANING = {
 }
 
 
+#: The traced outline of a template's commented alternative [shape] keys: the checkout's bud, relative to a
+#: scene file in the checkout's top folder (``ngslimb scenes tip-growth > my_bud.toml`` there).
+OUTLINE = "examples/outlines/bud.csv"
+
+
 def meaning(dotted: str) -> str:
     """The one-line meaning of ``section.key`` (``fields.NAME.KEY`` for a field's key)."""
     section, _, key = dotted.partition(".")
@@ -139,8 +144,26 @@ def _show(v) -> str:
     return toml_value(v)
 
 
+def _other_shape(shape: dict) -> list[str]:
+    """The [shape] keys of the other way to start, commented out: a traced outline for a starting curve, the
+    semicircle for a traced outline; with how to switch."""
+
+    M = shape.get("M") or 64
+    if shape["kind"] == "points":
+        head = ["# A starting curve instead: replace the keys above by these (ngslimb keys lists the keys of "
+                "every kind).", ("kind", "semicircle"), ("M", M), ("R0", 1.0)]
+    else:
+        head = ["# A traced outline instead: replace the keys above by these. A relative file is read from this "
+                "file's folder:",
+                f"# {OUTLINE} is the traced bud of ngslimb's checkout, for a scene file in its top folder.",
+                ("kind", "points"), ("file", OUTLINE), ("M", 64), ("resample", True)]  # examples/my_bud.toml's M
+    return [item if isinstance(item, str) else f"# {item[0]} = {toml_value(item[1])}  # {SHAPE_MEANING[item[0]]}"
+            for item in head]
+
+
 def commented_toml(scene) -> str:
-    """The scene as TOML with every key, each after a comment saying what it is."""
+    """The scene as TOML with every key, each after a comment saying what it is; in [shape], the keys of a
+    traced outline (of a starting curve, for a scene that has an outline) commented out, to switch to."""
 
     d = scene.to_dict()
     lines = [f"# {scene.name}: {DESCRIPTIONS[scene.name]}" if scene.name in DESCRIPTIONS else f"# {scene.name}",
@@ -150,6 +173,8 @@ def commented_toml(scene) -> str:
         lines += ["", f"[{section}]"]
         for k, v in d[section].items():
             lines.append(f"{k} = {toml_value(v)}  # {meaning(f'{section}.{k}')}")
+        if section == "shape":
+            lines += _other_shape(d["shape"])
     for name, table in d.get("fields", {}).items():
         lines += ["", f"[fields.{name}]"]
         lines += [f"{k} = {toml_value(v)}  # {FIELD_MEANING[k]}" for k, v in table.items()]
