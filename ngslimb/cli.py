@@ -94,8 +94,7 @@ def _cmd_run(args) -> int:
 
     scene, out, checkpoint = _scene_and_folder(args)
     say = (lambda *a, **k: None) if args.quiet else print
-    for w in scene.warnings:
-        say(f"ngslimb: warning: {w}", file=sys.stderr)
+    _warn(scene)
     out.mkdir(parents=True, exist_ok=True)
     if checkpoint is None:
         if clear_run(out):
@@ -109,6 +108,8 @@ def _cmd_run(args) -> int:
     with _one_interrupt():
         res = simulate(scene, observers=observers, resume=checkpoint)
     say(f"{res.status}: {res.message}")
+    if args.quiet and res.status == "failed":
+        print(f"ngslimb: {res.status}: {res.message}", file=sys.stderr)
     _report(json.loads((out / "summary.json").read_text()), res, out, say)
     if res.interrupted:
         return INTERRUPTED
@@ -133,6 +134,7 @@ def _cmd_sweep(args) -> int:
             raise ParameterError("sweep needs at least one --grid, --zip or --points")
         scene = as_scene(args.scene).with_values(_parse_sets(args.set))
         out = _writable_folder(Path(args.out if args.out else Path("out") / f"{scene.name}-sweep"), "--out")
+        _warn(scene)
         run = lambda progress: sweep(scene, grid, out=out, time_limit=args.time_limit,  # noqa: E731
                                      outputs=args.outputs, progress=progress, **engine)
     say = (lambda *a, **k: None) if args.quiet else print
@@ -142,11 +144,19 @@ def _cmd_sweep(args) -> int:
     say(f"sweep of {len(res.rows)} points ({res.engine}): "
         + ", ".join(f"{n} {k}" for k, n in c.items()) + f", {res.seconds:.1f} s; table {out / 'sweep.csv'}")
     for r in res.rows:
-        if r["status"] not in ("finished",):
+        if r["status"] in ("failed", "refused"):  # problems, shown under --quiet too
+            print(f"  {r['id']} {r['status']}: {r['message']}", file=sys.stderr)
+        elif r["status"] != "finished":
             say(f"  {r['id']} {r['status']}: {r['message']}", file=sys.stderr)
     if res.interrupted:
         return INTERRUPTED
     return 0 if res.success else 1
+
+
+def _warn(scene) -> None:
+    """The scene's input warnings (``Scene.warnings``), on stderr: --quiet silences progress, not problems."""
+    for w in scene.warnings:
+        print(f"ngslimb: warning: {w}", file=sys.stderr)
 
 
 @contextlib.contextmanager
@@ -263,7 +273,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="change a scene value, e.g. --set numerics.dt=1e-3 (repeatable; see 'ngslimb keys')")
     r.add_argument("--out", metavar="DIR",
                    help="output folder (default out/SCENE); an earlier run's files there are replaced")
-    r.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+    r.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress and no report: print only warnings and errors (on stderr)")
     r.add_argument("-v", "--verbose", action="store_true", help="show the library's log")
     r.set_defaults(func=_cmd_run)
     sw = sub.add_parser("sweep", help="run a scene at every point of a grid of key values, on this machine or Dask",
@@ -284,7 +295,8 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--time-limit", type=float, metavar="SECONDS", help="wall-time limit of one run")
     sw.add_argument("--outputs", action="store_true", help="let each run write its figures, VTU and animation")
     sw.add_argument("--resume", metavar="DIR", help="go on with the sweep in DIR: rerun what did not finish")
-    sw.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+    sw.add_argument("-q", "--quiet", action="store_true",
+                    help="no progress and no table: print only warnings, errors and the points that failed")
     sw.add_argument("-v", "--verbose", action="store_true", help="show the library's log")
     sw.set_defaults(func=_cmd_sweep)
     sc = sub.add_parser("scenes", help="list the built-in scenes, or print one as a commented TOML template")

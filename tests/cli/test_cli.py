@@ -330,3 +330,36 @@ def test_keys_into_a_pipe_that_closes_early():
     p.stdout.close()
     err = p.stderr.read()
     assert p.wait(timeout=60) == 0 and err == "", err
+
+
+def _slanted_outline(tmp_path):
+    """A scene file whose traced outline meets the axis at 77° (64 points meet it square): a warning."""
+    (tmp_path / "bud.toml").write_text(f'[shape]\nkind = "points"\nfile = "{EXAMPLES / "outlines" / "bud.csv"}"\n'
+                                       'M = 48\nresample = true\n[numerics]\ndt = 0.002\nt_end = 0.002\n'
+                                       '[output]\nfigures = []\nanimation = false\nvtk = false\n')
+    return str(tmp_path / "bud.toml")
+
+
+def test_quiet_silences_progress_not_warnings(tmp_path, capfd):
+    assert main(["run", _slanted_outline(tmp_path), "--out", str(tmp_path / "o"), "--quiet"]) == 0
+    out, err = capfd.readouterr()
+    assert out == ""
+    assert err.startswith("ngslimb: warning: ") and "77°" in err and err.count("\n") == 1, err
+
+
+def test_quiet_says_why_a_run_failed(tmp_path, capfd):
+    from conftest import FAILING_SETS
+
+    assert main(["run", "three-bumps", *FAILING_SETS, "--set", "output.vtk=false", "--set", "output.figures=[]",
+                 "--set", "output.animation=false", "--out", str(tmp_path), "--quiet"]) == 1
+    out, err = capfd.readouterr()
+    assert out == "" and err.startswith("ngslimb: failed: step 3") and err.count("\n") == 1, err
+
+
+def test_a_quiet_sweep_shows_warnings_and_refused_points(tmp_path, capfd):
+    assert main(["sweep", _slanted_outline(tmp_path), "--grid", "numerics.dt=0.002,-1", "--workers", "0",
+                 "--out", str(tmp_path / "s"), "--quiet"]) == 1
+    out, err = capfd.readouterr()
+    lines = err.splitlines()
+    assert out == "" and len(lines) == 2, err
+    assert lines[0].startswith("ngslimb: warning: ") and " refused: " in lines[1] and "numerics.dt" in lines[1]
