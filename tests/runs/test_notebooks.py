@@ -8,6 +8,7 @@ the same calls, runs in the default suite.
 
 import ast
 import os
+import re
 from pathlib import Path
 
 import pytest
@@ -17,6 +18,14 @@ nbformat = pytest.importorskip("nbformat")
 
 NOTEBOOKS = sorted((EXAMPLES / "notebooks").glob("*.ipynb"))
 NAMES = [p.stem for p in NOTEBOOKS]
+
+#: What a notebook may write to stderr: the progress line of a run (ngslimb.output.progress), nothing else.
+PROGRESS = re.compile(r"\[[#-]+\] +\d+\.\d%  t = \S+  dt = \S+  area = \S+  vertices = \S+ *")
+
+
+def not_progress(text: str) -> list[str]:
+    """The pieces of stderr text that are not progress lines (a warning, a log message)."""
+    return [p for p in re.split(r"[\r\n]", text) if p.strip() and not PROGRESS.fullmatch(p)]
 
 
 def test_the_four_notebooks_are_there_without_outputs():
@@ -51,9 +60,20 @@ def _execute(path: Path):
                 os.environ[k] = v
     outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
     assert not [o for o in outputs if o.output_type == "error"]
+    # No cell warns: a Python warning, or a log message, on stderr is a problem of the notebook.
+    stderr = "".join(o.text for o in outputs if o.output_type == "stream" and o.name == "stderr")
+    assert not not_progress(stderr), f"{path.name} wrote to stderr: {not_progress(stderr)}"
     images = [o for o in outputs if "image/png" in o.get("data", {})]
     assert images, f"{path.name} drew no figure inline"
     return nb, outputs
+
+
+def test_progress_lines_are_told_from_warnings():
+    line = "[###############---------------]  50.0%  t = 0.002  dt = 0.002  area = 1.5885  vertices = 573   "
+    assert not_progress(f"\r{line}\r{line}\n") == []
+    warning = "/x/convergence.py:105: RuntimeWarning: divide by zero encountered in log"
+    assert not_progress(f"\r{line}\n{warning}\n  return float(np.polyfit(...))\n") == [
+        warning, "  return float(np.polyfit(...))"]
 
 
 @pytest.mark.slow
@@ -69,4 +89,8 @@ def test_paper_cases_notebook_runs_with_its_figures_inline():
 @pytest.mark.slow
 @pytest.mark.parametrize("name", [n for n in NAMES if n != "paper_cases"])
 def test_every_notebook_runs(name):
-    _execute(NOTEBOOKS[NAMES.index(name)])
+    nb, outputs = _execute(NOTEBOOKS[NAMES.index(name)])
+    if name == "convergence":  # every fitted order a number (an error of 0 at a level would give nan)
+        tables = [o["data"]["text/markdown"] for o in outputs if "text/markdown" in o.get("data", {})]
+        orders = [line.rsplit("|", 2)[1] for t in tables for line in t.splitlines()[2:]]
+        assert len(orders) == 3 and all(float(x) > 1 for x in orders), orders
