@@ -260,7 +260,7 @@ class _Run:
         """Mesh (and, for observers, solve) the last state if no stage did, and hand it on."""
         st = self.stepper
         if self.history.booked >= len(self.history.t_all):
-            return status, message  # a failed step already booked it
+            return status, message  # booked already: by a failed step, or before a Ctrl-C dropped the next
         b_end = st.boundary
         solve, rate = self.rhs.solved(b_end), None
         if self.res.interrupted:
