@@ -20,8 +20,8 @@ the same scene, run after the main run:
 * **space**: the run's own step times replayed on M/2 points (``n_axis`` and a given
   ``maxh`` coarsened alike; where that fails, the halved steps of the time companion,
   on which the companion also carries part of the run's time error); the estimate is d(M, M/2) / (2^q − 1) with q the
-  nominal order of the numerics (:func:`nominal_order`, the orders measured in the
-  README: 2 with κ at the nodes or on the polygon, 3 for curved P2 and 4 for fitted
+  nominal order of the numerics (:func:`nominal_order`, the orders measured on
+  docs/results/space_convergence.md: 2 with κ at the nodes or on the polygon, 3 for curved P2 and 4 for fitted
   P3 with quintic κ at quadrature points, 1 with semi-implicit surface tension). A
   second companion on M/4 points gives the observed order,
   log2(d(M/2, M/4) / d(M, M/2)) at the last common time; one well below the
@@ -271,7 +271,7 @@ def fine_times(t_all) -> np.ndarray:
 
 
 def nominal_order(num) -> int:
-    """The spatial order of the boundary positions the numerics `num` should have (README, *Space*).
+    """The spatial order of the boundary positions the numerics `num` should have (docs/results/space_convergence.md).
 
     1 with semi-implicit surface tension (the polygon's curvature), 2 with κ at the
     nodes, on the polygon or with a curve other than the quintic, else min(velocity

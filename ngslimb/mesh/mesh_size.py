@@ -23,8 +23,7 @@ points, equal arcs, rk23 at 1e−5, a mesh per step, n_axis = 20, T = 0.18, from
 reference): at M = 48, 6.5e−3 on uniform meshes (6.8 s), 2.0e−4 graded (13.7 s), as
 close as uniform meshes on M = 192 (1.6e−4, 16.5 s). The uniform meshes' error is the
 Stokes solution's along the notch, where one P2 edge per chord is too coarse: graded
-but with every chord kept whole, 3.9e−3 (README, *The interior mesh, graded by an
-estimate*).
+but with every chord kept whole, 3.9e−3 (docs/results/graded_meshes.md).
 """
 
 from __future__ import annotations

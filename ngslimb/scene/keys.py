@@ -1,6 +1,6 @@
 """What every scene key means, in one place: ``ngslimb keys``, the commented scene templates
-(``ngslimb scenes NAME``) and the README's key table are read from it (a test checks that
-every key of every section has its line here)."""
+(``ngslimb scenes NAME``) are read from it (a test checks that every key of every section has
+its line here, and that the README's key table holds every key with its default)."""
 
 from __future__ import annotations
 
