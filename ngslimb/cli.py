@@ -44,7 +44,6 @@ INTERRUPTED = 130  # 128 + SIGINT, the shell's code for a command stopped by Ctr
 
 
 def _parse_sets(items: list[str]) -> dict:
-
     values = {}
     for item in items:
         key, sep, text = item.partition("=")
@@ -91,11 +90,9 @@ def _scene_and_folder(args):
 
 
 def _cmd_run(args) -> int:
-
     scene, out, checkpoint = _scene_and_folder(args)
     say = (lambda *a, **k: None) if args.quiet else print
-    _warn(scene)
-    out.mkdir(parents=True, exist_ok=True)
+    _warn(scene)  # the folder is made already (_writable_folder)
     if checkpoint is None:
         if clear_run(out):
             say(f"ngslimb: {out}/ held an earlier run: its files are replaced", file=sys.stderr)
@@ -117,7 +114,6 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_sweep(args) -> int:
-
     if args.workers is not None and args.scheduler:
         raise ParameterError("give --workers N or --scheduler ADDRESS, not both")
     engine = {"workers": args.workers, "scheduler": args.scheduler}
@@ -218,7 +214,6 @@ def _report(data: dict, res, out: Path, say) -> None:
 
 
 def _cmd_scenes(args) -> int:
-
     if args.name:
         print(commented_toml(as_scene(args.name)), end="")
         return 0
@@ -250,7 +245,6 @@ def _cmd_keys(args) -> int:
 
 
 def _cmd_plot(args) -> int:
-
     out = Path(args.dir)
     if not (out / "boundaries.npz").is_file():
         raise ParameterError(f"{out}: no boundaries.npz here (not an ngslimb output folder)")

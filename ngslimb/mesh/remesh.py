@@ -55,12 +55,10 @@ class _Entry:
 
 
 def _moving(settings: MeshSettings, sizing=None):
-
     return MovingMesh(settings, sizing=sizing)
 
 
 def _per_step(settings: MeshSettings, sizing=None):
-
     return MovingMesh(settings, fresh_each_step=True, sizing=sizing)
 
 

@@ -185,7 +185,6 @@ class Physics:
 
     # -- fields ---------------------------------------------------------------------------
     def _reads(self, value) -> frozenset:
-
         return value.names_used & set(self.fields) if isinstance(value, Expression) else frozenset()
 
     @property

@@ -111,7 +111,6 @@ def _solved_panels(path, states: _States, idx: list[int], draw) -> Path | None:
 
 
 def _mesh_png(path, history, states=None, **_):
-
     def draw(sol, ax):
         return plot_mesh(sol.domain, ax=ax).get_title()
 
@@ -119,7 +118,6 @@ def _mesh_png(path, history, states=None, **_):
 
 
 def _velocity_png(path, history, states=None, velocity_times=None, **_):
-
     t = np.asarray(history["t"], dtype=float)
     if velocity_times is None:
         idx = _spread(len(t), 2)

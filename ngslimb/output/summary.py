@@ -1,6 +1,6 @@
-"""Files a run writes: ``summary.json`` and ``boundaries.npz``; tables as CSV.
+"""``summary.json``: what a run reached, in one JSON file; :func:`save` writes it with ``boundaries.npz``.
 
-The first two files are the contract scripts rely on; fields are only ever added.
+The two files are the contract scripts rely on; fields are only ever added.
 """
 
 from __future__ import annotations

@@ -140,7 +140,6 @@ def key_table(scene=None) -> list[tuple[str, str, str]]:
 
 
 def _show(v) -> str:
-
     return toml_value(v)
 
 

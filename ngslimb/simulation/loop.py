@@ -273,7 +273,7 @@ class _Run:
             except NgslimbError as exc:
                 if status == "finished":
                     status, message = "failed", f"the last state could not be meshed or solved: {exc}"
-                rate = self.physics.S * b_end.area if self.physics.S_is_constant else None
+                rate = self._constant_rate(b_end)
         self._notify(self.history.arrive(st.nsteps, st.t, 0.0, b_end, solve, 0.0, rate, **self._field_state(solve)))
         return status, message
 
@@ -282,12 +282,16 @@ class _Run:
         ∫Ω S, which area_expected needs, without a Stokes solve (the user is waiting): S |Ω_h| for a
         constant S, else on the state's mesh, made as the run would have made it (one mesh)."""
         if self.physics.S_is_constant:
-            return None, self.physics.S * b.area
+            return None, self._constant_rate(b)
         try:
             return self.rhs.solve(t, b, mesh_only=True), None
         except NgslimbError as exc:
             log.warning("the last state could not be meshed for its growth integral: %s", exc)
             return None, None
+
+    def _constant_rate(self, b: Boundary) -> float | None:
+        """∫Ω S = S |Ω_h| for a constant S, which needs no mesh; None otherwise."""
+        return self.physics.S * b.area if self.physics.S_is_constant else None
 
     def _notify(self, frame: Frame) -> None:
         for ob in self.observers:

@@ -71,7 +71,6 @@ def parse_axis(text: str) -> tuple[str, list]:
 
 
 def _typed(text: str):
-
     return parse_value(text.strip()) if text.strip() else None
 
 

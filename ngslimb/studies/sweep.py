@@ -146,7 +146,6 @@ class SweepProgress:
     """
 
     def __init__(self, total: int, slots: int, stream=None, live: bool | None = None):
-
         self.total, self.slots = total, max(1, slots)
         self.stream = sys.stderr if stream is None else stream
         self.live = interactive(self.stream) if live is None else live

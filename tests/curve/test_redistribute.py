@@ -103,7 +103,6 @@ def test_the_keyhole_scene_is_a_valid_outline():
 
 
 def nl_scene(name):
-
     import ngslimb as nl
 
     return nl.Scene.from_toml(EXAMPLES / name)
