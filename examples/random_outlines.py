@@ -88,7 +88,7 @@ def run(seeds, sizes=SIZES, M=48, dt=2e-3, t_end=0.2, out=None) -> list[dict]:
             chord = np.linalg.norm(np.diff(P, axis=0), axis=1).mean()
             n_axis = max(2, round((P[-1, 1] - P[0, 1]) / chord))
             sc = scenes.Scene(f"random-{seed}-{R0:g}", shape={"kind": "points", "file": str(path.resolve())},
-                              numerics={"dt": dt * R0, "t_end": t_end, "n_axis": n_axis})
+                              numerics={"preset": "paper", "dt": dt * R0, "t_end": t_end, "n_axis": n_axis})
             t0 = time.perf_counter()
             try:
                 res = simulate(sc)

@@ -133,6 +133,11 @@ def _tol(base, tols):
     return [{**base, "tol": t} for t in tols]
 
 
+def _default(base):
+    """The default run (``numerics.preset = "default"``: the paper's scenes pin the paper's method)."""
+    return [{**base, "preset": "default"}]
+
+
 def _fixed(base, name, dts):
     return [{**base, "integrator": name, "dt": dt} for dt in dts]
 
@@ -145,7 +150,7 @@ def semicircle_settings(quick):
     """Runs of case (a); the first is the paper's setting."""
     m16, m32, m64 = ({"M": 16, "n_axis": 10}, {"M": 32, "n_axis": 20}, {"M": 64, "n_axis": 40})
     if quick:
-        return ([PAPER_SEMI] + _tol(m32, TOLS_SEMI_QUICK) + _fixed(m16, "euler", [1e-2])
+        return ([PAPER_SEMI] + _tol(m32, TOLS_SEMI_QUICK) + _default(m32) + _fixed(m16, "euler", [1e-2])
                 + _fixed(m16, "rk4", [0.1, 0.05])
                 + _adaptive(m16, "rk45", [1e-7], 0.05) + _fixed({**m16, **TH2}, "rk4", [0.1])
                 + _fixed({**m16, **MOVING}, "rk4", [0.1]) + _fixed({**m16, **CR2}, "rk4", [0.1]))
@@ -169,7 +174,7 @@ def semicircle_settings(quick):
         + _adaptive({**m16, **CR2}, "rk45", [1e-7], 0.05) + _adaptive({**m16, **SV2}, "rk45", [1e-7], 0.05)
         # One mesh per step, moved for the stages.
         + _fixed({**m32, **PER_STEP}, "rk4", [0.05]) + _adaptive({**m16, **PER_STEP}, "rk45", [1e-7], 0.05)
-        + _tol(m32, TOLS_SEMI)
+        + _tol(m32, TOLS_SEMI) + _default(m32)
     )
 
 
@@ -179,7 +184,7 @@ def bumps_settings(quick):
     t96 = {"M": 96, "n_axis": 20, **TH2_AL}
     g48 = {**t96, **PER_STEP, **GRADED, "M": 48}
     if quick:
-        return ([PAPER_BUMPS] + _tol(m48, TOLS_BUMPS_QUICK) + _fixed(m48, "euler", [1e-3])
+        return ([PAPER_BUMPS] + _tol(m48, TOLS_BUMPS_QUICK) + _default(m48) + _fixed(m48, "euler", [1e-3])
                 + _adaptive(m48, "rk23", [1e-4], 1e-3)
                 + _adaptive(t96, "rk23", [1e-4], 2e-3) + _adaptive({**t96, **CR2}, "rk23", [1e-4], 2e-3)
                 + _adaptive(g48, "rk23", [1e-3], 2e-3))
@@ -215,7 +220,7 @@ def bumps_settings(quick):
         + _adaptive(g48, "rk23", [1e-3, 1e-4, 1e-5], 2e-3) + _adaptive({**g48, "M": 72}, "rk23", [1e-4], 2e-3)
         + _adaptive({**g48, "M": 96}, "rk23", [1e-4, 1e-5], 2e-3) + _adaptive({**g48, "M": 144}, "rk23", [1e-5], 2e-3)
         + _adaptive({**g48, "M": 192}, "rk23", [1e-5, 1e-6], 2e-3)
-        + _tol(m48, TOLS_BUMPS)
+        + _tol(m48, TOLS_BUMPS) + _default(m48)
     )
 
 
@@ -251,7 +256,7 @@ def keyhole_settings(quick):
         # Graded by the estimate of the last solve.
         + _adaptive({**c48, **GRADED}, "rk23", [1e-4], 1e-3) + _adaptive({**c64, **GRADED}, "rk23", [1e-5, 1e-6], 1e-3)
         + _adaptive({**c64, **GRADED, "M": 96, "n_axis": 30}, "rk23", [1e-5], 1e-3)
-        + _tol({"M": 64, "n_axis": 20}, TOLS_KEY)
+        + _tol({"M": 64, "n_axis": 20}, TOLS_KEY) + _default({"M": 64, "n_axis": 20})
     )
 
 
@@ -277,6 +282,8 @@ def keyhole_scene(bumps, T):
 
 def describe(s) -> str:
     """Short name of a setting: element and geometry, resolution, integrator (or the tolerance asked for)."""
+    if s.get("preset") == "default":
+        return f"the default (numerics.tol_rel = 1e-3, from M={s['M']} n_axis={s['n_axis']})"
     if "tol" in s:
         return f"numerics.tol = {s['tol']:g} (from M={s['M']} n_axis={s['n_axis']})"
     short = {"mini": "MINI", "taylor-hood": "TH", "crouzeix-raviart": "CR", "scott-vogelius": "SV"}
@@ -356,10 +363,11 @@ def _reference(scene, levels, out, reuse, workers=0, label="three_bumps"):
     return got
 
 
-def _row(case, s, res, err, paper=False, estimate=np.nan, family=""):
-    if "tol" in s:  # the numerics.tol run's last family (ngslimb.accuracy.tol), without the numerics. prefix
+def _row(case, s, res, err, paper=False, estimate=np.nan, family="", tol=np.nan):
+    default = s.get("preset") == "default"
+    if "tol" in s or default:  # the numerics.tol run's last family (ngslimb.accuracy.tol), without the prefix
         keys = CONVEX_FAMILY if family == "convex" else FAMILY
-        s = {**s, **_short(keys), "rtol": np.nan}
+        s = {"tol": tol, **s, **_short(keys), "rtol": np.nan}
     return {
         "case": case, "setting": describe(s), "paper": paper,
         "element": s.get("element", "mini"), "order": s.get("order") or (2 if s.get("element") == "taylor-hood" else 1),
@@ -370,7 +378,7 @@ def _row(case, s, res, err, paper=False, estimate=np.nan, family=""):
         "dt": s.get("dt", np.nan) if "rtol" not in s else np.nan, "rtol": s.get("rtol", np.nan),
         "nsteps": res.nsteps, "nsolves": res.nsolves, "wall_s": res.wall_time, "status": res.status,
         "error": err, "message": "" if res.status == "finished" else res.message,
-        "tol": s.get("tol", np.nan), "estimate": estimate,
+        "tol": s.get("tol", np.nan), "estimate": estimate, "default": default,
     }
 
 
@@ -387,7 +395,7 @@ def _sweep(case, scene, settings, error, workers=0):
         err = error(r["final_boundary"]) if ok else np.nan
         st = _stats(r)
         rows.append(_row(case, s, st, err, paper=k == 0, estimate=r.get("error_estimate", np.nan),
-                         family=r.get("tol_family", "")))
+                         family=r.get("tol_family", ""), tol=r.get("tol_value", np.nan)))
         flag = "" if ok else f"  [{r['status']}: {r['message']}]"
         print(f"  {case}: {describe(s):<70s} {st.wall_time:7.2f} s  error {err:.2e}{flag}", flush=True)
     return rows
@@ -439,7 +447,8 @@ def tol_table(rows) -> list:
         if not np.isfinite(r["tol"]):
             continue
         best = fastest_below(rows, r["error"]) if np.isfinite(r["error"]) else None
-        out.append({"tol": r["tol"], "error": r["error"], "estimate": r["estimate"], "wall_s": r["wall_s"],
+        out.append({"tol": r["tol"], "default": r["default"], "error": r["error"], "estimate": r["estimate"],
+                    "wall_s": r["wall_s"],
                     "met": bool(r["error"] <= r["tol"]), "best": best,
                     "ratio": r["wall_s"] / best["wall_s"] if best else np.nan})
     return out
@@ -447,7 +456,8 @@ def tol_table(rows) -> list:
 
 def _print_tol(title, table):
     print(f"\n### numerics.tol: {title}\n")
-    cells = [[f"{t['tol']:g}", f"{t['error']:.2e}", f"{t['estimate']:.2e}", "yes" if t["met"] else "NO",
+    cells = [[f"{t['tol']:.2g}" + (" (the default)" if t["default"] else ""), f"{t['error']:.2e}",
+              f"{t['estimate']:.2e}", "yes" if t["met"] else "NO",
               f"{t['wall_s']:.2f}", t["best"]["setting"] if t["best"] else "none as accurate",
               f"{t['best']['wall_s']:.2f}" if t["best"] else "", f"{t['ratio']:.1f}×" if t["best"] else ""]
              for t in table]
@@ -484,7 +494,11 @@ def plot(cases, path):
         # The tol runs that end on the same setting (the same error) are labelled once, with their range of tol.
         same = {}
         for r in rows:
-            if r["status"] == "finished" and np.isfinite(r["error"]) and np.isfinite(r["tol"]):
+            if r["status"] == "finished" and np.isfinite(r["error"]) and r["default"]:
+                ax.loglog(r["wall_s"], max(r["error"], 1e-16), "P", color="crimson", mec="k", ms=13, zorder=7)
+                ax.annotate("default", (r["wall_s"], r["error"]), textcoords="offset points", xytext=(6, -10),
+                            fontsize=7, color="crimson")
+            elif r["status"] == "finished" and np.isfinite(r["error"]) and np.isfinite(r["tol"]):
                 ax.loglog(r["wall_s"], max(r["error"], 1e-16), "X", color="k", ms=10, zorder=6)
                 same.setdefault(f"{r['error']:.3e}", []).append(r)
         for group in same.values():
@@ -522,6 +536,8 @@ def plot(cases, path):
           plt.Line2D([], [], color="k", lw=0.8, label="Pareto front"),
           plt.Line2D([], [], ls="", marker="*", color="gold", mec="k", ms=12, label="paper's setting"),
           plt.Line2D([], [], ls="", marker="X", color="k", ms=9, label="numerics.tol (its whole cost)"),
+          plt.Line2D([], [], ls="", marker="P", color="crimson", mec="k", ms=10,
+                     label="the default: tol_rel = 1e-3 (its whole cost)"),
           plt.Line2D([], [], color="grey", ls=":", label="reference uncertainty")]
     fig.legend(handles=h, fontsize=8, loc="center left", bbox_to_anchor=(1.0, 0.5))
     fig.tight_layout()
@@ -531,7 +547,7 @@ def plot(cases, path):
 
 FIELDS = ["case", "setting", "paper", "pareto", "element", "order", "curved", "curvature", "kappa_at", "redistribute",
           "mesh_size", "M", "n_axis", "integrator", "dt", "rtol", "nsteps", "nsolves", "wall_s", "status", "error",
-          "message", "tol", "estimate"]
+          "message", "tol", "estimate", "default"]
 
 
 def main(argv=None):

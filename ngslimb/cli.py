@@ -26,6 +26,8 @@ from pathlib import Path
 
 from ._version import __version__
 from .accuracy.driver import simulate
+from .accuracy.preset import AUTO
+from .accuracy.tol import tolerance_of, tolerance_rel
 from .errors import NgslimbError, ParameterError
 from .output.checkpoint import FILENAME, read_checkpoint
 from .output.figures import redraw
@@ -99,8 +101,13 @@ def _cmd_run(args) -> int:
         scene.write_toml(out / "scene.toml")
     n = scene.numerics
     start = f", resuming at step {checkpoint.step} (t = {checkpoint.t:.6g})" if checkpoint else ""
-    say(f"ngslimb {__version__}: {scene.name}, M = {scene.make_boundary().M}, dt = {n['dt']:g}, "
-        f"t_end = {n['t_end']:g}{start}")
+    tol = tolerance_of(scene)
+    how = f"M = {scene.make_boundary().M}, dt = {n['dt']:g}"
+    if tol > 0:
+        asked = f"tol = {tol:.3g}" if n["tol"] > 0 else f"tol_rel = {tolerance_rel(scene):g} (tol = {tol:.3g})"
+        how = (asked + (": the default; ngslimb chooses M, the element and the steps (numerics.preset = \"paper\": "
+                        "the paper's method)" if n["tol_rel"] == AUTO and n["tol"] == 0 else ""))
+    say(f"ngslimb {__version__}: {scene.name}, {how}, t_end = {n['t_end']:g}{start}")
     observers = attach(scene, out, progress=False if args.quiet else True, append=checkpoint is not None)
     with _one_interrupt():
         res = simulate(scene, observers=observers, resume=checkpoint)
@@ -186,11 +193,12 @@ def _report(data: dict, res, out: Path, say) -> None:
     """The few numbers of a run worth a glance, from its summary.json."""
     (x0, y0), (xM, yM) = data["endpoints"]
     expected = data["area_expected"]
-    say(f"  end points ({x0:.6g}, {y0:.7g}), ({xM:.6g}, {yM:.7g}); area {data['area']:.7g}"
+    est = data.get("error_estimate")
+    error = "" if not est or est["total"] is None else f" ± {est['total']:.2g}"
+    say(f"  end points ({x0:.6g}, {y0:.7g}), ({xM:.6g}, {yM:.7g}){error}; area {data['area']:.7g}"
         + (f" (expected {expected:.7g})" if expected is not None else ""))
     if "radius_exact" in data:
         say(f"  exact radius {data['radius_exact']:.7g}, max radial error {data['max_radial_error']:.3g}")
-    est = data.get("error_estimate")
     if est:
         say(f"  estimated error at t = {data['t_end']:.6g}: {_g(est['total'])} (time {_g(est['time'])}, "
             f"space {_g(est['space'])}); companions {est['cost_s']:.2f} s")
@@ -202,7 +210,7 @@ def _report(data: dict, res, out: Path, say) -> None:
     first = data.get("resumed_from_step")
     if not first:
         say(f"  {data['steps']} steps, {data['solves']} solves, {data['ms_per_step']:.2f} ms/step, "
-            f"{data['wall_time_s']:.2f} s; results in {out}/")
+            f"{data['wall_time_s']:.2f} s; results in {out}/" + (f"; error{error}" if error else ""))
         return
     # Resumed: this run's steps and their cost, then every step from 0 (if the earlier cost is known).
     say(f"  this run: steps {first + 1}-{data['steps']} ({data['steps'] - first} steps), {data['solves']} solves, "

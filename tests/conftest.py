@@ -111,7 +111,7 @@ def relaxing_ellipse():
 
     return nl.Scene(name="ellipse", shape={"kind": "half-ellipse", "M": 16, "a": 1.0, "b": 1.6},
                     physics={"mu": 1.0, "S": 0.0, "gamma": 1.0},
-                    numerics={"dt": 0.004, "t_end": 0.2, "n_axis": 10})
+                    numerics={"preset": "paper", "dt": 0.004, "t_end": 0.2, "n_axis": 10})
 
 
 def companions_semicircle(**values):

@@ -22,6 +22,7 @@ from ..simulation.loop import simulate_once
 from ..simulation.observers import Checkpoint, Observer
 from ..simulation.result import Result
 from .estimate import ESTIMATES
+from .preset import AUTO
 from .tol import run_to_tolerance, tolerance_of
 
 __all__ = ["simulate"]
@@ -66,6 +67,11 @@ def simulate(scene, *, integrator=None, solver=None, callback=None, observers=()
     if numerics:
         scene = scene.replace(**numerics)
     tol = tolerance_of(scene)
+    limit = scene.numerics["time_limit"]
+    deadline = wall0 + limit if limit > 0 else None
+    if tol == 0 and scene.numerics["tol_rel"] == AUTO:
+        # The run's scene says what it was: no tolerance (its scene.toml repeats it whatever the default becomes).
+        scene = scene.with_values({"numerics.tol_rel": 0.0})
     if tol > 0:
         if resume is not None:
             raise ParameterError("numerics.tol chooses the run's M and rtol afresh: it does not resume; set "
@@ -75,27 +81,35 @@ def simulate(scene, *, integrator=None, solver=None, callback=None, observers=()
         held = [_Unfinished(ob) for ob in observers]
 
         def one(sc, final, above=None):
-            return simulate(sc, integrator=integrator, solver=solver, callback=callback if final else None,
-                            observers=held if final else (), estimate_above=above)
+            return _estimated(sc, integrator, solver, callback if final else None, held if final else (), None,
+                              above, deadline)
 
-        return _finished(run_to_tolerance(scene, tol, one), observers, wall0)
+        return _finished(run_to_tolerance(scene, tol, one, deadline=deadline), observers, wall0)
+    return _finished(_estimated(scene, integrator, solver, callback, [_Unfinished(ob) for ob in observers], resume,
+                                estimate_above, deadline), observers, wall0)
+
+
+def _estimated(scene, integrator, solver, callback, observers, resume, estimate_above, deadline) -> Result:
+    """One run, and its companions where ``numerics.estimate`` asks for them (observers' finish not called)."""
     estimator = ESTIMATES.lookup(scene.numerics["estimate"])
     if not estimator.active:
         return simulate_once(scene, integrator=integrator, solver=solver, callback=callback, observers=observers,
-                             resume=resume)
+                             resume=resume, deadline=deadline)
     # Too few points for the companions is bad input: say so before the run (ParameterError).
     estimator.check(scene.make_boundary() if resume is None else Boundary(resume.points))
-    res = simulate_once(scene, integrator=integrator, solver=solver, callback=callback,
-                        observers=[_Unfinished(ob) for ob in observers], resume=resume)
-    # Under numerics.tol (estimate_above given) a failed run is run again, not estimated.
-    wanted = estimate_above is None or res.status == "finished"
+    res = simulate_once(scene, integrator=integrator, solver=solver, callback=callback, observers=observers,
+                        resume=resume, deadline=deadline)
+    # Under numerics.tol (estimate_above given) a failed run is run again, not estimated; a run stopped at the
+    # time limit has no time left for its companions.
+    wanted = (estimate_above is None or res.status == "finished") and not res.time_limited
     if wanted and not res.interrupted and len(res.t) > 1:
         # Companion runs of the same scene (ngslimb.accuracy.estimate), with the same overrides.
         res.estimate = estimator.estimate(
-            scene, res, lambda sc, start, integ: simulate_once(sc, integrator=integ, solver=solver, resume=start),
+            scene, res, lambda sc, start, integ: simulate_once(sc, integrator=integ, solver=solver, resume=start,
+                                                               deadline=deadline),
             skip_time_above=estimate_above)
         res.diagnostics.update(res.estimate.columns(res.diagnostics["step"]))
-    return _finished(res, observers, wall0)
+    return res
 
 
 def _finished(res: Result, observers, wall0: float) -> Result:

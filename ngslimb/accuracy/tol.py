@@ -69,9 +69,10 @@ from ..curve.spline import plane_curvature
 from ..errors import ParameterError
 from ..stepping.integrator import get_integrator
 from .estimate import nominal_order
+from .preset import AUTO, PILOT_M_MIN, PRESETS
 
-__all__ = ["FAMILY", "CONVEX_FAMILY", "MAX_RUNS", "is_convex", "tolerance_of", "check", "family_of", "plan",
-           "axis_edges", "run_to_tolerance"]
+__all__ = ["FAMILY", "CONVEX_FAMILY", "MAX_RUNS", "is_convex", "tolerance_of", "tolerance_rel", "pilot_M", "check",
+           "family_of", "plan", "axis_edges", "run_to_tolerance"]
 
 log = logging.getLogger(__name__)
 
@@ -104,13 +105,22 @@ M_MIN, M_MAX = 12, 4096
 RTOL_MIN = 1e-10
 
 
+def tolerance_rel(scene) -> float:
+    """``numerics.tol_rel`` of `scene`, ``"auto"`` read as its preset's (0: none)."""
+    rel = scene.numerics["tol_rel"]
+    return PRESETS.lookup(scene.numerics["preset"]).tolerance_rel(scene) if rel == AUTO else float(rel)
+
+
 def tolerance_of(scene) -> float:
     """The absolute tolerance of a scene: ``numerics.tol``, or ``tol_rel`` × the bud's size (0: off).
 
-    The size is the larger of Γ1(0)'s height (|y_M − y_0|) and width (max x).
+    The size is the larger of Γ1(0)'s height (|y_M − y_0|) and width (max x). ``tol_rel = "auto"``
+    is the preset's (:func:`ngslimb.accuracy.preset.Preset.tolerance_rel`); a ``tol`` > 0 wins over it.
     """
     n = scene.numerics
     tol, rel = n["tol"], n["tol_rel"]
+    if rel == AUTO:
+        rel = 0.0 if tol > 0 else tolerance_rel(scene)
     for key, v in (("tol", tol), ("tol_rel", rel)):
         if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
             raise ParameterError(f"numerics.{key} must be a number >= 0 (0: off), got {v!r}")
@@ -119,6 +129,15 @@ def tolerance_of(scene) -> float:
     if rel > 0:
         return float(rel * bud_size(scene.make_boundary().points))
     return float(tol)
+
+
+def pilot_M(scene, M0: int) -> int:
+    """The accurate family's first M: the scene's `M0`, or under the preset's own tolerance (``tol_rel =
+    "auto"``) its ``pilot_fraction`` of it, at least ``PILOT_M_MIN`` (:mod:`ngslimb.accuracy.preset`)."""
+    n = scene.numerics
+    if n["tol_rel"] != AUTO or n["tol"] > 0:
+        return M0
+    return min(M0, max(PILOT_M_MIN, round(PRESETS.lookup(n["preset"]).pilot_fraction * M0)))
 
 
 def bud_size(points) -> float:
@@ -165,7 +184,8 @@ def family_of(scene, family: dict = FAMILY) -> dict:
 
 
 def plan(M: int, rtol: float, est, tol: float, unit: int = 1, exponent: float = SPACE_EXPONENT,
-         M0: int | None = None, step_exponent: int = 3, size: float | None = None) -> dict:
+         M0: int | None = None, step_exponent: int = 3, size: float | None = None,
+         M_at_most: int | None = None) -> dict:
     """The next run's M and rtol (and their predicted errors) from a run's estimate `est` at M, rtol;
     the spatial error taken as M^−exponent.
 
@@ -184,7 +204,7 @@ def plan(M: int, rtol: float, est, tol: float, unit: int = 1, exponent: float = 
     accuracy-limited run (the traced outline at M = 64: a time error of 2.65e−2 at
     rtol = 1e−3 asked for rtol = 8.8e−7 by the rtol^½ law, which ended 56 times under the
     tolerance at 242 s; the linear law asks for 2.6e−5, measured 7.3e−5 of time error at
-    M = 128 in 130 s).
+    M = 128 in 130 s). `M_at_most` bounds the next M (a pilot below the scene's M goes through it).
     """
     half = 0.5 * tol
     space, tm = float(est.space[-1]), float(est.time[-1])
@@ -192,7 +212,7 @@ def plan(M: int, rtol: float, est, tol: float, unit: int = 1, exponent: float = 
     # A multiple of M0/2: an outline made of pieces with M-proportional point counts (three-bumps' five
     # arcs: every multiple of 24) keeps a point where its pieces meet. Measured on three-bumps (TH2, rk23):
     # M = 96 is 8.7e-4 from the reference, M = 123 3.5e-3, M = 128 1.1e-3.
-    M_new = int(min(max(unit * math.ceil(M_new / unit), M_MIN), M_MAX))
+    M_new = int(min(max(unit * math.ceil(M_new / unit), M_MIN), M_MAX, M_at_most or M_MAX))
     law = 1.0 if size is not None and tm > SAWTOOTH * rtol * size else TIME_EXPONENT
     rtol_new = rtol if not tm > half else rtol * (half / tm) ** (1.0 / law)
     cap = PILOT_RTOL if M0 is None or M_new <= M0 else PILOT_RTOL * (M0 / M_new) ** step_exponent
@@ -201,7 +221,7 @@ def plan(M: int, rtol: float, est, tol: float, unit: int = 1, exponent: float = 
             "time": tm * (rtol_new / rtol) ** law}
 
 
-def run_to_tolerance(scene, tol: float, run):
+def run_to_tolerance(scene, tol: float, run, deadline: float | None = None):
     """The pilot, then runs planned from the last one's estimate until it meets `tol` (module docstring).
 
     Parameters
@@ -212,6 +232,10 @@ def run_to_tolerance(scene, tol: float, run):
     run : callable ``run(scene, final, above) -> Result``
         Runs one scene (``final``: a run that may be the result, which gets the observers;
         ``above``: ``simulate``'s `estimate_above`, or None).
+    deadline : float, optional
+        The ``time.perf_counter()`` value of ``numerics.time_limit`` (`run` stops its runs
+        there): no run starts after it, and a search it cuts short ends with its best
+        finished run, the one of the smallest estimate, and says so.
 
     Returns
     -------
@@ -226,34 +250,51 @@ def run_to_tolerance(scene, tol: float, run):
     check(scene)
     b0 = scene.make_boundary()
     M0, n_axis0, size = b0.M, scene.numerics["n_axis"], bud_size(b0.points)
-    families = [("accurate", FAMILY, M0)]
+    families = [("accurate", FAMILY, pilot_M(scene, M0))]
     if is_convex(b0.points):
         families.insert(0, ("convex", CONVEX_FAMILY, max(M_MIN, M0 // 2)))
-    runs = []
+    runs, results = [], []
     for name, keys, M in families:
         # Every family but the last hands over when its estimates do not hold.
-        res, held = _runs_of_family(scene, tol, run, name, keys, M, M0, n_axis0, size, runs,
-                                    may_hand_over=name != families[-1][0])
-        if held:
+        res, held = _runs_of_family(scene, tol, run, name, keys, M, M0, n_axis0, size, runs, results,
+                                    may_hand_over=name != families[-1][0], deadline=deadline)
+        if held or _out_of_time(deadline):
             break
         log.info("numerics.tol = %g: the %s family's estimate is not to be trusted here; the accurate family next",
                  tol, name)
-    last = runs[-1]
+    timed_out = _out_of_time(deadline) and not (res.status == "finished" and runs[-1]["estimate"] <= tol)
+    if timed_out:
+        # The best finished run so far, the smallest estimate (the last, cut short, may have none).
+        done = [i for i, r in enumerate(results) if r.status == "finished" and np.isfinite(runs[i]["estimate"])]
+        if done:
+            res = results[min(done, key=lambda i: runs[i]["estimate"])]
+        res.time_limited = True
+    last = next(r for r, x in zip(runs, results, strict=True) if x is res)
     met = res.status == "finished" and last["estimate"] <= tol
-    res.tolerance = {"tol": tol, "met": bool(met), "runs": runs}
-    what = (f"numerics.tol = {tol:g}: {len(runs)} run(s), the last in the {last['family']} family at "
+    res.tolerance = {"tol": tol, "met": bool(met), "runs": runs, "time_limited": bool(timed_out)}
+    which = "the last" if last is runs[-1] else f"the result run {runs.index(last) + 1}"
+    bound = "" if last["time_estimated"] else "at least "  # its spatial part alone, the time companion not run
+    what = (f"numerics.tol = {tol:g}: {len(runs)} run(s), {which} in the {last['family']} family at "
             f"M = {last['M']}, n_axis = {last['n_axis']}, rtol = {last['rtol']:.3g}; estimated error "
-            f"{last['estimate']:.3g}")
+            f"{bound}{last['estimate']:.3g}")
+    if timed_out:
+        what += f", above tol {tol:.3g}: time limit reached" if res.status == "finished" else ": time limit reached"
     if res.status == "finished":
-        res.message = f"{res.message}; {what}" + ("" if met else ", ABOVE the tolerance (not met in the runs allowed)")
+        above = ", ABOVE the tolerance (not met in the runs allowed)"
+        res.message = f"{res.message}; {what}" + ("" if met or timed_out else above)
     else:
         res.message = f"{res.message} ({what})"
     return res
 
 
-def _runs_of_family(scene, tol, run, name, keys, M, M0, n_axis0, size, runs, may_hand_over):
-    """Up to :data:`MAX_RUNS` runs of one family from M, each planned from the last one's estimate; appends
-    ``{M, n_axis, rtol, estimate, seconds, family}`` of each to `runs`. Returns the last result and whether
+def _out_of_time(deadline: float | None) -> bool:
+    return deadline is not None and time.perf_counter() >= deadline
+
+
+def _runs_of_family(scene, tol, run, name, keys, M, M0, n_axis0, size, runs, results, may_hand_over, deadline):
+    """Up to :data:`MAX_RUNS` runs of one family from M, each planned from the last one's estimate (none after
+    the `deadline`); appends ``{M, n_axis, rtol, estimate, seconds, family}`` of each to `runs`, and its result
+    to `results`. Returns the last result and whether
     the family's estimates held: with `may_hand_over`, a run that failed or whose observed spatial order is
     below its nominal one (a shape it does not resolve) ends the family's runs, not holding."""
     family = {**family_of(scene, keys), "numerics.tol": 0.0, "numerics.tol_rel": 0.0, "numerics.estimate": "companions"}
@@ -261,6 +302,9 @@ def _runs_of_family(scene, tol, run, name, keys, M, M0, n_axis0, size, runs, may
     exponent = nominal_order(num) - 0.5
     step_exponent = (num.integrator.error_order or num.integrator.order) + 1
     rtol, M_pilot, full = PILOT_RTOL, M, False
+    # Below the scene's M (the preset's pilot, pilot_M), the accurate family's runs go through the scene's M, and
+    # rtol's cap is the scene's M's (no tighter than a pilot there would have had).
+    rung = M0 if name == "accurate" and M < M0 else None
     for k in range(MAX_RUNS):
         n_axis = axis_edges(M, M0, n_axis0)
         # A run that may not be the last is not given its time companion where its spatial estimate alone is
@@ -276,10 +320,13 @@ def _runs_of_family(scene, tol, run, name, keys, M, M0, n_axis0, size, runs, may
         reached = float(est.space[-1] if skipped else est.total[-1]) if est is not None else math.nan
         runs.append({"M": int(M), "n_axis": int(n_axis), "rtol": float(rtol), "estimate": reached,
                      "seconds": time.perf_counter() - t0, "family": name, "time_estimated": not skipped})
+        results.append(res)
         log.info("numerics.tol = %g, %s family, run %d: M = %d, n_axis = %d, rtol = %.3g: estimated error %s%.3g%s",
                  tol, name, k + 1, M, n_axis, rtol, "at least " if skipped else "", reached,
                  " (its spatial part; the time companion not run)" if skipped else "")
         ok = res.status == "finished" and np.isfinite(reached)
+        if _out_of_time(deadline):
+            return res, True
         if may_hand_over and (not ok or est.order_observed < est.order_space - 0.5):
             return res, False
         finer = _finer(res, est, M, rtol) if k + 1 < MAX_RUNS else None
@@ -290,8 +337,9 @@ def _runs_of_family(scene, tol, run, name, keys, M, M0, n_axis0, size, runs, may
             continue
         if not ok or reached <= tol:
             break
-        p = plan(M, rtol, est, tol, unit=max(1, M0 // 2), exponent=exponent, M0=M_pilot,
-                 step_exponent=step_exponent, size=size)
+        # Up from a pilot below the scene's M (pilot_M), the scene's M first: the law fitted there is rough.
+        p = plan(M, rtol, est, tol, unit=max(1, M0 // 2), exponent=exponent, M0=max(M_pilot, rung or 0),
+                 step_exponent=step_exponent, size=size, M_at_most=rung if rung is not None and M < rung else None)
         if (p["M"], p["rtol"]) == (M, rtol):
             if not skipped:  # (the last run allowed is never skipped)
                 break  # at the bounds: nothing more to refine

@@ -60,7 +60,7 @@ from .figures import check_figures, fields_figure, write_figures
 from .summary import save, summary
 from .vtk import PVDIndex, read_pvd, write_solution_vtu
 
-__all__ = ["RunWriter", "save_result", "clear_run", "RUN_FILES"]
+__all__ = ["RunWriter", "save_result", "write_scene", "clear_run", "RUN_FILES"]
 
 log = logging.getLogger(__name__)
 
@@ -120,7 +120,7 @@ def save_result(res, out_dir, *, vtk: bool | None = None, figures=None, animatio
     out.mkdir(parents=True, exist_ok=True)
     clear_run(out)
     sc, o = res.scene, res.scene.output
-    sc.write_toml(out / "scene.toml")
+    write_scene(res, out)
     save(res, out)
     write_diagnostics(out / CSV_NAME, res.diagnostics)
     write_checkpoint(res.checkpoint, out / "checkpoint.npz")
@@ -134,6 +134,18 @@ def save_result(res, out_dir, *, vtk: bool | None = None, figures=None, animatio
                   velocity_times=o["velocity_times"] or None,
                   animation=o["animation"] if animation is None else animation)
     return out
+
+
+def write_scene(res, out_dir) -> Path:
+    """``scene.toml``: the scene the result ran, every key written, so that ``ngslimb run DIR/scene.toml``
+    repeats it whatever the defaults become (under ``numerics.tol``: the chosen run, with its companions)."""
+    path = Path(out_dir) / "scene.toml"
+    head = ""
+    if res.tolerance is not None:
+        head = (f"# The run numerics.tol = {res.tolerance['tol']:.6g} chose (summary.json's \"tolerance\" lists "
+                f"the runs): running this file repeats it, with its error estimate.\n")
+    path.write_text(head + res.scene.to_toml(), encoding="utf-8")
+    return path
 
 
 def _series_from(res, out: Path) -> None:
@@ -209,6 +221,7 @@ class RunWriter(Observer):
             for rel in earlier.files:
                 (out / rel).unlink(missing_ok=True)
         self._first = self._last = None
+        self._scene = scene
         self._csv_steps: set[int] = set()
         pvd_entries = []
         path = out / CSV_NAME
@@ -265,6 +278,15 @@ class RunWriter(Observer):
         if self._csv is not None:
             self._csv.close()
             self._csv = None
+        write_scene(result, self.out_dir)
+        if result.scene is not getattr(self, "_scene", result.scene) and not self.append:
+            # The result is not the run whose states came last (numerics.tol's best run, at its time limit):
+            # its own table, and no snapshots of the other.
+            write_diagnostics(self.out_dir / CSV_NAME, result.diagnostics)
+            for rel in self._pvd.files:
+                (self.out_dir / rel).unlink(missing_ok=True)
+            (self.out_dir / PVD_NAME).unlink(missing_ok=True)
+            self._pvd, self._last = PVDIndex(self.out_dir / PVD_NAME, []), None
         if result.estimate is not None:
             add_estimate(self.out_dir / CSV_NAME, result)
         history = self._save(result)

@@ -14,17 +14,18 @@ __all__ = ["BUILTIN", "DESCRIPTIONS", "load", "as_scene"]
 
 
 BUILTIN = {
-    # SPEC §4.1: the expanding semicircle, the paper's run.
+    # The paper's two cases pin the paper's method (numerics.preset): they reproduce its runs whatever the
+    # default numerics become. SPEC §4.1: the expanding semicircle, the paper's run.
     "semicircle": dict(
         shape={"kind": "semicircle", "M": 32, "R0": 1.0},
         physics={"mu": 1.0, "S": 2.0, "gamma": 1.0},
-        numerics={"dt": 5e-3, "t_end": 0.5, "n_axis": 20},
+        numerics={"preset": "paper", "dt": 5e-3, "t_end": 0.5, "n_axis": 20},
     ),
     # SPEC §4.2: the non-convex bud, 48 points, the documented reading.
     "three-bumps": dict(
         shape={"kind": "three-bumps", "M": 48, "reading": "out-in-out"},
         physics={"mu": 1.0, "S": 2.0, "gamma": 0.5},
-        numerics={"dt": 1e-4, "t_end": 0.18, "n_axis": 20},
+        numerics={"preset": "paper", "dt": 1e-4, "t_end": 0.18, "n_axis": 20},
     ),
     # Beyond the paper (its §2 biology): growth concentrated near the distal tip (1, 0)
     # and a surface tension weaker there (the epithelium under the AER), so the bud

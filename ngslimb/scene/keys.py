@@ -65,7 +65,14 @@ MEANING = {
                     "moving mesh / rk45 while its estimates hold, then curved P2 / quintic / arclength, points "
                     "following the bends (chord_turning 2) / rk23 / one mesh per step, graded by the estimate "
                     "(mesh_size); 0: off",
-    "numerics.tol_rel": "numerics.tol relative to the bud's size (the larger of its height and width); 0: off",
+    "numerics.tol_rel": ("numerics.tol relative to the bud's size (the larger of its height and width); 0: off; "
+                         "auto: the preset's (1e-3 under preset = default where the scene sets no method key)"),
+    "numerics.preset": ("default (a scene that sets none of element, order, integrator, curved, curvature, kappa_at, "
+                        "surface_tension, redistribute, motion, chord_band, chord_turning, mesh_size, remesh and "
+                        "has no fields is run to tol_rel = 1e-3 with its error estimate; else as written) or paper "
+                        "(the paper's method for every key left at its default, no tolerance)"),
+    "numerics.time_limit": ("wall seconds the run may take (numerics.tol: all its runs); a run that reaches it stops "
+                            "with what it has, and under tol ends with its best result and says so; 0: no limit"),
     "numerics.max_chord_change": "refuse a step that would change a chord of Γ1 by more than this fraction of its "
                                  "length (a fold starting): a fixed step fails naming the Δt that would do, an "
                                  "adaptive one is shortened to it; 0: off",

@@ -18,6 +18,7 @@ from pathlib import Path
 from types import MappingProxyType
 
 from ..accuracy.estimate import ESTIMATES
+from ..accuracy.preset import PRESETS
 from ..curve.boundary import Boundary
 from ..curve.shapes import SHAPES, right_angle_warnings
 from ..errors import BoundaryError, ParameterError
@@ -120,8 +121,11 @@ class Scene:
         info = check_physics(p["mu"], p["S"], p["gamma"], p["f"], tuple(s.name for s in specs))
         object.__setattr__(self, "_physics_info", info)
         object.__setattr__(self, "_numerics", compose(self.numerics, gamma_uses_s=info.gamma_uses_s))
-        # numerics.estimate drives runs above the loop (ngslimb.accuracy.tol): its name is checked here.
+        # numerics.estimate, preset and time_limit drive runs above the loop (ngslimb.accuracy): checked here.
         ESTIMATES.lookup(self.numerics["estimate"])
+        PRESETS.lookup(self.numerics["preset"])
+        if self.numerics["time_limit"] < 0:
+            raise ParameterError(f"numerics.time_limit must be >= 0 (0: no limit), got {self.numerics['time_limit']!r}")
 
     @property
     def physics_info(self):

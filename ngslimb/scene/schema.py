@@ -68,7 +68,9 @@ NUMERICS = {
     "wave_check": (bool, True),  # stop when a grid-scale wave of Γ1 grows step after step (Δt above the limit)
     "estimate": (str, "none"),  # error estimates from companion runs (ngslimb.accuracy.estimate): none or companions
     "tol": (float, 0.0),  # wanted accuracy of the boundary positions (a length); ngslimb chooses M, rtol, ...; 0: off
-    "tol_rel": (float, 0.0),  # the same relative to the bud's size (its height or width); 0: off
+    "tol_rel": (float, AUTO),  # the same relative to the bud's size (its height or width); 0: off; auto: the preset's
+    "preset": (str, "default"),  # tol_rel = "auto" is "default": 1e-3 unless the scene sets its method; "paper": 0
+    "time_limit": (float, 0.0),  # wall seconds a run (all runs of numerics.tol) may take; 0: no limit
     "inverse": (str, "umfpack"),
 }
 
@@ -105,7 +107,7 @@ def _is_num(value) -> bool:
 def coerce(key: str, typ, value):
     """Check `value` against `typ` (ints are accepted as floats); ParameterError if it does not fit."""
     if typ is float:
-        if value == AUTO and key == "numerics.maxh":
+        if value == AUTO and key in ("numerics.maxh", "numerics.tol_rel"):
             return value
         if not _is_num(value):
             raise ParameterError(f"{key}: expected a number, got {value!r}")

@@ -41,7 +41,7 @@ log = logging.getLogger(__name__)
 
 
 def simulate_once(scene, *, integrator=None, solver=None, callback=None, observers=(),
-                  resume: Checkpoint | None = None) -> Result:
+                  resume: Checkpoint | None = None, deadline: float | None = None) -> Result:
     """Run a scene once: a mesh and a Stokes solve per stage, the boundary moved by (27).
 
     Parameters
@@ -61,6 +61,9 @@ def simulate_once(scene, *, integrator=None, solver=None, callback=None, observe
         progress bars, and the result at the end (``finish``).
     resume : Checkpoint, optional
         Go on from this state instead of Γ1(0); steps are numbered on from it.
+    deadline : float, optional
+        A ``time.perf_counter()`` value the run stops at (after the step it is taking; status
+        "stopped", ``time_limited``); None: ``numerics.time_limit`` seconds from now, if set.
 
     Returns
     -------
@@ -74,10 +77,13 @@ def simulate_once(scene, *, integrator=None, solver=None, callback=None, observe
         For a scene asking for ``numerics.tol`` (or ``tol_rel``).
     """
     wall0 = time.perf_counter()
-    if scene.numerics["tol"] or scene.numerics["tol_rel"]:
+    if scene.numerics["tol"] or scene.numerics["tol_rel"] not in (0, "auto"):
         raise ParameterError("numerics.tol chooses several runs: ngslimb.simulate runs them "
                              "(ngslimb.accuracy.driver), this function runs one")
-    run = _Run(scene, scene.compose(integrator=integrator, solver=solver), resume, observers, callback)
+    limit = scene.numerics["time_limit"]
+    if deadline is None and limit > 0:
+        deadline = wall0 + limit
+    run = _Run(scene, scene.compose(integrator=integrator, solver=solver), resume, observers, callback, deadline)
     res = run.execute()
     res.wall_time = time.perf_counter() - wall0
     (log.info if res.status == "finished" else log.warning)(
@@ -91,9 +97,9 @@ def simulate_once(scene, *, integrator=None, solver=None, callback=None, observe
 class _Run:
     """One run's parts and its loop (see the module docstring)."""
 
-    def __init__(self, scene, num, resume, observers, callback):
+    def __init__(self, scene, num, resume, observers, callback, deadline=None):
         self.scene, self.num, self.resume = scene, num, resume
-        self.observers, self.callback = list(observers), callback
+        self.observers, self.callback, self.deadline = list(observers), callback, deadline
         self.res = Result(scene=scene, timings=dict.fromkeys(PHASES, 0.0), numerics=num.describe())
         self.physics = scene.make_physics()
         start = Start.of(scene, resume)
@@ -207,6 +213,11 @@ class _Run:
             return "failed", f"step {self.n}, t = {st.t:.6g}: {warning}"
         if self.callback is not None and self.callback(st) is False:
             return "stopped", f"stopped by the callback after step {self.n} (t = {st.t:.6g})"
+        if self.deadline is not None and time.perf_counter() >= self.deadline and not self.schedule.done(self.n, st.t):
+            self.res.time_limited = True
+            limit = self.scene.numerics["time_limit"]
+            return "stopped", (f"time limit{f' of {limit:g} s' if limit > 0 else ''} reached after step {self.n} "
+                               f"(t = {st.t:.6g})")
         return "running", None
 
     def _field_state(self, solve) -> dict:

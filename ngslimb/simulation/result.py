@@ -8,6 +8,8 @@ formatter that ``ngslimb.output.display`` registers with IPython.
 
 from __future__ import annotations
 
+import math
+
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import ClassVar
@@ -87,6 +89,9 @@ class Result:
         For a run under ``numerics.tol``: ``tol`` (absolute), ``met`` and ``runs``, one dict per
         run (``M``, ``n_axis``, ``rtol``, ``estimate``, ``seconds``, ``family``), the last the
         result's own (``ngslimb.accuracy.tol``); :attr:`tol_runs` reads them as tuples.
+    time_limited : bool
+        The run stopped at ``numerics.time_limit`` (status "stopped"; under ``numerics.tol``, the
+        search did, and the result is its best run).
     fields : dict
         For a run with fields (``ngslimb.fem.fields``): ``remesh_errors`` (per carry-over, the
         largest relative error of ∫ c before the correction), ``peclet`` (the largest mesh
@@ -120,6 +125,14 @@ class Result:
     estimate: object = None
     tolerance: dict = None
     fields: dict = field(default_factory=dict)
+    time_limited: bool = False
+
+    @property
+    def error(self) -> float:
+        """The estimated error of the last boundary (the estimate's total there; NaN without an estimate)."""
+        if self.estimate is None or not len(self.estimate.total):
+            return math.nan
+        return float(self.estimate.total[-1])
 
     @property
     def tol_runs(self) -> list | None:

@@ -78,12 +78,14 @@ def row_of(res) -> dict:
 def final_boundary(res) -> dict:
     """A ``collect`` for sweeps: ``{"final_boundary": A0…AM at the last step}`` (importable, so it pickles),
     and ``"error_estimate"`` (the estimated total error at the end) for a run with an estimate, and
-    ``"tol_family"`` (the family of its last run, ``ngslimb.accuracy.tol``) for a run under ``numerics.tol``."""
+    ``"tol_family"`` (the family of its last run, ``ngslimb.accuracy.tol``) and ``"tol_value"`` (the absolute
+    tolerance) for a run under ``numerics.tol``, the default's included."""
     out = {"final_boundary": res.final_boundary}
     if getattr(res, "estimate", None) is not None:
         out["error_estimate"] = float(res.estimate.total[-1])
     if getattr(res, "tolerance", None):
         out["tol_family"] = res.tolerance["runs"][-1]["family"]
+        out["tol_value"] = float(res.tolerance["tol"])
     return out
 
 

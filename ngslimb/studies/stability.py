@@ -87,9 +87,10 @@ def make_scene(M: int, gamma: float = 1.0, integrator: str = "euler", dt: float 
         shape={"kind": "perturbed-semicircle", "M": M, "R0": R0, "amplitude": EPS, "mode": MODE},
         physics={"mu": MU, "S": S, "gamma": gamma},
         # The wave check and the chord limit off: the trials run their steps through and the
-        # criterion judges them.
-        numerics={"dt": dt, "t_end": t_end, "n_axis": n_axis(M), "maxh": maxh, "integrator": integrator,
-                  "surface_tension": surface_tension, "wave_check": False, "max_chord_change": 0, **numerics},
+        # criterion judges them; the paper's preset: the integrator at dt, whatever it is.
+        numerics={"preset": "paper", "dt": dt, "t_end": t_end, "n_axis": n_axis(M), "maxh": maxh,
+                  "integrator": integrator, "surface_tension": surface_tension, "wave_check": False,
+                  "max_chord_change": 0, **numerics},
     )
 
 

@@ -244,6 +244,7 @@ def test_a_read_only_folder_is_exit_2(tmp_path, capsys, monkeypatch, command):
 
 
 TIP_SETS = ("--set", "shape.M=16", "--set", "numerics.n_axis=8", "--set", "numerics.t_end=0.02",
+            "--set", "numerics.preset=paper",
             "--set", "output.figures=[]", "--set", "output.animation=false", "--set", "output.vtk=false")
 
 

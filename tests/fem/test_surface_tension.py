@@ -40,7 +40,8 @@ def test_needs_a_step_size():
 def _wave(dt, steps, surface_tension):
     sc = scenes.Scene("wave", shape={"kind": "perturbed-semicircle", "M": 32, "amplitude": 0.02, "mode": 8},
                       physics={"mu": 1.0, "S": 0.0, "gamma": 1.0},
-                      numerics={"dt": dt, "t_end": steps * dt, "n_axis": 20, "surface_tension": surface_tension})
+                      numerics={"preset": "paper", "dt": dt, "t_end": steps * dt, "n_axis": 20,
+                                "surface_tension": surface_tension})
     res = simulate(sc)
     r = np.linalg.norm(res.final_boundary, axis=1)
     return res, r.max() - r.min()

@@ -164,6 +164,7 @@ def test_redraw_reads_scene_toml(run, tmp_path):
 def test_redraw_without_scene_skips_what_needs_solving(run, tmp_path, caplog):
     out = tmp_path / "copy"
     shutil.copytree(run[0], out)
+    (out / "scene.toml").unlink()  # the writer leaves the scene it ran
     with caplog.at_level(logging.INFO, logger="ngslimb.output"):
         written = redraw(out, animation=False)
     assert sorted(p.name for p in written) == ["area.png", "boundary.png"]

@@ -95,3 +95,13 @@ def test_tolerance_runs_are_their_own_series(run):
         assert table and all(np.isfinite(t["error"]) and np.isfinite(t["estimate"]) for t in table)
         rows = [r for r in res[case] if np.isfinite(r["tol"])]
         assert rows and not any(r["pareto"] for r in rows)  # not on the hand-tuned front
+
+
+def test_the_default_run_is_a_series_of_its_own(run):
+    res, out = run
+    for case in ("semicircle", "three-bumps"):
+        rows = [r for r in res[case] if r["default"]]
+        assert len(rows) == 1 and rows[0]["status"] == "finished" and not rows[0]["pareto"], case
+        # tol_rel = 1e-3 of the bud's size: both buds are 2 high at t = 0.
+        assert rows[0]["tol"] == pytest.approx(2e-3) and np.isfinite(rows[0]["estimate"])
+        assert [t for t in res["tol"][case] if t["default"]], case

@@ -198,7 +198,7 @@ def test_csv_outline_scene(tmp_path):
     np.savetxt(tmp_path / "outline.csv", P, delimiter=",", header="x,y")
     (tmp_path / "bud.toml").write_text(
         "[shape]\nkind = 'points'\nfile = 'outline.csv'\nM = 24\nresample = true\n"
-        "[numerics]\ndt = 0.005\nt_end = 0.01\n"
+        "[numerics]\npreset = 'paper'\ndt = 0.005\nt_end = 0.01\n"
     )
     sc = Scene.from_toml(tmp_path / "bud.toml")
     res = nl.simulate(sc)

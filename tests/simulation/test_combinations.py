@@ -112,7 +112,8 @@ def _wave(integrator, dt, steps=6, surface_tension="semi-implicit", rtol=1e-5):
     """A 2 % wave of 8 half-waves on the semicircle (S = 0): surface tension smooths it out."""
     sc = scenes.Scene("wave", shape={"kind": "perturbed-semicircle", "M": 32, "amplitude": 0.02, "mode": 8},
                       physics={"mu": 1.0, "S": 0.0, "gamma": 1.0},
-                      numerics={"dt": dt, "t_end": steps * dt, "n_axis": 20, "integrator": integrator,
+                      numerics={"preset": "paper", "dt": dt, "t_end": steps * dt, "n_axis": 20,
+                                "integrator": integrator,
                                 "surface_tension": surface_tension, "rtol": rtol, "atol": 1e-2 * rtol})
     res = simulate(sc)
     r = np.linalg.norm(res.final_boundary, axis=1)

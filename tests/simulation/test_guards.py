@@ -97,7 +97,7 @@ def test_narrowest_gap_finds_the_slot():
 def test_near_contact_stops_the_run_with_where_and_when(tmp_path):
     np.savetxt(tmp_path / "slot.csv", _notch(0.01), delimiter=",")
     sc = scenes.Scene("slot", shape={"kind": "points", "file": str(tmp_path / "slot.csv")},
-                      numerics={"dt": 1e-4, "t_end": 0.01, "n_axis": 10})
+                      numerics={"preset": "paper", "dt": 1e-4, "t_end": 0.01, "n_axis": 10})
     res = simulate(sc)  # the default min_gap = 0.1: 0.01 against chords of 0.11
     _failed(res, "cut is forming", "step 1,", "apart near")
     assert res.nsteps == 1 and len(res.boundaries) == 2

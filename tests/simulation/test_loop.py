@@ -70,7 +70,7 @@ def test_first_step_auto_in_a_run_and_refused_for_a_fixed_step():
 def _tip(**values):
     """tip-growth (S a formula) small: M = 16, 8 axis edges, 10 Euler steps of 0.002."""
     return scenes.load("tip-growth").with_values({"shape.M": 16, "numerics.n_axis": 8, "numerics.t_end": 0.02,
-                                                  **values})
+                                                  "numerics.preset": "paper", **values})
 
 
 @pytest.fixture(scope="module")
