@@ -5,9 +5,10 @@ For each scene: the paper's method (``numerics.preset = "paper"``), the default
 ``tol_rel = "auto"`` is 1e−3 of the bud's size) and a reference (the accurate family of
 ``numerics.tol`` at a fine M and rtol, or the exact radius of the semicircle). Prints one
 markdown table: wall seconds of both, their ratio, the default's runs, its estimate,
-both true errors, and the estimate over the true error.
+both true errors, the estimate over the true error, and the result's companions against
+its own run.
 
-Run ``python benchmarks/default_numerics.py`` (about 10 minutes on 2 cores; the keyhole
+Run ``python benchmarks/default_numerics.py`` (about 8 minutes; the keyhole
 outline's default under a time limit of ``--keyhole-limit`` seconds) or ``--quick``.
 """
 
@@ -82,15 +83,27 @@ def main(argv=None):
         ref = None if M_ref is None else reference(sc, M_ref // (2 if args.quick else 1), rtol_ref)
         (paper, w_paper), (default, w_default) = out["paper"], out["default"]
         e_paper = error_of(sc, last(paper), ref) if paper.status == "finished" else np.nan
-        e_default = error_of(sc, last(default), ref)
+        e_default = error_of(sc, last(default), ref) if default.status == "finished" else np.nan
         runs = "; ".join(f"{r['family']} M = {r['M']}, rtol {r['rtol']:.2g}" for r in default.tolerance["runs"])
+        runs += "" if default.status == "finished" else f" ({default.status}: {default.message.split(' (')[0]})"
         rows.append([sc.name, f"{tolerance_of(sc.with_values({'numerics.preset': 'default'})):.2g}",
                      f"{w_paper:.1f} ({paper.status})", f"{e_paper:.2g}", f"{w_default:.1f}",
-                     f"{w_default / w_paper:.2f}", runs, f"{default.error:.2g}", f"{e_default:.2g}",
-                     f"{default.error / e_default:.2f}", "yes" if default.tolerance["met"] else "NO"])
+                     f"{w_default / w_paper:.2f}" if paper.status == "finished" else "–",
+                     runs, f"{default.error:.2g}", f"{e_default:.2g}",
+                     f"{default.error / e_default:.2f}", "yes" if default.tolerance["met"] else "NO",
+                     _companions(default)])
     print()
     print(markdown_table(["scene", "tol", "paper: wall s", "paper: error", "default: wall s", "ratio",
-                          "default: runs", "estimate", "error", "estimate / error", "met"], rows))
+                          "default: runs", "estimate", "error", "estimate / error", "met",
+                          "the result's companions / its run"], rows))
+
+
+def _companions(res) -> str:
+    """The result's companions' seconds over its own run's (the last entry of its runs, less the companions)."""
+    if res.estimate is None or res.status != "finished":
+        return "–"
+    run = res.tolerance["runs"][-1]["seconds"] - res.estimate.cost_s
+    return f"{res.estimate.cost_s:.2f} / {run:.2f} s = {res.estimate.cost_s / run:.1f}"
 
 
 if __name__ == "__main__":

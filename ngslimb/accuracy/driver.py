@@ -74,8 +74,10 @@ def simulate(scene, *, integrator=None, solver=None, callback=None, observers=()
         scene = scene.with_values({"numerics.tol_rel": 0.0})
     if tol > 0:
         if resume is not None:
-            raise ParameterError("numerics.tol chooses the run's M and rtol afresh: it does not resume; set "
-                                 "numerics.tol = 0 and the chosen keys (summary.json's \"tolerance\" names them)")
+            raise ParameterError("numerics.tol (or the default's tol_rel) chooses the run's M and rtol afresh: it "
+                                 "does not resume; set numerics.tol = 0, numerics.tol_rel = 0 and the chosen keys "
+                                 "(a run that ends writes them to DIR/scene.toml; summary.json's \"tolerance\" "
+                                 "names them)")
         # Every run is shown to the observers (a progress line per run; the files are the last run's), but
         # they finish once, with the result that carries the tolerance's outcome.
         held = [_Unfinished(ob) for ob in observers]

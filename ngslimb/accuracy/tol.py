@@ -23,7 +23,12 @@ its companions (``ngslimb.accuracy.estimate``):
    times its Γ1(0)'s on equal arcs at M = 48…144 and keeps them, the keyhole's by 2.15
    at t = 0.026 and 3.3 later), the adaptive pair ``rk23`` at rtol = 1e−3, one mesh
    per step moved for the stages). M, below, is the number of points of Γ1(0); the
-   run's own M follows its bends from there;
+   run's own M follows its bends from there. Under the default's own tolerance
+   (``tol_rel = "auto"``, :mod:`ngslimb.accuracy.preset`) the pilot is at half the scene's M
+   (at least 24, :func:`pilot_M`), and the next run goes no higher than the scene's M, with
+   the cap on rtol below taken there: the traced outline ``examples/my_bud.toml`` meets
+   1.6e−3 at M = 32 in 2.2 s, where the pilot at its M = 64 sits at ``rk23``'s stability
+   limit and the search took 26 s; three-bumps goes 24, then 48, 7.2 s;
 2. while the estimated error is above the tolerance (at most :data:`MAX_RUNS` runs of a family;
    a run of the accurate family that fails on its way, e.g. with a step collapsing where
    a notch closes, is run again at the same M with rtol a hundredth of its own; one
@@ -325,7 +330,7 @@ def _runs_of_family(scene, tol, run, name, keys, M, M0, n_axis0, size, runs, res
                  tol, name, k + 1, M, n_axis, rtol, "at least " if skipped else "", reached,
                  " (its spatial part; the time companion not run)" if skipped else "")
         ok = res.status == "finished" and np.isfinite(reached)
-        if _out_of_time(deadline):
+        if _out_of_time(deadline) or res.status == "stopped":  # the time limit, the callback or Ctrl-C: the end
             return res, True
         if may_hand_over and (not ok or est.order_observed < est.order_space - 0.5):
             return res, False

@@ -10,6 +10,7 @@ kernel it does nothing.
 from __future__ import annotations
 
 import html
+import math
 import sys
 
 import numpy as np
@@ -61,7 +62,8 @@ def result_html(res) -> str:
         ("t reached", f"{s['t_end']:.6g}"),
         ("steps / solves", f"{s['steps']} / {s['solves']}"),
         ("wall time", f"{s['wall_time_s']:.3g} s ({s['ms_per_step']:.3g} ms per step)"),
-        ("end points", f"({x0:.6g}, {y0:.7g}), ({xM:.6g}, {yM:.7g})"),
+        ("end points", f"({x0:.6g}, {y0:.7g}), ({xM:.6g}, {yM:.7g})"
+                       + ("" if math.isnan(res.error) else f" ± {res.error:.2g} (estimated)")),
         ("area (expected)", f"{s['area']:.7g} ({_maybe(s['area_expected'], '.7g')})"),
         ("|area − expected| / area", _maybe(s["area_balance_rel"], ".2g")),
     ]

@@ -78,11 +78,15 @@ class _States:
         return self.cache[s]
 
 
-def _boundary_png(path, history, curve="spline", **_):
+def _boundary_png(path, history, curve="spline", diagnostics=None, **_):
     fig, (ax,) = _figure()
 
     idx = _spread(len(history["t"]), _HISTORY_STATES)
     plot_boundaries(history, steps=history["step"][idx], ax=ax, curve=curve)
+    # With an estimate (numerics.estimate, the default's tolerance), the error of the last boundary.
+    err = np.asarray((diagnostics or {}).get("err_total", ()), dtype=float)
+    if np.isfinite(err).any():
+        ax.set_title(f"last boundary ± {err[np.isfinite(err)][-1]:.2g} (estimated)", fontsize=10)
     return _save(fig, path)
 
 

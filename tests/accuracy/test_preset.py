@@ -13,6 +13,8 @@ from ngslimb.accuracy import tol as tol_module
 from ngslimb.accuracy.preset import DEFAULT_TOL_REL, PILOT_M_MIN, sets_method
 from ngslimb.accuracy.tol import bud_size, pilot_M, tolerance_of
 from ngslimb.errors import ParameterError
+from ngslimb.output.display import result_html
+from ngslimb.verify.distance import hausdorff
 
 
 def _bud(**numerics):
@@ -72,6 +74,7 @@ def test_the_default_run_carries_its_estimate_and_its_scene_repeats_it(tmp_path)
     again = nl.simulate(nl.Scene.from_toml(tmp_path / "o" / "scene.toml"))
     assert again.tolerance is None and np.array_equal(again.final_boundary, res.final_boundary)
     assert again.error == res.error
+    assert f"± {res.error:.2g} (estimated)" in result_html(res)  # the notebook's table
 
 
 def test_the_run_of_a_scene_with_its_own_method_writes_no_tolerance_to_repeat(tmp_path):
@@ -127,3 +130,22 @@ def test_cli_run_of_a_written_scene_repeats_the_default_run(tmp_path):
     code, again = run_cli([str(tmp_path / "a" / "scene.toml")], tmp_path / "b")
     assert code == 0 and again.tolerance is None
     assert np.array_equal(again.final_boundary, first.final_boundary)
+
+
+def test_the_boundary_figure_names_the_estimated_error(tmp_path, monkeypatch):
+    from ngslimb.output import figures
+
+    titles = []
+    monkeypatch.setattr(figures, "_save", lambda fig, path: titles.append(fig.axes[0].get_title()) or path)
+    res = nl.run(_bud().with_values({"output.figures": ["boundary"]}), out=tmp_path / "o")
+    assert titles == [f"last boundary ± {res.error:.2g} (estimated)"]
+
+
+def test_a_default_run_stopped_by_its_callback_ends_there_and_resumes_from_its_scene():
+    sc = _bud()
+    part = nl.simulate(sc, callback=lambda st: st.nsteps < 1)
+    assert part.status == "stopped" and len(part.tolerance["runs"]) == 1  # no other family tried after a stop
+    rest = nl.simulate(part.scene, resume=part.checkpoint)  # its scene: the run it was, with its companions
+    whole = nl.simulate(part.scene)
+    # Not bit for bit: the moving mesh and the step control start afresh at the checkpoint; within the estimate.
+    assert rest.status == "finished" and hausdorff(rest.final_boundary, whole.final_boundary) <= whole.error
