@@ -2,11 +2,16 @@
 
 :func:`simulate` chooses how a scene is run, by its accuracy keys:
 
-- ``numerics.tol`` (or ``tol_rel``): runs chosen one after another from their estimates,
-  until one meets the tolerance (:func:`ngslimb.accuracy.tol.run_to_tolerance`);
+- ``numerics.tol`` (or ``tol_rel``, whose default ``"auto"`` is the preset's: 1e−3 for a
+  scene that sets no method key, :mod:`ngslimb.accuracy.preset`): runs chosen one after
+  another from their estimates, until one meets the tolerance
+  (:func:`ngslimb.accuracy.tol.run_to_tolerance`);
 - ``numerics.estimate = "companions"``: the run, then its companion runs
   (:mod:`ngslimb.accuracy.estimate`), whose estimate the result carries;
 - neither: the run itself (:func:`ngslimb.simulation.loop.simulate_once`).
+
+``numerics.time_limit`` is one deadline for all of them. The result's scene is the run it
+is (``tol_rel = "auto"`` resolved), which is what ``DIR/scene.toml`` repeats.
 
 Every run is :func:`~ngslimb.simulation.loop.simulate_once`; this module only decides which,
 and hands the observers the result that carries the estimate.

@@ -71,6 +71,7 @@ def test_the_default_run_carries_its_estimate_and_its_scene_repeats_it(tmp_path)
     assert used.numerics["tol_rel"] == 0.0 and used.numerics["estimate"] == "companions"
     data = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert data["tolerance"]["met"] and data["error_estimate"]["total"] == pytest.approx(res.error)
+    assert data["tolerance"]["time_limited"] is False
     again = nl.simulate(nl.Scene.from_toml(tmp_path / "o" / "scene.toml"))
     assert again.tolerance is None and np.array_equal(again.final_boundary, res.final_boundary)
     assert again.error == res.error

@@ -293,3 +293,28 @@ def test_append_keeps_the_rows_before_the_checkpoint_and_a_run_s_field_columns(t
     assert path.read_text() == header + "\n" + "".join(rows[:2])
     with pytest.raises(ParameterError, match="columns"):
         prepare_append(path, (), from_step=2)  # a run without that field
+
+
+def test_a_result_that_is_not_the_last_run_streamed_gets_its_own_table_and_scene(tmp_path):
+    # numerics.tol's best run at its time limit: the writer saw a later run's states, the result is another's.
+    best = nl.simulate(tiny_scene())
+    writer = RunWriter(tmp_path, vtk_every=1, figures=(), animation=False)
+    later = tiny_scene().with_values({"numerics.dt": 0.0025})
+    nl.simulate(later, observers=[_Unfinished(writer)])
+    assert (tmp_path / "solution.pvd").exists() and len(read_diagnostics(tmp_path / "diagnostics.csv")["t"]) > 3
+    writer.finish(best)
+    diag = read_diagnostics(tmp_path / "diagnostics.csv")
+    assert np.array_equal(diag["t"], best.diagnostics["t"])
+    assert not (tmp_path / "solution.pvd").exists() and not list((tmp_path / "vtk").glob("*.vtu"))
+    assert nl.Scene.from_toml(tmp_path / "scene.toml").numerics["dt"] == best.scene.numerics["dt"]
+
+
+class _Unfinished(Observer):
+    def __init__(self, observer):
+        self.observer = observer
+
+    def start(self, scene, checkpoint):
+        self.observer.start(scene, checkpoint)
+
+    def frame(self, frame):
+        self.observer.frame(frame)
