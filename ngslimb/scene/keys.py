@@ -84,6 +84,8 @@ MEANING = {
     "output.vtk_every": "steps between .vtu snapshots; 0: about 20 over the run",
     "output.figures": "figures to draw: boundary, mesh, velocity, area",
     "output.velocity_times": "times of velocity.png's panels; []: the first and the last state",
+    "output.times": ("states at these times, exactly, for any integrator (the step that would pass one is "
+                     "shortened to land on it), always saved in boundaries.npz; increasing, in [0, t_end]"),
     "output.animation": "draw growth.gif",
 }
 

@@ -17,6 +17,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
 
+import numpy as np
+
 from ..accuracy.estimate import ESTIMATES
 from ..accuracy.preset import PRESETS
 from ..curve.boundary import Boundary
@@ -111,6 +113,10 @@ class Scene:
         for key in ("save_every", "vtk_every"):
             if o[key] < 0:
                 raise ParameterError(f"output.{key} must be >= 0, got {o[key]!r}")
+        times = o["times"]
+        if any(not (0 <= t <= self.numerics["t_end"]) for t in times) or any(np.diff(times) <= 0):
+            raise ParameterError(f"output.times must be increasing times in [0, t_end = {self.numerics['t_end']:g}], "
+                                 f"got {times!r}")
         unknown = set(o["figures"]) - set(FIGURES)
         if unknown:
             raise ParameterError(f"output.figures: unknown figure {sorted(unknown)[0]!r} (known: {', '.join(FIGURES)})")

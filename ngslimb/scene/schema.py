@@ -84,6 +84,7 @@ OUTPUT = {
     "vtk_every": (int, 0),  # steps between .vtu snapshots; 0: about 20 over the run
     "figures": (WORDS, list(FIGURES)),
     "velocity_times": (FLOATS, []),  # times of the velocity figure; empty: first and last state
+    "times": (FLOATS, []),  # states at these times exactly (a step shortened to land on each), always saved
     "animation": (bool, True),  # growth.gif
 }
 

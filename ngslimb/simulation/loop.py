@@ -111,7 +111,7 @@ class _Run:
         self.stepper = num.integrator(self.rhs, start.boundary, t0=start.t, dt=num.dt, t_end=num.t_end,
                                       max_chord_change=num.max_chord_change, **num.integrator_options)
         self.stepper.nsteps = self.n = self.n0 = start.step
-        self.schedule = num.schedule()
+        self.schedule = num.schedule(scene.output["times"])
         self.guards = tuple(g.fresh() for g in num.guards)  # this run's own (some remember earlier states)
         N = self.schedule.N
         every = scene.output["save_every"] or (1 if N is None else max(1, math.ceil(N / MAX_SAVED)))
@@ -189,8 +189,9 @@ class _Run:
         st, tm = self.stepper, self.res.timings
         b_n, t_n, n = st.boundary, st.t, self.n
         h_req = self.schedule.step_size(n)
+        land = self.schedule.landing(n, t_n)
         t0, before = time.perf_counter(), sum(tm.values())
-        ok, why = st.step(h_req)
+        ok, why = st.step(h_req, land_at=land) if land is not None else st.step(h_req)
         h = st.last_dt if ok else (h_req if h_req is not None else st.dt)
         ms = 1e3 * (time.perf_counter() - t0)
         tm["move"] += ms / 1e3 - (sum(tm.values()) - before)
@@ -204,7 +205,8 @@ class _Run:
             self._step_fields(solve, b_new, st.t, h)
         warning = next((w for w in (g.check(b_new, st) for g in self.guards) if w), None)
         N = self.schedule.N
-        self.history.step(n + 1, st.t, b_new, h, last=n + 1 == N)
+        # The last step, and a state at one of output.times (landed on exactly), are always saved.
+        self.history.step(n + 1, st.t, b_new, h, last=n + 1 == N or st.t in self.schedule.stops)
         self.n = n + 1
         if N is not None and N >= 10 and self.n % max(1, N // 10) == 0:
             log.info("step %d/%d t = %.6g area = %.6g", self.n, N, st.t, b_new.area)

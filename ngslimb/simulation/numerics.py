@@ -18,6 +18,7 @@ runs. This module imports no NGSolve: scenes are validated with it.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -129,9 +130,11 @@ class Numerics:
         """``manage(b) -> (b, changed)`` after each step, or None (see ``ngslimb.curve.redistribute``)."""
         return point_manager(self.points, self.chord_band or [], self.curve, b_initial, self.chord_turning)
 
-    def schedule(self) -> "Schedule":
-        """The steps of a run: fixed (N steps ending exactly at t_end) or adaptive."""
-        return Schedule(self.t_end, self.dt, self.integrator.adaptive)
+    def schedule(self, times=()) -> "Schedule":
+        """The steps of a run: fixed (N steps ending exactly at t_end) or adaptive; with `times`
+        (``output.times``), landing exactly on each of them too."""
+        return Schedule(self.t_end, self.dt, self.integrator.adaptive,
+                        tuple(float(t) for t in times if 0 < t < self.t_end))
 
     def cost(self, boundary) -> dict:
         """About how big a run's solves are, from the cost models of the element and integrator.
@@ -220,24 +223,48 @@ class Schedule:
     """The steps of a run.
 
     Fixed step: ``N`` steps of ``dt``, the last one shortened so that the run ends
-    exactly at t_end. Adaptive: until t_end, ``N`` is None.
+    exactly at t_end. Adaptive: until t_end, ``N`` is None. With `stops` (the times of
+    ``output.times`` inside (0, t_end)), the run lands exactly on each: a fixed-step run
+    steps from stop to stop as it would to t_end (the last step of each stretch
+    shortened), an adaptive one shortens the step that would pass one.
     """
 
     t_end: float
     dt: float
     adaptive: bool
+    stops: tuple = ()
+
+    @functools.cached_property
+    def _stretches(self) -> list[tuple[int, float, float]]:
+        """Fixed steps: (steps so far at its end, its last step's size, its end time) per stretch between stops."""
+        out, n, a = [], 0, 0.0
+        for b in (*self.stops, self.t_end):
+            N, last = step_count(b - a, self.dt)
+            n += N
+            out.append((n, last, b))
+            a = b
+        return out
 
     @property
     def N(self) -> int | None:
         """The number of steps (None for an adaptive run)."""
-        return None if self.adaptive else step_count(self.t_end, self.dt)[0]
+        return None if self.adaptive else self._stretches[-1][0]
 
     def step_size(self, n: int) -> float | None:
         """The size of step n + 1 (None for an adaptive run: the integrator proposes it)."""
         if self.adaptive:
             return None
-        N, last = step_count(self.t_end, self.dt)
-        return last if n == N - 1 else self.dt
+        end, last, _ = next(s for s in self._stretches if n < s[0])
+        return last if n == end - 1 else self.dt
+
+    def landing(self, n: int, t: float) -> float | None:
+        """The stop that step n + 1, from time t, is to land on exactly (None: t_end or nowhere)."""
+        if not self.stops:
+            return None
+        if self.adaptive:
+            return next((s for s in self.stops if s > t), None)
+        end, _, b = next(s for s in self._stretches if n < s[0])
+        return b if n == end - 1 and b < self.t_end else None
 
     def done(self, n: int, t: float) -> bool:
         """Whether the run has arrived after n steps at time t."""

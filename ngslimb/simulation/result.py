@@ -161,6 +161,20 @@ class Result:
         """A0…AM at the last step reached, shape (M + 1, 2)."""
         return self.boundary_at(-1)
 
+    def boundary_at_time(self, t: float) -> np.ndarray:
+        """The saved boundary at time `t` exactly (one of ``output.times``, or a saved step's time).
+
+        Raises
+        ------
+        NgslimbError
+            If no state at `t` was saved (the saved times are ``self.t``).
+        """
+        hit = np.flatnonzero(self.t == t)
+        if not len(hit):
+            raise NgslimbError(f"no state saved at t = {t!r}: output.times lands on a time and saves it "
+                               f"(saved: {len(self.t)} states from t = {self.t[0]:g} to {self.t[-1]:g})")
+        return self.boundary_at(int(hit[-1]))
+
     def boundary_at(self, k: int) -> np.ndarray:
         """Saved boundary k without padding, shape (M_k + 1, 2)."""
         return self.boundaries[k][: self.npoints[k]]

@@ -182,7 +182,7 @@ class Integrator:
             return self._rhs(t, boundary, dt)
         return self._rhs(t, boundary)
 
-    def step(self, dt: float | None = None) -> tuple[bool, str | None]:
+    def step(self, dt: float | None = None, land_at: float | None = None) -> tuple[bool, str | None]:
         """Advance by one step.
 
         Parameters
@@ -192,6 +192,8 @@ class Integrator:
             changed). Adaptive: an upper bound for this step (default no bound
             other than the proposal ``self.dt``), so ``step(min(stepper.dt,
             t_end - stepper.t))`` lands on `t_end`.
+        land_at : float, optional
+            A time not to step past, landed on exactly as `t_end` is (``output.times``).
 
         Returns
         -------
@@ -202,11 +204,13 @@ class Integrator:
         """
         h = self._proposal() if dt is None else check_positive("the step size dt", dt)
         landing = False
-        if self.t_end is not None:
-            left = self.t_end - self.t
+        stop = self.t_end if land_at is None or (self.t_end is not None and self.t_end < land_at) else land_at
+        if stop is not None:
+            left = stop - self.t
             if left <= 0:
-                return False, f"already at t_end = {self.t_end:.6g}"
-            if h >= left:
+                return False, f"already at t = {stop:.6g}" + (" (t_end)" if stop == self.t_end else "")
+            # A fixed step within round-off of the stop lands on it (the schedule's stretches end there).
+            if h >= left or (dt is not None and land_at is not None and h >= left * (1 - 1e-9)):
                 h, landing = left, True
         try:
             success, message, h_taken = self._step_impl(h)
@@ -216,7 +220,7 @@ class Integrator:
             raise StepTooLarge(f"Δt = {h:.3g} {exc}: the step is not taken; {self._safe_step(h * exc.factor * 0.9)}",
                                exc.factor) from None
         if success:
-            self.t = self.t_end if landing and h_taken == h else self.t + h_taken
+            self.t = stop if landing and h_taken == h else self.t + h_taken
             self.last_dt = h_taken
             self.nsteps += 1
         return success, message

@@ -181,8 +181,8 @@ class EmbeddedRungeKutta(StepControl, ExplicitRungeKutta):
             self._cache = (self.boundary, t + h, k_last) if self.fsal else None
         return ok, message, h
 
-    def step(self, dt: float | None = None) -> tuple[bool, str | None]:
-        success, message = super().step(dt)
+    def step(self, dt: float | None = None, land_at: float | None = None) -> tuple[bool, str | None]:
+        success, message = super().step(dt, land_at)
         # The cache was keyed on t + h; Integrator.step may have set t = t_end exactly.
         if success and self._cache is not None:
             self._cache = (self._cache[0], self.t, self._cache[2])
