@@ -94,7 +94,7 @@ def _scene_and_folder(args):
 def _cmd_run(args) -> int:
     scene, out, checkpoint = _scene_and_folder(args)
     say = (lambda *a, **k: None) if args.quiet else print
-    _warn(scene)  # the folder is made already (_writable_folder)
+    _warn(scene, args.quiet)  # the folder is made already (_writable_folder)
     if checkpoint is None:
         if clear_run(out):
             say(f"ngslimb: {out}/ held an earlier run: its files are replaced", file=sys.stderr)
@@ -156,10 +156,13 @@ def _cmd_sweep(args) -> int:
     return 0 if res.success else 1
 
 
-def _warn(scene) -> None:
-    """The scene's input warnings (``Scene.warnings``), on stderr: --quiet silences progress, not problems."""
+def _warn(scene, quiet: bool = False) -> None:
+    """The scene's input warnings (``Scene.warnings``), on stderr: --quiet silences progress, not problems;
+    its notes (``Scene.notes``: what was done to the input as asked) unless quiet."""
     for w in scene.warnings:
         print(f"ngslimb: warning: {w}", file=sys.stderr)
+    for n in [] if quiet else scene.notes:
+        print(f"ngslimb: note: {n}", file=sys.stderr)
 
 
 @contextlib.contextmanager

@@ -17,7 +17,8 @@ import numpy as np
 from ..errors import BoundaryError, ParameterError
 from .boundary import Boundary
 
-__all__ = ["semicircle", "perturbed_semicircle", "three_bumps", "half_ellipse", "points", "right_angle_defect",
+__all__ = ["semicircle", "perturbed_semicircle", "three_bumps", "half_ellipse", "points", "align_to_axis",
+           "alignment_report", "right_angle_defect",
            "right_angle_warnings", "SHAPES"]
 
 log = logging.getLogger(__name__)
@@ -172,7 +173,7 @@ def half_ellipse(M: int = 32, a: float = 1.0, b: float = 1.0) -> Boundary:
     return Boundary(P)
 
 
-def points(file: str = "", M: int = 0, resample: bool = False, base_dir: str = "") -> Boundary:
+def points(file: str = "", M: int = 0, resample: bool = False, base_dir: str = "", align: bool = False) -> Boundary:
     """Γ1 from a file of outline points (``[shape] kind = "points"``).
 
     Parameters
@@ -190,6 +191,11 @@ def points(file: str = "", M: int = 0, resample: bool = False, base_dir: str = "
     base_dir : str
         Folder a relative `file` is taken from (the scene file's); "" is the
         current directory.
+    align : bool
+        Move the outline rigidly so that its base chord (first point to last) lies on
+        the axis x = 0 with the bud on x > 0 (:func:`align_to_axis`): a traced outline
+        whose ends sit off the body wall. ``Scene.notes`` reports the angle and how far
+        each end moved.
 
     Returns
     -------
@@ -227,14 +233,64 @@ def points(file: str = "", M: int = 0, resample: bool = False, base_dir: str = "
     P = _read_points(path)
     if len(P) < 4:
         raise ParameterError(f"{path}: needs at least 4 points (M >= 3), got {len(P)}")
+    if align:
+        P = align_to_axis(P)[0]
     P = _orient_and_snap(P, path)
     if resample:
         P = _resample(P, int(M))
     try:
         boundary = Boundary(P)
     except BoundaryError as err:
-        raise BoundaryError(f"{path}: {err}") from None
+        hint = "" if align or "off the axis" not in str(err) else " (shape.align = true puts the base chord on it)"
+        raise BoundaryError(f"{path}: {err}{hint}") from None
     return boundary
+
+
+def align_to_axis(P) -> tuple[np.ndarray, dict]:
+    """The outline moved rigidly so that its base chord lies on the axis x = 0, the bud on x > 0.
+
+    The base chord joins the first and the last point (the bud's ends on the body wall).
+    It is turned about its midpoint to the vertical and moved along x onto the axis, the
+    midpoint keeping its height, so that an outline traced nearly in the axis' frame
+    moves little.
+
+    Parameters
+    ----------
+    P : array_like, shape (n, 2)
+        The traced points, either end first.
+
+    Returns
+    -------
+    Q : ndarray, shape (n, 2)
+        The moved points, in the given order, both ends on x = 0.
+    report : dict
+        ``angle_deg`` (the rotation, counter-clockwise), ``moved`` (how far the first and
+        the last point moved) and ``base`` (the base chord's length).
+
+    Raises
+    ------
+    ParameterError
+        For ends that coincide (no base chord to align).
+    """
+    P = np.asarray(P, dtype=float)
+    mid, d = 0.5 * (P[0] + P[-1]), P[-1] - P[0]
+    base = float(np.hypot(*d))
+    if not base > 0:
+        raise ParameterError("shape.align: the outline's two ends coincide: there is no base chord to put on the axis")
+    angle = 0.5 * np.pi - np.arctan2(d[1], d[0])  # the chord turned to point along +y
+    for turn in (angle, angle + np.pi):  # the bud on x > 0: one of the two turns that make the chord vertical
+        c, s = np.cos(turn), np.sin(turn)
+        Q = (P - mid) @ np.array([[c, s], [-s, c]]) + np.array([0.0, mid[1]])
+        if np.mean(Q[:, 0]) > 0:
+            break
+    Q[[0, -1], 0] = 0.0
+    deg = float(np.degrees(np.angle(np.exp(1j * turn))))
+    return Q, {"angle_deg": deg, "moved": [float(np.hypot(*(Q[k] - P[k]))) for k in (0, -1)], "base": base}
+
+
+def alignment_report(file: str, base_dir: str = "") -> dict:
+    """:func:`align_to_axis`'s report for the outline in `file` (what ``shape.align`` did to it)."""
+    return align_to_axis(_read_points(_resolve(file, base_dir)))[1]
 
 
 def right_angle_defect(boundary) -> float:

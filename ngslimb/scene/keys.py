@@ -112,6 +112,8 @@ SHAPE_MEANING = {
     "mode": "number of half-waves along Γ1",
     "file": "traced outline (CSV x, y per line, or NPZ), bottom end first, both ends on x = 0",
     "resample": "resample the outline to M chords of equal arc length",
+    "align": ("move the outline rigidly so that its base chord (first point to last) lies on the axis x = 0, the "
+              "bud on x > 0 (a traced outline whose ends sit off the body wall); a note says by how much"),
     "base_dir": "folder a relative file is read from (the scene file's)",
 }
 
@@ -164,7 +166,8 @@ def _other_shape(shape: dict) -> list[str]:
         head = ["# A traced outline instead: replace the keys above by these. A relative file is read from this "
                 "file's folder:",
                 f"# {OUTLINE} is the traced bud of ngslimb's checkout, for a scene file in its top folder.",
-                ("kind", "points"), ("file", OUTLINE), ("M", 64), ("resample", True)]  # examples/my_bud.toml's M
+                ("kind", "points"), ("file", OUTLINE), ("M", 64), ("resample", True),  # examples/my_bud.toml's M
+                ("align", False)]
     return [item if isinstance(item, str) else f"# {item[0]} = {toml_value(item[1])}  # {SHAPE_MEANING[item[0]]}"
             for item in head]
 

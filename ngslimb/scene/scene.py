@@ -22,7 +22,7 @@ import numpy as np
 from ..accuracy.estimate import ESTIMATES
 from ..accuracy.preset import PRESETS
 from ..curve.boundary import Boundary
-from ..curve.shapes import SHAPES, right_angle_warnings
+from ..curve.shapes import SHAPES, alignment_report, right_angle_warnings
 from ..errors import BoundaryError, ParameterError
 from ..fem.fields import FieldSet
 from ..model.fieldspec import check_fields, normalised
@@ -177,6 +177,17 @@ class Scene:
         kind = self.shape["kind"]
         key = f"shape.file {self.shape['file']}" if kind == "points" else f"shape.kind {kind}"
         return [f"scene {self.name}: {key}: {w}" for w in right_angle_warnings(self._boundary)]
+
+    @property
+    def notes(self) -> list[str]:
+        """One line per change made to the input as asked (an outline aligned to the axis: by how much)."""
+        sh = self.shape
+        if sh["kind"] != "points" or not sh.get("align"):
+            return []
+        r = alignment_report(sh["file"], sh["base_dir"])
+        return [f"scene {self.name}: shape.file {sh['file']}: aligned to the axis (shape.align): turned by "
+                f"{r['angle_deg']:.3g}°, the first point moved {r['moved'][0]:.3g}, the last {r['moved'][1]:.3g} "
+                f"(base chord {r['base']:.4g})"]
 
     def make_physics(self):
         """The :class:`~ngslimb.model.physics.Physics` of the physics section."""

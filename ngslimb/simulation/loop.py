@@ -123,6 +123,8 @@ class _Run:
         """The loop: steps until t_end, a failure, a guard or the callback ends it."""
         for w in self.scene.warnings:
             log.warning("%s", w)
+        for note in self.scene.notes:
+            log.info("%s", note)
         for ob in self.observers:
             ob.start(self.scene, self.resume)
         st = self.stepper

@@ -364,3 +364,18 @@ def test_a_quiet_sweep_shows_warnings_and_refused_points(tmp_path, capfd):
     lines = err.splitlines()
     assert out == "" and len(lines) == 2, err
     assert lines[0].startswith("ngslimb: warning: ") and " refused: " in lines[1] and "numerics.dt" in lines[1]
+
+
+def test_an_aligned_outline_is_noted_on_stderr_and_not_under_quiet(tmp_path, capsys):
+    th = np.linspace(-np.pi / 2, np.pi / 2, 25)
+    P = np.c_[np.cos(th) + 0.01, np.sin(th)]  # both ends 0.01 off the axis
+    np.savetxt(tmp_path / "bud.csv", P, delimiter=",")
+    (tmp_path / "bud.toml").write_text("[shape]\nkind = 'points'\nfile = 'bud.csv'\nalign = true\n"
+                                       "[numerics]\npreset = 'paper'\nt_end = 0.005\nn_axis = 8\n"
+                                       "[output]\nfigures = []\nanimation = false\nvtk = false\n")
+    args = ["run", str(tmp_path / "bud.toml"), "--out", str(tmp_path / "o")]
+    assert main(args) == 0
+    err = capsys.readouterr().err
+    assert "ngslimb: note: scene bud: shape.file bud.csv: aligned to the axis (shape.align): turned by 0°" in err
+    assert "the first point moved 0.01, the last 0.01" in err
+    assert main([*args, "-q"]) == 0 and "note:" not in capsys.readouterr().err

@@ -10,6 +10,7 @@ import pytest
 from ngslimb import BoundaryError, ParameterError
 from ngslimb.curve.shapes import (
     SHAPES,
+    align_to_axis,
     half_ellipse,
     points,
     right_angle_defect,
@@ -253,3 +254,43 @@ def test_perturbed_semicircle():
         perturbed_semicircle(amplitude=1.5)
     with pytest.raises(ParameterError, match="shape.mode"):
         perturbed_semicircle(mode=-1)
+
+
+def _tilted_semicircle(angle, shift, M=24):
+    """A semicircle of radius 1 turned by `angle` and moved by `shift`: its ends off the axis."""
+    th = np.linspace(-np.pi / 2, np.pi / 2, M + 1)
+    P = np.c_[np.cos(th), np.sin(th)]
+    c, s = np.cos(angle), np.sin(angle)
+    return P @ np.array([[c, s], [-s, c]]) + np.asarray(shift)
+
+
+@pytest.mark.parametrize("angle, reverse", [(0.05, False), (-0.2, False), (0.05, True), (np.pi - 0.1, False)],
+                         ids=["tilted", "tilted-back", "from-the-top", "bud-on-the-left"])
+def test_align_puts_the_base_chord_on_the_axis_rigidly(angle, reverse):
+    P = _tilted_semicircle(angle, (0.01, -0.003))
+    P = P[::-1] if reverse else P
+    Q, report = align_to_axis(P)
+    assert np.all(Q[[0, -1], 0] == 0) and Q[1:-1, 0].min() > 0  # the bud on x > 0
+    # Rigid: every distance kept.
+    assert np.allclose(np.linalg.norm(Q[:, None] - Q[None], axis=-1), np.linalg.norm(P[:, None] - P[None], axis=-1))
+    assert report["base"] == pytest.approx(2.0)
+    assert np.allclose(report["moved"], [np.hypot(*(Q[k] - P[k])) for k in (0, -1)])
+    assert report["angle_deg"] == pytest.approx(np.degrees(np.angle(np.exp(-1j * angle))))  # the tilt undone
+
+
+def test_an_outline_off_the_axis_is_refused_with_the_hint_and_aligned_on_request(tmp_path):
+    _write_csv(tmp_path / "bud.csv", _tilted_semicircle(0.02, (-0.0888, 0.0)))
+    with pytest.raises(BoundaryError, match=r"off the axis.*\(shape.align = true puts the base chord on it\)"):
+        points(file=str(tmp_path / "bud.csv"))
+    b = points(file=str(tmp_path / "bud.csv"), align=True, M=24, resample=True)
+    assert b.points[0, 0] == 0 == b.points[-1, 0] and b.points[0, 1] < b.points[-1, 1]
+    (tmp_path / "bud.toml").write_text("[shape]\nkind = 'points'\nfile = 'bud.csv'\nalign = true\n")
+    note, = Scene.from_toml(tmp_path / "bud.toml").notes
+    assert "aligned to the axis (shape.align): turned by -1.15°" in note and "the first point moved 0.0" in note
+
+
+def test_align_needs_a_base_chord():
+    P = np.c_[np.cos(np.linspace(0, 2 * np.pi, 9)), np.sin(np.linspace(0, 2 * np.pi, 9))]
+    P[-1] = P[0]  # a closed curve
+    with pytest.raises(ParameterError, match="two ends coincide"):
+        align_to_axis(P)
