@@ -427,10 +427,19 @@ class Formula(NamedTuple):
     text: str
     names_used: frozenset
     value: float | None  # the formula's value if it uses no variable
+    tree: tuple = ("const", 0.0)
 
     @property
     def is_constant(self) -> bool:
         return self.value is not None
+
+    def evaluate(self, **values):
+        """The formula on numpy arrays (a value for each name it uses; they broadcast)."""
+        missing = self.names_used - set(values)
+        if missing:
+            raise ParameterError(f"{self.text!r}: no value for {', '.join(sorted(missing))}")
+        with np.errstate(all="ignore"):
+            return np.asarray(_to_numpy(self.tree, {k: np.asarray(v, dtype=float) for k, v in values.items()}))
 
 
 def _parse(text, variables, name: str):
@@ -484,7 +493,7 @@ def check_formula(text, variables, *, name: str = "expression") -> Formula:
         As :func:`compile_expression`.
     """
     text, tree, used = _parse(text, dict.fromkeys(variables), name)
-    return Formula(text, used, tree[1] if tree[0] == "const" else None)
+    return Formula(text, used, tree[1] if tree[0] == "const" else None, tree)
 
 
 def compile_expression(text: str, variables: Mapping[str, object], *,

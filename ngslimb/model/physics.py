@@ -29,7 +29,7 @@ import numpy as np
 from ..errors import ParameterError
 from .expressions import Expression, check_formula, compile_expression
 
-__all__ = ["Physics", "check_physics", "PhysicsInfo"]
+__all__ = ["Physics", "check_physics", "PhysicsInfo", "resorption"]
 
 
 def _is_number(value) -> bool:
@@ -45,7 +45,8 @@ def _number(name: str, value, positive: bool = False, nonnegative: bool = False)
     if positive and value <= 0:
         raise ParameterError(f"{name} must be positive, got {value!r}")
     if nonnegative and value < 0:
-        raise ParameterError(f"{name} must be >= 0, got {value!r}")
+        raise ParameterError(f"{name} must be >= 0, got {value!r} (a constant S < 0 resorbs the whole bud; a "
+                             "formula may be negative where tissue is resorbed)")
     return value
 
 
@@ -68,6 +69,53 @@ def _check_datum(name: str, value, variables: tuple[str, ...], **checks) -> froz
         return formula.names_used
     _number(name, value, **checks)
     return frozenset()
+
+
+def resorption(S, points, t_values, fields: tuple = ()) -> str | None:
+    """Where a formula S is negative (tissue resorbed) on Ω(0) and its boundary, at the times `t_values`:
+    a line saying how negative and where, or None (a number, a formula reading fields, or S ≥ 0 there).
+
+    Ω(0) is sampled on a 41 × 41 grid over Γ1(0)'s bounding box, the points inside the polygon A0…AM
+    closed along the axis, and on the points themselves. A negative S is allowed (the bud loses
+    area there, (1)); the line is for a sign the user may not have meant. `fields`: the names a
+    formula may read besides x, y, t (one that does is not sampled).
+    """
+    if not isinstance(S, str):
+        return None
+    formula = check_formula(S, ("x", "y", "t") + tuple(fields), name="physics.S")
+    if formula.is_constant or not formula.names_used <= {"x", "y", "t"}:
+        return None
+    P = np.asarray(points, dtype=float)
+    X, Y = np.meshgrid(np.linspace(0, P[:, 0].max(), 41), np.linspace(P[:, 1].min(), P[:, 1].max(), 41))
+    inside = _inside(P, X.ravel(), Y.ravel())
+    x, y = np.r_[X.ravel()[inside], P[:, 0]], np.r_[Y.ravel()[inside], P[:, 1]]
+    worst = None
+    for t in t_values:
+        values = np.broadcast_to(formula.evaluate(**{k: v for k, v in {"x": x, "y": y, "t": t}.items()
+                                                     if k in formula.names_used}), x.shape)
+        if not np.isfinite(values).any():
+            continue  # S not finite there: the run says so (ngslimb.fem.stokes)
+        k = int(np.nanargmin(np.where(np.isfinite(values), values, np.nan)))
+        if values[k] < 0 and (worst is None or values[k] < worst[0]):
+            worst = (float(values[k]), x[k], y[k], t)
+    if worst is None:
+        return None
+    v, xk, yk, t = worst
+    return (f"physics.S is negative in Ω (down to {v:.3g} at ({xk:.3g}, {yk:.3g}), t = {t:g}): tissue is resorbed "
+            "there and the bud loses area; S >= 0 everywhere is growth alone")
+
+
+def _inside(P: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Points (x, y) inside the polygon P closed back to its first point (even-odd rule)."""
+    Q = np.vstack([P, P[:1]])
+    a, b = Q[:-1], Q[1:]
+    inside = np.zeros(x.shape, dtype=bool)
+    for (x0, y0), (x1, y1) in zip(a, b, strict=True):
+        crosses = (y0 > y) != (y1 > y)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xc = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
+        inside ^= crosses & (x < xc)
+    return inside
 
 
 def check_physics(mu, S, gamma, f, fields: tuple = ()) -> PhysicsInfo:

@@ -14,7 +14,8 @@ __all__ = ["MEANING", "SHAPE_MEANING", "FIELD_MEANING", "OUTLINE", "meaning", "k
 #: ``section.key`` -> what it is (one line).
 MEANING = {
     "physics.mu": "viscosity μ > 0: a number or a formula in x, y, t (and the fields)",
-    "physics.S": "growth rate S ≥ 0: a number or a formula in x, y, t (and the fields)",
+    "physics.S": ("growth rate S: a number >= 0 or a formula in x, y, t (and the fields); a formula may be "
+                  "negative where tissue is resorbed (a warning says where)"),
     "physics.gamma": ("surface tension γ > 0: a number or a formula in x, y, t, s (arc length along Γ1, 0..1) "
                       "(and the fields)"),
     "physics.f": "body force [fx, fy]: numbers or formulas in x, y, t (and the fields)",

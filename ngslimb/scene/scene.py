@@ -26,7 +26,7 @@ from ..curve.shapes import SHAPES, alignment_report, right_angle_warnings
 from ..errors import BoundaryError, ParameterError
 from ..fem.fields import FieldSet
 from ..model.fieldspec import check_fields, normalised
-from ..model.physics import Physics, check_physics
+from ..model.physics import Physics, check_physics, resorption
 from ..registry import did_you_mean
 from ..simulation.numerics import compose
 from .schema import AUTO, FIGURES, SECTIONS, coerce, shape_schema, toml_value
@@ -176,7 +176,10 @@ class Scene:
         """One line per doubtful input, naming the scene and the key (the CLI prints them, runs log them)."""
         kind = self.shape["kind"]
         key = f"shape.file {self.shape['file']}" if kind == "points" else f"shape.kind {kind}"
-        return [f"scene {self.name}: {key}: {w}" for w in right_angle_warnings(self._boundary)]
+        out = [f"scene {self.name}: {key}: {w}" for w in right_angle_warnings(self._boundary)]
+        negative = resorption(self.physics["S"], self._boundary.points, (0.0, self.numerics["t_end"]),
+                              tuple(f.name for f in self._field_specs))
+        return out + ([f"scene {self.name}: {negative}"] if negative else [])
 
     @property
     def notes(self) -> list[str]:
