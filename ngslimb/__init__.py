@@ -40,11 +40,12 @@ from .simulation.state import solve_state
 from .stepping.base import ForwardEuler, Integrator
 from .stepping.integrator import INTEGRATORS
 from .studies.sweep import sweep
+from .verify.observed import compare, outline_distance
 
 __all__ = [
     "Boundary", "BoundarySpline", "BoundaryError", "MeshingError", "NgslimbError", "ParameterError",
     "SolverError", "INTEGRATORS", "ForwardEuler", "Integrator", "CURVES", "make_curve", "MeshedDomain",
     "MeshSettings", "mesh_domain", "MovingMesh", "Numerics", "compose", "Physics", "Scene", "Result", "run",
     "simulate", "sweep", "solve_state", "ELEMENTS", "StokesSolution", "StokesSolver", "scenes", "shapes",
-    "plotting", "__version__",
+    "plotting", "compare", "outline_distance", "__version__",
 ]

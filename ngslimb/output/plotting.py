@@ -22,11 +22,13 @@ import numpy as np
 from ..curve.curvature import make_curve
 from ..errors import ParameterError
 from ..verify.convergence import fitted_order, pareto_front
+from ..verify.observed import compare
 from .fieldplot import plot_field, plot_multiplier, plot_streamlines
 from .vtk import mesh_arrays
 
-__all__ = ["plot_boundaries", "plot_scalar", "plot_mesh", "plot_velocity", "plot_area", "animate_boundaries",
-           "plot_field", "plot_streamlines", "plot_multiplier", "plot_convergence", "plot_work_precision"]
+__all__ = ["plot_boundaries", "plot_observed", "plot_scalar", "plot_mesh", "plot_velocity", "plot_area",
+           "animate_boundaries", "plot_field", "plot_streamlines", "plot_multiplier", "plot_convergence",
+           "plot_work_precision"]
 
 # Spline samples per chord of Γ1: smooth at any zoom a figure is looked at.
 _SAMPLES_PER_CHORD = 12
@@ -137,6 +139,45 @@ def plot_boundaries(result_or_arrays, steps=None, times=None, ax=None, curve: st
         closed = np.vstack([line, line[:1]])
         ax.plot(closed[:, 0], closed[:, 1], lw=1.2, label=f"t = {t[k]:.4g}")
     ax.legend(loc="best")
+    _shape_axes(ax)
+    return ax
+
+
+def plot_observed(result, observed, ax=None, curve: str | None = "quintic"):
+    """The run's boundary (solid) against the observed outlines (dashed) at each observed time, one
+    colour per time, each labelled with its mean and largest distance (``ngslimb.verify.observed``).
+
+    Parameters
+    ----------
+    result : Result
+        A run that saved its state at the observed times (``output.times``).
+    observed : mapping of float to array or list of arrays
+        Observed time → one traced outline (or several), as :func:`ngslimb.verify.observed.compare` takes.
+    ax : matplotlib.axes.Axes, optional
+    curve : str or None
+        The run's boundary representation (a key of ``ngslimb.curve.curvature.CURVES``, or None: the polygon).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+    """
+    ax = _axes(ax)
+    dist = compare(result, observed)
+    for i, t in enumerate(sorted(observed)):
+        color = f"C{i % 10}"  # matplotlib's colour cycle, one colour per time
+        line = _sampled(result.boundary_at_time(float(t)), curve)
+        closed = np.vstack([line, line[:1]])
+        here = [d for d in dist if d.t == float(t)]
+        ax.plot(closed[:, 0], closed[:, 1], color=color, lw=1.4,
+                label=f"t = {t:.4g}: run (mean {np.mean([d.mean for d in here]):.2g}, max "
+                      f"{max(d.max for d in here):.2g})")
+        outlines = observed[t]
+        if isinstance(outlines, np.ndarray) and outlines.ndim == 2:
+            outlines = [outlines]
+        for k, Q in enumerate(outlines):
+            Q = np.asarray(Q, dtype=float)
+            ax.plot(Q[:, 0], Q[:, 1], color=color, ls="--", lw=1.0, label="observed" if k == 0 else None)
+    ax.legend(loc="best", fontsize=8)
     _shape_axes(ax)
     return ax
 

@@ -1,0 +1,126 @@
+"""A run against observed outlines: how far, on average, at most, and where along the outline.
+
+An observed outline is a traced polyline of the bud's Γ1 (its ends on the body wall), as
+read by ``ngslimb.curve.shapes.points``; it is compared with the run's boundary at the
+same time (``output.times`` puts a state there exactly, ``Result.boundary_at_time``).
+
+The distance is symmetric and point to curve: the observed polyline and the run's smooth
+curve (the quintic spline through its points, :func:`ngslimb.verify.distance.curve_samples`)
+are each sampled at equal arc length, and each sample's distance to the other curve is
+taken. ``mean`` is the mean over both sets of samples, ``max`` the larger one-sided
+maximum (the Hausdorff distance). ``s`` and ``d`` give, along the observed outline (s from
+0 at its bottom end to 1 at its top), the distance of each of its samples to the run: where
+the run misses.
+
+numpy/scipy only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import NgslimbError, ParameterError
+from .distance import curve_samples, to_polyline
+
+__all__ = ["OutlineDistance", "outline_distance", "compare"]
+
+#: Samples per curve: the traced outline's polyline and the run's spline.
+N_COMPARE = 2000
+
+
+@dataclass(frozen=True)
+class OutlineDistance:
+    """How far a run's boundary is from an observed outline.
+
+    Attributes
+    ----------
+    t : float
+        The time compared at (NaN where not given).
+    mean, max : float
+        The symmetric mean and the Hausdorff distance, in the units of the points.
+    s, d : ndarray, shape (n,)
+        Along the observed outline (s: arc length fraction, 0 at its bottom end): the
+        distance of each sample to the run's curve.
+    """
+
+    t: float
+    mean: float
+    max: float
+    s: np.ndarray
+    d: np.ndarray
+
+    def to_json(self) -> dict:
+        """``t``, ``mean``, ``max`` and ``worst_s`` (where along the outline the run misses most)."""
+        return {"t": self.t, "mean": self.mean, "max": self.max, "worst_s": float(self.s[np.argmax(self.d)])}
+
+
+def _along(P: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """n points at equal arc length along the polyline P, and their arc length fractions."""
+    L = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(P, axis=0), axis=1))]
+    s = np.linspace(0.0, 1.0, n)
+    return np.c_[np.interp(s * L[-1], L, P[:, 0]), np.interp(s * L[-1], L, P[:, 1])], s
+
+
+def outline_distance(simulated, observed, t: float = np.nan, n: int = N_COMPARE) -> OutlineDistance:
+    """The symmetric point-to-curve distance of a run's boundary from an observed outline (module docstring).
+
+    Parameters
+    ----------
+    simulated : array_like, shape (M + 1, 2)
+        The run's points A0…AM at the observed time.
+    observed : array_like, shape (k, 2)
+        The traced outline, bottom end first, at least 2 points, finite.
+    t : float, optional
+        The time, carried into the result.
+    n : int
+        Samples per curve.
+
+    Raises
+    ------
+    ParameterError
+        For an observed outline that is not an (k, 2) array of finite points, k ≥ 2.
+    """
+    Q = np.asarray(observed, dtype=float)
+    if Q.ndim != 2 or Q.shape[1] != 2 or len(Q) < 2 or not np.isfinite(Q).all():
+        raise ParameterError(f"an observed outline must be finite points of shape (k, 2), k >= 2; got shape "
+                             f"{Q.shape}" + ("" if np.isfinite(Q).all() else " with non-finite points"))
+    X, s = _along(Q, n)
+    Y = curve_samples(np.asarray(simulated, dtype=float), n)
+    d_obs, d_sim = to_polyline(X, Y), to_polyline(Y, _along(Q, 4 * n)[0])
+    return OutlineDistance(t=float(t), mean=float(0.5 * (d_obs.mean() + d_sim.mean())),
+                           max=float(max(d_obs.max(), d_sim.max())), s=s, d=d_obs)
+
+
+def compare(result, observed) -> list[OutlineDistance]:
+    """A run against observed outlines at their times.
+
+    Parameters
+    ----------
+    result : Result
+        A run that saved its state at every observed time (``output.times``).
+    observed : mapping of float to array or list of arrays
+        Observed time → one outline, or several (individual embryos at that stage).
+
+    Returns
+    -------
+    list of OutlineDistance
+        One per outline, in time order (several per time where given).
+
+    Raises
+    ------
+    NgslimbError
+        For an observed time the run did not save (set ``output.times`` to the observed times).
+    """
+    out = []
+    for t in sorted(observed):
+        outlines = observed[t]
+        if isinstance(outlines, np.ndarray) and outlines.ndim == 2:
+            outlines = [outlines]
+        try:
+            P = result.boundary_at_time(float(t))
+        except NgslimbError as exc:
+            raise NgslimbError(f"observed at t = {t:g}: {exc}; set output.times to the observed times") from None
+        out += [outline_distance(P, Q, t=float(t)) for Q in outlines]
+    return out
