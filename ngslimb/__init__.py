@@ -23,6 +23,7 @@ from .accuracy.driver import simulate
 from .curve import shapes
 from .curve.boundary import Boundary
 from .curve.curvature import CURVES, make_curve
+from .curve.staged import ObservedOutlines, read_outlines
 from .curve.spline import BoundarySpline
 from .errors import BoundaryError, MeshingError, NgslimbError, ParameterError, SolverError
 from .fem.element import ELEMENTS
@@ -47,5 +48,5 @@ __all__ = [
     "SolverError", "INTEGRATORS", "ForwardEuler", "Integrator", "CURVES", "make_curve", "MeshedDomain",
     "MeshSettings", "mesh_domain", "MovingMesh", "Numerics", "compose", "Physics", "Scene", "Result", "run",
     "simulate", "sweep", "solve_state", "ELEMENTS", "StokesSolution", "StokesSolver", "scenes", "shapes",
-    "plotting", "compare", "outline_distance", "__version__",
+    "plotting", "compare", "outline_distance", "read_outlines", "ObservedOutlines", "__version__",
 ]

@@ -18,7 +18,7 @@ from ..errors import BoundaryError, ParameterError
 from .boundary import Boundary
 
 __all__ = ["semicircle", "perturbed_semicircle", "three_bumps", "half_ellipse", "points", "align_to_axis",
-           "alignment_report", "right_angle_defect",
+           "alignment_report", "read_points", "resolve_file", "right_angle_defect",
            "right_angle_warnings", "SHAPES"]
 
 log = logging.getLogger(__name__)
@@ -222,7 +222,7 @@ def points(file: str = "", M: int = 0, resample: bool = False, base_dir: str = "
         raise ParameterError('shape.file is required for shape.kind = "points" (a CSV or NPZ file of x, y points)')
     if isinstance(M, bool) or not isinstance(M, (int, np.integer)) or M < 0:
         raise ParameterError(f"shape.M must be an integer >= 0, got {M!r}")
-    path = _resolve(file, base_dir)
+    path = resolve_file(file, base_dir)
     if M > 0 and not resample:
         raise ParameterError(
             f"{path}: shape.M = {M} is only used when resampling; set shape.resample = true "
@@ -230,7 +230,7 @@ def points(file: str = "", M: int = 0, resample: bool = False, base_dir: str = "
         )
     if resample and M < 3:
         raise ParameterError(f"{path}: shape.resample = true needs shape.M >= 3 chords, got M = {M}")
-    P = _read_points(path)
+    P = read_points(path)
     if len(P) < 4:
         raise ParameterError(f"{path}: needs at least 4 points (M >= 3), got {len(P)}")
     if align:
@@ -290,7 +290,7 @@ def align_to_axis(P) -> tuple[np.ndarray, dict]:
 
 def alignment_report(file: str, base_dir: str = "") -> dict:
     """:func:`align_to_axis`'s report for the outline in `file` (what ``shape.align`` did to it)."""
-    return align_to_axis(_read_points(_resolve(file, base_dir)))[1]
+    return align_to_axis(read_points(resolve_file(file, base_dir)))[1]
 
 
 def right_angle_defect(boundary) -> float:
@@ -349,7 +349,7 @@ def right_angle_warnings(boundary: Boundary) -> list[str]:
             if dev > _RIGHT_ANGLE_TOL_DEG]
 
 
-def _resolve(file, base_dir) -> Path:
+def resolve_file(file, base_dir) -> Path:
     """`file` taken from `base_dir` unless absolute; ParameterError if it is not a file."""
     path = Path(file).expanduser()
     if not path.is_absolute():
@@ -359,7 +359,7 @@ def _resolve(file, base_dir) -> Path:
     return path
 
 
-def _read_points(path: Path) -> np.ndarray:
+def read_points(path: Path) -> np.ndarray:
     """The points in `path`, shape (n, 2), finite; ParameterError naming the file otherwise."""
     suffix = path.suffix.lower()
     try:
