@@ -48,7 +48,8 @@ def simulate_once(scene, *, integrator=None, solver=None, callback=None, observe
     ----------
     scene : Scene
         ``numerics.estimate`` is not looked at here; a scene with ``numerics.tol`` or
-        ``numerics.tol_rel`` set is refused (several runs: ``ngslimb.simulate``).
+        ``numerics.tol_rel`` set is refused (several runs: ``ngslimb.simulate``). ``tol_rel =
+        "auto"`` (the default) is ``ngslimb.simulate``'s to read: here the method runs as written.
     integrator : str or Integrator subclass, optional
         Overrides ``numerics.integrator``; a class is used as it is.
     solver : str or callable ``solver(K, b) -> x``, optional
