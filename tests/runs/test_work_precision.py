@@ -48,7 +48,12 @@ def test_front_is_non_empty_and_non_dominated(run, case):
     # meet their tolerance (they may be off the front on either side of it).
     rows = [r for r in finished if not np.isfinite(r["tol"])]
     tol_runs = [r for r in finished if np.isfinite(r["tol"])]
-    assert tol_runs and all(r["error"] <= r["tol"] for r in tol_runs), [(r["tol"], r["error"]) for r in tol_runs]
+    # Met as far as the reference can tell: its own uncertainty (the quick three-bumps reference, M = 96 at
+    # T = 0.001: 7.4e-4) bounds what the measured error can resolve; the semicircle's is exact.
+    unc = {"semicircle": 0.0, "three-bumps": res["reference"]["uncertainty"],
+           "keyhole": res["keyhole_reference"]["uncertainty"]}[case]
+    assert tol_runs and all(r["error"] <= r["tol"] + unc for r in tol_runs), \
+        [(r["tol"], r["error"], unc) for r in tol_runs]
     front = res["fronts"][case]
     assert front
     for f in front:
