@@ -134,7 +134,7 @@ class Numerics:
         """The steps of a run: fixed (N steps ending exactly at t_end) or adaptive; with `times`
         (``output.times``), landing exactly on each of them too."""
         return Schedule(self.t_end, self.dt, self.integrator.adaptive,
-                        tuple(float(t) for t in times if 0 < t < self.t_end))
+                        tuple(float(t) for t in times if 0 < t < self.t_end), land_end=self.t_end in times)
 
     def cost(self, boundary) -> dict:
         """About how big a run's solves are, from the cost models of the element and integrator.
@@ -233,6 +233,7 @@ class Schedule:
     dt: float
     adaptive: bool
     stops: tuple = ()
+    land_end: bool = False  # t_end is one of output.times: a fixed run's last step lands on it exactly too
 
     @functools.cached_property
     def _stretches(self) -> list[tuple[int, float, float]]:
@@ -259,12 +260,12 @@ class Schedule:
 
     def landing(self, n: int, t: float) -> float | None:
         """The stop that step n + 1, from time t, is to land on exactly (None: t_end or nowhere)."""
-        if not self.stops:
+        if not self.stops and not self.land_end:
             return None
         if self.adaptive:
             return next((s for s in self.stops if s > t), None)
         end, _, b = next(s for s in self._stretches if n < s[0])
-        return b if n == end - 1 and b < self.t_end else None
+        return b if n == end - 1 and (b < self.t_end or self.land_end) else None
 
     def done(self, n: int, t: float) -> bool:
         """Whether the run has arrived after n steps at time t."""

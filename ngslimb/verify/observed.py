@@ -43,6 +43,9 @@ class OutlineDistance:
     s, d : ndarray, shape (n,)
         Along the observed outline (s: arc length fraction, 0 at its bottom end): the
         distance of each sample to the run's curve.
+    signed : ndarray, shape (n,)
+        The same with a sign: positive where the observed outline lies outside the run's
+        bud, negative inside (what a least-squares fit takes: tracing noise averages out).
     """
 
     t: float
@@ -50,6 +53,7 @@ class OutlineDistance:
     max: float
     s: np.ndarray
     d: np.ndarray
+    signed: np.ndarray = None
 
     def to_json(self) -> dict:
         """``t``, ``mean``, ``max`` and ``worst_s`` (where along the outline the run misses most)."""
@@ -90,7 +94,19 @@ def outline_distance(simulated, observed, t: float = np.nan, n: int = N_COMPARE)
     Y = curve_samples(np.asarray(simulated, dtype=float), n)
     d_obs, d_sim = to_polyline(X, Y), to_polyline(Y, _along(Q, 4 * n)[0])
     return OutlineDistance(t=float(t), mean=float(0.5 * (d_obs.mean() + d_sim.mean())),
-                           max=float(max(d_obs.max(), d_sim.max())), s=s, d=d_obs)
+                           max=float(max(d_obs.max(), d_sim.max())), s=s, d=d_obs, signed=_side(X, Y) * d_obs)
+
+
+def _side(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    """+1 for the points X right of the polyline Y at their nearest segment (outside a Γ1 that runs
+    counter-clockwise, from its bottom end up), −1 left of it (inside)."""
+    A, D = Y[:-1], np.diff(Y, axis=0)
+    rel = X[:, None, :] - A[None]
+    u = np.clip(np.einsum("nkj,kj->nk", rel, D) / np.einsum("kj,kj->k", D, D), 0.0, 1.0)
+    off = rel - u[..., None] * D[None]
+    k = np.argmin(np.einsum("nkj,nkj->nk", off, off), axis=1)
+    cross = D[k, 0] * rel[np.arange(len(X)), k, 1] - D[k, 1] * rel[np.arange(len(X)), k, 0]
+    return np.where(cross > 0, -1.0, 1.0)
 
 
 def compare(result, observed) -> list[OutlineDistance]:

@@ -70,3 +70,9 @@ def test_a_resumed_run_lands_on_the_times_after_its_checkpoint():
 def test_times_out_of_order_or_outside_the_run_are_refused(times):
     with pytest.raises(ParameterError, match=r"output.times must be increasing times in \[0, t_end = 0.1\]"):
         _scene(**{"output.times": times})
+
+
+def test_t_end_among_the_times_is_landed_on_exactly_too():
+    # 0.1 in steps of 0.01: the tenth step ends an ulp short of t_end unless it lands there.
+    res = nl.simulate(small_semicircle(**{"numerics.t_end": 0.1, "numerics.dt": 0.01, "output.times": [0.05, 0.1]}))
+    assert res.t[-1] == 0.1 and res.boundary_at_time(0.1) is not None

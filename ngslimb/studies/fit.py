@@ -1,0 +1,389 @@
+"""Which law made these shapes: named unknowns of a scene fitted to observed outlines by least squares.
+
+:func:`fit` takes a scene whose values hold placeholders (``physics.S = "{a} + {b}*exp(-x)"``,
+``physics.gamma = "{g}"``), the unknowns with their start values and bounds, and outlines
+observed at several times (:func:`ngslimb.curve.staged.read_outlines`, or ``{t: outline}``).
+Each evaluation is one run of the scene with the unknowns put in, landing on the observed
+times (``output.times``); its residuals are the distances of the observed outlines from the
+run, sampled along each outline (:func:`ngslimb.verify.observed.outline_distance`), so that
+every observed point counts alike. ``scipy.optimize.least_squares`` (trust region, within
+the bounds) minimises their sum of squares; the Jacobian's columns are runs at the unknowns
+moved one at a time, run together on the sweep engine (this process, local cores, or any
+Dask cluster: :func:`ngslimb.studies.sweep.sweep`).
+
+Every evaluation is kept (:attr:`FitResult.evaluations`; with `cache`, in a JSON file that
+a later call reads back, so a fit that stops goes on where it was). A run that fails is
+not fatal: its residuals are a penalty, larger than any distance between the outlines.
+
+The uncertainties are those of a linearised least-squares problem: the covariance
+s² (JᵀJ)⁻¹ at the optimum, s² the residuals' mean square over the degrees of freedom.
+Directions of the unknowns the data do not determine show as small singular values of
+the scaled Jacobian (:attr:`FitResult.undetermined`).
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import logging
+import math
+import re
+import time
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..curve.staged import ObservedOutlines
+from ..errors import NgslimbError, ParameterError
+from ..scene.scene import Scene
+from ..verify.observed import outline_distance
+from .grid import Grid
+from .sweep import sweep
+
+__all__ = ["Unknown", "FitResult", "fit", "saved_states"]
+
+log = logging.getLogger(__name__)
+
+#: A singular value of the scaled Jacobian below this fraction of the largest marks a direction the data do
+#: not determine.
+UNDETERMINED = 1e-3
+_PLACEHOLDER = re.compile(r"\{([A-Za-z_]\w*)\}")
+
+
+@dataclass(frozen=True)
+class Unknown:
+    """One unknown: its start value and bounds (lo < start < hi, finite or ±inf)."""
+
+    name: str
+    start: float
+    lo: float = -math.inf
+    hi: float = math.inf
+
+    @classmethod
+    def of(cls, name: str, spec) -> "Unknown":
+        """From a number (the start), a tuple ``(start, lo, hi)`` or a dict ``{start, bounds: [lo, hi]}``."""
+        if isinstance(spec, dict):
+            lo, hi = spec.get("bounds", (-math.inf, math.inf))
+            start = spec.get("start")
+        elif isinstance(spec, (tuple, list)):
+            if len(spec) != 3:
+                raise ParameterError(f"unknown {name}: give (start, lo, hi), got {spec!r}")
+            start, lo, hi = spec
+        else:
+            start, lo, hi = spec, -math.inf, math.inf
+        try:
+            u = cls(name, float(start), float(lo), float(hi))
+        except (TypeError, ValueError):
+            raise ParameterError(f"unknown {name}: start and bounds must be numbers, got {spec!r}") from None
+        if not math.isfinite(u.start) or not (u.lo < u.hi):
+            raise ParameterError(f"unknown {name}: a finite start and lo < hi, got {spec!r}")
+        if not (u.lo < u.start < u.hi):
+            raise ParameterError(f"unknown {name}: its start {u.start:g} is not inside its bounds ({u.lo:g}, {u.hi:g})")
+        return u
+
+
+@dataclass
+class FitResult:
+    """What :func:`fit` found.
+
+    Attributes
+    ----------
+    names : list of str
+    values, stderr : ndarray
+        The fitted unknowns and their standard errors (NaN where not determined).
+    covariance, correlation : ndarray, shape (p, p)
+    undetermined : list of dict
+        The directions of the unknowns the data do not determine: ``vector`` (a unit
+        vector in the unknowns, each scaled by its value) and ``singular_value`` (relative).
+    rms : float
+        The residuals' root mean square (a length, the outlines' units).
+    per_time : list of dict
+        ``t``, ``mean`` and ``max`` distance of each observed outline from the fitted run.
+    scene : Scene
+        The scene with the fitted values put in (runs as it is).
+    evaluations : list of dict
+        Every run: ``values``, ``status``, ``rms``.
+    success : bool
+    message : str
+    wall_s : float
+    """
+
+    names: list
+    values: np.ndarray
+    stderr: np.ndarray
+    covariance: np.ndarray
+    correlation: np.ndarray
+    undetermined: list
+    rms: float
+    per_time: list
+    scene: object
+    evaluations: list = field(default_factory=list)
+    success: bool = True
+    message: str = ""
+    wall_s: float = 0.0
+
+    def to_json(self) -> dict:
+        def clean(a):
+            return [[None if not np.isfinite(v) else float(v) for v in row] for row in np.atleast_2d(a)]
+
+        return {"names": self.names, "values": clean(self.values)[0], "stderr": clean(self.stderr)[0],
+                "correlation": clean(self.correlation), "undetermined": self.undetermined, "rms": self.rms,
+                "per_time": self.per_time, "success": self.success, "message": self.message,
+                "evaluations": len(self.evaluations), "wall_s": self.wall_s}
+
+    def save(self, out) -> Path:
+        """``fit.json`` and ``fitted.toml`` (the scene with the fitted values) in folder `out`."""
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "fit.json").write_text(json.dumps(self.to_json(), indent=2) + "\n")
+        self.scene.write_toml(out / "fitted.toml")
+        return out
+
+
+def saved_states(res) -> dict:
+    """A sweep's ``collect``: the run's saved times and boundaries (importable, so it pickles)."""
+    return {"saved_t": np.asarray(res.t), "saved_points": [res.boundary_at(k) for k in range(len(res.t))]}
+
+
+def fit(scene, observed, unknowns: dict, *, n_samples: int = 40, cache=None, max_evaluations: int = 60,
+        rel_step: float = 1e-2, workers: int | None = 0, scheduler: str | None = None, client=None,
+        ftol: float = 1e-6) -> FitResult:
+    """Fit the unknowns of `scene` to the `observed` outlines (module docstring).
+
+    Parameters
+    ----------
+    scene : dict, str or Path
+        A scene (``Scene``'s arguments, or a scene file) whose string values hold ``{name}`` for
+        each unknown (TOML: ``S = "{a} + {b}*x"``; a number as ``gamma = "{g}"``).
+    observed : ObservedOutlines or mapping of float to array or list of arrays
+        Outlines at their times, in the scene's units (``read_outlines``).
+    unknowns : dict
+        name → start, ``(start, lo, hi)`` or ``{"start": ..., "bounds": [lo, hi]}``.
+    n_samples : int
+        Residuals per observed outline (its distances from the run at equal arc length).
+    cache : str or Path, optional
+        A JSON file of the evaluations: read first if it is there, written after each batch.
+    max_evaluations : int
+        Runs at most (the Jacobian's included).
+    rel_step : float
+        The finite-difference step, relative to each unknown (at least ``rel_step`` itself).
+    workers, scheduler, client
+        Where the runs go (:func:`ngslimb.studies.sweep.sweep`); 0: this process.
+    ftol : float
+        ``least_squares``' relative tolerance on the sum of squares.
+
+    Raises
+    ------
+    ParameterError
+        An unknown the scene does not use, a placeholder without an unknown, a start outside its
+        bounds, observed times outside the run, or no observed outline.
+    """
+    from scipy.optimize import least_squares  # here: `ngslimb --help` need not load scipy.optimize
+
+    t0 = time.perf_counter()
+    spec = _spec_of(scene)
+    obs = observed.outlines if isinstance(observed, ObservedOutlines) else dict(observed)
+    obs = {float(t): ([o] if isinstance(o, np.ndarray) and o.ndim == 2 else list(o)) for t, o in obs.items()}
+    if not obs or not any(obs.values()):
+        raise ParameterError("fit: no observed outline")
+    us = [Unknown.of(name, u) for name, u in unknowns.items()]
+    template = _template(spec, [u.name for u in us])
+    times = sorted(obs)
+    if times[0] < 0:
+        raise ParameterError(f"fit: observed time {times[0]:g} is before the run starts (t = 0)")
+    fixed = {"numerics.t_end": max(times[-1], 1e-300), "output.times": [t for t in times if t > 0],
+             "output.figures": [], "output.animation": False, "output.vtk": False}
+    scale = max(float(np.ptp(np.vstack([o for outs in obs.values() for o in outs]), axis=0).max()), 1e-300)
+    penalty = 10.0 * scale
+    evaluations, known = _read_cache(cache)
+
+    def scene_at(x):
+        return _scene_of(spec, template, us, x).with_values(fixed)
+
+    base = scene_at([u.start for u in us])  # the sweeps' base: every point sets all of the template's keys
+
+    def residuals_of(row) -> np.ndarray:
+        if row.get("status") != "finished":
+            return np.full(n_res, penalty)
+        saved = {float(t): P for t, P in zip(row["saved_t"], row["saved_points"], strict=True)}
+        out = []
+        for t in times:
+            P = saved.get(t)
+            if P is None:
+                return np.full(n_res, penalty)
+            for Q in obs[t]:
+                d = outline_distance(P, Q, t=t, n=n_samples)
+                out.append(d.signed)
+        return np.concatenate(out)
+
+    n_res = n_samples * sum(len(v) for v in obs.values())
+
+    def evaluate(xs: list) -> list[np.ndarray]:
+        todo = [x for x in xs if _key(x) not in known]
+        if len(evaluations) + len(todo) > max_evaluations:
+            raise _Budget()
+        if todo:
+            points = [_filled(template, us, x) for x in todo]
+            res = sweep(base, Grid(table=points), workers=workers, scheduler=scheduler, client=client,
+                        collect=saved_states, progress=False)
+            for x, row in zip(todo, res.rows, strict=True):
+                r = residuals_of(row)
+                known[_key(x)] = r
+                evaluations.append({"values": [float(v) for v in x], "status": row.get("status"),
+                                    "message": row.get("message", ""), "rms": float(np.sqrt(np.mean(r ** 2)))})
+            _write_cache(cache, evaluations, known)
+        return [known[_key(x)] for x in xs]
+
+    def fun(x):
+        return evaluate([x])[0]
+
+    def jac(x):
+        steps = [max(rel_step * abs(v), rel_step) for v in x]
+        xs = []
+        for i, (u, h) in enumerate(zip(us, steps, strict=True)):
+            xi = np.array(x, dtype=float)
+            # Forward inside the bounds, backward where the step would leave them.
+            xi[i] = x[i] + h if x[i] + h < u.hi else x[i] - h
+            xs.append(xi)
+        f0, *cols = evaluate([np.asarray(x, dtype=float), *xs])
+        return np.column_stack([(c - f0) / (xi[i] - x[i]) for i, (c, xi) in enumerate(zip(cols, xs, strict=True))])
+
+    x0 = np.array([u.start for u in us])
+    lo, hi = np.array([u.lo for u in us]), np.array([u.hi for u in us])
+    success, message = True, ""
+    try:
+        sol = least_squares(fun, x0, jac=jac, bounds=(lo, hi), method="trf", ftol=ftol, xtol=1e-8,
+                            x_scale="jac")
+        x, success, message = sol.x, bool(sol.success), str(sol.message)
+    except _Budget:
+        done = [e for e in evaluations if e["status"] == "finished"]
+        if not done:
+            raise NgslimbError(f"fit: no run finished in {max_evaluations} evaluations "
+                               f"(the last: {evaluations[-1]['message'] if evaluations else 'none'})") from None
+        x = np.array(min(done, key=lambda e: e["rms"])["values"])
+        success, message = False, f"stopped at max_evaluations = {max_evaluations}: the best run so far"
+    r = fun(x)
+    J = jac(x)
+    out = _statistics(x, r, J, [u.name for u in us])
+    fitted = _scene_of(spec, template, us, x).with_values({k: fixed[k] for k in ("numerics.t_end", "output.times")})
+    per_time = []
+    final = sweep(fitted, Grid(table=[{}]), workers=0, collect=saved_states, progress=False).rows[0]
+    if final.get("status") == "finished":
+        saved = {float(t): P for t, P in zip(final["saved_t"], final["saved_points"], strict=True)}
+        per_time = [outline_distance(saved[t], Q, t=t).to_json() for t in times for Q in obs[t]]
+    log.info("fit: %s after %d runs: %s", "converged" if success else "stopped", len(evaluations), message)
+    return FitResult(names=[u.name for u in us], **out, per_time=per_time, scene=fitted,
+                     evaluations=evaluations, success=success, message=message, wall_s=time.perf_counter() - t0)
+
+
+class _Budget(Exception):
+    """More runs than max_evaluations asked for."""
+
+
+def _spec_of(scene) -> dict:
+    """The scene's sections as plain values, placeholders unfilled: from a dict (``Scene``'s arguments) or a
+    scene file (read as TOML, not yet a Scene: ``{a}`` is no formula until filled)."""
+    if isinstance(scene, dict):
+        return copy.deepcopy(scene)
+    path = Path(scene)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise ParameterError(f"{path}: cannot read the scene to fit: {exc}") from None
+    data.setdefault("name", path.stem)
+    shape = data.get("shape", {})
+    if shape.get("kind") == "points" and not shape.get("base_dir"):
+        shape["base_dir"] = str(path.parent.resolve())
+    return data
+
+
+def _scene_of(spec: dict, template: dict, us: list, x) -> Scene:
+    """The Scene of `spec` with the unknowns `x` put in."""
+    d = copy.deepcopy(spec)
+    for dotted, value in _filled(template, us, x).items():
+        *path, key = dotted.split(".")
+        table = d
+        for part in path:
+            table = table[part]
+        table[key] = value
+    return Scene(**d)
+
+
+def _template(spec: dict, names: list[str]) -> dict:
+    """``{"section.key": text}`` of the scene's string values that hold placeholders; every one known, every
+    unknown used."""
+    d = spec
+    template, used = {}, set()
+    for section in ("physics", "numerics"):
+        for key, value in d.get(section, {}).items():
+            if isinstance(value, str) and _PLACEHOLDER.search(value):
+                template[f"{section}.{key}"] = value
+                used |= set(_PLACEHOLDER.findall(value))
+    for name, table in d.get("fields", {}).items():
+        for key, value in table.items():
+            if isinstance(value, str) and _PLACEHOLDER.search(value):
+                template[f"fields.{name}.{key}"] = value
+                used |= set(_PLACEHOLDER.findall(value))
+    missing, unused = used - set(names), set(names) - used
+    if missing:
+        raise ParameterError(f"fit: the scene's {{{sorted(missing)[0]}}} is not among the unknowns {sorted(names)}")
+    if unused:
+        raise ParameterError(f"fit: unknown {sorted(unused)[0]!r} appears in no value of the scene "
+                             "(write it as {name} in a formula: physics.S = \"{a} + {b}*x\")")
+    return template
+
+
+def _filled(template: dict, us: list, x) -> dict:
+    """The template's values with the unknowns put in (numbers where a value is a placeholder alone)."""
+    values = {u.name: float(v) for u, v in zip(us, x, strict=True)}
+    out = {}
+    for key, text in template.items():
+        filled = _PLACEHOLDER.sub(lambda m: repr(values[m.group(1)]), text)
+        out[key] = float(filled) if _PLACEHOLDER.fullmatch(text) else filled
+    return out
+
+
+def _key(x) -> tuple:
+    return tuple(float(f"{v:.12g}") for v in x)
+
+
+def _statistics(x, r, J, names) -> dict:
+    """The covariance s² (JᵀJ)⁻¹, standard errors, correlations and the undetermined directions."""
+    m, p = len(r), len(x)
+    s2 = float(r @ r) / max(m - p, 1)
+    scale = np.where(np.abs(x) > 0, np.abs(x), 1.0)
+    Js = J * scale  # columns in relative units: how each unknown's relative change moves the residuals
+    _, sv, Vt = np.linalg.svd(Js, full_matrices=False)
+    rel = sv / sv[0] if sv[0] > 0 else np.zeros_like(sv)
+    undetermined = [{"vector": {n: float(v) for n, v in zip(names, Vt[k], strict=True)},
+                     "singular_value": float(rel[k])} for k in range(p) if rel[k] < UNDETERMINED]
+    try:
+        cov = s2 * np.linalg.inv(J.T @ J) if not undetermined else np.full((p, p), np.nan)
+    except np.linalg.LinAlgError:
+        cov = np.full((p, p), np.nan)
+    err = np.sqrt(np.diag(cov))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(err, err)
+    return {"values": np.asarray(x, dtype=float), "stderr": err, "covariance": cov, "correlation": corr,
+            "undetermined": undetermined, "rms": float(np.sqrt(np.mean(r ** 2)))}
+
+
+def _read_cache(cache):
+    """(evaluations, {key: residuals}) from a cache file, or empty ones."""
+    if cache is None or not Path(cache).is_file():
+        return [], {}
+    data = json.loads(Path(cache).read_text())
+    known = {_key(e["values"]): np.asarray(e["residuals"]) for e in data["evaluations"]}
+    return [{k: v for k, v in e.items() if k != "residuals"} for e in data["evaluations"]], known
+
+
+def _write_cache(cache, evaluations, known) -> None:
+    if cache is None:
+        return
+    rows = [{**e, "residuals": [float(v) for v in known[_key(e["values"])]]} for e in evaluations]
+    path = Path(cache)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps({"evaluations": rows}) + "\n")
+    tmp.replace(path)

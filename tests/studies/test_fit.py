@@ -1,0 +1,74 @@
+"""Fitting a growth law to observed outlines (ngslimb.studies.fit): known parameters recovered, bad input refused."""
+
+import json
+
+import numpy as np
+import pytest
+
+pytest.importorskip("ngsolve")
+
+import ngslimb as nl
+from ngslimb.errors import ParameterError
+from ngslimb.verify.distance import curve_samples
+
+SPEC = dict(name="bud", shape={"kind": "half-ellipse", "M": 12, "a": 1.3, "b": 1.0},
+            physics={"mu": 1.0, "S": "{a}", "gamma": 1.0},
+            numerics={"preset": "paper", "dt": 0.01, "t_end": 0.1, "n_axis": 6})
+
+
+def _observed(S, gamma, seed, noise, times=(0.05, 0.1), spec=SPEC):
+    """Outlines made by the tool from known parameters: the run's smooth curve, densely traced, with noise."""
+    sc = nl.Scene(**{**spec, "physics": {"mu": 1.0, "S": S, "gamma": gamma}, "output": {"times": list(times)}})
+    res = nl.simulate(sc)
+    rng = np.random.default_rng(seed)
+    out = {}
+    for t in times:
+        Q = curve_samples(res.boundary_at_time(t), 300)
+        out[t] = Q + rng.normal(0.0, noise, Q.shape)
+    return out
+
+
+def test_a_known_growth_rate_is_recovered_within_its_uncertainty(tmp_path):
+    f = nl.fit(SPEC, _observed(2.0, 1.0, seed=1, noise=1e-3), {"a": (1.5, 0.5, 4.0)}, cache=tmp_path / "c.json")
+    assert f.success and f.names == ["a"] and not f.undetermined
+    assert abs(f.values[0] - 2.0) <= 3 * f.stderr[0] and 0 < f.stderr[0] < 0.02
+    assert [p["t"] for p in f.per_time] == [0.05, 0.1] and f.rms < 3e-3
+    assert f.scene.physics["S"] == pytest.approx(f.values[0]) and f.scene.output["times"] == [0.05, 0.1]
+    out = f.save(tmp_path / "fit")
+    data = json.loads((out / "fit.json").read_text())
+    assert data["values"] == [pytest.approx(f.values[0])] and nl.Scene.from_toml(out / "fitted.toml").name == "bud"
+    # Every evaluation is in the cache: the same fit again runs nothing new.
+    n = len(json.loads((tmp_path / "c.json").read_text())["evaluations"])
+    again = nl.fit(SPEC, _observed(2.0, 1.0, seed=1, noise=1e-3), {"a": (1.5, 0.5, 4.0)}, cache=tmp_path / "c.json")
+    assert len(json.loads((tmp_path / "c.json").read_text())["evaluations"]) == n
+    assert again.values[0] == pytest.approx(f.values[0])
+
+
+@pytest.mark.parametrize("unknowns, spec, message", [
+    ({"a": (1.5, 0.5, 4.0), "b": (1.0, 0.0, 2.0)}, SPEC, r"unknown 'b' appears in no value of the scene"),
+    ({}, SPEC, r"the scene's \{a\} is not among the unknowns"),
+    ({"a": (5.0, 0.5, 4.0)}, SPEC, r"unknown a: its start 5 is not inside its bounds \(0.5, 4\)"),
+    ({"a": (1.0, 2.0, 1.0)}, SPEC, r"unknown a: a finite start and lo < hi"),
+])
+def test_bad_unknowns_are_refused_in_one_line(unknowns, spec, message):
+    with pytest.raises(ParameterError, match=message):
+        nl.fit(spec, {0.1: np.c_[np.zeros(3), np.arange(3.0)]}, unknowns)
+
+
+def test_no_observed_outline_is_refused():
+    with pytest.raises(ParameterError, match="no observed outline"):
+        nl.fit(SPEC, {}, {"a": (1.5, 0.5, 4.0)})
+
+
+@pytest.mark.slow  # 6 fits of two unknowns: about a minute
+def test_the_uncertainties_cover_the_truth_over_seeds():
+    spec = {**SPEC, "physics": {"mu": 1.0, "S": "{a}", "gamma": "{g}"}}
+    inside = []
+    for seed in range(6):
+        f = nl.fit(spec, _observed(2.0, 1.0, seed=seed, noise=2e-3, spec=spec), {"a": (1.5, 0.5, 4.0),
+                                                                                  "g": (0.6, 0.1, 5.0)})
+        assert f.success
+        inside.append(np.abs(f.values - [2.0, 1.0]) <= 2 * f.stderr)
+    inside = np.array(inside)
+    # Two standard errors: 95 % if the linearised errors are right; at least 4 of 6 per unknown.
+    assert inside.sum(axis=0).min() >= 4, inside
