@@ -198,6 +198,7 @@ def fit(scene, observed, unknowns: dict, *, n_samples: int = 40, cache=None, max
     scale = max(float(np.ptp(np.vstack([o for outs in obs.values() for o in outs]), axis=0).max()), 1e-300)
     penalty = 10.0 * scale
     evaluations, known = _read_cache(cache)
+    budget = {"runs": max_evaluations}  # lifted for the statistics at the end
 
     def scene_at(x):
         return _scene_of(spec, template, us, x).with_values(fixed)
@@ -222,7 +223,7 @@ def fit(scene, observed, unknowns: dict, *, n_samples: int = 40, cache=None, max
 
     def evaluate(xs: list) -> list[np.ndarray]:
         todo = [x for x in xs if _key(x) not in known]
-        if len(evaluations) + len(todo) > max_evaluations:
+        if len(evaluations) + len(todo) > budget["runs"]:
             raise _Budget()
         if todo:
             points = [_filled(template, us, x) for x in todo]
@@ -264,6 +265,7 @@ def fit(scene, observed, unknowns: dict, *, n_samples: int = 40, cache=None, max
                                f"(the last: {evaluations[-1]['message'] if evaluations else 'none'})") from None
         x = np.array(min(done, key=lambda e: e["rms"])["values"])
         success, message = False, f"stopped at max_evaluations = {max_evaluations}: the best run so far"
+    budget["runs"] = math.inf  # the Jacobian at the result, for its uncertainties (mostly known already)
     r = fun(x)
     J = jac(x)
     out = _statistics(x, r, J, [u.name for u in us])

@@ -79,7 +79,8 @@ def outline_distance(simulated, observed, t: float = np.nan, n: int = N_COMPARE)
     t : float, optional
         The time, carried into the result.
     n : int
-        Samples per curve.
+        Samples along the observed outline (the run's curve is sampled at least as densely,
+        :data:`N_COMPARE`).
 
     Raises
     ------
@@ -91,7 +92,8 @@ def outline_distance(simulated, observed, t: float = np.nan, n: int = N_COMPARE)
         raise ParameterError(f"an observed outline must be finite points of shape (k, 2), k >= 2; got shape "
                              f"{Q.shape}" + ("" if np.isfinite(Q).all() else " with non-finite points"))
     X, s = _along(Q, n)
-    Y = curve_samples(np.asarray(simulated, dtype=float), n)
+    # The run's curve densely, whatever n: a chord of its samples is off the curve by its sagitta.
+    Y = curve_samples(np.asarray(simulated, dtype=float), max(n, N_COMPARE))
     d_obs, d_sim = to_polyline(X, Y), to_polyline(Y, _along(Q, 4 * n)[0])
     return OutlineDistance(t=float(t), mean=float(0.5 * (d_obs.mean() + d_sim.mean())),
                            max=float(max(d_obs.max(), d_sim.max())), s=s, d=d_obs, signed=_side(X, Y) * d_obs)

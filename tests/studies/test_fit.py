@@ -72,3 +72,11 @@ def test_the_uncertainties_cover_the_truth_over_seeds():
     inside = np.array(inside)
     # Two standard errors: 95 % if the linearised errors are right; at least 4 of 6 per unknown.
     assert inside.sum(axis=0).min() >= 4, inside
+
+
+def test_a_fit_out_of_runs_ends_with_its_best_run_and_says_so():
+    f = nl.fit(SPEC, _observed(2.0, 1.0, seed=1, noise=1e-3), {"a": (1.2, 0.5, 4.0)}, max_evaluations=4)
+    assert not f.success and "stopped at max_evaluations = 4: the best run so far" in f.message
+    # The best of the runs allowed (the Jacobian at the result, for the uncertainty, comes after them).
+    best = min((e for e in f.evaluations[:4] if e["status"] == "finished"), key=lambda e: e["rms"])
+    assert f.values[0] == pytest.approx(best["values"][0]) and np.isfinite(f.stderr[0])
