@@ -1,5 +1,5 @@
-"""Command line: ``ngslimb run SCENE [--set SECTION.KEY=VALUE ...] [--out DIR]``, ``sweep``, ``scenes``, ``keys``,
-``plot``.
+"""Command line: ``ngslimb run SCENE [--set SECTION.KEY=VALUE ...] [--out DIR]``, ``sweep``, ``fit``, ``scenes``,
+``keys``, ``plot``.
 
 The only module that prints. Exit codes: 0 the run finished, 1 it failed (the
 files are written all the same), 2 the input was wrong (a one-line message, the file
@@ -7,7 +7,8 @@ named where it came from a file; an output folder that cannot be made or written
 before anything runs), 130 the user interrupted it (Ctrl-C: the run's
 files and checkpoint are written, the figures are not; ``ngslimb run --resume DIR``
 goes on). ``ngslimb sweep`` exits 0 when every point finished, 1 when some failed or
-were refused (their rows say why), 2 and 130 as ``run``.
+were refused (their rows say why), 2 and 130 as ``run``. ``ngslimb fit`` exits 0 when the
+fit converged, 1 when it stopped short (its best run is written all the same).
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from ._version import __version__
 from .accuracy.driver import simulate
 from .accuracy.preset import AUTO
 from .accuracy.tol import tolerance_of, tolerance_rel
+from .curve.staged import read_outlines
 from .errors import NgslimbError, ParameterError
 from .output.checkpoint import FILENAME, read_checkpoint
 from .output.figures import redraw
@@ -37,6 +39,7 @@ from .scene.builtin import BUILTIN, DESCRIPTIONS, as_scene
 from .scene.keys import commented_toml, key_table
 from .scene.scene import Scene
 from .scene.schema import parse_value
+from .studies.fit import fit
 from .studies.grid import Grid
 from .studies.sweep import resume_sweep, sweep
 
@@ -153,6 +156,48 @@ def _cmd_sweep(args) -> int:
             say(f"  {r['id']} {r['status']}: {r['message']}", file=sys.stderr)
     if res.interrupted:
         return INTERRUPTED
+    return 0 if res.success else 1
+
+
+def _unknown(text: str) -> tuple[str, tuple]:
+    """``--unknown NAME=START,LO,HI`` (or ``NAME=START``) as (name, spec)."""
+    name, sep, values = text.partition("=")
+    try:
+        numbers = tuple(float(v) for v in values.split(","))
+    except ValueError:
+        numbers = ()
+    if not sep or not name.strip() or len(numbers) not in (1, 3):
+        raise ParameterError(f"--unknown expects NAME=START,LO,HI (or NAME=START), got {text!r}")
+    return name.strip(), numbers if len(numbers) == 3 else numbers[0]
+
+
+def _cmd_fit(args) -> int:
+    if not args.unknown:
+        raise ParameterError("fit needs at least one --unknown NAME=START,LO,HI (a {NAME} in the scene's formulas)")
+    unknowns = dict(_unknown(u) for u in args.unknown)
+    obs = read_outlines(args.observed, length=args.length, time=args.time, align=not args.no_align)
+    out = _writable_folder(Path(args.out if args.out else Path("out") / f"{Path(args.scene).stem}-fit"), "--out")
+    say = (lambda *a, **k: None) if args.quiet else print
+    for a in obs.alignment:
+        if max(a["moved"]) > 0:
+            say(f"ngslimb: note: the outline at t = {a['t']:g} aligned to the axis: turned by {a['angle_deg']:.3g}°, "
+                f"its ends moved {a['moved'][0]:.3g} and {a['moved'][1]:.3g}", file=sys.stderr)
+    n = sum(map(len, obs.outlines.values()))
+    say(f"ngslimb {__version__}: fitting {', '.join(unknowns)} of {args.scene} to {n} outlines at t = "
+        f"{', '.join(f'{t:g}' for t in obs.times)}")
+    res = fit(args.scene, obs, unknowns, workers=args.workers, scheduler=args.scheduler, cache=out / "evaluations.json",
+              max_evaluations=args.max_runs)
+    res.save(out)
+    say(f"{'converged' if res.success else 'stopped'}: {res.message}; {len(res.evaluations)} runs, "
+        f"{res.wall_s:.1f} s; rms distance {res.rms:.3g}")
+    for name, v, e in zip(res.names, res.values, res.stderr, strict=True):
+        say(f"  {name} = {v:.6g} ± {e:.2g}")
+    for u in res.undetermined:
+        say(f"  not determined by the data: the direction {u['vector']} (relative singular value "
+            f"{u['singular_value']:.1e})")
+    for r in res.per_time:
+        say(f"  t = {r['t']:g}: mean distance {r['mean']:.3g}, max {r['max']:.3g} at s = {r['worst_s']:.2f}")
+    say(f"  results in {out}/ (fit.json, fitted.toml, evaluations.json)")
     return 0 if res.success else 1
 
 
@@ -309,6 +354,23 @@ def _parser() -> argparse.ArgumentParser:
     sc.set_defaults(func=_cmd_scenes, quiet=False)
     k = sub.add_parser("keys", help="list every scene key with its default and meaning")
     k.set_defaults(func=_cmd_keys, quiet=False)
+    ft = sub.add_parser("fit", help="fit named unknowns of a scene's formulas to observed outlines",
+                        epilog="The scene's formulas hold {NAME} for each unknown (physics.S = \"{a} + {b}*x\"); "
+                               "the outlines: a CSV of t, x, y (and id) per line.")
+    ft.add_argument("scene", help="a scene file .toml whose values hold {NAME} placeholders")
+    ft.add_argument("--observed", required=True, metavar="FILE", help="the staged outlines: CSV of t, x, y (, id)")
+    ft.add_argument("--unknown", action="append", default=[], metavar="NAME=START,LO,HI",
+                    help="an unknown, its start value and bounds (repeatable)")
+    ft.add_argument("--length", type=float, default=1.0, help="the model's length unit in the file's (e.g. 100 µm)")
+    ft.add_argument("--time", type=float, default=1.0, help="the model's time unit in the file's (e.g. 12 h)")
+    ft.add_argument("--no-align", action="store_true", help="take the outlines as they are (their ends on x = 0)")
+    ft.add_argument("--out", metavar="DIR", help="the fit's folder (default out/SCENE-fit); evaluations.json resumes")
+    ft.add_argument("--workers", type=int, default=0, metavar="N", help="N Dask worker processes (0: here)")
+    ft.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler")
+    ft.add_argument("--max-runs", type=int, default=60, metavar="N", help="runs at most")
+    ft.add_argument("-q", "--quiet", action="store_true")
+    ft.add_argument("-v", "--verbose", action="store_true", help="show the library's log")
+    ft.set_defaults(func=_cmd_fit)
     pl = sub.add_parser("plot", help="redraw the figures of an output folder")
     pl.add_argument("dir", metavar="DIR")
     pl.add_argument("-q", "--quiet", action="store_true")

@@ -379,3 +379,33 @@ def test_an_aligned_outline_is_noted_on_stderr_and_not_under_quiet(tmp_path, cap
     assert "ngslimb: note: scene bud: shape.file bud.csv: aligned to the axis (shape.align): turned by 0°" in err
     assert "the first point moved 0.01, the last 0.01" in err
     assert main([*args, "-q"]) == 0 and "note:" not in capsys.readouterr().err
+
+
+def test_fit_recovers_a_growth_rate_from_a_staged_table_in_micrometres_and_hours(tmp_path, capsys):
+    from ngslimb.verify.distance import curve_samples
+
+    # The stages made by the tool (S = 2 per model time of 12 h, a 100 µm bud), traced densely, in µm and h.
+    sc = nl.Scene("bud", shape={"kind": "half-ellipse", "M": 12, "a": 1.3, "b": 1.0}, physics={"S": 2.0},
+                  numerics={"preset": "paper", "dt": 0.01, "t_end": 0.1, "n_axis": 6}, output={"times": [0.05, 0.1]})
+    res = nl.simulate(sc)
+    rng = np.random.default_rng(3)  # tracing noise of 0.2 µm
+    traced = {t: curve_samples(res.boundary_at_time(t), 300) for t in (0.05, 0.1)}
+    lines = ["t,x,y"] + [f"{12 * t!r},{float(100 * x)!r},{float(100 * y)!r}" for t, Q in traced.items()
+                         for x, y in Q + rng.normal(0, 2e-3, Q.shape)]
+    (tmp_path / "stages.csv").write_text("\n".join(lines) + "\n")
+    (tmp_path / "bud.toml").write_text("[shape]\nkind = 'half-ellipse'\nM = 12\na = 1.3\nb = 1.0\n"
+                                       "[physics]\nS = '{a}'\n"
+                                       "[numerics]\npreset = 'paper'\ndt = 0.01\nt_end = 0.1\nn_axis = 6\n")
+    code = main(["fit", str(tmp_path / "bud.toml"), "--observed", str(tmp_path / "stages.csv"), "--length", "100",
+                 "--time", "12", "--unknown", "a=1.5,0.5,4", "--out", str(tmp_path / "fit")])
+    out = capsys.readouterr().out
+    assert code == 0, out
+    assert "fitting a of" in out and "outlines at t = 0.05, 0.1" in out
+    fitted = json.loads((tmp_path / "fit" / "fit.json").read_text())
+    assert abs(fitted["values"][0] - 2.0) <= 3 * fitted["stderr"][0]
+    assert f"a = {fitted['values'][0]:.6g} ±" in out and (tmp_path / "fit" / "fitted.toml").is_file()
+
+
+def test_fit_refuses_a_bad_unknown_in_one_line(tmp_path, capsys):
+    assert main(["fit", "x.toml", "--observed", "o.csv", "--unknown", "a=1,2"]) == 2
+    assert "--unknown expects NAME=START,LO,HI (or NAME=START), got 'a=1,2'" in capsys.readouterr().err
