@@ -2,6 +2,7 @@
 
 
 import numpy as np
+import pytest
 from conftest import EXAMPLES, load_example
 
 
@@ -25,3 +26,14 @@ def test_every_example_is_tested():
     tested = {"semicircle", "three_bumps", "curvature_order", "random_outlines", "convergence_space", "stability",
               "convergence_time", "work_precision", "pressure_elements"}
     assert {p.stem for p in EXAMPLES.glob("*.py")} <= tested
+
+
+@pytest.mark.slow  # about 15 s
+def test_fit_growth_example_fits_the_tip_law_far_better_than_uniform_growth(tmp_path):
+    out = load_example("fit_growth").main(["--quick", "--out", str(tmp_path)])
+    fit = out["fit"]
+    assert fit.success and not fit.undetermined
+    # The tip law (a, b, g) = (0.5, 3, 1) from a start at (1, 1, 0.5): a and b within 5 %.
+    assert abs(fit.values[0] - 0.5) < 0.025 and abs(fit.values[1] - 3.0) < 0.15
+    assert all(p["mean"] < 0.2 * out["uniform"][p["t"]].mean for p in fit.per_time)
+    assert (tmp_path / "observed.png").is_file() and (tmp_path / "fitted.toml").is_file()
