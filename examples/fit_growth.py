@@ -80,7 +80,7 @@ def main(argv=None):
     t0 = time.perf_counter()
     fitted = nl.fit(spec(args.quick), obs, START, workers=args.workers, cache=out / "evaluations.json")
     wall = time.perf_counter() - t0
-    fitted.save(out)
+    nl.save_fit(fitted, out)
     print(f"{'converged' if fitted.success else 'stopped'} after {len(fitted.evaluations)} runs in {wall:.1f} s "
           f"({args.workers or 'no'} workers): {fitted.message}\n")
     rows = [[n, f"{TRUE[n]:g}", f"{v:.4g}", f"{e:.2g}", f"{(v - TRUE[n]) / e:+.1f}"]

@@ -40,7 +40,7 @@ from .simulation.result import Result
 from .simulation.state import solve_state
 from .stepping.base import ForwardEuler, Integrator
 from .stepping.integrator import INTEGRATORS
-from .studies.fit import FitResult, fit
+from .studies.fit import FitResult, fit, save_fit
 from .studies.sweep import sweep
 from .verify.observed import compare, outline_distance
 
@@ -49,6 +49,6 @@ __all__ = [
     "SolverError", "INTEGRATORS", "ForwardEuler", "Integrator", "CURVES", "make_curve", "MeshedDomain",
     "MeshSettings", "mesh_domain", "MovingMesh", "Numerics", "compose", "Physics", "Scene", "Result", "run",
     "simulate", "sweep", "solve_state", "ELEMENTS", "StokesSolution", "StokesSolver", "scenes", "shapes",
-    "plotting", "compare", "outline_distance", "read_outlines", "ObservedOutlines", "fit", "FitResult",
+    "plotting", "compare", "outline_distance", "read_outlines", "ObservedOutlines", "fit", "save_fit", "FitResult",
     "__version__",
 ]

@@ -39,7 +39,7 @@ from .scene.builtin import BUILTIN, DESCRIPTIONS, as_scene
 from .scene.keys import commented_toml, key_table
 from .scene.scene import Scene
 from .scene.schema import parse_value
-from .studies.fit import fit
+from .studies.fit import fit, save_fit
 from .studies.grid import Grid
 from .studies.sweep import resume_sweep, sweep
 
@@ -187,7 +187,7 @@ def _cmd_fit(args) -> int:
         f"{', '.join(f'{t:g}' for t in obs.times)}")
     res = fit(args.scene, obs, unknowns, workers=args.workers, scheduler=args.scheduler, cache=out / "evaluations.json",
               max_evaluations=args.max_runs)
-    res.save(out)
+    save_fit(res, out)
     say(f"{'converged' if res.success else 'stopped'}: {res.message}; {len(res.evaluations)} runs, "
         f"{res.wall_s:.1f} s; rms distance {res.rms:.3g}")
     for name, v, e in zip(res.names, res.values, res.stderr, strict=True):

@@ -42,7 +42,7 @@ from ..verify.observed import outline_distance
 from .grid import Grid
 from .sweep import sweep
 
-__all__ = ["Unknown", "FitResult", "fit", "saved_states"]
+__all__ = ["Unknown", "FitResult", "fit", "save_fit", "saved_states"]
 
 log = logging.getLogger(__name__)
 
@@ -102,7 +102,7 @@ class FitResult:
     per_time : list of dict
         ``t``, ``mean`` and ``max`` distance of each observed outline from the fitted run.
     scene : Scene
-        The scene with the fitted values put in (runs as it is).
+        The scene with the fitted values put in (runs as it is); :func:`save_fit` writes it.
     evaluations : list of dict
         Every run: ``values``, ``status``, ``rms``.
     success : bool
@@ -133,13 +133,15 @@ class FitResult:
                 "per_time": self.per_time, "success": self.success, "message": self.message,
                 "evaluations": len(self.evaluations), "wall_s": self.wall_s}
 
-    def save(self, out) -> Path:
-        """``fit.json`` and ``fitted.toml`` (the scene with the fitted values) in folder `out`."""
-        out = Path(out)
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "fit.json").write_text(json.dumps(self.to_json(), indent=2) + "\n")
-        self.scene.write_toml(out / "fitted.toml")
-        return out
+
+
+def save_fit(res: FitResult, out) -> Path:
+    """``fit.json`` and ``fitted.toml`` (the scene with the fitted values, runs as it is) in folder `out`."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "fit.json").write_text(json.dumps(res.to_json(), indent=2) + "\n")
+    res.scene.write_toml(out / "fitted.toml")
+    return out
 
 
 def saved_states(res) -> dict:

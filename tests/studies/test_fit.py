@@ -34,7 +34,7 @@ def test_a_known_growth_rate_is_recovered_within_its_uncertainty(tmp_path):
     assert abs(f.values[0] - 2.0) <= 3 * f.stderr[0] and 0 < f.stderr[0] < 0.02
     assert [p["t"] for p in f.per_time] == [0.05, 0.1] and f.rms < 3e-3
     assert f.scene.physics["S"] == pytest.approx(f.values[0]) and f.scene.output["times"] == [0.05, 0.1]
-    out = f.save(tmp_path / "fit")
+    out = nl.save_fit(f, tmp_path / "fit")
     data = json.loads((out / "fit.json").read_text())
     assert data["values"] == [pytest.approx(f.values[0])] and nl.Scene.from_toml(out / "fitted.toml").name == "bud"
     # Every evaluation is in the cache: the same fit again runs nothing new.
