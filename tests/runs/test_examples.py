@@ -22,9 +22,9 @@ def test_three_bumps_example(tmp_path):
 
 
 def test_every_example_is_tested():
-    # Examples with their own test module (test_curves, test_<name>).
+    # Examples with their own test module (test_curves, test_<name>), or a test here (fit_growth).
     tested = {"semicircle", "three_bumps", "curvature_order", "random_outlines", "convergence_space", "stability",
-              "convergence_time", "work_precision", "pressure_elements"}
+              "convergence_time", "work_precision", "pressure_elements", "fit_growth"}
     assert {p.stem for p in EXAMPLES.glob("*.py")} <= tested
 
 
