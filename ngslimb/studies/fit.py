@@ -39,6 +39,7 @@ from ..curve.staged import ObservedOutlines
 from ..errors import NgslimbError, ParameterError
 from ..scene.scene import Scene
 from ..verify.observed import outline_distance
+from .engines import SerialEngine, make_engine
 from .grid import Grid
 from .sweep import sweep
 
@@ -222,6 +223,11 @@ def fit(scene, observed, unknowns: dict, *, n_samples: int = 40, cache=None, max
         return np.concatenate(out)
 
     n_res = n_samples * sum(len(v) for v in obs.values())
+    # One engine for the whole fit: a LocalCluster started for each batch of 1-4 runs costs more than they do
+    # (examples/fit_growth.py, 58 runs of 0.4 s: 23.4 s in this process; on 2 workers 53 s with a cluster per
+    # batch, 24.4 s with this one: the trial points come one at a time, only the Jacobian's in a batch).
+    engine = make_engine(workers, scheduler, client)
+    where = {"workers": 0} if isinstance(engine, SerialEngine) else {"client": engine.client}
 
     def evaluate(xs: list) -> list[np.ndarray]:
         todo = [x for x in xs if _key(x) not in known]
@@ -229,8 +235,7 @@ def fit(scene, observed, unknowns: dict, *, n_samples: int = 40, cache=None, max
             raise _Budget()
         if todo:
             points = [_filled(template, us, x) for x in todo]
-            res = sweep(base, Grid(table=points), workers=workers, scheduler=scheduler, client=client,
-                        collect=saved_states, progress=False)
+            res = sweep(base, Grid(table=points), collect=saved_states, progress=False, **where)
             for x, row in zip(todo, res.rows, strict=True):
                 r = residuals_of(row)
                 known[_key(x)] = r
@@ -255,25 +260,28 @@ def fit(scene, observed, unknowns: dict, *, n_samples: int = 40, cache=None, max
 
     x0 = np.array([u.start for u in us])
     lo, hi = np.array([u.lo for u in us]), np.array([u.hi for u in us])
-    success, message = True, ""
     try:
-        sol = least_squares(fun, x0, jac=jac, bounds=(lo, hi), method="trf", ftol=ftol, xtol=1e-8,
-                            x_scale="jac")
-        x, success, message = sol.x, bool(sol.success), str(sol.message)
-    except _Budget:
-        done = [e for e in evaluations if e["status"] == "finished"]
-        if not done:
-            raise NgslimbError(f"fit: no run finished in {max_evaluations} evaluations "
-                               f"(the last: {evaluations[-1]['message'] if evaluations else 'none'})") from None
-        x = np.array(min(done, key=lambda e: e["rms"])["values"])
-        success, message = False, f"stopped at max_evaluations = {max_evaluations}: the best run so far"
-    budget["runs"] = math.inf  # the Jacobian at the result, for its uncertainties (mostly known already)
-    r = fun(x)
-    J = jac(x)
+        try:
+            sol = least_squares(fun, x0, jac=jac, bounds=(lo, hi), method="trf", ftol=ftol, xtol=1e-8,
+                                x_scale="jac")
+            x, success, message = sol.x, bool(sol.success), str(sol.message)
+        except _Budget:
+            done = [e for e in evaluations if e["status"] == "finished"]
+            if not done:
+                raise NgslimbError(f"fit: no run finished in {max_evaluations} evaluations "
+                                   f"(the last: {evaluations[-1]['message'] if evaluations else 'none'})") from None
+            x = np.array(min(done, key=lambda e: e["rms"])["values"])
+            success, message = False, f"stopped at max_evaluations = {max_evaluations}: the best run so far"
+        budget["runs"] = math.inf  # the Jacobian at the result, for its uncertainties (mostly known already)
+        r = fun(x)
+        J = jac(x)
+        fitted = _scene_of(spec, template, us, x).with_values({k: fixed[k] for k in ("numerics.t_end",
+                                                                                      "output.times")})
+        final = sweep(fitted, Grid(table=[{}]), collect=saved_states, progress=False, **where).rows[0]
+    finally:
+        engine.close()
     out = _statistics(x, r, J, [u.name for u in us])
-    fitted = _scene_of(spec, template, us, x).with_values({k: fixed[k] for k in ("numerics.t_end", "output.times")})
     per_time = []
-    final = sweep(fitted, Grid(table=[{}]), workers=0, collect=saved_states, progress=False).rows[0]
     if final.get("status") == "finished":
         saved = {float(t): P for t, P in zip(final["saved_t"], final["saved_points"], strict=True)}
         per_time = [outline_distance(saved[t], Q, t=t).to_json() for t in times for Q in obs[t]]
