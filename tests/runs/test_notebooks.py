@@ -28,8 +28,8 @@ def not_progress(text: str) -> list[str]:
     return [p for p in re.split(r"[\r\n]", text) if p.strip() and not PROGRESS.fullmatch(p)]
 
 
-def test_the_four_notebooks_are_there_without_outputs():
-    assert NAMES == ["convergence", "custom_growth", "paper_cases", "speed_accuracy"]
+def test_the_five_notebooks_are_there_without_outputs():
+    assert NAMES == ["convergence", "custom_growth", "fit_growth", "paper_cases", "speed_accuracy"]
     for path in NOTEBOOKS:
         nb = nbformat.read(path, as_version=4)
         nbformat.validate(nb)
