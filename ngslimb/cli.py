@@ -252,6 +252,8 @@ def _report(data: dict, res, out: Path, say) -> None:
             f"space {_g(est['space'])}); companions {est['cost_s']:.2f} s")
         for note in est["notes"]:
             say(f"  note: {note}")
+    for advice in data.get("advice", ()):
+        say(f"  note: {advice}")
     mi, mf = data["mesh"]["initial"], data["mesh"]["final"]
     if mi and mf:
         say(f"  mesh {mi['vertices']}/{mi['triangles']} -> {mf['vertices']}/{mf['triangles']} vertices/triangles")

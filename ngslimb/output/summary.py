@@ -40,7 +40,8 @@ def summary(res: Result) -> dict:
     over every step from 0, when the folder's earlier summary covers the steps before); for a semicircle
     with constant S: radius_exact (R0 e^{St/2}) and max_radial_error; with
     ``numerics.estimate``: error_estimate (``Estimate.to_json``); with ``numerics.tol``:
-    tolerance {tol, met, time_limited, runs [{M, n_axis, rtol, estimate, seconds, family}]}.
+    tolerance {tol, met, time_limited, runs [{M, n_axis, rtol, estimate, seconds, family}]}; advice (what
+    an advisory guard noted, the run going on), where there is any.
     """
     P = res.final_boundary
     area, expected = float(res.area[-1]), float(res.area_expected[-1])
@@ -73,6 +74,8 @@ def summary(res: Result) -> dict:
         out["max_radial_error"] = radial_error(P, R)
     if getattr(res, "estimate", None) is not None:
         out["error_estimate"] = res.estimate.to_json()
+    if getattr(res, "advice", None):
+        out["advice"] = list(res.advice)
     if getattr(res, "tolerance", None) is not None:
         tol = res.tolerance
         out["tolerance"] = {"tol": tol["tol"], "met": tol["met"], "time_limited": bool(tol.get("time_limited")),

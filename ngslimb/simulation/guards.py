@@ -11,17 +11,22 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from ..curve.boundary import Boundary
 
-__all__ = ["Guard", "PinchOff", "StepCollapse", "GridWave", "saw_tooth", "guards_for"]
+__all__ = ["Guard", "PinchOff", "StepCollapse", "GridWave", "Unresolved", "saw_tooth", "guards_for"]
 
 
 class Guard:
     """A check of each new state: ``check(boundary, stepper=None) -> message or None``.
 
     `stepper` is the run's integrator after the step (its ``t``, ``last_dt``, ``t_end``,
-    ``adaptive``), for the guards that look at the time stepping.
+    ``adaptive``), for the guards that look at the time stepping. An `advisory` guard's
+    message does not stop the run: the run notes it (``Result.advice``) and goes on.
     """
+
+    advisory = False
 
     def check(self, boundary: Boundary, stepper=None) -> str | None:
         raise NotImplementedError
@@ -147,10 +152,57 @@ class GridWave(Guard):
                 "smaller numerics.dt, an adaptive integrator, or numerics.surface_tension = \"semi-implicit\"")
 
 
+class Unresolved(Guard):
+    """Advice, once per run: the points no longer resolve the shape the law makes.
+
+    The largest turning of the polygon A0…AM from one chord to the next, against that of the
+    first state the guard sees (after the first step): above `factor` times that, and above `floor` radians,
+    a chord is off its arc by about hθ/8 more than at the start (a tip that grows stretches
+    its chords, a notch that closes crowds them). Measured, paper's numerics: a tip law
+    S = 0.2 + 8 exp(−((x−1)² + y²)/0.05) from the half disc at M = 48 turns by 0.33 rad at
+    t = 0.4 from 0.065 (0.19 with the points at equal arc length); three-bumps from 0.52 to
+    1.42 as its notch closes; tip-growth 0.21 and the traced outline of examples/my_bud.toml
+    0.27 stay below. ``numerics.chord_turning`` (points that follow the bends) is its cure,
+    and a run with it gets no such advice.
+    """
+
+    advisory = True
+
+    def __init__(self, factor: float = 2.0, floor: float = 0.3):
+        self.factor, self.floor = float(factor), float(floor)
+        self.theta0 = None
+        self.said = False
+
+    def fresh(self) -> "Unresolved":
+        return Unresolved(self.factor, self.floor)
+
+    def check(self, boundary: Boundary, stepper=None) -> str | None:
+        theta = _largest_turning(boundary.points)
+        if self.theta0 is None:
+            self.theta0 = theta
+            return None
+        if self.said or theta <= max(self.factor * self.theta0, self.floor):
+            return None
+        self.said = True
+        where = f" at t = {stepper.t:.6g}" if stepper is not None else ""
+        return (f"the points no longer resolve Γ1{where}: a chord turns by {theta:.2g} rad, {theta / self.theta0:.2g} "
+                f"times as much as at the start ({self.theta0:.2g}: a stretched tip or a crowded notch); "
+                "numerics.chord_turning = 2 places the points by the bends")
+
+
+def _largest_turning(P) -> float:
+    """The largest angle (radians) between consecutive chords of the polygon P."""
+    d = np.diff(np.asarray(P, dtype=float), axis=0)
+    a = np.arctan2(d[:, 1], d[:, 0])
+    return float(np.abs(np.angle(np.exp(1j * np.diff(a)))).max()) if len(a) > 1 else 0.0
+
+
 def guards_for(numerics) -> tuple[Guard, ...]:
     """The guards of a scene's numerics section (a mapping of its keys): the pinch-off check
-    (``min_gap`` > 0), the collapse of an adaptive step (always) and a growing grid-scale wave
-    (``wave_check``)."""
+    (``min_gap`` > 0), the collapse of an adaptive step (always), a growing grid-scale wave
+    (``wave_check``), and the advice that the points no longer resolve Γ1 (without
+    ``chord_turning``, which makes them follow it)."""
     guards = (PinchOff(numerics["min_gap"]),) if numerics["min_gap"] > 0 else ()
     guards += (StepCollapse(numerics["curvature"]),)
-    return guards + ((GridWave(),) if numerics["wave_check"] else ())
+    guards += (GridWave(),) if numerics["wave_check"] else ()
+    return guards + (() if numerics["chord_turning"] else (Unresolved(),))

@@ -206,7 +206,14 @@ class _Run:
         b_new = self._manage(st.boundary)
         if self.fields is not None:
             self._step_fields(solve, b_new, st.t, h)
-        warning = next((w for w in (g.check(b_new, st) for g in self.guards) if w), None)
+        warning = None
+        for g in self.guards:
+            w = g.check(b_new, st)
+            if w and g.advisory:  # noted, the run goes on
+                log.warning("scene %s, step %d: %s", self.scene.name, n + 1, w)
+                self.res.advice.append(f"step {n + 1}: {w}")
+            elif w and warning is None:
+                warning = w
         N = self.schedule.N
         # The last step, and a state at one of output.times (landed on exactly), are always saved.
         self.history.step(n + 1, st.t, b_new, h, last=n + 1 == N or st.t in self.schedule.stops)

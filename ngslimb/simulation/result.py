@@ -89,6 +89,9 @@ class Result:
         For a run under ``numerics.tol``: ``tol`` (absolute), ``met`` and ``runs``, one dict per
         run (``M``, ``n_axis``, ``rtol``, ``estimate``, ``seconds``, ``family``), the last the
         result's own (``ngslimb.accuracy.tol``); :attr:`tol_runs` reads them as tuples.
+    advice : list of str
+        What an advisory guard noted on the way (``ngslimb.simulation.guards``: the points no
+        longer resolving Γ1), with the step; the run went on.
     time_limited : bool
         The run stopped at ``numerics.time_limit`` (status "stopped"; under ``numerics.tol``, the
         search did, and the result is its best run).
@@ -126,6 +129,7 @@ class Result:
     tolerance: dict = None
     fields: dict = field(default_factory=dict)
     time_limited: bool = False
+    advice: list = field(default_factory=list)
 
     @property
     def error(self) -> float:

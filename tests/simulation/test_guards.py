@@ -1,5 +1,7 @@
 """Every guard of a run, forced one at a time: status, step, time and reason (within seconds)."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -175,3 +177,50 @@ def test_mesher_time_limit_in_a_run(monkeypatch):
     monkeypatch.setattr(meshing, "TIME_LIMIT", 1e-4)
     res = simulate(scenes.load("three-bumps"), t_end=1e-3)
     _failed(res, "did not finish meshing", "step 1")
+
+
+def _tip_law(**values):
+    """A strong tip law on the half disc, the paper's method: its tip chords stretch (Unresolved's docstring)."""
+    return scenes.load("tip-growth").with_values({"numerics.preset": "paper", "numerics.t_end": 0.3,
+                                                  "physics.S": "0.2 + 8*exp(-((x-1)**2 + y**2)/0.05)", **values})
+
+
+def test_the_unresolved_advice_compares_the_largest_turning_with_the_start_and_speaks_once():
+    from types import SimpleNamespace
+
+    from ngslimb.simulation.guards import Unresolved, guards_for
+
+    g = Unresolved().fresh()
+    assert g.advisory and g.check(shapes.semicircle(M=32)) is None  # the start: pi/32 per chord
+    assert g.check(shapes.semicircle(M=16)) is None  # twice that, 0.2 rad: under the 0.3 rad floor
+    # The same half disc with its tip flattened: the chords next to it turn by 0.94 rad, 9.6 times pi/32.
+    P = shapes.semicircle(M=32).points.copy()
+    P[15:18, 0] = 0.9
+    msg = g.check(Boundary(P), SimpleNamespace(t=0.25))
+    assert msg.startswith("the points no longer resolve Γ1 at t = 0.25: a chord turns by 0.94 rad, 9.6 times")
+    assert g.check(Boundary(P)) is None  # said once
+    n = {"min_gap": 0.1, "curvature": "spline", "wave_check": True}
+    assert any(isinstance(x, Unresolved) for x in guards_for({**n, "chord_turning": 0.0}))
+    assert not any(isinstance(x, Unresolved) for x in guards_for({**n, "chord_turning": 2.0}))
+
+
+@pytest.mark.slow  # four runs of 150 steps: 12 s
+def test_points_that_no_longer_resolve_the_shape_are_noted_once_and_the_run_goes_on(tmp_path):
+    res = simulate(_tip_law())
+    assert res.status == "finished" and len(res.advice) == 1
+    assert "the points no longer resolve Γ1 at t = " in res.advice[0] and "numerics.chord_turning = 2" in res.advice[0]
+    follows = simulate(_tip_law(**{"numerics.chord_turning": 2.0}))
+    assert follows.status == "finished" and follows.advice == []  # the points follow the bends: no advice
+    assert simulate(scenes.load("semicircle").with_values({"numerics.t_end": 0.1})).advice == []
+
+
+def test_the_advice_reaches_summary_json_and_the_cli(tmp_path, capsys):
+    from ngslimb.cli import main
+
+    sets = ["--set", "numerics.preset=paper", "--set", "numerics.t_end=0.3", "--set", "output.figures=[]",
+            "--set", "output.animation=false", "--set", "output.vtk=false",
+            "--set", "physics.S=0.2 + 8*exp(-((x-1)**2 + y**2)/0.05)"]
+    assert main(["run", "tip-growth", *sets, "--out", str(tmp_path / "o")]) == 0
+    data = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert len(data["advice"]) == 1 and data["advice"][0].startswith("step ")
+    assert f"  note: {data['advice'][0]}" in capsys.readouterr().out
