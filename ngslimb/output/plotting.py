@@ -22,7 +22,7 @@ import numpy as np
 from ..curve.curvature import make_curve
 from ..errors import ParameterError
 from ..verify.convergence import fitted_order, pareto_front
-from ..verify.observed import compare
+from ..verify.observed import as_outlines, compare
 from .fieldplot import plot_field, plot_multiplier, plot_streamlines
 from .vtk import mesh_arrays
 
@@ -163,19 +163,15 @@ def plot_observed(result, observed, ax=None, curve: str | None = "quintic"):
     """
     ax = _axes(ax)
     dist = compare(result, observed)
-    for i, t in enumerate(sorted(observed)):
+    for i, (t, outlines) in enumerate(as_outlines(observed).items()):
         color = f"C{i % 10}"  # matplotlib's colour cycle, one colour per time
-        line = _sampled(result.boundary_at_time(float(t)), curve)
+        line = _sampled(result.boundary_at_time(t), curve)
         closed = np.vstack([line, line[:1]])
-        here = [d for d in dist if d.t == float(t)]
+        here = [d for d in dist if d.t == t]
         ax.plot(closed[:, 0], closed[:, 1], color=color, lw=1.4,
                 label=f"t = {t:.4g}: run (mean {np.mean([d.mean for d in here]):.2g}, max "
                       f"{max(d.max for d in here):.2g})")
-        outlines = observed[t]
-        if isinstance(outlines, np.ndarray) and outlines.ndim == 2:
-            outlines = [outlines]
         for k, Q in enumerate(outlines):
-            Q = np.asarray(Q, dtype=float)
             ax.plot(Q[:, 0], Q[:, 1], color=color, ls="--", lw=1.0, label="observed" if k == 0 else None)
     ax.legend(loc="best", fontsize=8)
     _shape_axes(ax)

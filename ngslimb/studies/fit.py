@@ -35,10 +35,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..curve.staged import ObservedOutlines
 from ..errors import NgslimbError, ParameterError
 from ..scene.scene import Scene
-from ..verify.observed import outline_distance
+from ..verify.observed import as_outlines, outline_distance
 from .engines import SerialEngine, make_engine
 from .grid import Grid
 from .sweep import sweep
@@ -187,8 +186,7 @@ def fit(scene, observed, unknowns: dict, *, n_samples: int = 40, cache=None, max
 
     t0 = time.perf_counter()
     spec = _spec_of(scene)
-    obs = observed.outlines if isinstance(observed, ObservedOutlines) else dict(observed)
-    obs = {float(t): ([o] if isinstance(o, np.ndarray) and o.ndim == 2 else list(o)) for t, o in obs.items()}
+    obs = as_outlines(observed)
     if not obs or not any(obs.values()):
         raise ParameterError("fit: no observed outline")
     us = [Unknown.of(name, u) for name, u in unknowns.items()]

@@ -21,10 +21,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..curve.staged import ObservedOutlines
 from ..errors import NgslimbError, ParameterError
 from .distance import curve_samples, to_polyline
 
-__all__ = ["OutlineDistance", "outline_distance", "compare"]
+__all__ = ["OutlineDistance", "outline_distance", "compare", "as_outlines"]
 
 #: Samples per curve: the traced outline's polyline and the run's spline.
 N_COMPARE = 2000
@@ -111,6 +112,14 @@ def _side(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
     return np.where(cross > 0, -1.0, 1.0)
 
 
+def as_outlines(observed) -> dict[float, list[np.ndarray]]:
+    """Observed outlines as ``{t: [outline, ...]}`` in time order, from ``ObservedOutlines`` (``read_outlines``)
+    or a mapping of time to one outline (an array of shape (k, 2)) or several."""
+    given = observed.outlines if isinstance(observed, ObservedOutlines) else observed
+    return {float(t): [np.asarray(o, dtype=float)] if np.ndim(o) == 2 and not isinstance(o, list)
+            else [np.asarray(q, dtype=float) for q in o] for t, o in sorted(given.items())}
+
+
 def compare(result, observed) -> list[OutlineDistance]:
     """A run against observed outlines at their times.
 
@@ -118,8 +127,8 @@ def compare(result, observed) -> list[OutlineDistance]:
     ----------
     result : Result
         A run that saved its state at every observed time (``output.times``).
-    observed : mapping of float to array or list of arrays
-        Observed time → one outline, or several (individual embryos at that stage).
+    observed : ObservedOutlines, or mapping of float to array or list of arrays
+        Observed time → one outline, or several (individual embryos at that stage): :func:`as_outlines`.
 
     Returns
     -------
@@ -132,13 +141,10 @@ def compare(result, observed) -> list[OutlineDistance]:
         For an observed time the run did not save (set ``output.times`` to the observed times).
     """
     out = []
-    for t in sorted(observed):
-        outlines = observed[t]
-        if isinstance(outlines, np.ndarray) and outlines.ndim == 2:
-            outlines = [outlines]
+    for t, outlines in as_outlines(observed).items():
         try:
-            P = result.boundary_at_time(float(t))
+            P = result.boundary_at_time(t)
         except NgslimbError as exc:
             raise NgslimbError(f"observed at t = {t:g}: {exc}; set output.times to the observed times") from None
-        out += [outline_distance(P, Q, t=float(t)) for Q in outlines]
+        out += [outline_distance(P, Q, t=t) for Q in outlines]
     return out
