@@ -116,8 +116,11 @@ def as_outlines(observed) -> dict[float, list[np.ndarray]]:
     """Observed outlines as ``{t: [outline, ...]}`` in time order, from ``ObservedOutlines`` (``read_outlines``)
     or a mapping of time to one outline (an array of shape (k, 2)) or several (a list, or an array (n, k, 2))."""
     given = observed.outlines if isinstance(observed, ObservedOutlines) else observed
-    return {float(t): [np.asarray(q, dtype=float) for q in o] if isinstance(o, (list, tuple)) or (
-            isinstance(o, np.ndarray) and o.ndim == 3) else [np.asarray(o, dtype=float)] for t, o in sorted(given.items())}
+    def several(o) -> bool:
+        return isinstance(o, (list, tuple)) or (isinstance(o, np.ndarray) and o.ndim == 3)
+
+    return {float(t): [np.asarray(q, dtype=float) for q in (o if several(o) else [o])]
+            for t, o in sorted(given.items())}
 
 
 def compare(result, observed) -> list[OutlineDistance]:
