@@ -27,8 +27,7 @@ from pathlib import Path
 
 from ._version import __version__
 from .accuracy.driver import simulate
-from .accuracy.preset import AUTO
-from .accuracy.tol import tolerance_of, tolerance_rel
+from .accuracy.tol import presets_own, tolerance_of, tolerance_rel
 from .curve.staged import read_outlines
 from .errors import NgslimbError, ParameterError
 from .output.checkpoint import FILENAME, read_checkpoint
@@ -109,7 +108,7 @@ def _cmd_run(args) -> int:
     if tol > 0:
         asked = f"tol = {tol:.3g}" if n["tol"] > 0 else f"tol_rel = {tolerance_rel(scene):g} (tol = {tol:.3g})"
         how = (asked + (": the default; ngslimb chooses M, the element and the steps (numerics.preset = \"paper\": "
-                        "the paper's method)" if n["tol_rel"] == AUTO and n["tol"] == 0 else ""))
+                        "the paper's method)" if presets_own(scene) else ""))
     say(f"ngslimb {__version__}: {scene.name}, {how}, t_end = {n['t_end']:g}{start}")
     observers = attach(scene, out, progress=False if args.quiet else True, append=checkpoint is not None)
     with _one_interrupt():

@@ -76,8 +76,8 @@ from ..stepping.integrator import get_integrator
 from .estimate import nominal_order
 from .preset import AUTO, PILOT_M_MIN, PRESETS
 
-__all__ = ["FAMILY", "CONVEX_FAMILY", "MAX_RUNS", "is_convex", "tolerance_of", "tolerance_rel", "pilot_M", "check",
-           "family_of", "plan", "axis_edges", "run_to_tolerance"]
+__all__ = ["FAMILY", "CONVEX_FAMILY", "MAX_RUNS", "is_convex", "tolerance_of", "tolerance_rel", "presets_own",
+           "pilot_M", "check", "family_of", "plan", "axis_edges", "run_to_tolerance"]
 
 log = logging.getLogger(__name__)
 
@@ -136,13 +136,18 @@ def tolerance_of(scene) -> float:
     return float(tol)
 
 
-def pilot_M(scene, M0: int) -> int:
-    """The accurate family's first M: the scene's `M0`, or under the preset's own tolerance (``tol_rel =
-    "auto"``) its ``pilot_fraction`` of it, at least ``PILOT_M_MIN`` (:mod:`ngslimb.accuracy.preset`)."""
+def presets_own(scene) -> bool:
+    """Whether the scene's tolerance, if any, is its preset's (``tol_rel = "auto"``, no ``tol``), not its own."""
     n = scene.numerics
-    if n["tol_rel"] != AUTO or n["tol"] > 0:
+    return n["tol_rel"] == AUTO and not n["tol"] > 0
+
+
+def pilot_M(scene, M0: int) -> int:
+    """The accurate family's first M: the scene's `M0`, or under the preset's own tolerance (:func:`presets_own`)
+    its ``pilot_fraction`` of it, at least ``PILOT_M_MIN`` (:mod:`ngslimb.accuracy.preset`)."""
+    if not presets_own(scene):
         return M0
-    return min(M0, max(PILOT_M_MIN, round(PRESETS.lookup(n["preset"]).pilot_fraction * M0)))
+    return min(M0, max(PILOT_M_MIN, round(PRESETS.lookup(scene.numerics["preset"]).pilot_fraction * M0)))
 
 
 def bud_size(points) -> float:
