@@ -185,107 +185,124 @@ def fit(scene, observed, unknowns: dict, *, n_samples: int = 40, cache=None, max
     from scipy.optimize import least_squares  # here: `ngslimb --help` need not load scipy.optimize
 
     t0 = time.perf_counter()
-    spec = _spec_of(scene)
-    obs = as_outlines(observed)
-    if not obs or not any(obs.values()):
-        raise ParameterError("fit: no observed outline")
-    us = [Unknown.of(name, u) for name, u in unknowns.items()]
-    template = _template(spec, [u.name for u in us])
-    times = sorted(obs)
-    if times[0] < 0:
-        raise ParameterError(f"fit: observed time {times[0]:g} is before the run starts (t = 0)")
-    fixed = {"numerics.t_end": max(times[-1], 1e-300), "output.times": [t for t in times if t > 0],
-             "output.figures": [], "output.animation": False, "output.vtk": False}
-    scale = max(float(np.ptp(np.vstack([o for outs in obs.values() for o in outs]), axis=0).max()), 1e-300)
-    penalty = 10.0 * scale
-    evaluations, known = _read_cache(cache)
-    budget = {"runs": max_evaluations}  # lifted for the statistics at the end
-
-    def scene_at(x):
-        return _scene_of(spec, template, us, x).with_values(fixed)
-
-    base = scene_at([u.start for u in us])  # the sweeps' base: every point sets all of the template's keys
-
-    def residuals_of(row) -> np.ndarray:
-        if row.get("status") != "finished":
-            return np.full(n_res, penalty)
-        saved = {float(t): P for t, P in zip(row["saved_t"], row["saved_points"], strict=True)}
-        out = []
-        for t in times:
-            P = saved.get(t)
-            if P is None:
-                return np.full(n_res, penalty)
-            for Q in obs[t]:
-                d = outline_distance(P, Q, t=t, n=n_samples)
-                out.append(d.signed)
-        return np.concatenate(out)
-
-    n_res = n_samples * sum(len(v) for v in obs.values())
+    problem = _Problem(_spec_of(scene), as_outlines(observed), [Unknown.of(name, u) for name, u in unknowns.items()],
+                       n_samples, cache, max_evaluations, rel_step)
     # One engine for the whole fit: a LocalCluster started for each batch of 1-4 runs costs more than they do
     # (examples/fit_growth.py, 58 runs of 0.4 s: 23.4 s in this process; on 2 workers 53 s with a cluster per
     # batch, 24.4 s with this one: the trial points come one at a time, only the Jacobian's in a batch).
     engine = make_engine(workers, scheduler, client)
-    where = {"workers": 0} if isinstance(engine, SerialEngine) else {"client": engine.client}
-
-    def evaluate(xs: list) -> list[np.ndarray]:
-        todo = [x for x in xs if _key(x) not in known]
-        if len(evaluations) + len(todo) > budget["runs"]:
-            raise _Budget()
-        if todo:
-            points = [_filled(template, us, x) for x in todo]
-            res = sweep(base, Grid(table=points), collect=saved_states, progress=False, **where)
-            for x, row in zip(todo, res.rows, strict=True):
-                r = residuals_of(row)
-                known[_key(x)] = r
-                evaluations.append({"values": [float(v) for v in x], "status": row.get("status"),
-                                    "message": row.get("message", ""), "rms": float(np.sqrt(np.mean(r ** 2)))})
-            _write_cache(cache, evaluations, known)
-        return [known[_key(x)] for x in xs]
-
-    def fun(x):
-        return evaluate([x])[0]
-
-    def jac(x):
-        steps = [max(rel_step * abs(v), rel_step) for v in x]
-        xs = []
-        for i, (u, h) in enumerate(zip(us, steps, strict=True)):
-            xi = np.array(x, dtype=float)
-            # Forward inside the bounds, backward where the step would leave them.
-            xi[i] = x[i] + h if x[i] + h < u.hi else x[i] - h
-            xs.append(xi)
-        f0, *cols = evaluate([np.asarray(x, dtype=float), *xs])
-        return np.column_stack([(c - f0) / (xi[i] - x[i]) for i, (c, xi) in enumerate(zip(cols, xs, strict=True))])
-
-    x0 = np.array([u.start for u in us])
-    lo, hi = np.array([u.lo for u in us]), np.array([u.hi for u in us])
+    problem.where = {"workers": 0} if isinstance(engine, SerialEngine) else {"client": engine.client}
+    us = problem.unknowns
     try:
         try:
-            sol = least_squares(fun, x0, jac=jac, bounds=(lo, hi), method="trf", ftol=ftol, xtol=1e-8,
-                                x_scale="jac")
+            sol = least_squares(problem.fun, [u.start for u in us], jac=problem.jac, method="trf", ftol=ftol,
+                                bounds=([u.lo for u in us], [u.hi for u in us]), xtol=1e-8, x_scale="jac")
             x, success, message = sol.x, bool(sol.success), str(sol.message)
         except _Budget:
-            done = [e for e in evaluations if e["status"] == "finished"]
-            if not done:
-                raise NgslimbError(f"fit: no run finished in {max_evaluations} evaluations "
-                                   f"(the last: {evaluations[-1]['message'] if evaluations else 'none'})") from None
-            x = np.array(min(done, key=lambda e: e["rms"])["values"])
+            x = problem.best()
             success, message = False, f"stopped at max_evaluations = {max_evaluations}: the best run so far"
-        budget["runs"] = math.inf  # the Jacobian at the result, for its uncertainties (mostly known already)
-        r = fun(x)
-        J = jac(x)
-        fitted = _scene_of(spec, template, us, x).with_values({k: fixed[k] for k in ("numerics.t_end",
-                                                                                      "output.times")})
-        final = sweep(fitted, Grid(table=[{}]), collect=saved_states, progress=False, **where).rows[0]
+        problem.budget = math.inf  # the Jacobian at the result, for its uncertainties (mostly known already)
+        out = _statistics(x, problem.fun(x), problem.jac(x), [u.name for u in us])
+        fitted = problem.scene_at(x, for_file=True)
+        per_time = problem.distances(fitted)
     finally:
         engine.close()
-    out = _statistics(x, r, J, [u.name for u in us])
-    per_time = []
-    if final.get("status") == "finished":
-        saved = {float(t): P for t, P in zip(final["saved_t"], final["saved_points"], strict=True)}
-        per_time = [outline_distance(saved[t], Q, t=t).to_json() for t in times for Q in obs[t]]
-    log.info("fit: %s after %d runs: %s", "converged" if success else "stopped", len(evaluations), message)
+    log.info("fit: %s after %d runs: %s", "converged" if success else "stopped", len(problem.evaluations), message)
     return FitResult(names=[u.name for u in us], **out, per_time=per_time, scene=fitted,
-                     evaluations=evaluations, success=success, message=message, wall_s=time.perf_counter() - t0)
+                     evaluations=problem.evaluations, success=success, message=message,
+                     wall_s=time.perf_counter() - t0)
+
+
+class _Problem:
+    """The least-squares problem of :func:`fit`: the scene at given unknowns, its runs (cached, within a
+    budget of runs), their residuals and their finite-difference Jacobian."""
+
+    def __init__(self, spec: dict, obs: dict, us: list, n_samples: int, cache, max_evaluations: int,
+                 rel_step: float):
+        if not obs or not any(obs.values()):
+            raise ParameterError("fit: no observed outline")
+        self.spec, self.obs, self.unknowns, self.n_samples = spec, obs, us, n_samples
+        self.template = _template(spec, [u.name for u in us])
+        self.times = sorted(obs)
+        if self.times[0] < 0:
+            raise ParameterError(f"fit: observed time {self.times[0]:g} is before the run starts (t = 0)")
+        self.fixed = {"numerics.t_end": max(self.times[-1], 1e-300), "output.times": [t for t in self.times if t > 0]}
+        scale = max(float(np.ptp(np.vstack([o for outs in obs.values() for o in outs]), axis=0).max()), 1e-300)
+        self.penalty = 10.0 * scale  # a failed run's residual: larger than any distance between the outlines
+        self.n_res = n_samples * sum(len(v) for v in obs.values())
+        self.cache, self.budget, self.rel_step = cache, max_evaluations, rel_step
+        self.evaluations, self.known = _read_cache(cache)
+        # The sweeps' base: every point sets all of the template's keys.
+        self.base = self.scene_at([u.start for u in us])
+        self.where = {"workers": 0}
+
+    def scene_at(self, x, for_file: bool = False) -> Scene:
+        """The scene with the unknowns `x` put in, landing on the observed times (quiet, but `for_file`)."""
+        quiet = {} if for_file else {"output.figures": [], "output.animation": False, "output.vtk": False}
+        return _scene_of(self.spec, self.template, self.unknowns, x).with_values({**self.fixed, **quiet})
+
+    def residuals_of(self, row) -> np.ndarray:
+        """The signed distances of the observed outlines from a run (a sweep's row), or the penalty."""
+        saved = _saved(row)
+        if saved is None or any(t not in saved for t in self.times):
+            return np.full(self.n_res, self.penalty)
+        return np.concatenate([outline_distance(saved[t], Q, t=t, n=self.n_samples).signed
+                               for t in self.times for Q in self.obs[t]])
+
+    def evaluate(self, xs: list) -> list[np.ndarray]:
+        """The residuals at each of `xs`: runs for those not known yet, together on the sweep engine."""
+        todo = [x for x in xs if _key(x) not in self.known]
+        if len(self.evaluations) + len(todo) > self.budget:
+            raise _Budget()
+        if todo:
+            points = [_filled(self.template, self.unknowns, x) for x in todo]
+            res = sweep(self.base, Grid(table=points), collect=saved_states, progress=False, **self.where)
+            for x, row in zip(todo, res.rows, strict=True):
+                r = self.residuals_of(row)
+                self.known[_key(x)] = r
+                self.evaluations.append({"values": [float(v) for v in x], "status": row.get("status"),
+                                         "message": row.get("message", ""), "rms": float(np.sqrt(np.mean(r ** 2)))})
+            _write_cache(self.cache, self.evaluations, self.known)
+        return [self.known[_key(x)] for x in xs]
+
+    def fun(self, x) -> np.ndarray:
+        return self.evaluate([x])[0]
+
+    def jac(self, x) -> np.ndarray:
+        """Forward differences (backward where a step would leave the bounds), the columns run together."""
+        x = np.asarray(x, dtype=float)
+        xs = []
+        for i, u in enumerate(self.unknowns):
+            h = max(self.rel_step * abs(x[i]), self.rel_step)
+            xi = x.copy()
+            xi[i] = x[i] + h if x[i] + h < u.hi else x[i] - h
+            xs.append(xi)
+        f0, *cols = self.evaluate([x, *xs])
+        return np.column_stack([(c - f0) / (xi[i] - x[i]) for i, (c, xi) in enumerate(zip(cols, xs, strict=True))])
+
+    def best(self) -> np.ndarray:
+        """The unknowns of the finished run of the smallest residual (the budget ran out)."""
+        done = [e for e in self.evaluations if e["status"] == "finished"]
+        if not done:
+            last = self.evaluations[-1]["message"] if self.evaluations else "none"
+            raise NgslimbError(f"fit: no run finished in {self.budget} evaluations (the last: {last})")
+        return np.array(min(done, key=lambda e: e["rms"])["values"])
+
+    def distances(self, fitted) -> list[dict]:
+        """``OutlineDistance.to_json`` of each observed outline from the fitted scene's run ([] if it fails)."""
+        row = sweep(fitted.with_values({"output.figures": [], "output.animation": False, "output.vtk": False}),
+                    Grid(table=[{}]), collect=saved_states, progress=False, **self.where).rows[0]
+        saved = _saved(row)
+        if saved is None:
+            return []
+        return [outline_distance(saved[t], Q, t=t).to_json() for t in self.times for Q in self.obs[t]]
+
+
+def _saved(row) -> dict | None:
+    """time → boundary of a finished run's sweep row (:func:`saved_states`), or None."""
+    if row.get("status") != "finished":
+        return None
+    return {float(t): P for t, P in zip(row["saved_t"], row["saved_points"], strict=True)}
 
 
 class _Budget(Exception):
