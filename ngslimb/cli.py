@@ -316,6 +316,13 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="ngslimb", description="Free-boundary Stokes growth of a 2D limb bud.")
     p.add_argument("--version", action="version", version=f"ngslimb {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
+    for add in (_add_run, _add_sweep, _add_fit, _add_others):
+        add(sub)
+    return p
+
+
+def _add_run(sub) -> None:
+    """The ``run`` command's arguments."""
     r = sub.add_parser("run", help="run a scene and write its results into a folder",
                        epilog="Every key, its default and meaning: ngslimb keys. A template: ngslimb scenes NAME.")
     r.add_argument("scene", nargs="?", help="a built-in scene (see 'ngslimb scenes') or a scene file .toml")
@@ -328,6 +335,10 @@ def _parser() -> argparse.ArgumentParser:
                    help="no progress and no report: print only warnings and errors (on stderr)")
     r.add_argument("-v", "--verbose", action="store_true", help="show the library's log")
     r.set_defaults(func=_cmd_run)
+
+
+def _add_sweep(sub) -> None:
+    """The ``sweep`` command's arguments."""
     sw = sub.add_parser("sweep", help="run a scene at every point of a grid of key values, on this machine or Dask",
                         epilog="One folder per point in DIR/runs/, the table DIR/sweep.csv (and sweep.json). "
                                "Dask is an extra: pip install 'ngslimb[sweep]'.")
@@ -350,11 +361,10 @@ def _parser() -> argparse.ArgumentParser:
                     help="no progress and no table: print only warnings, errors and the points that failed")
     sw.add_argument("-v", "--verbose", action="store_true", help="show the library's log")
     sw.set_defaults(func=_cmd_sweep)
-    sc = sub.add_parser("scenes", help="list the built-in scenes, or print one as a commented TOML template")
-    sc.add_argument("name", nargs="?", help="a built-in scene (or a scene file) to print as TOML")
-    sc.set_defaults(func=_cmd_scenes, quiet=False)
-    k = sub.add_parser("keys", help="list every scene key with its default and meaning")
-    k.set_defaults(func=_cmd_keys, quiet=False)
+
+
+def _add_fit(sub) -> None:
+    """The ``fit`` command's arguments."""
     ft = sub.add_parser("fit", help="fit named unknowns of a scene's formulas to observed outlines",
                         epilog="The scene's formulas hold {NAME} for each unknown (physics.S = \"{a} + {b}*x\"); "
                                "the outlines: a CSV of t, x, y (and id) per line.")
@@ -372,11 +382,19 @@ def _parser() -> argparse.ArgumentParser:
     ft.add_argument("-q", "--quiet", action="store_true")
     ft.add_argument("-v", "--verbose", action="store_true", help="show the library's log")
     ft.set_defaults(func=_cmd_fit)
+
+
+def _add_others(sub) -> None:
+    """The ``scenes``, ``keys`` and ``plot`` commands' arguments."""
+    sc = sub.add_parser("scenes", help="list the built-in scenes, or print one as a commented TOML template")
+    sc.add_argument("name", nargs="?", help="a built-in scene (or a scene file) to print as TOML")
+    sc.set_defaults(func=_cmd_scenes, quiet=False)
+    k = sub.add_parser("keys", help="list every scene key with its default and meaning")
+    k.set_defaults(func=_cmd_keys, quiet=False)
     pl = sub.add_parser("plot", help="redraw the figures of an output folder")
     pl.add_argument("dir", metavar="DIR")
     pl.add_argument("-q", "--quiet", action="store_true")
     pl.set_defaults(func=_cmd_plot)
-    return p
 
 
 def main(argv: list[str] | None = None) -> int:
