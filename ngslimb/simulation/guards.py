@@ -73,8 +73,6 @@ class StepCollapse(Guard):
         left = (stepper.t_end - stepper.t) / stepper.last_dt
         if left <= self.max_steps:
             return None
-        import numpy as np
-
         kappa = np.abs(boundary.curve(self.curve).kappa)
         i = int(np.argmax(kappa))
         x, y = boundary.points[i]
@@ -92,8 +90,6 @@ def saw_tooth(points) -> tuple[float, int]:
     four neighbours cancels a smooth turning and keeps a saw-tooth: the amplitude, in
     radians per chord, and the point at the middle of the largest window.
     """
-    import numpy as np
-
     P = np.asarray(points, dtype=float)
     if len(P) < 7:
         return 0.0, 0
