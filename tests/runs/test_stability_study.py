@@ -112,17 +112,7 @@ def test_adaptive_pair_stays_smooth_and_finds_the_euler_limit(quick, stability):
     """
     res, _ = quick
     euler_limit = next(c["dt_max"] for c in res["rows_M"] if c["integrator"] == "euler" and c["M"] == 64)
-    a = stability.adaptive_run(64, "rk23", T=0.6, dt_first=1.0)  # the default tolerances
-    assert a["status"] == "finished", a["message"]
-    assert a["wave_decay"] < 0.3, a["wave_decay"]
-    assert a["rho_rms_end"] < a["rho_rms0"], (a["rho_rms_end"], a["rho_rms0"])
-    assert a["rho_end"] < a["rho0"], (a["rho_end"], a["rho0"])
-    assert a["rho_max"] < 4 * a["rho0"], (a["rho_max"], a["rho0"])
-    inner = a["steps"][1:-1]
-    assert len(inner) >= 5
-    ratio = inner / euler_limit
-    assert np.all((ratio > 0.5) & (ratio < 2.0)), ratio
-    assert a["nsolves"] < 3 * math.ceil(0.6 / (0.5 * euler_limit)), a["nsolves"]
+    _smooth_at_the_limit(stability.adaptive_run(64, "rk23", T=0.6, dt_first=1.0), euler_limit)  # default tolerances
 
 
 @pytest.mark.slow
@@ -139,7 +129,11 @@ def test_adaptive_pair_at_M128_stays_smooth(stability):
     runs (the RMS at ~0.45 ×), bounded and not growing, and 8 times smaller at
     rtol = 1e-5 for about the same cost (see the example's adaptive table).
     """
-    a = stability.adaptive_run(128, "rk23", T=0.6, dt_first=1.0)  # the default tolerances
+    _smooth_at_the_limit(stability.adaptive_run(128, "rk23", T=0.6, dt_first=1.0), EULER_LIMIT_128)
+
+
+def _smooth_at_the_limit(a, euler_limit, T=0.6):
+    """An adaptive run of the wave to T: finished, the wave decayed, smooth, its steps at the Euler limit."""
     assert a["status"] == "finished", a["message"]
     assert a["wave_decay"] < 0.3, a["wave_decay"]
     # Smooth: the RMS grid-scale roughness is below its start, the worst point stays
@@ -151,9 +145,9 @@ def test_adaptive_pair_at_M128_stays_smooth(stability):
     # Δt = 1) and before the landing step lie within a factor 2 of the Euler limit.
     inner = a["steps"][1:-1]
     assert len(inner) >= 5
-    ratio = inner / EULER_LIMIT_128
+    ratio = inner / euler_limit
     assert np.all((ratio > 0.5) & (ratio < 2.0)), ratio
-    assert a["nsolves"] < 3 * math.ceil(0.6 / (0.5 * EULER_LIMIT_128)), a["nsolves"]
+    assert a["nsolves"] < 3 * math.ceil(T / (0.5 * euler_limit)), a["nsolves"]
 
 
 def test_example_uses_the_package_measurement(stability):
