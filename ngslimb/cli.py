@@ -23,6 +23,7 @@ import signal
 import sys
 import tempfile
 import textwrap
+import tomllib
 from pathlib import Path
 
 from ._version import __version__
@@ -30,6 +31,7 @@ from .accuracy.driver import simulate
 from .accuracy.tol import presets_own, tolerance_of, tolerance_rel
 from .curve.staged import read_outlines
 from .errors import NgslimbError, ParameterError
+from .model.units import Units
 from .output.checkpoint import FILENAME, read_checkpoint
 from .output.figures import redraw
 from .output.runner import attach
@@ -83,13 +85,17 @@ def _scene_and_folder(args):
     """(scene, output folder, checkpoint or None) of ``ngslimb run``'s arguments; the folder is writable."""
 
     if args.resume:
-        if args.scene or args.set or args.out:
-            raise ParameterError("--resume DIR takes no scene, --set or --out: it goes on with DIR/scene.toml")
+        if args.scene or args.set or args.out or args.observed:
+            raise ParameterError("--resume DIR takes no scene, --set, --observed or --out: it goes on with "
+                                 "DIR/scene.toml")
         out = _writable_folder(Path(args.resume), "--resume", exists=True)
         return Scene.from_toml(out / "scene.toml"), out, read_checkpoint(out / FILENAME)
     if not args.scene:
         raise ParameterError("run needs a SCENE (a built-in name or a .toml file), or --resume DIR")
-    scene = as_scene(args.scene).with_values(_parse_sets(args.set))
+    values = _parse_sets(args.set)
+    if args.observed:
+        values["output.observed"] = str(Path(args.observed).resolve())
+    scene = as_scene(args.scene).with_values(values)
     return scene, _writable_folder(Path(args.out if args.out else Path("out") / scene.name), "--out"), None
 
 
@@ -159,22 +165,48 @@ def _cmd_sweep(args) -> int:
 
 
 def _unknown(text: str) -> tuple[str, tuple]:
-    """``--unknown NAME=START,LO,HI`` (or ``NAME=START``) as (name, spec)."""
+    """``--unknown NAME=START,LO,HI[,DIMENSION]`` (or ``NAME=START``) as (name, spec)."""
     name, sep, values = text.partition("=")
+    parts = values.split(",")
+    dimension = parts.pop() if len(parts) == 4 else None
     try:
-        numbers = tuple(float(v) for v in values.split(","))
+        numbers = tuple(float(v) for v in parts)
     except ValueError:
         numbers = ()
     if not sep or not name.strip() or len(numbers) not in (1, 3):
         raise ParameterError(f"--unknown expects NAME=START,LO,HI (or NAME=START), got {text!r}")
-    return name.strip(), numbers if len(numbers) == 3 else numbers[0]
+    if len(numbers) == 1:
+        return name.strip(), numbers[0]
+    return name.strip(), numbers + ((dimension.strip(),) if dimension else ())
+
+
+def _scene_units(scene_file: str):
+    """The [units] of a scene file to fit (placeholders and all: read as TOML, not as a Scene)."""
+    return Units(**_toml_section(scene_file, "units"))
+
+
+def _scene_observed(scene_file: str) -> str:
+    """The output.observed of a scene file to fit, relative to the file; ParameterError if none."""
+    observed = _toml_section(scene_file, "output").get("observed")
+    if not observed:
+        raise ParameterError(f"fit: no --observed, and {scene_file} sets no output.observed")
+    return str(Path(scene_file).parent / observed)
+
+
+def _toml_section(scene_file: str, section: str) -> dict:
+    try:
+        return dict(tomllib.loads(Path(scene_file).read_text(encoding="utf-8")).get(section, {}))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise ParameterError(f"{scene_file}: cannot read the scene to fit: {exc}") from None
 
 
 def _cmd_fit(args) -> int:
     if not args.unknown:
         raise ParameterError("fit needs at least one --unknown NAME=START,LO,HI (a {NAME} in the scene's formulas)")
     unknowns = dict(_unknown(u) for u in args.unknown)
-    obs = read_outlines(args.observed, length=args.length, time=args.time, align=not args.no_align)
+    units = _scene_units(args.scene)
+    obs = read_outlines(args.observed or _scene_observed(args.scene), length=args.length or units.length,
+                        time=args.time or units.time, align=not args.no_align)
     out = _writable_folder(Path(args.out if args.out else Path("out") / f"{Path(args.scene).stem}-fit"), "--out")
     say = (lambda *a, **k: None) if args.quiet else print
     for a in obs.alignment:
@@ -185,12 +217,15 @@ def _cmd_fit(args) -> int:
     say(f"ngslimb {__version__}: fitting {', '.join(unknowns)} of {args.scene} to {n} outlines at t = "
         f"{', '.join(f'{t:g}' for t in obs.times)}")
     res = fit(args.scene, obs, unknowns, workers=args.workers, scheduler=args.scheduler, cache=out / "evaluations.json",
-              max_evaluations=args.max_runs)
+              max_evaluations=args.max_runs, register=args.register)
     save_fit(res, out)
     say(f"{'converged' if res.success else 'stopped'}: {res.message}; {len(res.evaluations)} runs, "
         f"{res.wall_s:.1f} s; rms distance {res.rms:.3g}")
+    physical = {p["name"]: p for p in res.physical}
     for name, v, e in zip(res.names, res.values, res.stderr, strict=True):
-        say(f"  {name} = {v:.6g} ± {e:.2g}")
+        p = physical.get(name)
+        extra = f" ({p['value']:.4g} ± {_g(p['stderr'])} {p['unit']})" if p and res.units.named else ""
+        say(f"  {name} = {v:.6g} ± {e:.2g}{extra}")
     for u in res.undetermined:
         say(f"  not determined by the data: the direction {u['vector']} (relative singular value "
             f"{u['singular_value']:.1e})")
@@ -246,6 +281,14 @@ def _report(data: dict, res, out: Path, say) -> None:
         + (f" (expected {expected:.7g})" if expected is not None else ""))
     if "radius_exact" in data:
         say(f"  exact radius {data['radius_exact']:.7g}, max radial error {data['max_radial_error']:.3g}")
+    phys = data.get("physical")
+    if phys:
+        (_, p0), (_, pM) = phys["endpoints"]
+        u = phys["unit"]
+        say(f"  in {u['endpoints']} and {u['t_end']}: t = {phys['t_end']:.6g} {u['t_end']}, end points y = "
+            f"{p0:.6g}, {pM:.6g} {u['endpoints']}, base {phys['base']:.5g} {u['base']}, area {phys['area']:.6g} "
+            f"{u['area']}")
+    _report_observed(data, say)
     if est:
         say(f"  estimated error at t = {data['t_end']:.6g}: {_g(est['total'])} (time {_g(est['time'])}, "
             f"space {_g(est['space'])}); companions {est['cost_s']:.2f} s")
@@ -268,6 +311,22 @@ def _report(data: dict, res, out: Path, say) -> None:
     cost = ("the earlier steps' cost is not known" if whole is None else
             f"{whole['solves']} solves, {whole['ms_per_step']:.2f} ms/step, {whole['wall_time_s']:.2f} s")
     say(f"  in all: {data['steps']} steps, {cost}; results in {out}/")
+
+
+def _report_observed(data: dict, say) -> None:
+    """One line per observed outline (output.observed): the run's mean and largest distance from it."""
+    seen = data.get("observed")
+    if not seen:
+        return
+    phys = data.get("physical")
+    tu, lu = (f" {phys['unit']['t_end']}", f" {phys['unit']['endpoints']}") if phys else ("", "")
+    for row in seen["per_time"]:
+        t, mean, mx = ((row["t_phys"], row["mean_phys"], row["max_phys"]) if phys else
+                       (row["t"], row["mean"], row["max"]))
+        say(f"  observed at t = {t:.4g}{tu}: the run is {mean:.3g}{lu} off on average, {mx:.3g}{lu} at most "
+            f"(worst at s = {row['worst_s']:.2f} along the outline)")
+    if seen["not_reached"]:
+        say(f"  observed at t = {', '.join(f'{t:.4g}' for t in seen['not_reached'])}: not reached")
 
 
 def _cmd_scenes(args) -> int:
@@ -327,6 +386,9 @@ def _add_run(sub) -> None:
                        epilog="Every key, its default and meaning: ngslimb keys. A template: ngslimb scenes NAME.")
     r.add_argument("scene", nargs="?", help="a built-in scene (see 'ngslimb scenes') or a scene file .toml")
     r.add_argument("--resume", metavar="DIR", help="go on with a stopped run from DIR/checkpoint.npz")
+    r.add_argument("--observed", metavar="FILE",
+                   help="observed outlines (CSV of t, x, y in the scene's [units]) to compare the run with "
+                        "(output.observed): summary.json's \"observed\", observed.png")
     r.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="change a scene value, e.g. --set numerics.dt=1e-3 (repeatable; see 'ngslimb keys')")
     r.add_argument("--out", metavar="DIR",
@@ -369,11 +431,18 @@ def _add_fit(sub) -> None:
                         epilog="The scene's formulas hold {NAME} for each unknown (physics.S = \"{a} + {b}*x\"); "
                                "the outlines: a CSV of t, x, y (and id) per line.")
     ft.add_argument("scene", help="a scene file .toml whose values hold {NAME} placeholders")
-    ft.add_argument("--observed", required=True, metavar="FILE", help="the staged outlines: CSV of t, x, y (, id)")
-    ft.add_argument("--unknown", action="append", default=[], metavar="NAME=START,LO,HI",
-                    help="an unknown, its start value and bounds (repeatable)")
-    ft.add_argument("--length", type=float, default=1.0, help="the model's length unit in the file's (e.g. 100 µm)")
-    ft.add_argument("--time", type=float, default=1.0, help="the model's time unit in the file's (e.g. 12 h)")
+    ft.add_argument("--observed", metavar="FILE",
+                    help="the staged outlines: CSV of t, x, y (, id) in the scene's [units] (default: its "
+                         "output.observed)")
+    ft.add_argument("--unknown", action="append", default=[], metavar="NAME=START,LO,HI[,DIMENSION]",
+                    help="an unknown, its start value and bounds, and optionally its dimension (rate, velocity, "
+                         "diffusivity, length, time: its value in the scene's [units]) (repeatable)")
+    ft.add_argument("--length", type=float, help="the model's length unit in the file's (e.g. 100 µm; default: "
+                                                  "the scene's units.length)")
+    ft.add_argument("--time", type=float, help="the model's time unit in the file's (e.g. 12 h; default: the scene's "
+                                               "units.time)")
+    ft.add_argument("--register", default="rigid", choices=["rigid", "none"],
+                    help="rigid (default): fit each outline's place too (a shift and a turn); none: keep it")
     ft.add_argument("--no-align", action="store_true", help="take the outlines as they are (their ends on x = 0)")
     ft.add_argument("--out", metavar="DIR", help="the fit's folder (default out/SCENE-fit); evaluations.json resumes")
     ft.add_argument("--workers", type=int, default=0, metavar="N", help="N Dask worker processes (0: here)")

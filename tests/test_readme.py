@@ -184,7 +184,8 @@ def test_the_key_table_names_every_choice():
     assert {"numerics.element", "numerics.integrator", "numerics.remesh", "numerics.inverse"} <= set(registries)
     for key, registry in registries.items():
         meaning = rows[key][0]
-        boolean = SECTIONS["numerics"][key.split(".", 1)[1]][0] is bool
+        section, short = key.split(".", 1)
+        boolean = SECTIONS[section][short][0] is bool
         for name in registry:  # a bool key's registry names its two sides in words
             assert (name if boolean else f"`{name}`") in meaning, (key, name)
     for kind in SHAPES:

@@ -9,7 +9,7 @@ say), perhaps several per time (individual embryos). :func:`read_outlines` reads
   reads its file (CSV of x, y, ``.npz``, ``.npy``).
 
 Lengths are divided by `length` and times by `time` (the model's units: with outlines
-in µm and ``length = 100``, a model length is 100 µm), and each outline is moved
+in µm and ``length = 100``, a model length is 100 µm; times kept to 12 digits), and each outline is moved
 rigidly so that its base chord lies on the axis (:func:`ngslimb.curve.shapes.align_to_axis`),
 bottom end first. What the alignment did is kept, outline by outline.
 """
@@ -97,6 +97,10 @@ def read_outlines(source, *, length: float = 1.0, time: float = 1.0, align: bool
     else:
         raw = _read_table(resolve_file(source, base_dir), t_column, id_column)
     out, alignment = {}, []
+    # Times to 12 digits: 24 h / 12 h is 2 exactly, not 2.0000000000000004 (a time a run lands on exactly).
+    def model_time(t):
+        return float(f"{t / time:.12g}")
+
     for t in sorted(raw):
         for where, P in raw[t]:
             if len(P) < 4:
@@ -109,8 +113,8 @@ def read_outlines(source, *, length: float = 1.0, time: float = 1.0, align: bool
                     P, report = align_to_axis(P)
                 except ParameterError as exc:
                     raise ParameterError(f"{where}, t = {t:g}: {exc}") from None
-                alignment.append({"t": t / time, **report})
-            out.setdefault(t / time, []).append(P)
+                alignment.append({"t": model_time(t), **report})
+            out.setdefault(model_time(t), []).append(P)
     return ObservedOutlines(outlines=out, alignment=alignment, length=float(length), time=float(time))
 
 

@@ -2,5 +2,5 @@
 
 Each option axis of the solve is a registry named after its scene key: ``numerics.element``
 (:mod:`~ngslimb.fem.element`), ``numerics.kappa_at``, ``numerics.surface_tension``,
-``numerics.skin``, ``numerics.inverse``.
+``numerics.skin``, ``physics.body_wall``, ``numerics.inverse``.
 """

@@ -7,7 +7,7 @@ Pk multiplier is ngslimb's own (SPEC §5); both have a continuous pressure. The
 conforming Crouzeix–Raviart element and Scott–Vogelius have a discontinuous (L2)
 pressure, so that (25) holds on every triangle: ∫_K div v_h = ∫_K S, and for
 Scott–Vogelius div v_h = Π S pointwise. Every triple builds w1 = 0 on Γ2 into W_h
-(``dirichletx``).
+(``dirichletx``), and w2 = 0 too for an attached base (``ngslimb.fem.body_wall``).
 
 Two rules hold for every element (SPEC §3) and live here once:
 
@@ -139,20 +139,21 @@ class Element:
         """About how many unknowns a triangle brings (a planar mesh has nv ≈ ntri/2, ne ≈ 3 ntri/2)."""
         raise NotImplementedError
 
-    def spaces(self, mesh, order: int) -> Spaces:
-        """The triple on `mesh`."""
+    def spaces(self, mesh, order: int, fixed: str = "x") -> Spaces:
+        """The triple on `mesh`, the velocity components in `fixed` held on Γ2 (v1 alone: the paper's (10))."""
         raise NotImplementedError
 
     def __repr__(self) -> str:
         return f"<element {self.name}>"
 
 
-def _triple(element: Element, mesh, k: int, Q, bubble: bool = False) -> Spaces:
+def _triple(element: Element, mesh, k: int, Q, bubble: bool = False, fixed: str = "x") -> Spaces:
     """The compound space of (18)–(25): Pk velocities (with the cubic bubble if asked),
-    the pressure space `Q`, and the Pk multiplier on Γ1 only."""
+    the pressure space `Q`, and the Pk multiplier on Γ1 only; the velocity components in
+    `fixed` are Dirichlet dofs on Γ2 (``ngslimb.fem.body_wall``)."""
     import ngsolve as ng
 
-    V = ng.VectorH1(mesh, order=k, dirichletx="gamma2")
+    V = ng.VectorH1(mesh, order=k, **{f"dirichlet{c}": "gamma2" for c in fixed})
     if bubble:
         V.SetOrder(ng.TRIG, 3)  # adds the cubic bubble on each triangle
         V.Update()
@@ -180,10 +181,10 @@ class Mini(Element):
     def unknowns_per_triangle(self, order: int) -> float:
         return 2 * (_h1_per_triangle(1) + 1) + _h1_per_triangle(1)
 
-    def spaces(self, mesh, order: int = 1) -> Spaces:
+    def spaces(self, mesh, order: int = 1, fixed: str = "x") -> Spaces:
         import ngsolve as ng
 
-        return _triple(self, mesh, 1, ng.H1(mesh, order=1), bubble=True)
+        return _triple(self, mesh, 1, ng.H1(mesh, order=1), bubble=True, fixed=fixed)
 
 
 class TaylorHood(Element):
@@ -211,10 +212,10 @@ class TaylorHood(Element):
     def unknowns_per_triangle(self, order: int) -> float:
         return 2 * _h1_per_triangle(order) + _h1_per_triangle(order - 1)
 
-    def spaces(self, mesh, order: int = 2) -> Spaces:
+    def spaces(self, mesh, order: int = 2, fixed: str = "x") -> Spaces:
         import ngsolve as ng
 
-        return _triple(self, mesh, order, ng.H1(mesh, order=order - 1))
+        return _triple(self, mesh, order, ng.H1(mesh, order=order - 1), fixed=fixed)
 
 
 def _p3_multiplier_refusal(element: Element, order: int, curved: bool) -> str | None:
@@ -263,10 +264,10 @@ class CrouzeixRaviart(Element):
     def unknowns_per_triangle(self, order: int) -> float:
         return 2 * (_h1_per_triangle(2) + 1) + 3
 
-    def spaces(self, mesh, order: int = 2) -> Spaces:
+    def spaces(self, mesh, order: int = 2, fixed: str = "x") -> Spaces:
         import ngsolve as ng
 
-        return _triple(self, mesh, 2, ng.L2(mesh, order=1), bubble=True)
+        return _triple(self, mesh, 2, ng.L2(mesh, order=1), bubble=True, fixed=fixed)
 
 
 class ScottVogelius(Element):
@@ -306,10 +307,10 @@ class ScottVogelius(Element):
         v_dofs = 1.5 + (k - 1) * 4.5 + 3 * (k - 1) * (k - 2) / 2
         return 2 * v_dofs + 3 * k * (k + 1) / 2
 
-    def spaces(self, mesh, order: int = 2) -> Spaces:
+    def spaces(self, mesh, order: int = 2, fixed: str = "x") -> Spaces:
         import ngsolve as ng
 
-        return _triple(self, mesh, order, _global(ng.L2(mesh, order=order - 1)))
+        return _triple(self, mesh, order, _global(ng.L2(mesh, order=order - 1)), fixed=fixed)
 
 
 #: The elements by name (``numerics.element``).

@@ -20,6 +20,7 @@ import numpy as np
 from ..errors import ParameterError, SolverError
 from ..mesh.domain import MeshedDomain
 from ..model.physics import Physics
+from .body_wall import BODY_WALLS
 from .element import ELEMENTS, Spaces, constraint_dofs
 from .inverse import Blocks, linear_solver
 from .kappa_at import KAPPA
@@ -132,6 +133,10 @@ class StokesSolver:
         self.kappa = KAPPA.lookup(kappa_at)
         self.tension = TENSION.lookup(surface_tension)
         self.skin = SKINS.lookup(skin)
+        self.wall = BODY_WALLS.lookup(physics.body_wall)
+        reason = self.wall.refuses(physics.base_rate)
+        if reason:
+            raise ParameterError(reason)
         if self.tension.implicit and physics.gamma_uses_s:
             raise ParameterError(self.tension.refuses(None, True))
         self.condense = self.element.condense if condense is None else bool(condense)
@@ -269,7 +274,7 @@ class StokesSolver:
         gfu = ng.GridFunction(c["sp"].X)  # a new one per solve: earlier solutions stay valid
         try:
             with single_blas_thread():
-                self._factor_and_solve(c, c["a"], L, gfu)
+                self._factor_and_solve(c, c["a"], L, gfu, self._lifting(c, domain))
         except Exception as exc:
             c["inv"] = None
             c.pop("tied", None)  # its factorisation too: the next solve starts afresh
@@ -296,7 +301,7 @@ class StokesSolver:
         if reason:
             raise ParameterError(reason)
         mesh = domain.mesh
-        sp = self.element.spaces(mesh, self.order)
+        sp = self.element.spaces(mesh, self.order, fixed=self.wall.fixed)
         # Static condensation of the element-interior dofs (MINI's bubbles, the
         # interior dofs of P3): the same solution to round-off, a smaller factorisation.
         a = self._bilinear(sp, self.condense)
@@ -314,24 +319,46 @@ class StokesSolver:
         return dict(mesh=mesh, sp=sp, a=a, free=free, ties=ties, inv=None, solves=0, kappa=ng.GridFunction(K),
                     s=ng.GridFunction(K))
 
-    def _factor_and_solve(self, c: dict, a, L, gfu) -> None:
-        """Factorise (or refactorise) and solve into gfu."""
+    def _lifting(self, c: dict, domain):
+        """The body wall's velocity on Γ2 as a vector of X (zero elsewhere), or None where it is zero."""
+        import ngsolve as ng
+
+        cf = self.wall.lifting(domain, self.physics.base_rate)
+        if cf is None:
+            return None
+        uD = ng.GridFunction(c["sp"].X)
+        # A linear function: interpolated exactly, no interior dofs (so the static condensation is untouched).
+        uD.components[0].Set(cf, ng.BND, definedon=c["mesh"].Boundaries("gamma2"))
+        return uD.vec
+
+    def _factor_and_solve(self, c: dict, a, L, gfu, uD=None) -> None:
+        """Factorise (or refactorise) and solve into gfu; `uD`: the Dirichlet values on Γ2 (a lifting), or None.
+
+        With a lifting the system is solved for v_h − u_D: the right-hand side loses K u_D
+        (the condensed K with condensation: u_D has no interior dofs), the fixed dofs keep u_D.
+        """
         F = L.vec
         if self.condense:
             F.data += a.harmonic_extension_trans * F
+        G = F
+        if uD is not None:
+            G = F.CreateVector()
+            G.data = F - a.mat * uD
         c["solves"] += 1
         if c["ties"] is None and self.linear_solver.ngsolve:
             if c["inv"] is None:
                 c["inv"] = self.linear_solver.factor(a.mat, c["free"])
             else:
                 c["inv"].Update()  # same pattern, new values
-            gfu.vec.data = c["inv"] * F
+            gfu.vec.data = c["inv"] * G
         elif c["ties"] is None and self.linear_solver.blocks:
-            x, self.iterations = self.linear_solver.solve_blocks(self._csr(a), F.FV().NumPy(), self._blocks(c))
+            x, self.iterations = self.linear_solver.solve_blocks(self._csr(a), G.FV().NumPy(), self._blocks(c))
             log.debug("%s: %d iterations", self.linear_solver.name, self.iterations)
             gfu.vec.FV().NumPy()[:] = x
         else:
-            gfu.vec.FV().NumPy()[:] = self._scipy_solve(a, F, c)
+            gfu.vec.FV().NumPy()[:] = self._scipy_solve(a, G, c)
+        if uD is not None:
+            gfu.vec.data += uD
         if self.condense:
             gfu.vec.data += a.harmonic_extension * gfu.vec
             gfu.vec.data += a.inner_solve * F

@@ -189,6 +189,12 @@ class Physics:
         Pass your own when you build CoefficientFunctions of t yourself.
     fields : tuple of str
         Names of the run's fields that formulas may read (default none).
+    body_wall : str
+        The condition on the body wall Γ2: "slip" (the paper's (10), default) or
+        "attached" (a key of ``ngslimb.fem.body_wall.BODY_WALLS``).
+    base_rate : float
+        The rate r at which an attached base grows along the wall, v2 = r (y − y_m) on Γ2
+        (1/time; 0: held fixed).
 
     Raises
     ------
@@ -203,6 +209,8 @@ class Physics:
     f: object = (0.0, 0.0)
     time: object = field(default=None, compare=False)
     fields: tuple = ()
+    body_wall: str = "slip"
+    base_rate: float = 0.0
 
     def __post_init__(self):
         if self.time is None:
@@ -211,6 +219,7 @@ class Physics:
             object.__setattr__(self, "time", ngsolve.Parameter(0.0))
         fl = tuple(self.fields)
         object.__setattr__(self, "fields", fl)
+        object.__setattr__(self, "base_rate", _number("physics.base_rate", self.base_rate))
         # The field values on the mesh being solved (bind) and where they come from (attach).
         object.__setattr__(self, "_bound", {"version": 0, "values": {}, "source": None, "cache": {}})
         if _is_number(self.mu):

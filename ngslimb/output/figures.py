@@ -1,7 +1,8 @@
 """The figures a run leaves in its folder, as in the paper (Figs 3–8): drawn at the end, or again from the files.
 
-``boundary.png``, ``mesh.png``, ``velocity.png``, ``area.png`` (:data:`FIGURES`), ``fields.png``
-for a run with fields, and ``growth.gif``. :func:`write_figures` draws them from a run's
+``boundary.png``, ``mesh.png``, ``velocity.png``, ``area.png``, ``observed.png`` (where the scene
+has ``output.observed``) (:data:`FIGURES`), ``fields.png`` for a run with fields, and ``growth.gif``.
+With ``[units]``, the outlines' axes read in the named length (µm). :func:`write_figures` draws them from a run's
 history; :func:`redraw` from its files alone (``ngslimb plot DIR``).
 """
 
@@ -19,7 +20,8 @@ from ..scene.schema import FIGURES
 from ..simulation.state import solve_state
 from .boundaries import read_boundaries, unpad
 from .diagnostics import CSV_NAME, read_diagnostics
-from .plotting import animate_boundaries, plot_area, plot_boundaries, plot_mesh, plot_scalar, plot_velocity
+from .plotting import (animate_boundaries, in_units, plot_area, plot_boundaries, plot_mesh, plot_observed, plot_scalar,
+                       plot_velocity)
 
 __all__ = ["GIF_NAME", "write_figures", "redraw", "check_figures", "fields_figure"]
 
@@ -78,7 +80,11 @@ class _States:
         return self.cache[s]
 
 
-def _boundary_png(path, history, curve="spline", diagnostics=None, **_):
+def _units(states):
+    return states.scene.make_units() if states is not None and states.scene is not None else None
+
+
+def _boundary_png(path, history, curve="spline", diagnostics=None, states=None, **_):
     fig, (ax,) = _figure()
 
     idx = _spread(len(history["t"]), _HISTORY_STATES)
@@ -87,6 +93,35 @@ def _boundary_png(path, history, curve="spline", diagnostics=None, **_):
     err = np.asarray((diagnostics or {}).get("err_total", ()), dtype=float)
     if np.isfinite(err).any():
         ax.set_title(f"last boundary ± {err[np.isfinite(err)][-1]:.2g} (estimated)", fontsize=10)
+    in_units(ax, _units(states))
+    return _save(fig, path)
+
+
+class _SavedStates:
+    """The saved boundaries by time, as ``plot_observed`` reads a Result's."""
+
+    def __init__(self, history: dict):
+        self.t, self.points = history["t"], history["points"]
+
+    def boundary_at_time(self, t: float) -> np.ndarray:
+        hit = np.flatnonzero(self.t == t)
+        if not len(hit):
+            raise NgslimbError(f"no state saved at t = {t!r}")
+        return unpad(self.points[hit[-1]])
+
+
+def _observed_png(path, history, curve="spline", states=None, **_):
+    obs = states.scene.observed() if states is not None and states.scene is not None else None
+    if obs is None:
+        return None  # no output.observed: nothing to compare with
+    t_last = float(history["t"][-1])
+    reached = {t: o for t, o in obs.outlines.items() if t <= t_last}
+    if not reached:
+        log.info("%s not drawn: the run stopped before the first observed time", path.name)
+        return None
+    fig, (ax,) = _figure()
+    plot_observed(_SavedStates(history), reached, ax=ax, curve=curve, units=_units(states))
+    ax.set_title("the run (solid) against the observed outlines (dashed)", fontsize=10)
     return _save(fig, path)
 
 
@@ -135,7 +170,8 @@ def _velocity_png(path, history, states=None, velocity_times=None, **_):
     return _solved_panels(path, states, idx, draw)
 
 
-_DRAW = {"boundary": _boundary_png, "mesh": _mesh_png, "velocity": _velocity_png, "area": _area_png}
+_DRAW = {"boundary": _boundary_png, "mesh": _mesh_png, "velocity": _velocity_png, "area": _area_png,
+         "observed": _observed_png}
 
 
 def fields_figure(path, history, frame, scene) -> Path:
@@ -187,7 +223,8 @@ def write_figures(out_dir, history: dict, diagnostics: dict | None = None, scene
     figures : sequence of str
         Any of :data:`FIGURES`: ``boundary`` (~5 states from first to last),
         ``mesh`` (first and last state), ``velocity`` (arrows, scale 0.2, at
-        `velocity_times`), ``area`` (|Ω_h| and the mass balance against t).
+        `velocity_times`), ``area`` (|Ω_h| and the mass balance against t), ``observed``
+        (the run against the scene's ``output.observed``; added wherever it is set).
     velocity_times : sequence of float, optional
         Times of ``velocity.png``'s panels, each drawn at the nearest saved state;
         default the first and the last.
@@ -201,6 +238,8 @@ def write_figures(out_dir, history: dict, diagnostics: dict | None = None, scene
     """
     out = Path(out_dir)
     figures = check_figures(figures)
+    if figures and "observed" not in figures and scene is not None and scene.observed() is not None:
+        figures += ("observed",)  # a run given observations shows them
     history = {k: np.asarray(history[k]) for k in ("t", "step", "points")}
     if len(history["t"]) == 0:
         log.warning("no saved boundary in %s: no figures", out)

@@ -26,7 +26,7 @@ from ..verify.observed import as_outlines, compare
 from .fieldplot import plot_field, plot_multiplier, plot_streamlines
 from .vtk import mesh_arrays
 
-__all__ = ["plot_boundaries", "plot_observed", "plot_scalar", "plot_mesh", "plot_velocity", "plot_area",
+__all__ = ["plot_boundaries", "plot_observed", "in_units", "plot_scalar", "plot_mesh", "plot_velocity", "plot_area",
            "animate_boundaries", "plot_field", "plot_streamlines", "plot_multiplier", "plot_convergence",
            "plot_work_precision"]
 
@@ -143,7 +143,21 @@ def plot_boundaries(result_or_arrays, steps=None, times=None, ax=None, curve: st
     return ax
 
 
-def plot_observed(result, observed, ax=None, curve: str | None = "quintic"):
+def in_units(ax, units) -> None:
+    """Label the axes of an outline figure in the named length (``[units]``): the ticks read in µm, the data
+    stay in model units. Nothing without named units."""
+    if units is None or not units.named:
+        return
+    from matplotlib.ticker import FuncFormatter
+
+    L, name = units.factor("length"), units.label("length")
+    fmt = FuncFormatter(lambda v, _: f"{v * L:.4g}")
+    for axis, label in ((ax.xaxis, "x"), (ax.yaxis, "y")):
+        axis.set_major_formatter(fmt)
+        axis.set_label_text(f"{label} ({name})")
+
+
+def plot_observed(result, observed, ax=None, curve: str | None = "quintic", units=None):
     """The run's boundary (solid) against the observed outlines (dashed) at each observed time, one
     colour per time, each labelled with its mean and largest distance (``ngslimb.verify.observed``).
 
@@ -156,6 +170,8 @@ def plot_observed(result, observed, ax=None, curve: str | None = "quintic"):
     ax : matplotlib.axes.Axes, optional
     curve : str or None
         The run's boundary representation (a key of ``ngslimb.curve.curvature.CURVES``, or None: the polygon).
+    units : Units, optional
+        The scene's units (``scene.make_units()``): axes, times and distances in them.
 
     Returns
     -------
@@ -163,18 +179,22 @@ def plot_observed(result, observed, ax=None, curve: str | None = "quintic"):
     """
     ax = _axes(ax)
     dist = compare(result, observed)
+    named = units is not None and units.named
+    T, L = (units.factor("time"), units.factor("length")) if named else (1.0, 1.0)
+    tu, lu = (f" {units.label('time')}", f" {units.label('length')}") if named else ("", "")
     for i, (t, outlines) in enumerate(as_outlines(observed).items()):
         color = f"C{i % 10}"  # matplotlib's colour cycle, one colour per time
         line = _sampled(result.boundary_at_time(t), curve)
         closed = np.vstack([line, line[:1]])
         here = [d for d in dist if d.t == t]
         ax.plot(closed[:, 0], closed[:, 1], color=color, lw=1.4,
-                label=f"t = {t:.4g}: run (mean {np.mean([d.mean for d in here]):.2g}, max "
-                      f"{max(d.max for d in here):.2g})")
+                label=f"t = {t * T:.4g}{tu}: run (mean {np.mean([d.mean for d in here]) * L:.2g}{lu}, max "
+                      f"{max(d.max for d in here) * L:.2g}{lu})")
         for k, Q in enumerate(outlines):
             ax.plot(Q[:, 0], Q[:, 1], color=color, ls="--", lw=1.0, label="observed" if k == 0 else None)
     ax.legend(loc="best", fontsize=8)
     _shape_axes(ax)
+    in_units(ax, units)
     return ax
 
 

@@ -11,6 +11,7 @@ from pathlib import Path
 
 from ..simulation.result import Result
 from ..verify.exact import radial_error, semicircle_exact
+from ..verify.observed import compare
 from .boundaries import write_boundaries
 
 __all__ = ["summary", "write_summary", "save"]
@@ -41,7 +42,9 @@ def summary(res: Result) -> dict:
     with constant S: radius_exact (R0 e^{St/2}) and max_radial_error; with
     ``numerics.estimate``: error_estimate (``Estimate.to_json``); with ``numerics.tol``:
     tolerance {tol, met, time_limited, runs [{M, n_axis, rtol, estimate, seconds, family}]}; advice (what
-    an advisory guard noted, the run going on), where there is any.
+    an advisory guard noted, the run going on), where there is any; with ``[units]``: units
+    (``Units.to_json``) and physical (:func:`physical`: the same results in the named units); with
+    ``output.observed``: observed (:func:`observed`: the run's distance from each observed outline).
     """
     P = res.final_boundary
     area, expected = float(res.area[-1]), float(res.area_expected[-1])
@@ -81,7 +84,57 @@ def summary(res: Result) -> dict:
         out["tolerance"] = {"tol": tol["tol"], "met": tol["met"], "time_limited": bool(tol.get("time_limited")),
                             "runs": [{k: _finite(v) if isinstance(v, float) else v for k, v in r.items()}
                                      for r in tol["runs"]]}
+    units = res.scene.make_units()
+    if units.named:
+        out["units"] = units.to_json()
+        out["physical"] = physical(res, units)
+    seen = observed(res)
+    if seen is not None:
+        out["observed"] = seen
     return out
+
+
+def physical(res: Result, units) -> dict:
+    """The run's end in the named units: t_end, endpoints, area, base (the Γ2 chord's length), and the
+    constant data of known dimension (S and base_rate as rates, γ/μ as a velocity), with ``unit``: each one's unit."""
+    P = res.final_boundary
+    L = units.factor("length")
+    out = {"t_end": units.physical(res.t_all[-1], "time"),
+           "endpoints": [[float(P[0, 0]) * L, float(P[0, 1]) * L], [float(P[-1, 0]) * L, float(P[-1, 1]) * L]],
+           "area": units.physical(res.area[-1], "area"), "base": float(P[-1, 1] - P[0, 1]) * L}
+    dims = {"t_end": "time", "endpoints": "length", "area": "area", "base": "length"}
+    phys = res.scene.physics
+    for key, value, dim in (("S", phys["S"], "rate"), ("base_rate", phys["base_rate"], "rate"),
+                            ("gamma_over_mu", _ratio(phys["gamma"], phys["mu"]), "velocity")):
+        if isinstance(value, float):
+            out[key], dims[key] = units.physical(value, dim), dim
+    out["unit"] = {k: units.label(d) for k, d in dims.items()}
+    return out
+
+
+def _ratio(a, b):
+    return a / b if isinstance(a, float) and isinstance(b, float) else None
+
+
+def observed(res: Result) -> dict | None:
+    """The run against ``output.observed`` (``ngslimb.verify.observed.compare``), or None without it: ``file``,
+    ``per_time`` [{t, mean, max, worst_s}] (model units; with ``[units]`` also ``t_phys``, ``mean_phys``,
+    ``max_phys``), and ``not_reached``: the observed times after the run's end (a run that stopped)."""
+    obs = res.scene.observed()
+    if obs is None:
+        return None
+    t_reached = float(res.t_all[-1])
+    reached = {t: o for t, o in obs.outlines.items() if t <= t_reached}
+    units = res.scene.make_units()
+    rows = []
+    for d in compare(res, reached):
+        row = d.to_json()
+        if units.named:
+            row.update(t_phys=units.physical(d.t, "time"), mean_phys=units.physical(d.mean, "length"),
+                       max_phys=units.physical(d.max, "length"))
+        rows.append(row)
+    return {"file": res.scene.output["observed"], "per_time": rows,
+            "not_reached": [t for t in obs.times if t > t_reached]}
 
 
 def write_summary(res: Result, path) -> dict:

@@ -19,6 +19,10 @@ MEANING = {
     "physics.gamma": ("surface tension γ > 0: a number or a formula in x, y, t, s (arc length along Γ1, 0..1) "
                       "(and the fields)"),
     "physics.f": "body force [fx, fy]: numbers or formulas in x, y, t (and the fields)",
+    "physics.body_wall": ("the condition on the body wall Γ2: slip (the paper's (10): v1 = 0, the base spreads "
+                          "freely along the wall) or attached (v = (0, r (y − y_m)): the base held, growing at "
+                          "physics.base_rate)"),
+    "physics.base_rate": "the rate r (1/time) at which an attached base grows about its middle; 0: held fixed",
     "numerics.dt": "time step (for an adaptive integrator: the first try)",
     "numerics.t_end": "final time",
     "numerics.n_axis": "edges on the axis Γ2 (the paper: 20)",
@@ -83,11 +87,18 @@ MEANING = {
     "output.save_every": "boundaries.npz cadence in steps; 0: every step, thinned to 2000 saved states",
     "output.vtk": "write the ParaView series (solution.pvd, vtk/*.vtu)",
     "output.vtk_every": "steps between .vtu snapshots; 0: about 20 over the run",
-    "output.figures": "figures to draw: boundary, mesh, velocity, area",
+    "output.figures": ("figures to draw: boundary, mesh, velocity, area, observed (drawn wherever "
+                       "output.observed is set, unless the list is empty)"),
     "output.velocity_times": "times of velocity.png's panels; []: the first and the last state",
     "output.times": ("states at these times, exactly, for any integrator (the step that would pass one is "
                      "shortened to land on it), always saved in boundaries.npz; increasing, in [0, t_end]"),
+    "output.observed": ("observed outlines (CSV of t, x, y[, id], in [units]; relative to the scene file), "
+                        "aligned to the axis, compared with the run at their times: summary.json, observed.png"),
     "output.animation": "draw growth.gif",
+    "units.length": "one model length in units.length_unit (e.g. 100: a bud of size 1 is 100 µm)",
+    "units.length_unit": "the name of the length unit (µm); results and observed outlines are given in it",
+    "units.time": "one model time in units.time_unit (e.g. 12: t = 1 is 12 h)",
+    "units.time_unit": "the name of the time unit (h); S and base_rate come out per it",
 }
 
 #: Keys of a ``[fields.NAME]`` table (``ngslimb.model.fieldspec``) -> what they are.
@@ -181,7 +192,7 @@ def commented_toml(scene) -> str:
     lines = [f"# {scene.name}: {DESCRIPTIONS[scene.name]}" if scene.name in DESCRIPTIONS else f"# {scene.name}",
              "# Run it with  ngslimb run FILE.toml ;  ngslimb keys  lists every key with its default.",
              f"name = {toml_value(d.pop('name'))}  # the scene's name: ngslimb run writes into out/NAME"]
-    for section in ("shape", "physics", "numerics", "output"):
+    for section in ("shape", "physics", "numerics", "output", "units"):
         lines += ["", f"[{section}]"]
         for k, v in d[section].items():
             lines.append(f"{k} = {toml_value(v)}  # {meaning(f'{section}.{k}')}")

@@ -23,10 +23,13 @@ from ..accuracy.estimate import ESTIMATES
 from ..accuracy.preset import PRESETS
 from ..curve.boundary import Boundary
 from ..curve.shapes import SHAPES, alignment_report, right_angle_warnings
+from ..curve.staged import read_outlines
 from ..errors import BoundaryError, ParameterError
+from ..fem.body_wall import BODY_WALLS
 from ..fem.fields import FieldSet
 from ..model.fieldspec import check_fields, normalised
 from ..model.physics import Physics, check_physics, resorption
+from ..model.units import Units
 from ..registry import did_you_mean
 from ..simulation.numerics import compose
 from .schema import AUTO, FIGURES, SECTIONS, coerce, shape_schema, toml_value
@@ -69,7 +72,11 @@ class Scene:
         integrator, rtol, atol, curved, curvature, kappa_at, surface_tension, redistribute, motion,
         chord_band, chord_turning, remesh, min_gap, max_chord_change, inverse.
     output : dict
-        save_every (0: every step, thinned to 2000 saved steps for longer runs).
+        save_every (0: every step, thinned to 2000 saved steps for longer runs), times,
+        observed (a table of observed outlines, compared with the run), ...
+    units : dict
+        length, length_unit, time, time_unit: what one model length and time are
+        (``ngslimb.model.units``).
 
     Missing keys take their defaults; unknown keys and wrong types raise
     ParameterError naming ``section.key``.
@@ -81,6 +88,7 @@ class Scene:
     numerics: dict = field(default_factory=dict)
     output: dict = field(default_factory=dict)
     fields: dict = field(default_factory=dict)
+    units: dict = field(default_factory=dict)
 
     def __post_init__(self):
         shape = dict(self.shape)
@@ -117,6 +125,8 @@ class Scene:
         if any(not (0 <= t <= self.numerics["t_end"]) for t in times) or any(np.diff(times) <= 0):
             raise ParameterError(f"output.times must be increasing times in [0, t_end = {self.numerics['t_end']:g}], "
                                  f"got {times!r}")
+        object.__setattr__(self, "_units", Units(**self.units))
+        object.__setattr__(self, "_observed", self._read_observed())
         unknown = set(o["figures"]) - set(FIGURES)
         if unknown:
             raise ParameterError(f"output.figures: unknown figure {sorted(unknown)[0]!r} (known: {', '.join(FIGURES)})")
@@ -126,12 +136,47 @@ class Scene:
         p = self.physics
         info = check_physics(p["mu"], p["S"], p["gamma"], p["f"], tuple(s.name for s in specs))
         object.__setattr__(self, "_physics_info", info)
+        reason = BODY_WALLS.lookup(p["body_wall"]).refuses(p["base_rate"])
+        if reason:
+            raise ParameterError(reason)
         object.__setattr__(self, "_numerics", compose(self.numerics, gamma_uses_s=info.gamma_uses_s))
         # numerics.estimate, preset and time_limit drive runs above the loop (ngslimb.accuracy): checked here.
         ESTIMATES.lookup(self.numerics["estimate"])
         PRESETS.lookup(self.numerics["preset"])
         if self.numerics["time_limit"] < 0:
             raise ParameterError(f"numerics.time_limit must be >= 0 (0: no limit), got {self.numerics['time_limit']!r}")
+
+    def _read_observed(self):
+        """``output.observed`` read in the scene's units and aligned (read once, when the scene is made), or None."""
+        file = self.output["observed"]
+        if not file:
+            return None
+        u = self._units
+        try:
+            obs = read_outlines(file, length=u.length, time=u.time)
+        except ParameterError as exc:
+            raise ParameterError(f"output.observed: {exc}") from None
+        t_end = self.numerics["t_end"]
+        late = [t for t in obs.times if not 0 <= t <= t_end * (1 + 1e-12)]
+        if late:
+            unit = f" ({u.physical(late[0], 'time'):g} {u.time_unit})" if u.time_unit else ""
+            raise ParameterError(f"output.observed {file}: observed at t = {late[0]:g}{unit}, outside the run "
+                                 f"[0, numerics.t_end = {t_end:g}]")
+        return obs
+
+    def make_units(self):
+        """The scene's :class:`~ngslimb.model.units.Units` (``[units]``)."""
+        return self._units
+
+    def observed(self):
+        """The outlines of ``output.observed`` (``ngslimb.curve.staged.ObservedOutlines``, model units), or None."""
+        return self._observed
+
+    @property
+    def output_times(self) -> list[float]:
+        """The times a run lands on exactly: ``output.times`` and the observed times (``output.observed``)."""
+        extra = [] if self._observed is None else [t for t in self._observed.times if t > 0]
+        return sorted(set(self.output["times"]) | set(extra))
 
     @property
     def physics_info(self):
@@ -196,7 +241,8 @@ class Scene:
         """The :class:`~ngslimb.model.physics.Physics` of the physics section."""
         p = self.physics
         return Physics(mu=p["mu"], S=p["S"], gamma=p["gamma"], f=tuple(p["f"]),
-                       fields=tuple(s.name for s in self._field_specs))
+                       fields=tuple(s.name for s in self._field_specs), body_wall=p["body_wall"],
+                       base_rate=p["base_rate"])
 
     @property
     def field_specs(self) -> tuple:
@@ -249,7 +295,8 @@ class Scene:
                 continue
             if section not in ("shape",) + tuple(SECTIONS) or not key:
                 raise ParameterError(
-                    f"unknown key {dotted!r}: use SECTION.KEY with SECTION one of shape, physics, numerics, output")
+                    f"unknown key {dotted!r}: use SECTION.KEY with SECTION one of shape, physics, numerics, output, "
+                    "units")
             if section == "shape" and key == "kind":
                 d["shape"] = {"kind": value}
                 continue
@@ -263,9 +310,9 @@ class Scene:
     @classmethod
     def from_toml(cls, path) -> "Scene":
         """Read a scene file: ``name`` (optional, default the file's stem) and the sections
-        ``[shape]`` (required), ``[physics]``, ``[numerics]``, ``[output]``.
+        ``[shape]`` (required), ``[physics]``, ``[numerics]``, ``[output]``, ``[units]``, ``[fields.NAME]``.
 
-        A relative ``shape.file`` (traced outline) is relative to the scene file.
+        A relative ``shape.file`` (traced outline) or ``output.observed`` is relative to the scene file.
 
         Raises
         ------
@@ -289,7 +336,7 @@ class Scene:
             unknown = set(data) - ({"shape", "fields"} | set(SECTIONS))
             if unknown:
                 raise ParameterError(
-                    f"unknown section [{sorted(unknown)[0]}] (known: shape, physics, numerics, output, fields)")
+                    f"unknown section [{sorted(unknown)[0]}] (known: shape, physics, numerics, output, units, fields)")
             if "shape" not in data:
                 raise ParameterError("missing section [shape]")
             for section, table in data.items():
@@ -298,6 +345,9 @@ class Scene:
             shape = dict(data["shape"])
             if shape.get("kind") == "points" and not shape.get("base_dir"):
                 shape["base_dir"] = str(path.parent.resolve())
+            observed = data.get("output", {}).get("observed")
+            if isinstance(observed, str) and observed and not Path(observed).is_absolute():
+                data["output"] = {**data["output"], "observed": str((path.parent / observed).resolve())}
             return cls(name=name, shape=shape, **{k: v for k, v in data.items() if k != "shape"})
         except ParameterError as exc:
             raise ParameterError(f"{path}: {exc}") from None

@@ -16,7 +16,7 @@ from ..curve.shapes import SHAPES
 from ..errors import ParameterError
 from ..registry import did_you_mean
 
-__all__ = ["PHYSICS", "NUMERICS", "OUTPUT", "SECTIONS", "FIGURES", "AUTO", "EXPR", "FLOATS", "WORDS", "VECTOR",
+__all__ = ["PHYSICS", "NUMERICS", "OUTPUT", "UNITS", "SECTIONS", "FIGURES", "AUTO", "EXPR", "FLOATS", "WORDS", "VECTOR",
            "shape_schema", "coerce", "toml_value", "parse_value"]
 
 
@@ -37,7 +37,9 @@ VECTOR = "pair of numbers or formulas"
 
 
 # Key -> (kind, default). float keys accept ints.
-PHYSICS = {"mu": (EXPR, 1.0), "S": (EXPR, 2.0), "gamma": (EXPR, 1.0), "f": (VECTOR, [0.0, 0.0])}
+PHYSICS = {"mu": (EXPR, 1.0), "S": (EXPR, 2.0), "gamma": (EXPR, 1.0), "f": (VECTOR, [0.0, 0.0]),
+           "body_wall": (str, "slip"),  # the condition on Γ2: "slip" (the paper's) or "attached" (fem/body_wall.py)
+           "base_rate": (float, 0.0)}  # an attached base grows along the wall at this rate (1/time)
 
 
 NUMERICS = {
@@ -75,21 +77,26 @@ NUMERICS = {
 }
 
 
-FIGURES = ("boundary", "mesh", "velocity", "area")
+FIGURES = ("boundary", "mesh", "velocity", "area", "observed")
 
 
 OUTPUT = {
     "save_every": (int, 0),  # boundaries.npz cadence in steps; 0: every step up to 2000 steps
     "vtk": (bool, True),  # ParaView series (one .vtu per snapshot, a .pvd index)
     "vtk_every": (int, 0),  # steps between .vtu snapshots; 0: about 20 over the run
-    "figures": (WORDS, list(FIGURES)),
+    "figures": (WORDS, list(FIGURES[:4])),  # and observed.png wherever output.observed is set
     "velocity_times": (FLOATS, []),  # times of the velocity figure; empty: first and last state
     "times": (FLOATS, []),  # states at these times exactly (a step shortened to land on each), always saved
+    "observed": (str, ""),  # observed outlines (a table t, x, y in [units]), compared with the run at their times
     "animation": (bool, True),  # growth.gif
 }
 
 
-SECTIONS = {"physics": PHYSICS, "numerics": NUMERICS, "output": OUTPUT}
+# What the model's units are (ngslimb.model.units): one model length is `length` length_unit.
+UNITS = {"length": (float, 1.0), "length_unit": (str, ""), "time": (float, 1.0), "time_unit": (str, "")}
+
+
+SECTIONS = {"physics": PHYSICS, "numerics": NUMERICS, "output": OUTPUT, "units": UNITS}
 
 
 def shape_schema(kind: str) -> dict:

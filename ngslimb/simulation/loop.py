@@ -112,7 +112,7 @@ class _Run:
         self.stepper = num.integrator(self.rhs, start.boundary, t0=start.t, dt=num.dt, t_end=num.t_end,
                                       max_chord_change=num.max_chord_change, **num.integrator_options)
         self.stepper.nsteps = self.n = self.n0 = start.step
-        self.schedule = num.schedule(scene.output["times"])
+        self.schedule = num.schedule(scene.output_times)
         self.guards = tuple(g.fresh() for g in num.guards)  # this run's own (some remember earlier states)
         N = self.schedule.N
         every = scene.output["save_every"] or (1 if N is None else max(1, math.ceil(N / MAX_SAVED)))

@@ -15,8 +15,15 @@ Every evaluation is kept (:attr:`FitResult.evaluations`; with `cache`, in a JSON
 a later call reads back, so a fit that stops goes on where it was). A run that fails is
 not fatal: its residuals are a penalty, larger than any distance between the outlines.
 
+Each observed outline's place is fitted with the unknowns (``register = "rigid"``): a small
+shift and turn per outline, eliminated from the problem (variable projection: each outline's
+residuals are projected off the span of its rigid modes, :func:`ngslimb.verify.observed.rigid_modes`).
+A traced outline is put on the body wall by its two ends, so their tracing error moves all
+of it; fitted, that error enters the uncertainties instead of the values.
+
 The uncertainties are those of a linearised least-squares problem: the covariance
-s² (JᵀJ)⁻¹ at the optimum, s² the residuals' mean square over the degrees of freedom.
+s² (JᵀJ)⁻¹ at the optimum, s² the residuals' mean square over the degrees of freedom
+(the observed samples less the unknowns and the outlines' motions).
 Directions of the unknowns the data do not determine show as small singular values of
 the scaled Jacobian (:attr:`FitResult.undetermined`).
 """
@@ -35,9 +42,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ..curve.staged import read_outlines
 from ..errors import NgslimbError, ParameterError
+from ..model.units import DIMENSIONS, Units
 from ..scene.scene import Scene
-from ..verify.observed import as_outlines, outline_distance
+from ..verify.observed import as_outlines, move_rigidly, outline_distance, rigid_modes
 from .engines import SerialEngine, make_engine
 from .grid import Grid
 from .sweep import sweep
@@ -51,30 +60,41 @@ log = logging.getLogger(__name__)
 UNDETERMINED = 1e-3
 _PLACEHOLDER = re.compile(r"\{([A-Za-z_]\w*)\}")
 
+#: The dimension of an unknown that is the whole value of one of these keys (``physics.S = "{S}"``).
+KEY_DIMENSIONS = {"physics.S": "rate", "physics.base_rate": "rate", "D": "diffusivity", "decay": "rate"}
+
 
 @dataclass(frozen=True)
 class Unknown:
-    """One unknown: its start value and bounds (lo < start < hi, finite or ±inf)."""
+    """One unknown: its start value and bounds (lo < start < hi, finite or ±inf), and its dimension
+    (a key of ``ngslimb.model.units.DIMENSIONS``, e.g. ``"rate"``; "": not known), for its value in ``[units]``."""
 
     name: str
     start: float
     lo: float = -math.inf
     hi: float = math.inf
+    dimension: str = ""
 
     @classmethod
     def of(cls, name: str, spec) -> "Unknown":
-        """From a number (the start), a tuple ``(start, lo, hi)`` or a dict ``{start, bounds: [lo, hi]}``."""
+        """From a number (the start), a tuple ``(start, lo, hi)`` or ``(start, lo, hi, dimension)``, or a dict
+        ``{start, bounds: [lo, hi], dimension}``."""
+        dimension = ""
         if isinstance(spec, dict):
             lo, hi = spec.get("bounds", (-math.inf, math.inf))
-            start = spec.get("start")
+            start, dimension = spec.get("start"), spec.get("dimension", "")
         elif isinstance(spec, (tuple, list)):
-            if len(spec) != 3:
-                raise ParameterError(f"unknown {name}: give (start, lo, hi), got {spec!r}")
-            start, lo, hi = spec
+            if len(spec) not in (3, 4):
+                raise ParameterError(f"unknown {name}: give (start, lo, hi) or (start, lo, hi, dimension), "
+                                     f"got {spec!r}")
+            start, lo, hi, *rest = spec
+            dimension = rest[0] if rest else ""
         else:
             start, lo, hi = spec, -math.inf, math.inf
+        if dimension and dimension not in DIMENSIONS:
+            raise ParameterError(f"unknown {name}: dimension {dimension!r} is none of {', '.join(DIMENSIONS)}")
         try:
-            u = cls(name, float(start), float(lo), float(hi))
+            u = cls(name, float(start), float(lo), float(hi), str(dimension))
         except (TypeError, ValueError):
             raise ParameterError(f"unknown {name}: start and bounds must be numbers, got {spec!r}") from None
         if not math.isfinite(u.start) or not (u.lo < u.hi):
@@ -108,6 +128,15 @@ class FitResult:
     success : bool
     message : str
     wall_s : float
+    units : Units
+        The scene's ``[units]``.
+    physical : list of dict
+        Per unknown of known dimension: ``name``, ``value``, ``stderr`` and ``unit`` in the scene's units
+        (a rate in 1/h, a diffusivity in µm²/h).
+    alignment : list of dict
+        What the alignment of the observed outlines did (``ObservedOutlines.alignment``), where they were read.
+    registration : str
+        How each observed outline's place was fitted with the unknowns (see :func:`fit`).
     """
 
     names: list
@@ -123,6 +152,10 @@ class FitResult:
     success: bool = True
     message: str = ""
     wall_s: float = 0.0
+    units: Units = field(default_factory=Units)
+    physical: list = field(default_factory=list)
+    alignment: list = field(default_factory=list)
+    registration: str = "none"
 
     def to_json(self) -> dict:
         def clean(a):
@@ -131,7 +164,8 @@ class FitResult:
         return {"names": self.names, "values": clean(self.values)[0], "stderr": clean(self.stderr)[0],
                 "correlation": clean(self.correlation), "undetermined": self.undetermined, "rms": self.rms,
                 "per_time": self.per_time, "success": self.success, "message": self.message,
-                "evaluations": len(self.evaluations), "wall_s": self.wall_s}
+                "evaluations": len(self.evaluations), "wall_s": self.wall_s, "units": self.units.to_json(),
+                "physical": self.physical, "registration": self.registration}
 
 
 
@@ -151,7 +185,7 @@ def saved_states(res) -> dict:
 
 def fit(scene, observed, unknowns: dict, *, n_samples: int = 40, cache=None, max_evaluations: int = 60,
         rel_step: float = 1e-2, workers: int | None = 0, scheduler: str | None = None, client=None,
-        ftol: float = 1e-6) -> FitResult:
+        ftol: float = 1e-6, register: str = "rigid") -> FitResult:
     """Fit the unknowns of `scene` to the `observed` outlines (module docstring).
 
     Parameters
@@ -159,8 +193,9 @@ def fit(scene, observed, unknowns: dict, *, n_samples: int = 40, cache=None, max
     scene : dict, str or Path
         A scene (``Scene``'s arguments, or a scene file) whose string values hold ``{name}`` for
         each unknown (TOML: ``S = "{a} + {b}*x"``; a number as ``gamma = "{g}"``).
-    observed : ObservedOutlines or mapping of float to array or list of arrays
-        Outlines at their times, in the scene's units (``read_outlines``).
+    observed : ObservedOutlines, mapping of float to array or list of arrays, str, Path or None
+        Outlines at their times in model units (``read_outlines``), or a file of them read in the
+        scene's ``[units]`` and aligned; None: the scene's ``output.observed``.
     unknowns : dict
         name → start, ``(start, lo, hi)`` or ``{"start": ..., "bounds": [lo, hi]}``.
     n_samples : int
@@ -175,6 +210,13 @@ def fit(scene, observed, unknowns: dict, *, n_samples: int = 40, cache=None, max
         Where the runs go (:func:`ngslimb.studies.sweep.sweep`); 0: this process.
     ftol : float
         ``least_squares``' relative tolerance on the sum of squares.
+    register : {"rigid", "none"}
+        ``"rigid"`` (default): each observed outline's place is fitted too, a small shift and turn
+        (three more unknowns per outline, eliminated: variable projection). A traced outline is
+        put on the body wall by its two ends (``read_outlines``), so the tracing error of two points
+        moves all of it; measured on ``examples/fit_growth.py``'s sequence, the standard errors
+        are then about half the scatter of the fitted values over noise draws. ``"none"``: the
+        outlines stay where they are (ends known exactly, e.g. a synthetic sequence not aligned).
 
     Raises
     ------
@@ -185,8 +227,12 @@ def fit(scene, observed, unknowns: dict, *, n_samples: int = 40, cache=None, max
     from scipy.optimize import least_squares  # here: `ngslimb --help` need not load scipy.optimize
 
     t0 = time.perf_counter()
-    problem = _Problem(_spec_of(scene), as_outlines(observed), [Unknown.of(name, u) for name, u in unknowns.items()],
-                       n_samples, cache, max_evaluations, rel_step)
+    spec = _spec_of(scene)
+    units = Units(**spec.get("units", {}))
+    observed = _observed_of(spec, observed, units)
+    us = [Unknown.of(name, u) for name, u in unknowns.items()]
+    problem = _Problem(spec, as_outlines(observed), us, n_samples, cache, max_evaluations, rel_step, register)
+    us = problem.unknowns = [_with_dimension(u, problem.template) for u in us]
     # One engine for the whole fit: a LocalCluster started for each batch of 1-4 runs costs more than they do
     # (examples/fit_growth.py, 58 runs of 0.4 s: 23.4 s in this process; on 2 workers 53 s with a cluster per
     # batch, 24.4 s with this one: the trial points come one at a time, only the Jacobian's in a batch).
@@ -202,15 +248,19 @@ def fit(scene, observed, unknowns: dict, *, n_samples: int = 40, cache=None, max
             x = problem.best()
             success, message = False, f"stopped at max_evaluations = {max_evaluations}: the best run so far"
         problem.budget = math.inf  # the Jacobian at the result, for its uncertainties (mostly known already)
-        out = _statistics(x, problem.fun(x), problem.jac(x), [u.name for u in us])
+        out = _statistics(x, problem.fun(x), problem.jac(x), [u.name for u in us], problem.nuisance)
         fitted = problem.scene_at(x, for_file=True)
         per_time = problem.distances(fitted)
     finally:
         engine.close()
     log.info("fit: %s after %d runs: %s", "converged" if success else "stopped", len(problem.evaluations), message)
+    physical = [{"name": u.name, "value": units.physical(v, u.dimension), "stderr": units.physical(e, u.dimension)
+                 if math.isfinite(e) else None, "unit": units.label(u.dimension), "dimension": u.dimension}
+                for u, v, e in zip(us, out["values"], out["stderr"], strict=True) if u.dimension]
     return FitResult(names=[u.name for u in us], **out, per_time=per_time, scene=fitted,
                      evaluations=problem.evaluations, success=success, message=message,
-                     wall_s=time.perf_counter() - t0)
+                     wall_s=time.perf_counter() - t0, units=units, physical=physical,
+                     alignment=list(getattr(observed, "alignment", [])), registration=register)
 
 
 class _Problem:
@@ -218,9 +268,11 @@ class _Problem:
     budget of runs), their residuals and their finite-difference Jacobian."""
 
     def __init__(self, spec: dict, obs: dict, us: list, n_samples: int, cache, max_evaluations: int,
-                 rel_step: float):
+                 rel_step: float, register: str = "rigid"):
         if not obs or not any(obs.values()):
             raise ParameterError("fit: no observed outline")
+        if register not in ("rigid", "none"):
+            raise ParameterError(f"fit: register must be 'rigid' or 'none', got {register!r}")
         self.spec, self.obs, self.unknowns, self.n_samples = spec, obs, us, n_samples
         self.template = _template(spec, [u.name for u in us])
         self.times = sorted(obs)
@@ -232,13 +284,19 @@ class _Problem:
         self.n_res = n_samples * sum(len(v) for v in obs.values())
         self.cache, self.budget, self.rel_step = cache, max_evaluations, rel_step
         self.evaluations, self.known = _read_cache(cache)
+        # Each outline's rigid motion, eliminated: its block of residuals projected off the span of its modes.
+        outlines = [Q for t in self.times for Q in obs[t]]
+        self.modes = [rigid_modes(Q, n_samples) for Q in outlines] if register == "rigid" else []
+        self.nuisance = 3 * len(self.modes)
         # The sweeps' base: every point sets all of the template's keys.
         self.base = self.scene_at([u.start for u in us])
         self.where = {"workers": 0}
 
     def scene_at(self, x, for_file: bool = False) -> Scene:
         """The scene with the unknowns `x` put in, landing on the observed times (quiet, but `for_file`)."""
-        quiet = {} if for_file else {"output.figures": [], "output.animation": False, "output.vtk": False}
+        # The runs of the fit compare nothing themselves (output.observed off); the fitted scene's file does.
+        quiet = {} if for_file else {"output.figures": [], "output.animation": False, "output.vtk": False,
+                                     "output.observed": ""}
         return _scene_of(self.spec, self.template, self.unknowns, x).with_values({**self.fixed, **quiet})
 
     def residuals_of(self, row) -> np.ndarray:
@@ -260,13 +318,31 @@ class _Problem:
             for x, row in zip(todo, res.rows, strict=True):
                 r = self.residuals_of(row)
                 self.known[_key(x)] = r
+                rms = float(np.sqrt(np.mean(self.project(r) ** 2)))
                 self.evaluations.append({"values": [float(v) for v in x], "status": row.get("status"),
-                                         "message": row.get("message", ""), "rms": float(np.sqrt(np.mean(r ** 2)))})
+                                         "message": row.get("message", ""), "rms": rms})
             _write_cache(self.cache, self.evaluations, self.known)
         return [self.known[_key(x)] for x in xs]
 
+    def project(self, r: np.ndarray) -> np.ndarray:
+        """The residuals (or Jacobian columns) with each outline's best rigid motion taken out; a failed run's
+        penalty as it is."""
+        if not self.modes or np.all(r == self.penalty):
+            return r
+        n = self.n_samples
+        out = np.array(r, dtype=float, copy=True)
+        for k, A in enumerate(self.modes):
+            block = out[k * n:(k + 1) * n]
+            block -= A @ np.linalg.lstsq(A, block, rcond=None)[0]
+        return out
+
+    def motions(self, r: np.ndarray) -> list:
+        """Each outline's rigid motion (dx, dy, angle) that best fits it to the run of residuals `r`."""
+        n = self.n_samples
+        return [-np.linalg.lstsq(A, r[k * n:(k + 1) * n], rcond=None)[0] for k, A in enumerate(self.modes)]
+
     def fun(self, x) -> np.ndarray:
-        return self.evaluate([x])[0]
+        return self.project(self.evaluate([x])[0])
 
     def jac(self, x) -> np.ndarray:
         """Forward differences (backward where a step would leave the bounds), the columns run together."""
@@ -278,7 +354,10 @@ class _Problem:
             xi[i] = x[i] + h if x[i] + h < u.hi else x[i] - h
             xs.append(xi)
         f0, *cols = self.evaluate([x, *xs])
-        return np.column_stack([(c - f0) / (xi[i] - x[i]) for i, (c, xi) in enumerate(zip(cols, xs, strict=True))])
+        J = np.column_stack([(c - f0) / (xi[i] - x[i]) for i, (c, xi) in enumerate(zip(cols, xs, strict=True))])
+        if any(np.all(r == self.penalty) for r in (f0, *cols)):
+            return J
+        return np.column_stack([self.project(col) for col in J.T])
 
     def best(self) -> np.ndarray:
         """The unknowns of the finished run of the smallest residual (the budget ran out)."""
@@ -295,7 +374,16 @@ class _Problem:
         saved = _saved(row)
         if saved is None:
             return []
-        return [outline_distance(saved[t], Q, t=t).to_json() for t in self.times for Q in self.obs[t]]
+        pairs = [(t, Q) for t in self.times for Q in self.obs[t]]
+        if not self.modes:
+            return [outline_distance(saved[t], Q, t=t).to_json() for t, Q in pairs]
+        raw = np.concatenate([outline_distance(saved[t], Q, t=t, n=self.n_samples).signed for t, Q in pairs])
+        out = []
+        for (t, Q), m in zip(pairs, self.motions(raw), strict=True):
+            row = outline_distance(saved[t], move_rigidly(Q, m), t=t).to_json()
+            row["registration"] = {"dx": float(m[0]), "dy": float(m[1]), "angle_deg": float(np.degrees(m[2]))}
+            out.append(row)
+        return out
 
 
 def _saved(row) -> dict | None:
@@ -307,6 +395,28 @@ def _saved(row) -> dict | None:
 
 class _Budget(Exception):
     """More runs than max_evaluations asked for."""
+
+
+def _observed_of(spec: dict, observed, units: Units):
+    """The observed outlines: as given, read from a file in the scene's units, or the scene's output.observed."""
+    if observed is None:
+        observed = spec.get("output", {}).get("observed") or None
+        if observed is None:
+            raise ParameterError("fit: no observed outlines: pass them, or set the scene's output.observed")
+    if isinstance(observed, (str, Path)):
+        return read_outlines(observed, length=units.length, time=units.time)
+    return observed
+
+
+def _with_dimension(u: Unknown, template: dict) -> Unknown:
+    """`u` with the dimension of the key it is the whole value of (``KEY_DIMENSIONS``), unless it has one."""
+    if u.dimension:
+        return u
+    for key, text in template.items():
+        dim = KEY_DIMENSIONS.get(key.rsplit(".", 1)[-1] if key.startswith("fields.") else key)
+        if dim and text.strip() == f"{{{u.name}}}":
+            return Unknown(u.name, u.start, u.lo, u.hi, dim)
+    return u
 
 
 def _spec_of(scene) -> dict:
@@ -323,6 +433,9 @@ def _spec_of(scene) -> dict:
     shape = data.get("shape", {})
     if shape.get("kind") == "points" and not shape.get("base_dir"):
         shape["base_dir"] = str(path.parent.resolve())
+    observed = data.get("output", {}).get("observed")
+    if isinstance(observed, str) and observed and not Path(observed).is_absolute():
+        data["output"]["observed"] = str((path.parent / observed).resolve())
     return data
 
 
@@ -376,10 +489,11 @@ def _key(x) -> tuple:
     return tuple(float(f"{v:.12g}") for v in x)
 
 
-def _statistics(x, r, J, names) -> dict:
-    """The covariance s² (JᵀJ)⁻¹, standard errors, correlations and the undetermined directions."""
+def _statistics(x, r, J, names, nuisance: int = 0) -> dict:
+    """The covariance s² (JᵀJ)⁻¹, standard errors, correlations and the undetermined directions; s² over the
+    degrees of freedom left by the unknowns and the `nuisance` ones eliminated (the outlines' motions)."""
     m, p = len(r), len(x)
-    s2 = float(r @ r) / max(m - p, 1)
+    s2 = float(r @ r) / max(m - p - nuisance, 1)
     scale = np.where(np.abs(x) > 0, np.abs(x), 1.0)
     Js = J * scale  # columns in relative units: how each unknown's relative change moves the residuals
     _, sv, Vt = np.linalg.svd(Js, full_matrices=False)

@@ -25,7 +25,7 @@ from ..curve.staged import ObservedOutlines
 from ..errors import NgslimbError, ParameterError
 from .distance import curve_samples, to_polyline
 
-__all__ = ["OutlineDistance", "outline_distance", "compare", "as_outlines"]
+__all__ = ["OutlineDistance", "outline_distance", "compare", "as_outlines", "rigid_modes", "move_rigidly"]
 
 #: Samples per curve: the traced outline's polyline and the run's spline.
 N_COMPARE = 2000
@@ -98,6 +98,34 @@ def outline_distance(simulated, observed, t: float = np.nan, n: int = N_COMPARE)
     d_obs, d_sim = to_polyline(X, Y), to_polyline(Y, _along(Q, 4 * n)[0])
     return OutlineDistance(t=float(t), mean=float(0.5 * (d_obs.mean() + d_sim.mean())),
                            max=float(max(d_obs.max(), d_sim.max())), s=s, d=d_obs, signed=_side(X, Y) * d_obs)
+
+
+def rigid_modes(observed, n: int) -> np.ndarray:
+    """How the signed distances of :func:`outline_distance` (its `n` samples) change under a small rigid
+    motion of the observed outline: columns for a shift in x, in y and a turn (per radian) about the
+    middle of its base chord, shape (n, 3).
+
+    To first order a sample moved by u changes its signed distance by ν·u, ν the outline's
+    outward normal there (the signed distance is positive outside the run's bud).
+    """
+    Q = np.asarray(observed, dtype=float)
+    X, _ = _along(Q, n)
+    T = np.gradient(X, axis=0)
+    T /= np.maximum(np.linalg.norm(T, axis=1), 1e-300)[:, None]
+    nu = np.c_[T[:, 1], -T[:, 0]]  # right of the tangent: outward for Γ1 running up from its bottom end
+    c = 0.5 * (Q[0] + Q[-1])
+    turn = -nu[:, 0] * (X[:, 1] - c[1]) + nu[:, 1] * (X[:, 0] - c[0])
+    return np.c_[nu, turn]
+
+
+def move_rigidly(observed, motion) -> np.ndarray:
+    """The outline moved by ``motion = (dx, dy, angle)``: turned by angle (radians) about the middle of its
+    base chord, then shifted (the motion whose first order :func:`rigid_modes` gives)."""
+    Q = np.asarray(observed, dtype=float)
+    dx, dy, a = motion
+    c = 0.5 * (Q[0] + Q[-1])
+    R = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    return (Q - c) @ R.T + c + [dx, dy]
 
 
 def _side(X: np.ndarray, Y: np.ndarray) -> np.ndarray:

@@ -381,10 +381,10 @@ def test_an_aligned_outline_is_noted_on_stderr_and_not_under_quiet(tmp_path, cap
     assert main([*args, "-q"]) == 0 and "note:" not in capsys.readouterr().err
 
 
-def test_fit_recovers_a_growth_rate_from_a_staged_table_in_micrometres_and_hours(tmp_path, capsys):
+def _stages(tmp_path):
+    """The stages made by the tool (S = 2 per model time of 12 h, a 100 µm bud), traced densely, in µm and h."""
     from ngslimb.verify.distance import curve_samples
 
-    # The stages made by the tool (S = 2 per model time of 12 h, a 100 µm bud), traced densely, in µm and h.
     sc = nl.Scene("bud", shape={"kind": "half-ellipse", "M": 12, "a": 1.3, "b": 1.0}, physics={"S": 2.0},
                   numerics={"preset": "paper", "dt": 0.01, "t_end": 0.1, "n_axis": 6}, output={"times": [0.05, 0.1]})
     res = nl.simulate(sc)
@@ -393,9 +393,12 @@ def test_fit_recovers_a_growth_rate_from_a_staged_table_in_micrometres_and_hours
     lines = ["t,x,y"] + [f"{12 * t!r},{float(100 * x)!r},{float(100 * y)!r}" for t, Q in traced.items()
                          for x, y in Q + rng.normal(0, 2e-3, Q.shape)]
     (tmp_path / "stages.csv").write_text("\n".join(lines) + "\n")
-    (tmp_path / "bud.toml").write_text("[shape]\nkind = 'half-ellipse'\nM = 12\na = 1.3\nb = 1.0\n"
-                                       "[physics]\nS = '{a}'\n"
-                                       "[numerics]\npreset = 'paper'\ndt = 0.01\nt_end = 0.1\nn_axis = 6\n")
+    return ("[shape]\nkind = 'half-ellipse'\nM = 12\na = 1.3\nb = 1.0\n[physics]\nS = '{a}'\n"
+            "[numerics]\npreset = 'paper'\ndt = 0.01\nt_end = 0.1\nn_axis = 6\n")
+
+
+def test_fit_recovers_a_growth_rate_from_a_staged_table_in_micrometres_and_hours(tmp_path, capsys):
+    (tmp_path / "bud.toml").write_text(_stages(tmp_path))
     code = main(["fit", str(tmp_path / "bud.toml"), "--observed", str(tmp_path / "stages.csv"), "--length", "100",
                  "--time", "12", "--unknown", "a=1.5,0.5,4", "--out", str(tmp_path / "fit")])
     out = capsys.readouterr().out
@@ -404,6 +407,29 @@ def test_fit_recovers_a_growth_rate_from_a_staged_table_in_micrometres_and_hours
     fitted = json.loads((tmp_path / "fit" / "fit.json").read_text())
     assert abs(fitted["values"][0] - 2.0) <= 3 * fitted["stderr"][0]
     assert f"a = {fitted['values'][0]:.6g} ±" in out and (tmp_path / "fit" / "fitted.toml").is_file()
+
+
+def test_fit_takes_the_scenes_observed_outlines_and_units_and_the_fitted_scene_compares_itself(tmp_path, capsys):
+    """[units] and output.observed in the scene file: no --observed, --length or --time; S comes out per hour;
+    fitted.toml runs and compares itself with the observations (summary.json's observed, observed.png)."""
+    units = "[units]\nlength = 100.0\nlength_unit = 'µm'\ntime = 12.0\ntime_unit = 'h'\n"
+    (tmp_path / "bud.toml").write_text(_stages(tmp_path).replace("[numerics]", "[output]\nobserved = 'stages.csv'\n"
+                                                                 + units + "[numerics]"))
+    assert main(["fit", str(tmp_path / "bud.toml"), "--unknown", "a=1.5,0.5,4,rate", "--out",
+                 str(tmp_path / "fit")]) == 0
+    out = capsys.readouterr().out
+    fitted = json.loads((tmp_path / "fit" / "fit.json").read_text())
+    (phys,) = fitted["physical"]
+    assert phys["unit"] == "1/h" and phys["value"] == pytest.approx(fitted["values"][0] / 12)
+    assert f"({phys['value']:.4g} ± {phys['stderr']:.2g} 1/h)" in out
+    assert abs(fitted["values"][0] - 2.0) <= 3 * fitted["stderr"][0]
+    assert main(["run", str(tmp_path / "fit" / "fitted.toml"), "--out", str(tmp_path / "again"),
+                 "--set", "output.vtk=false", "--set", "output.animation=false"]) == 0
+    out = capsys.readouterr().out
+    seen = json.loads((tmp_path / "again" / "summary.json").read_text())["observed"]
+    assert [r["t_phys"] for r in seen["per_time"]] == [pytest.approx(0.6), pytest.approx(1.2)]
+    assert all(r["mean_phys"] < 0.5 for r in seen["per_time"]) and not seen["not_reached"]  # µm, noise 0.2 µm
+    assert "observed at t = 1.2 h: the run is" in out and (tmp_path / "again" / "observed.png").is_file()
 
 
 def test_fit_refuses_a_bad_unknown_in_one_line(tmp_path, capsys):

@@ -80,3 +80,32 @@ def test_a_fit_out_of_runs_ends_with_its_best_run_and_says_so():
     # The best of the runs allowed (the Jacobian at the result, for the uncertainty, comes after them).
     best = min((e for e in f.evaluations[:4] if e["status"] == "finished"), key=lambda e: e["rms"])
     assert f.values[0] == pytest.approx(best["values"][0]) and np.isfinite(f.stderr[0])
+
+
+def test_each_outlines_place_is_fitted_with_the_unknowns():
+    """Outlines traced 3 % of the bud's size off the body wall (and turned by 1°): fitted in place, the rate
+    is recovered and the move found; kept where they are, the rate is pulled off by many standard errors."""
+    a = np.radians(1.0)
+    R = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    obs = {t: Q @ R.T + [0.03, 0.0] for t, Q in _observed(2.0, 1.0, seed=2, noise=1e-3).items()}
+    rigid = nl.fit(SPEC, obs, {"a": (1.5, 0.5, 4.0)})
+    kept = nl.fit(SPEC, obs, {"a": (1.5, 0.5, 4.0)}, register="none")
+    assert rigid.registration == "rigid" and abs(rigid.values[0] - 2.0) <= 3 * rigid.stderr[0]
+    assert abs(kept.values[0] - 2.0) > 10 * kept.stderr[0]
+    for row in rigid.per_time:
+        # The motion back: the shift (and the turn about the base's middle, which moves it too) undone.
+        assert abs(row["registration"]["angle_deg"] + 1.0) < 0.1 and abs(row["registration"]["dx"] + 0.03) < 5e-3
+        assert row["mean"] < 2e-3  # the outline in its fitted place: the noise alone
+    with pytest.raises(ParameterError, match="register must be 'rigid' or 'none', got 'affine'"):
+        nl.fit(SPEC, obs, {"a": (1.5, 0.5, 4.0)}, register="affine")
+
+
+def test_an_unknown_of_known_dimension_comes_out_in_the_scenes_units():
+    spec = {**SPEC, "units": {"length": 100.0, "length_unit": "µm", "time": 12.0, "time_unit": "h"}}
+    unknowns = {"a": (1.5, 0.5, 4.0)}  # the whole of physics.S: a rate, known without being told
+    f = nl.fit(spec, {0.05: _observed(2.0, 1.0, seed=1, noise=1e-3)[0.05]}, unknowns)
+    (p,) = f.physical
+    assert p["unit"] == "1/h" and p["value"] == pytest.approx(f.values[0] / 12)
+    assert p["stderr"] == pytest.approx(f.stderr[0] / 12) and f.to_json()["units"]["time_unit"] == "h"
+    with pytest.raises(ParameterError, match="unknown a: dimension 'speed' is none of 1, length"):
+        nl.fit(spec, {0.05: np.c_[np.zeros(3), np.arange(3.0)]}, {"a": (1.5, 0.5, 4.0, "speed")})
