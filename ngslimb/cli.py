@@ -447,7 +447,7 @@ def _add_fit(sub) -> None:
     ft.add_argument("--out", metavar="DIR", help="the fit's folder (default out/SCENE-fit); evaluations.json resumes")
     ft.add_argument("--workers", type=int, default=0, metavar="N", help="N Dask worker processes (0: here)")
     ft.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler")
-    ft.add_argument("--max-runs", type=int, default=60, metavar="N", help="runs at most")
+    ft.add_argument("--max-runs", type=int, default=100, metavar="N", help="runs at most")
     ft.add_argument("-q", "--quiet", action="store_true")
     ft.add_argument("-v", "--verbose", action="store_true", help="show the library's log")
     ft.set_defaults(func=_cmd_fit)

@@ -192,7 +192,8 @@ def plot_observed(result, observed, ax=None, curve: str | None = "quintic", unit
                       f"{max(d.max for d in here) * L:.2g}{lu})")
         for k, Q in enumerate(outlines):
             ax.plot(Q[:, 0], Q[:, 1], color=color, ls="--", lw=1.0, label="observed" if k == 0 else None)
-    ax.legend(loc="best", fontsize=8)
+    # Below the axes: inside, the legend would hide the outlines where they are compared.
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), fontsize=8, frameon=False)
     _shape_axes(ax)
     in_units(ax, units)
     return ax

@@ -46,7 +46,7 @@ from ..curve.staged import read_outlines
 from ..errors import NgslimbError, ParameterError
 from ..model.units import DIMENSIONS, Units
 from ..scene.scene import Scene
-from ..verify.observed import as_outlines, move_rigidly, outline_distance, rigid_modes
+from ..verify.observed import as_outlines, compare, outline_distance, rigid_modes
 from .engines import SerialEngine, make_engine
 from .grid import Grid
 from .sweep import sweep
@@ -183,7 +183,7 @@ def saved_states(res) -> dict:
     return {"saved_t": np.asarray(res.t), "saved_points": [res.boundary_at(k) for k in range(len(res.t))]}
 
 
-def fit(scene, observed, unknowns: dict, *, n_samples: int = 40, cache=None, max_evaluations: int = 60,
+def fit(scene, observed, unknowns: dict, *, n_samples: int = 40, cache=None, max_evaluations: int = 100,
         rel_step: float = 1e-2, workers: int | None = 0, scheduler: str | None = None, client=None,
         ftol: float = 1e-6, register: str = "rigid") -> FitResult:
     """Fit the unknowns of `scene` to the `observed` outlines (module docstring).
@@ -233,9 +233,11 @@ def fit(scene, observed, unknowns: dict, *, n_samples: int = 40, cache=None, max
     us = [Unknown.of(name, u) for name, u in unknowns.items()]
     problem = _Problem(spec, as_outlines(observed), us, n_samples, cache, max_evaluations, rel_step, register)
     us = problem.unknowns = [_with_dimension(u, problem.template) for u in us]
-    # One engine for the whole fit: a LocalCluster started for each batch of 1-4 runs costs more than they do
-    # (examples/fit_growth.py, 58 runs of 0.4 s: 23.4 s in this process; on 2 workers 53 s with a cluster per
-    # batch, 24.4 s with this one: the trial points come one at a time, only the Jacobian's in a batch).
+    # One engine for the whole fit: a LocalCluster started for each batch of 1-4 runs costs more than they do.
+    # The trial points come one at a time, only the Jacobian's columns in a batch: on 2 cores a fit of 3
+    # unknowns gains nothing from 2 workers (examples/fit_growth.py, 41 runs of 0.84 s: 34.5 s here, 34.9 s;
+    # benchmarks/fit_wall.py's attached base, 42 runs of 4 s: 167 s, 170 s), where runs side by side are each
+    # about 1.2x slower. Running the Jacobian's points with every trial point did worse there (72 runs, 184 s).
     engine = make_engine(workers, scheduler, client)
     problem.where = {"workers": 0} if isinstance(engine, SerialEngine) else {"client": engine.client}
     us = problem.unknowns
@@ -251,6 +253,9 @@ def fit(scene, observed, unknowns: dict, *, n_samples: int = 40, cache=None, max
         out = _statistics(x, problem.fun(x), problem.jac(x), [u.name for u in us], problem.nuisance)
         fitted = problem.scene_at(x, for_file=True)
         per_time = problem.distances(fitted)
+        failed = problem.failure(x)
+        if failed:  # every run about the result failed: the penalty is flat there, nothing was fitted
+            success, message = False, f"the run at the result failed ({failed}): start where the scene runs"
     finally:
         engine.close()
     log.info("fit: %s after %d runs: %s", "converged" if success else "stopped", len(problem.evaluations), message)
@@ -336,16 +341,12 @@ class _Problem:
             block -= A @ np.linalg.lstsq(A, block, rcond=None)[0]
         return out
 
-    def motions(self, r: np.ndarray) -> list:
-        """Each outline's rigid motion (dx, dy, angle) that best fits it to the run of residuals `r`."""
-        n = self.n_samples
-        return [-np.linalg.lstsq(A, r[k * n:(k + 1) * n], rcond=None)[0] for k, A in enumerate(self.modes)]
-
     def fun(self, x) -> np.ndarray:
         return self.project(self.evaluate([x])[0])
 
-    def jac(self, x) -> np.ndarray:
-        """Forward differences (backward where a step would leave the bounds), the columns run together."""
+    def steps(self, x) -> list:
+        """The points of the forward differences at `x`: each unknown moved by its step (backward where a step
+        would leave the bounds)."""
         x = np.asarray(x, dtype=float)
         xs = []
         for i, u in enumerate(self.unknowns):
@@ -353,11 +354,24 @@ class _Problem:
             xi = x.copy()
             xi[i] = x[i] + h if x[i] + h < u.hi else x[i] - h
             xs.append(xi)
+        return xs
+
+    def jac(self, x) -> np.ndarray:
+        """Forward differences (:meth:`steps`), the columns run together."""
+        x = np.asarray(x, dtype=float)
+        xs = self.steps(x)
         f0, *cols = self.evaluate([x, *xs])
         J = np.column_stack([(c - f0) / (xi[i] - x[i]) for i, (c, xi) in enumerate(zip(cols, xs, strict=True))])
         if any(np.all(r == self.penalty) for r in (f0, *cols)):
             return J
         return np.column_stack([self.project(col) for col in J.T])
+
+    def failure(self, x) -> str:
+        """The message of the run at `x` if it failed (its residuals are the penalty), else ""."""
+        if not np.all(self.known[_key(x)] == self.penalty):
+            return ""
+        key = _key(x)
+        return next((e["message"] or e["status"] for e in self.evaluations if _key(e["values"]) == key), "failed")
 
     def best(self) -> np.ndarray:
         """The unknowns of the finished run of the smallest residual (the budget ran out)."""
@@ -374,16 +388,17 @@ class _Problem:
         saved = _saved(row)
         if saved is None:
             return []
-        pairs = [(t, Q) for t in self.times for Q in self.obs[t]]
-        if not self.modes:
-            return [outline_distance(saved[t], Q, t=t).to_json() for t, Q in pairs]
-        raw = np.concatenate([outline_distance(saved[t], Q, t=t, n=self.n_samples).signed for t, Q in pairs])
-        out = []
-        for (t, Q), m in zip(pairs, self.motions(raw), strict=True):
-            row = outline_distance(saved[t], move_rigidly(Q, m), t=t).to_json()
-            row["registration"] = {"dx": float(m[0]), "dy": float(m[1]), "angle_deg": float(np.degrees(m[2]))}
-            out.append(row)
-        return out
+        return [d.to_json() for d in compare(_Saved(saved), self.obs, register_outlines=bool(self.modes))]
+
+
+class _Saved:
+    """A sweep row's saved states, as :func:`ngslimb.verify.observed.compare` reads a Result's."""
+
+    def __init__(self, saved: dict):
+        self.saved = saved
+
+    def boundary_at_time(self, t: float):
+        return self.saved[t]
 
 
 def _saved(row) -> dict | None:

@@ -17,7 +17,7 @@ numpy/scipy only.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -25,7 +25,8 @@ from ..curve.staged import ObservedOutlines
 from ..errors import NgslimbError, ParameterError
 from .distance import curve_samples, to_polyline
 
-__all__ = ["OutlineDistance", "outline_distance", "compare", "as_outlines", "rigid_modes", "move_rigidly"]
+__all__ = ["OutlineDistance", "outline_distance", "compare", "as_outlines", "rigid_modes", "move_rigidly",
+           "register"]
 
 #: Samples per curve: the traced outline's polyline and the run's spline.
 N_COMPARE = 2000
@@ -47,6 +48,8 @@ class OutlineDistance:
     signed : ndarray, shape (n,)
         The same with a sign: positive where the observed outline lies outside the run's
         bud, negative inside (what a least-squares fit takes: tracing noise averages out).
+    motion : tuple or None
+        ``(dx, dy, angle)``: the rigid motion the outline was compared after (:func:`register`), or None.
     """
 
     t: float
@@ -55,10 +58,16 @@ class OutlineDistance:
     s: np.ndarray
     d: np.ndarray
     signed: np.ndarray = None
+    motion: tuple | None = None
 
     def to_json(self) -> dict:
-        """``t``, ``mean``, ``max`` and ``worst_s`` (where along the outline the run misses most)."""
-        return {"t": self.t, "mean": self.mean, "max": self.max, "worst_s": float(self.s[np.argmax(self.d)])}
+        """``t``, ``mean``, ``max`` and ``worst_s`` (where along the outline the run misses most); with a motion,
+        ``registration`` (``dx``, ``dy``, ``angle_deg``)."""
+        out = {"t": self.t, "mean": self.mean, "max": self.max, "worst_s": float(self.s[np.argmax(self.d)])}
+        if self.motion is not None:
+            dx, dy, a = self.motion
+            out["registration"] = {"dx": float(dx), "dy": float(dy), "angle_deg": float(np.degrees(a))}
+        return out
 
 
 def _along(P: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -151,7 +160,20 @@ def as_outlines(observed) -> dict[float, list[np.ndarray]]:
             for t, o in sorted(given.items())}
 
 
-def compare(result, observed) -> list[OutlineDistance]:
+def register(simulated, observed, n: int = 200, iterations: int = 4) -> tuple:
+    """The small rigid motion ``(dx, dy, angle)`` that brings an observed outline closest to a run's
+    boundary (least squares of the signed distances, by Gauss–Newton on :func:`rigid_modes`)."""
+    motion = np.zeros(3)
+    for _ in range(iterations):
+        r = outline_distance(simulated, move_rigidly(observed, motion), n=n).signed
+        step = -np.linalg.lstsq(rigid_modes(move_rigidly(observed, motion), n), r, rcond=None)[0]
+        motion = motion + step
+        if np.abs(step).max() < 1e-12:
+            break
+    return tuple(float(v) for v in motion)
+
+
+def compare(result, observed, register_outlines: bool = False) -> list[OutlineDistance]:
     """A run against observed outlines at their times.
 
     Parameters
@@ -160,6 +182,9 @@ def compare(result, observed) -> list[OutlineDistance]:
         A run that saved its state at every observed time (``output.times``).
     observed : ObservedOutlines, or mapping of float to array or list of arrays
         Observed time → one outline, or several (individual embryos at that stage): :func:`as_outlines`.
+    register_outlines : bool
+        Compare each outline in the place that fits the run best (:func:`register`): its shape alone,
+        not where its traced ends put it (what ``nl.fit`` does by default).
 
     Returns
     -------
@@ -177,5 +202,10 @@ def compare(result, observed) -> list[OutlineDistance]:
             P = result.boundary_at_time(t)
         except NgslimbError as exc:
             raise NgslimbError(f"observed at t = {t:g}: {exc}; set output.times to the observed times") from None
-        out += [outline_distance(P, Q, t=t) for Q in outlines]
+        for Q in outlines:
+            if register_outlines:
+                m = register(P, Q)
+                out.append(replace(outline_distance(P, move_rigidly(Q, m), t=t), motion=m))
+            else:
+                out.append(outline_distance(P, Q, t=t))
     return out

@@ -109,3 +109,10 @@ def test_an_unknown_of_known_dimension_comes_out_in_the_scenes_units():
     assert p["stderr"] == pytest.approx(f.stderr[0] / 12) and f.to_json()["units"]["time_unit"] == "h"
     with pytest.raises(ParameterError, match="unknown a: dimension 'speed' is none of 1, length"):
         nl.fit(spec, {0.05: np.c_[np.zeros(3), np.arange(3.0)]}, {"a": (1.5, 0.5, 4.0, "speed")})
+
+
+def test_a_fit_whose_start_fails_says_so_and_is_not_a_success():
+    spec = {**SPEC, "numerics": {**SPEC["numerics"], "max_chord_change": 1e-4}}  # every step refused
+    f = nl.fit(spec, _observed(2.0, 1.0, seed=1, noise=1e-3), {"a": (1.5, 0.5, 4.0)})
+    assert not f.success and f.message.startswith("the run at the result failed (") and "start where" in f.message
+    assert f.per_time == []

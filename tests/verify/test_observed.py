@@ -62,3 +62,24 @@ def test_a_run_is_compared_at_its_output_times_and_drawn(tmp_path):
     assert len(ax.get_lines()) == 4 and "t = 0.1: run (mean" in ax.get_legend().get_texts()[0].get_text()
     with pytest.raises(NgslimbError, match="observed at t = 0.15: no state saved.*set output.times"):
         compare(res, {0.15: observed[0.1]})
+
+
+def test_register_finds_the_rigid_motion_that_moved_an_outline():
+    from ngslimb.verify.distance import curve_samples
+    from ngslimb.verify.observed import move_rigidly, register, rigid_modes
+
+    th = np.linspace(-np.pi / 2, np.pi / 2, 33)
+    run = np.c_[1.2 * np.cos(th), np.sin(th)]  # a run's points A0…AM
+    traced = curve_samples(run, 300)
+    moved = move_rigidly(traced, (0.02, -0.01, np.radians(2.0)))
+    m = register(run, moved)
+    back = move_rigidly(moved, m)
+    # Back to 1e-3 of the motion: near the ends a moved outline's samples see the run's end, not its normal.
+    assert np.abs(back - traced).max() < 3e-5
+    assert outline_distance(run, back).mean < 3e-5 and outline_distance(run, moved).mean > 5e-3
+    # The modes are the first order of the motion: a small motion changes the signed distances by A m.
+    A = rigid_modes(traced, 50)
+    small = (1e-5, -2e-5, 3e-5)
+    before = outline_distance(run, traced, n=50).signed
+    change = outline_distance(run, move_rigidly(traced, small), n=50).signed - before
+    assert np.abs(change - A @ small)[1:-1].max() < 1e-7  # the two ends see the run's ends: not its normal
