@@ -214,8 +214,9 @@ def fit(scene, observed, unknowns: dict, *, n_samples: int = 40, cache=None, max
         ``"rigid"`` (default): each observed outline's place is fitted too, a small shift and turn
         (three more unknowns per outline, eliminated: variable projection). A traced outline is
         put on the body wall by its two ends (``read_outlines``), so the tracing error of two points
-        moves all of it; measured on ``examples/fit_growth.py``'s sequence, the standard errors
-        are then about half the scatter of the fitted values over noise draws. ``"none"``: the
+        moves all of it. Measured on ``examples/fit_growth.py``'s sequence over noise draws
+        (``docs/results/fitting.md``): without the placement the standard errors of two of its three
+        unknowns were half the scatter of the fitted values, with it 0.8–1.2 times. ``"none"``: the
         outlines stay where they are (ends known exactly, e.g. a synthetic sequence not aligned).
 
     Raises

@@ -424,7 +424,8 @@ def test_fit_takes_the_scenes_observed_outlines_and_units_and_the_fitted_scene_c
     assert f"({phys['value']:.4g} ± {phys['stderr']:.2g} 1/h)" in out
     assert abs(fitted["values"][0] - 2.0) <= 3 * fitted["stderr"][0]
     assert main(["run", str(tmp_path / "fit" / "fitted.toml"), "--out", str(tmp_path / "again"),
-                 "--set", "output.vtk=false", "--set", "output.animation=false"]) == 0
+                 "--set", "output.vtk=false", "--set", "output.animation=false",
+                 "--set", 'output.figures=["observed"]']) == 0
     out = capsys.readouterr().out
     seen = json.loads((tmp_path / "again" / "summary.json").read_text())["observed"]
     assert [r["t_phys"] for r in seen["per_time"]] == [pytest.approx(0.6), pytest.approx(1.2)]
@@ -435,3 +436,10 @@ def test_fit_takes_the_scenes_observed_outlines_and_units_and_the_fitted_scene_c
 def test_fit_refuses_a_bad_unknown_in_one_line(tmp_path, capsys):
     assert main(["fit", "x.toml", "--observed", "o.csv", "--unknown", "a=1,2"]) == 2
     assert "--unknown expects NAME=START,LO,HI (or NAME=START), got 'a=1,2'" in capsys.readouterr().err
+
+
+def test_fit_without_observations_is_refused_in_one_line(tmp_path, capsys):
+    (tmp_path / "bud.toml").write_text("[shape]\nkind = 'semicircle'\n[physics]\nS = '{a}'\n")
+    assert main(["fit", str(tmp_path / "bud.toml"), "--unknown", "a=1,0.5,4"]) == 2
+    err = capsys.readouterr().err
+    assert f"fit: no --observed, and {tmp_path / 'bud.toml'} sets no output.observed" in err and err.count("\n") == 1

@@ -47,7 +47,7 @@ def test_attached_base_grows_at_its_rate(integrator, rel):
     assert a[0] == 0 and b[0] == 0
 
 
-@pytest.mark.parametrize("element", ["mini", "taylor-hood"])
+@pytest.mark.parametrize("element", ["mini", pytest.param("taylor-hood", marks=pytest.mark.slow)])
 def test_attached_base_at_the_semicircles_own_rate_is_the_exact_solution(element):
     """The half disc's exact velocity (S/2)(x, y) is (0, (S/2) y) on Γ2: an attached base growing at S/2 keeps it."""
     S = 2.0

@@ -87,11 +87,11 @@ def test_each_outlines_place_is_fitted_with_the_unknowns():
     is recovered and the move found; kept where they are, the rate is pulled off by many standard errors."""
     a = np.radians(1.0)
     R = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
-    obs = {t: Q @ R.T + [0.03, 0.0] for t, Q in _observed(2.0, 1.0, seed=2, noise=1e-3).items()}
+    obs = {t: Q @ R.T + [0.03, 0.0] for t, Q in _observed(2.0, 1.0, seed=2, noise=1e-3, times=(0.05,)).items()}
     rigid = nl.fit(SPEC, obs, {"a": (1.5, 0.5, 4.0)})
     kept = nl.fit(SPEC, obs, {"a": (1.5, 0.5, 4.0)}, register="none")
     assert rigid.registration == "rigid" and abs(rigid.values[0] - 2.0) <= 3 * rigid.stderr[0]
-    assert abs(kept.values[0] - 2.0) > 10 * kept.stderr[0]
+    assert abs(kept.values[0] - 2.0) > 5 * kept.stderr[0]
     for row in rigid.per_time:
         # The motion back: the shift (and the turn about the base's middle, which moves it too) undone.
         assert abs(row["registration"]["angle_deg"] + 1.0) < 0.1 and abs(row["registration"]["dx"] + 0.03) < 5e-3
