@@ -397,6 +397,7 @@ def _stages(tmp_path):
             "[numerics]\npreset = 'paper'\ndt = 0.01\nt_end = 0.1\nn_axis = 6\n")
 
 
+@pytest.mark.slow  # the fit's path through the CLI is the next test's; this one adds --length, --time, --observed
 def test_fit_recovers_a_growth_rate_from_a_staged_table_in_micrometres_and_hours(tmp_path, capsys):
     (tmp_path / "bud.toml").write_text(_stages(tmp_path))
     code = main(["fit", str(tmp_path / "bud.toml"), "--observed", str(tmp_path / "stages.csv"), "--length", "100",

@@ -23,7 +23,7 @@ def ends(res, k=-1):
     return P[0], P[-1]
 
 
-@pytest.mark.parametrize("element", ["mini", "taylor-hood"])
+@pytest.mark.parametrize("element", ["mini", pytest.param("taylor-hood", marks=pytest.mark.slow)])
 def test_attached_base_does_not_move_and_the_bud_still_grows(element):
     held, free = run("attached", element=element), run("slip", element=element)
     (a0, b0), (a, b) = ends(held, 0), ends(held)
