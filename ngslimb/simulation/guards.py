@@ -159,7 +159,9 @@ class Unresolved(Guard):
     t = 0.4 from 0.065 (0.19 with the points at equal arc length); three-bumps from 0.52 to
     1.42 as its notch closes; tip-growth 0.21 and the traced outline of examples/my_bud.toml
     0.27 stay below. ``numerics.chord_turning`` (points that follow the bends) is its cure,
-    and a run with it gets no such advice.
+    and a run with it gets no such advice; where the chords at the sharpest turn are longer
+    than the mean chord (a tip, not a notch) the advice names equal arcs (``redistribute =
+    "arclength"``) too.
     """
 
     advisory = True
@@ -181,9 +183,24 @@ class Unresolved(Guard):
             return None
         self.said = True
         where = f" at t = {stepper.t:.6g}" if stepper is not None else ""
+        # Long chords at the sharpest turn are a tip the law pulls out (equal arcs keep them equal); short
+        # ones a notch that crowds them (measured at the advice: a tip law 1.2-2.1 times the mean chord,
+        # three-bumps' notch 0.21).
+        stretched = _turning_chords(boundary.points) > 1.0
+        cure = ("its chords are stretched there: numerics.redistribute = \"arclength\" keeps them equal; "
+                if stretched else "")
         return (f"the points no longer resolve Γ1{where}: a chord turns by {theta:.2g} rad, {theta / self.theta0:.2g} "
                 f"times as much as at the start ({self.theta0:.2g}: a stretched tip or a crowded notch); "
-                "numerics.chord_turning = 2 places the points by the bends")
+                f"{cure}numerics.chord_turning = 2 places the points by the bends")
+
+
+def _turning_chords(P) -> float:
+    """The mean length of the two chords at the sharpest turn of the polygon P, over its mean chord."""
+    d = np.diff(np.asarray(P, dtype=float), axis=0)
+    h = np.linalg.norm(d, axis=1)
+    a = np.arctan2(d[:, 1], d[:, 0])
+    k = int(np.argmax(np.abs(np.angle(np.exp(1j * np.diff(a))))))
+    return float(0.5 * (h[k] + h[k + 1]) / h.mean())
 
 
 def _largest_turning(P) -> float:

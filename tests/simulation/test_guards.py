@@ -224,3 +224,19 @@ def test_the_advice_reaches_summary_json_and_the_cli(tmp_path, capsys):
     data = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert len(data["advice"]) == 1 and data["advice"][0].startswith("step ")
     assert f"  note: {data['advice'][0]}" in capsys.readouterr().out
+
+
+def test_the_unresolved_advice_names_equal_arcs_where_the_chords_at_the_turn_are_stretched():
+    from ngslimb.simulation.guards import Unresolved
+
+    P = shapes.semicircle(M=32).points
+    stretched = Boundary(np.delete(P, range(13, 20), axis=0))  # one chord across the tip: 8 times the others
+    crowded = P.copy()
+    crowded[16] = 0.5 * (crowded[15] + crowded[17]) + [-0.02, 0.0]  # a dent between two short chords
+    crowded[15:18] = crowded[16] + 0.3 * (crowded[15:18] - crowded[16])
+    for b, named in ((stretched, True), (Boundary(crowded), False)):
+        g = Unresolved().fresh()
+        g.check(shapes.semicircle(M=32))
+        msg = g.check(b)
+        assert msg is not None and ('numerics.redistribute = "arclength"' in msg) == named, msg
+        assert msg.endswith("numerics.chord_turning = 2 places the points by the bends")

@@ -116,3 +116,14 @@ def test_a_fit_whose_start_fails_says_so_and_is_not_a_success():
     f = nl.fit(spec, _observed(2.0, 1.0, seed=1, noise=1e-3), {"a": (1.5, 0.5, 4.0)})
     assert not f.success and f.message.startswith("the run at the result failed (") and "start where" in f.message
     assert f.per_time == []
+
+
+def test_a_fields_diffusivity_or_decay_named_alone_has_its_dimension():
+    from ngslimb.studies.fit import Unknown, _template, _with_dimension
+
+    spec = {**SPEC, "physics": {"S": "0.5 + {b}*c"},
+            "fields": {"c": {"D": "{D}", "decay": "{k}", "production": "{p}"}}}
+    template = _template(spec, ["b", "D", "k", "p"])
+    dims = {n: _with_dimension(Unknown(n, 1.0), template).dimension for n in ("b", "D", "k", "p")}
+    # b is a part of a formula and p a production (of a concentration in no unit): no dimension known.
+    assert dims == {"b": "", "D": "diffusivity", "k": "rate", "p": ""}
