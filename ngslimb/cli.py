@@ -229,8 +229,11 @@ def _cmd_fit(args) -> int:
     for u in res.undetermined:
         say(f"  not determined by the data: the direction {u['vector']} (relative singular value "
             f"{u['singular_value']:.1e})")
+    u = res.units
+    tu, lu = (f" {u.label('time')}", f" {u.label('length')}") if u.named else ("", "")
     for r in res.per_time:
-        say(f"  t = {r['t']:g}: mean distance {r['mean']:.3g}, max {r['max']:.3g} at s = {r['worst_s']:.2f}")
+        say(f"  t = {u.physical(r['t'], 'time'):g}{tu}: mean distance {u.physical(r['mean'], 'length'):.3g}{lu}, "
+            f"max {u.physical(r['max'], 'length'):.3g}{lu} at s = {r['worst_s']:.2f}")
     say(f"  results in {out}/ (fit.json, fitted.toml, evaluations.json)")
     return 0 if res.success else 1
 

@@ -423,6 +423,7 @@ def test_fit_takes_the_scenes_observed_outlines_and_units_and_the_fitted_scene_c
     (phys,) = fitted["physical"]
     assert phys["unit"] == "1/h" and phys["value"] == pytest.approx(fitted["values"][0] / 12)
     assert f"({phys['value']:.4g} ± {phys['stderr']:.2g} 1/h)" in out
+    assert "  t = 1.2 h: mean distance " in out and " µm at s = " in out
     assert abs(fitted["values"][0] - 2.0) <= 3 * fitted["stderr"][0]
     assert main(["run", str(tmp_path / "fit" / "fitted.toml"), "--out", str(tmp_path / "again"),
                  "--set", "output.vtk=false", "--set", "output.animation=false",
