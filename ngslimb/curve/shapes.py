@@ -18,7 +18,7 @@ from ..errors import BoundaryError, ParameterError
 from .boundary import Boundary
 
 __all__ = ["semicircle", "perturbed_semicircle", "three_bumps", "half_ellipse", "points", "align_to_axis",
-           "alignment_report", "read_points", "resolve_file", "right_angle_defect",
+           "move_rigidly", "alignment_report", "read_points", "resolve_file", "right_angle_defect",
            "right_angle_warnings", "SHAPES"]
 
 log = logging.getLogger(__name__)
@@ -246,6 +246,16 @@ def points(file: str = "", M: int = 0, resample: bool = False, base_dir: str = "
     return boundary
 
 
+def move_rigidly(P, motion) -> np.ndarray:
+    """The outline P moved by ``motion = (dx, dy, angle)``: turned counter-clockwise by angle (radians)
+    about the middle of its base chord (its first and last point), then shifted by (dx, dy)."""
+    P = np.asarray(P, dtype=float)
+    dx, dy, a = motion
+    mid = 0.5 * (P[0] + P[-1])
+    c, s = np.cos(a), np.sin(a)
+    return (P - mid) @ np.array([[c, s], [-s, c]]) + (mid + np.array([dx, dy]))
+
+
 def align_to_axis(P) -> tuple[np.ndarray, dict]:
     """The outline moved rigidly so that its base chord lies on the axis x = 0, the bud on x > 0.
 
@@ -279,8 +289,7 @@ def align_to_axis(P) -> tuple[np.ndarray, dict]:
         raise ParameterError("shape.align: the outline's two ends coincide: there is no base chord to put on the axis")
     angle = 0.5 * np.pi - np.arctan2(d[1], d[0])  # the chord turned to point along +y
     for turn in (angle, angle + np.pi):  # the bud on x > 0: one of the two turns that make the chord vertical
-        c, s = np.cos(turn), np.sin(turn)
-        Q = (P - mid) @ np.array([[c, s], [-s, c]]) + np.array([0.0, mid[1]])
+        Q = move_rigidly(P, (-mid[0], 0.0, turn))  # about the base's middle, then onto the axis
         if np.mean(Q[:, 0]) > 0:
             break
     Q[[0, -1], 0] = 0.0

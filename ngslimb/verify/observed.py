@@ -21,6 +21,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..curve.shapes import move_rigidly
 from ..curve.staged import ObservedOutlines
 from ..errors import NgslimbError, ParameterError
 from .distance import curve_samples, to_polyline
@@ -112,7 +113,7 @@ def outline_distance(simulated, observed, t: float = np.nan, n: int = N_COMPARE)
 def rigid_modes(observed, n: int) -> np.ndarray:
     """How the signed distances of :func:`outline_distance` (its `n` samples) change under a small rigid
     motion of the observed outline: columns for a shift in x, in y and a turn (per radian) about the
-    middle of its base chord, shape (n, 3).
+    middle of its base chord, shape (n, 3): the first order of ``ngslimb.curve.shapes.move_rigidly``.
 
     To first order a sample moved by u changes its signed distance by ν·u, ν the outline's
     outward normal there (the signed distance is positive outside the run's bud).
@@ -125,16 +126,6 @@ def rigid_modes(observed, n: int) -> np.ndarray:
     c = 0.5 * (Q[0] + Q[-1])
     turn = -nu[:, 0] * (X[:, 1] - c[1]) + nu[:, 1] * (X[:, 0] - c[0])
     return np.c_[nu, turn]
-
-
-def move_rigidly(observed, motion) -> np.ndarray:
-    """The outline moved by ``motion = (dx, dy, angle)``: turned by angle (radians) about the middle of its
-    base chord, then shifted (the motion whose first order :func:`rigid_modes` gives)."""
-    Q = np.asarray(observed, dtype=float)
-    dx, dy, a = motion
-    c = 0.5 * (Q[0] + Q[-1])
-    R = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
-    return (Q - c) @ R.T + c + [dx, dy]
 
 
 def _side(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
@@ -165,8 +156,9 @@ def register(simulated, observed, n: int = 200, iterations: int = 4) -> tuple:
     boundary (least squares of the signed distances, by Gauss–Newton on :func:`rigid_modes`)."""
     motion = np.zeros(3)
     for _ in range(iterations):
-        r = outline_distance(simulated, move_rigidly(observed, motion), n=n).signed
-        step = -np.linalg.lstsq(rigid_modes(move_rigidly(observed, motion), n), r, rcond=None)[0]
+        moved = move_rigidly(observed, motion)
+        r = outline_distance(simulated, moved, n=n).signed
+        step = -np.linalg.lstsq(rigid_modes(moved, n), r, rcond=None)[0]
         motion = motion + step
         if np.abs(step).max() < 1e-12:
             break
