@@ -18,6 +18,7 @@ from ..errors import NgslimbError, ParameterError
 from ..scene.scene import Scene
 from ..scene.schema import FIGURES
 from ..simulation.state import solve_state
+from ..verify.observed import SavedStates
 from .boundaries import read_boundaries, unpad
 from .diagnostics import CSV_NAME, read_diagnostics
 from .plotting import (animate_boundaries, in_units, plot_area, plot_boundaries, plot_mesh, plot_observed, plot_scalar,
@@ -97,19 +98,6 @@ def _boundary_png(path, history, curve="spline", diagnostics=None, states=None, 
     return _save(fig, path)
 
 
-class _SavedStates:
-    """The saved boundaries by time, as ``plot_observed`` reads a Result's."""
-
-    def __init__(self, history: dict):
-        self.t, self.points = history["t"], history["points"]
-
-    def boundary_at_time(self, t: float) -> np.ndarray:
-        hit = np.flatnonzero(self.t == t)
-        if not len(hit):
-            raise NgslimbError(f"no state saved at t = {t!r}")
-        return unpad(self.points[hit[-1]])
-
-
 def _observed_png(path, history, curve="spline", states=None, **_):
     obs = states.scene.observed() if states is not None and states.scene is not None else None
     if obs is None:
@@ -120,7 +108,9 @@ def _observed_png(path, history, curve="spline", states=None, **_):
         log.info("%s not drawn: the run stopped before the first observed time", path.name)
         return None
     fig, (ax,) = _figure()
-    plot_observed(_SavedStates(history), reached, ax=ax, curve=curve, units=_units(states))
+    # The last state saved at each time (a resumed run may hold one twice), as Result.boundary_at_time.
+    saved = SavedStates({float(t): unpad(P) for t, P in zip(history["t"], history["points"], strict=True)})
+    plot_observed(saved, reached, ax=ax, curve=curve, units=_units(states))
     ax.set_title("the run (solid) against the observed outlines (dashed)", fontsize=10)
     return _save(fig, path)
 

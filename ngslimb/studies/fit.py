@@ -46,7 +46,7 @@ from ..curve.staged import read_outlines
 from ..errors import NgslimbError, ParameterError
 from ..model.units import DIMENSIONS, Units
 from ..scene.scene import Scene
-from ..verify.observed import as_outlines, compare, outline_distance, rigid_modes
+from ..verify.observed import SavedStates, as_outlines, compare, outline_distance, rigid_modes
 from .engines import SerialEngine, make_engine
 from .grid import Grid
 from .sweep import sweep
@@ -389,17 +389,7 @@ class _Problem:
         saved = _saved(row)
         if saved is None:
             return []
-        return [d.to_json() for d in compare(_Saved(saved), self.obs, register_outlines=bool(self.modes))]
-
-
-class _Saved:
-    """A sweep row's saved states, as :func:`ngslimb.verify.observed.compare` reads a Result's."""
-
-    def __init__(self, saved: dict):
-        self.saved = saved
-
-    def boundary_at_time(self, t: float):
-        return self.saved[t]
+        return [d.to_json() for d in compare(SavedStates(saved), self.obs, register_outlines=bool(self.modes))]
 
 
 def _saved(row) -> dict | None:

@@ -27,7 +27,7 @@ from ..errors import NgslimbError, ParameterError
 from .distance import curve_samples, to_polyline
 
 __all__ = ["OutlineDistance", "outline_distance", "compare", "as_outlines", "rigid_modes", "move_rigidly",
-           "register"]
+           "register", "SavedStates"]
 
 #: Samples per curve: the traced outline's polyline and the run's spline.
 N_COMPARE = 2000
@@ -149,6 +149,19 @@ def as_outlines(observed) -> dict[float, list[np.ndarray]]:
 
     return {float(t): [np.asarray(q, dtype=float) for q in (o if several(o) else [o])]
             for t, o in sorted(given.items())}
+
+
+class SavedStates:
+    """Boundaries by time (a mapping t → points A0…AM), read as :func:`compare` reads a Result's."""
+
+    def __init__(self, by_time: dict):
+        self.by_time = by_time
+
+    def boundary_at_time(self, t: float) -> np.ndarray:
+        try:
+            return self.by_time[t]
+        except KeyError:
+            raise NgslimbError(f"no state saved at t = {t!r}") from None
 
 
 def register(simulated, observed, n: int = 200, iterations: int = 4) -> tuple:
