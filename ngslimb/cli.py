@@ -23,15 +23,12 @@ import signal
 import sys
 import tempfile
 import textwrap
-import tomllib
 from pathlib import Path
 
 from ._version import __version__
 from .accuracy.driver import simulate
 from .accuracy.tol import presets_own, tolerance_of, tolerance_rel
-from .curve.staged import read_outlines
 from .errors import NgslimbError, ParameterError
-from .model.units import Units
 from .output.checkpoint import FILENAME, read_checkpoint
 from .output.figures import redraw
 from .output.runner import attach
@@ -40,7 +37,7 @@ from .scene.builtin import BUILTIN, DESCRIPTIONS, as_scene
 from .scene.keys import commented_toml, key_table
 from .scene.scene import Scene
 from .scene.schema import parse_value
-from .studies.fit import fit, save_fit
+from .studies.fit import fit, observed_outlines, save_fit, scene_spec
 from .studies.grid import Grid
 from .studies.sweep import resume_sweep, sweep
 
@@ -180,33 +177,14 @@ def _unknown(text: str) -> tuple[str, tuple]:
     return name.strip(), numbers + ((dimension.strip(),) if dimension else ())
 
 
-def _scene_units(scene_file: str):
-    """The [units] of a scene file to fit (placeholders and all: read as TOML, not as a Scene)."""
-    return Units(**_toml_section(scene_file, "units"))
-
-
-def _scene_observed(scene_file: str) -> str:
-    """The output.observed of a scene file to fit, relative to the file; ParameterError if none."""
-    observed = _toml_section(scene_file, "output").get("observed")
-    if not observed:
-        raise ParameterError(f"fit: no --observed, and {scene_file} sets no output.observed")
-    return str(Path(scene_file).parent / observed)
-
-
-def _toml_section(scene_file: str, section: str) -> dict:
-    try:
-        return dict(tomllib.loads(Path(scene_file).read_text(encoding="utf-8")).get(section, {}))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise ParameterError(f"{scene_file}: cannot read the scene to fit: {exc}") from None
-
-
 def _cmd_fit(args) -> int:
     if not args.unknown:
         raise ParameterError("fit needs at least one --unknown NAME=START,LO,HI (a {NAME} in the scene's formulas)")
     unknowns = dict(_unknown(u) for u in args.unknown)
-    units = _scene_units(args.scene)
-    obs = read_outlines(args.observed or _scene_observed(args.scene), length=args.length or units.length,
-                        time=args.time or units.time, align=not args.no_align)
+    spec = scene_spec(args.scene)  # placeholders and all: read as TOML, not yet a Scene
+    if not args.observed and not spec.get("output", {}).get("observed"):
+        raise ParameterError(f"fit: no --observed, and {args.scene} sets no output.observed")
+    obs = observed_outlines(spec, args.observed, length=args.length, time=args.time, align=not args.no_align)
     out = _writable_folder(Path(args.out if args.out else Path("out") / f"{Path(args.scene).stem}-fit"), "--out")
     say = (lambda *a, **k: None) if args.quiet else print
     for a in obs.alignment:

@@ -34,7 +34,20 @@ from ..registry import did_you_mean
 from ..simulation.numerics import compose
 from .schema import AUTO, FIGURES, SECTIONS, coerce, shape_schema, toml_value
 
-__all__ = ["Scene"]
+__all__ = ["Scene", "files_relative_to"]
+
+
+def files_relative_to(data: dict, folder) -> None:
+    """Make the files a scene file's sections name relative to its `folder` (in place): a traced outline's
+    (``shape.base_dir``) and the observed outlines (``output.observed``, made absolute)."""
+    folder = Path(folder)
+    shape = data.get("shape")
+    if isinstance(shape, dict) and shape.get("kind") == "points" and not shape.get("base_dir"):
+        data["shape"] = {**shape, "base_dir": str(folder.resolve())}
+    output = data.get("output")
+    observed = output.get("observed") if isinstance(output, dict) else None
+    if isinstance(observed, str) and observed and not Path(observed).is_absolute():
+        data["output"] = {**output, "observed": str((folder / observed).resolve())}
 
 
 def _shape_boundary(kind: str, params: dict) -> Boundary:
@@ -342,13 +355,8 @@ class Scene:
             for section, table in data.items():
                 if not isinstance(table, dict):
                     raise ParameterError(f"{section}: expected a section [{section}], got a value")
-            shape = dict(data["shape"])
-            if shape.get("kind") == "points" and not shape.get("base_dir"):
-                shape["base_dir"] = str(path.parent.resolve())
-            observed = data.get("output", {}).get("observed")
-            if isinstance(observed, str) and observed and not Path(observed).is_absolute():
-                data["output"] = {**data["output"], "observed": str((path.parent / observed).resolve())}
-            return cls(name=name, shape=shape, **{k: v for k, v in data.items() if k != "shape"})
+            files_relative_to(data, path.parent)
+            return cls(name=name, shape=data["shape"], **{k: v for k, v in data.items() if k != "shape"})
         except ParameterError as exc:
             raise ParameterError(f"{path}: {exc}") from None
 

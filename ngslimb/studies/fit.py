@@ -45,13 +45,13 @@ import numpy as np
 from ..curve.staged import read_outlines
 from ..errors import NgslimbError, ParameterError
 from ..model.units import DIMENSIONS, Units
-from ..scene.scene import Scene
+from ..scene.scene import Scene, files_relative_to
 from ..verify.observed import SavedStates, as_outlines, compare, outline_distance, rigid_modes
 from .engines import SerialEngine, make_engine
 from .grid import Grid
 from .sweep import sweep
 
-__all__ = ["Unknown", "FitResult", "fit", "save_fit", "saved_states"]
+__all__ = ["Unknown", "FitResult", "fit", "save_fit", "saved_states", "scene_spec", "observed_outlines"]
 
 log = logging.getLogger(__name__)
 
@@ -228,9 +228,9 @@ def fit(scene, observed, unknowns: dict, *, n_samples: int = 40, cache=None, max
     from scipy.optimize import least_squares  # here: `ngslimb --help` need not load scipy.optimize
 
     t0 = time.perf_counter()
-    spec = _spec_of(scene)
+    spec = scene_spec(scene)
     units = Units(**spec.get("units", {}))
-    observed = _observed_of(spec, observed, units)
+    observed = observed_outlines(spec, observed)
     us = [Unknown.of(name, u) for name, u in unknowns.items()]
     problem = _Problem(spec, as_outlines(observed), us, n_samples, cache, max_evaluations, rel_step, register)
     us = problem.unknowns = [_with_dimension(u, problem.template) for u in us]
@@ -403,14 +403,18 @@ class _Budget(Exception):
     """More runs than max_evaluations asked for."""
 
 
-def _observed_of(spec: dict, observed, units: Units):
-    """The observed outlines: as given, read from a file in the scene's units, or the scene's output.observed."""
+def observed_outlines(spec: dict, observed=None, *, length: float | None = None, time: float | None = None,
+                      align: bool = True):
+    """The observed outlines of a fit: as given, or read from a file (`observed`, else the scene's
+    ``output.observed``) in the scene's ``[units]`` (`length`, `time`: other units of the file), aligned
+    unless not `align`; `spec` is :func:`scene_spec`'s."""
     if observed is None:
         observed = spec.get("output", {}).get("observed") or None
         if observed is None:
             raise ParameterError("fit: no observed outlines: pass them, or set the scene's output.observed")
     if isinstance(observed, (str, Path)):
-        return read_outlines(observed, length=units.length, time=units.time)
+        units = Units(**spec.get("units", {}))
+        return read_outlines(observed, length=length or units.length, time=time or units.time, align=align)
     return observed
 
 
@@ -425,7 +429,7 @@ def _with_dimension(u: Unknown, template: dict) -> Unknown:
     return u
 
 
-def _spec_of(scene) -> dict:
+def scene_spec(scene) -> dict:
     """The scene's sections as plain values, placeholders unfilled: from a dict (``Scene``'s arguments) or a
     scene file (read as TOML, not yet a Scene: ``{a}`` is no formula until filled)."""
     if isinstance(scene, dict):
@@ -436,12 +440,7 @@ def _spec_of(scene) -> dict:
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise ParameterError(f"{path}: cannot read the scene to fit: {exc}") from None
     data.setdefault("name", path.stem)
-    shape = data.get("shape", {})
-    if shape.get("kind") == "points" and not shape.get("base_dir"):
-        shape["base_dir"] = str(path.parent.resolve())
-    observed = data.get("output", {}).get("observed")
-    if isinstance(observed, str) and observed and not Path(observed).is_absolute():
-        data["output"]["observed"] = str((path.parent / observed).resolve())
+    files_relative_to(data, path.parent)
     return data
 
 
