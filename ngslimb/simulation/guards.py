@@ -194,20 +194,24 @@ class Unresolved(Guard):
                 f"{cure}numerics.chord_turning = 2 places the points by the bends")
 
 
+def _turnings(P) -> tuple[np.ndarray, np.ndarray]:
+    """The angles (radians) between consecutive chords of the polygon P, and the chords' lengths."""
+    d = np.diff(np.asarray(P, dtype=float), axis=0)
+    a = np.arctan2(d[:, 1], d[:, 0])
+    return np.abs(np.angle(np.exp(1j * np.diff(a)))), np.linalg.norm(d, axis=1)
+
+
 def _turning_chords(P) -> float:
     """The mean length of the two chords at the sharpest turn of the polygon P, over its mean chord."""
-    d = np.diff(np.asarray(P, dtype=float), axis=0)
-    h = np.linalg.norm(d, axis=1)
-    a = np.arctan2(d[:, 1], d[:, 0])
-    k = int(np.argmax(np.abs(np.angle(np.exp(1j * np.diff(a))))))
+    turn, h = _turnings(P)
+    k = int(np.argmax(turn))
     return float(0.5 * (h[k] + h[k + 1]) / h.mean())
 
 
 def _largest_turning(P) -> float:
     """The largest angle (radians) between consecutive chords of the polygon P."""
-    d = np.diff(np.asarray(P, dtype=float), axis=0)
-    a = np.arctan2(d[:, 1], d[:, 0])
-    return float(np.abs(np.angle(np.exp(1j * np.diff(a)))).max()) if len(a) > 1 else 0.0
+    turn, _ = _turnings(P)
+    return float(turn.max()) if len(turn) else 0.0
 
 
 def guards_for(numerics) -> tuple[Guard, ...]:
