@@ -55,6 +55,10 @@ class ObservedOutlines:
         """The observed times, increasing (what ``output.times`` should hold)."""
         return sorted(self.outlines)
 
+    def up_to(self, t: float) -> dict:
+        """The outlines observed at times up to `t` (what a run that reached t can be compared with)."""
+        return {s: o for s, o in self.outlines.items() if s <= t}
+
     def first(self) -> np.ndarray:
         """The first time's first outline (a run's Γ1(0), e.g. to write as ``shape.file``)."""
         return self.outlines[self.times[0]][0]

@@ -102,8 +102,7 @@ def _observed_png(path, history, curve="spline", states=None, **_):
     obs = states.scene.observed() if states is not None and states.scene is not None else None
     if obs is None:
         return None  # no output.observed: nothing to compare with
-    t_last = float(history["t"][-1])
-    reached = {t: o for t, o in obs.outlines.items() if t <= t_last}
+    reached = obs.up_to(float(history["t"][-1]))
     if not reached:
         log.info("%s not drawn: the run stopped before the first observed time", path.name)
         return None

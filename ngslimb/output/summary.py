@@ -124,7 +124,7 @@ def observed(res: Result) -> dict | None:
     if obs is None:
         return None
     t_reached = float(res.t_all[-1])
-    reached = {t: o for t, o in obs.outlines.items() if t <= t_reached}
+    reached = obs.up_to(t_reached)
     units = res.scene.make_units()
     rows = []
     for d in compare(res, reached):
