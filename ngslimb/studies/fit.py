@@ -233,7 +233,6 @@ def fit(scene, observed, unknowns: dict, *, n_samples: int = 40, cache=None, max
     observed = observed_outlines(spec, observed)
     us = [Unknown.of(name, u) for name, u in unknowns.items()]
     problem = _Problem(spec, as_outlines(observed), us, n_samples, cache, max_evaluations, rel_step, register)
-    us = problem.unknowns = [_with_dimension(u, problem.template) for u in us]
     # One engine for the whole fit: a LocalCluster started for each batch of 1-4 runs costs more than they do.
     # The trial points come one at a time, only the Jacobian's columns in a batch: on 2 cores a fit of 3
     # unknowns gains nothing from 2 workers (examples/fit_growth.py, 41 runs of 0.84 s: 34.5 s here, 34.9 s;
@@ -279,8 +278,9 @@ class _Problem:
             raise ParameterError("fit: no observed outline")
         if register not in ("rigid", "none"):
             raise ParameterError(f"fit: register must be 'rigid' or 'none', got {register!r}")
-        self.spec, self.obs, self.unknowns, self.n_samples = spec, obs, us, n_samples
+        self.spec, self.obs, self.n_samples = spec, obs, n_samples
         self.template = _template(spec, [u.name for u in us])
+        self.unknowns = [_with_dimension(u, self.template) for u in us]
         self.times = sorted(obs)
         if self.times[0] < 0:
             raise ParameterError(f"fit: observed time {self.times[0]:g} is before the run starts (t = 0)")
@@ -369,9 +369,9 @@ class _Problem:
 
     def failure(self, x) -> str:
         """The message of the run at `x` if it failed (its residuals are the penalty), else ""."""
-        if not np.all(self.known[_key(x)] == self.penalty):
-            return ""
         key = _key(x)
+        if not np.all(self.known[key] == self.penalty):
+            return ""
         return next((e["message"] or e["status"] for e in self.evaluations if _key(e["values"]) == key), "failed")
 
     def best(self) -> np.ndarray:
