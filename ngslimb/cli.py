@@ -255,10 +255,11 @@ def _g(value) -> str:
 def _report(data: dict, res, out: Path, say) -> None:
     """The few numbers of a run worth a glance, from its summary.json."""
     (x0, y0), (xM, yM) = data["endpoints"]
-    expected = data["area_expected"]
+    m = "volume" if "volume" in data else "area"  # a bud of revolution reports its volume
+    expected = data[f"{m}_expected"]
     est = data.get("error_estimate")
     error = "" if not est or est["total"] is None else f" ± {est['total']:.2g}"
-    say(f"  end points ({x0:.6g}, {y0:.7g}), ({xM:.6g}, {yM:.7g}){error}; area {data['area']:.7g}"
+    say(f"  end points ({x0:.6g}, {y0:.7g}), ({xM:.6g}, {yM:.7g}){error}; {m} {data[m]:.7g}"
         + (f" (expected {expected:.7g})" if expected is not None else ""))
     if "radius_exact" in data:
         say(f"  exact radius {data['radius_exact']:.7g}, max radial error {data['max_radial_error']:.3g}")
@@ -267,8 +268,8 @@ def _report(data: dict, res, out: Path, say) -> None:
         (_, p0), (_, pM) = phys["endpoints"]
         u = phys["unit"]
         say(f"  in {u['endpoints']} and {u['t_end']}: t = {phys['t_end']:.6g} {u['t_end']}, end points y = "
-            f"{p0:.6g}, {pM:.6g} {u['endpoints']}, base {phys['base']:.5g} {u['base']}, area {phys['area']:.6g} "
-            f"{u['area']}")
+            f"{p0:.6g}, {pM:.6g} {u['endpoints']}, base {phys['base']:.5g} {u['base']}, {m} {phys[m]:.6g} "
+            f"{u[m]}")
     _report_observed(data, say)
     if est:
         say(f"  estimated error at t = {data['t_end']:.6g}: {_g(est['total'])} (time {_g(est['time'])}, "

@@ -185,7 +185,7 @@ def test_the_key_table_names_every_choice():
     for key, registry in registries.items():
         meaning = rows[key][0]
         section, short = key.split(".", 1)
-        boolean = SECTIONS[section][short][0] is bool
+        boolean = section in SECTIONS and SECTIONS[section][short][0] is bool
         for name in registry:  # a bool key's registry names its two sides in words
             assert (name if boolean else f"`{name}`") in meaning, (key, name)
     for kind in SHAPES:

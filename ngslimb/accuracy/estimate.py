@@ -61,6 +61,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ParameterError
+from ..model.symmetry import SYMMETRIES
 from ..registry import Registry
 from ..simulation.observers import ESTIMATE_COLUMNS, Checkpoint
 from ..stepping.integrator import replay
@@ -258,7 +259,8 @@ def _coarser(scene, base: dict, start, resumed: bool, k: int):
         values["numerics.maxh"] = n["maxh"] * k
     M = len(start.points) - 1
     if not resumed and scene.M_settable:
-        return scene.with_values({**values, "shape.M": M // k}), None
+        # A bud of revolution needs an even M (its tip a point).
+        return scene.with_values({**values, "shape.M": SYMMETRIES[scene.shape["symmetry"]].admissible_M(M // k)}), None
     # A traced outline as it is (or a resumed state): every k-th point, both ends kept.
     idx = np.unique(np.r_[np.arange(0, M + 1, k), M])
     return scene.with_values(values), dataclasses.replace(start, points=start.points[idx])

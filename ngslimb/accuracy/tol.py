@@ -72,6 +72,7 @@ import numpy as np
 
 from ..curve.spline import plane_curvature
 from ..errors import ParameterError
+from ..model.symmetry import SYMMETRIES
 from ..stepping.integrator import get_integrator
 from .estimate import nominal_order
 from .preset import AUTO, PILOT_M_MIN, PRESETS
@@ -147,7 +148,8 @@ def pilot_M(scene, M0: int) -> int:
     its ``pilot_fraction`` of it, at least ``PILOT_M_MIN`` (:mod:`ngslimb.accuracy.preset`)."""
     if not presets_own(scene):
         return M0
-    return min(M0, max(PILOT_M_MIN, round(PRESETS.lookup(scene.numerics["preset"]).pilot_fraction * M0)))
+    M = min(M0, max(PILOT_M_MIN, round(PRESETS.lookup(scene.numerics["preset"]).pilot_fraction * M0)))
+    return SYMMETRIES[scene.shape["symmetry"]].admissible_M(M)
 
 
 def bud_size(points) -> float:
@@ -354,7 +356,7 @@ def _runs_of_family(scene, tol, run, name, keys, M, M0, n_axis0, size, runs, res
             if not skipped:  # (the last run allowed is never skipped)
                 break  # at the bounds: nothing more to refine
             full = True  # the result: the same run again, with its time companion
-        M, rtol = p["M"], p["rtol"]
+        M, rtol = SYMMETRIES[scene.shape["symmetry"]].admissible_M(p["M"]), p["rtol"]
     return res, True
 
 

@@ -67,13 +67,17 @@ def semicircle(M: int = 32, R0: float = 1.0) -> Boundary:
     return Boundary(P)
 
 
-def perturbed_semicircle(M: int = 64, R0: float = 1.0, amplitude: float = 0.02, mode: int = 8) -> Boundary:
+def perturbed_semicircle(M: int = 64, R0: float = 1.0, amplitude: float = 0.02, mode: int = 8,
+                         profile: str = "cosine") -> Boundary:
     """A semicircle with a radial wave: r(θ) = R0 (1 + ε cos(k (θ + π/2))), M equal-angle chords.
 
     The wave has dr/dθ = 0 at both ends for every integer k, so Γ1 still meets the
     axis at a right angle (13). Surface tension smooths the wave out; a time step
     beyond the capillary limit makes it (or the grid-scale modes) grow instead,
-    which is what the stability study measures.
+    which is what the stability study measures. With ``profile = "legendre"`` the wave
+    is r(θ) = R0 (1 + ε P_k(cos θ)), the shape mode k of a sphere (θ from the x axis;
+    an even k meets the wall at a right angle), for a bud of revolution
+    (``ngslimb.verify.revolution.sphere_mode_rate``).
 
     Parameters
     ----------
@@ -84,7 +88,9 @@ def perturbed_semicircle(M: int = 64, R0: float = 1.0, amplitude: float = 0.02, 
     amplitude : float
         Relative amplitude ε, 0 ≤ ε < 1.
     mode : int
-        Number k of half-waves along Γ1, ≥ 0.
+        Number k of half-waves along Γ1 (the degree of P_k), ≥ 0.
+    profile : str
+        "cosine" (default) or "legendre".
     """
     M = _check_M(M)
     R0 = _check_positive("shape.R0", R0)
@@ -93,8 +99,14 @@ def perturbed_semicircle(M: int = 64, R0: float = 1.0, amplitude: float = 0.02, 
         raise ParameterError(f"shape.amplitude must be in [0, 1), got {amplitude!r}")
     if isinstance(mode, bool) or not isinstance(mode, (int, np.integer)) or mode < 0:
         raise ParameterError(f"shape.mode must be an integer >= 0, got {mode!r}")
+    if profile not in ("cosine", "legendre"):
+        raise ParameterError(f"shape.profile must be \"cosine\" or \"legendre\", got {profile!r}")
     theta = -np.pi / 2 + np.pi * np.arange(M + 1) / M
-    r = R0 * (1 + eps * np.cos(mode * (theta + np.pi / 2)))
+    if profile == "cosine":
+        wave = np.cos(mode * (theta + np.pi / 2))
+    else:
+        wave = np.polynomial.legendre.Legendre.basis(mode)(np.cos(theta))
+    r = R0 * (1 + eps * wave)
     P = r[:, None] * np.c_[np.cos(theta), np.sin(theta)]
     P[[0, -1], 0] = 0.0
     return Boundary(P)

@@ -139,21 +139,25 @@ class Element:
         """About how many unknowns a triangle brings (a planar mesh has nv ≈ ntri/2, ne ≈ 3 ntri/2)."""
         raise NotImplementedError
 
-    def spaces(self, mesh, order: int, fixed: str = "x") -> Spaces:
-        """The triple on `mesh`, the velocity components in `fixed` held on Γ2 (v1 alone: the paper's (10))."""
+    def spaces(self, mesh, order: int, fixed: str = "x", axis: bool = False) -> Spaces:
+        """The triple on `mesh`, the velocity components in `fixed` held on Γ2 (v1 alone: the paper's (10)),
+        and v2 = 0 on the boundary ``"axis"`` if `axis` (a body of revolution, ``ngslimb.model.symmetry``)."""
         raise NotImplementedError
 
     def __repr__(self) -> str:
         return f"<element {self.name}>"
 
 
-def _triple(element: Element, mesh, k: int, Q, bubble: bool = False, fixed: str = "x") -> Spaces:
+def _triple(element: Element, mesh, k: int, Q, bubble: bool = False, fixed: str = "x", axis: bool = False) -> Spaces:
     """The compound space of (18)–(25): Pk velocities (with the cubic bubble if asked),
     the pressure space `Q`, and the Pk multiplier on Γ1 only; the velocity components in
-    `fixed` are Dirichlet dofs on Γ2 (``ngslimb.fem.body_wall``)."""
+    `fixed` are Dirichlet dofs on Γ2 (``ngslimb.fem.body_wall``), v2 on the axis if `axis`."""
     import ngsolve as ng
 
-    V = ng.VectorH1(mesh, order=k, **{f"dirichlet{c}": "gamma2" for c in fixed})
+    held = {c: ["gamma2"] for c in fixed}
+    if axis:
+        held.setdefault("y", []).append("axis")
+    V = ng.VectorH1(mesh, order=k, **{f"dirichlet{c}": "|".join(names) for c, names in held.items()})
     if bubble:
         V.SetOrder(ng.TRIG, 3)  # adds the cubic bubble on each triangle
         V.Update()
@@ -181,10 +185,10 @@ class Mini(Element):
     def unknowns_per_triangle(self, order: int) -> float:
         return 2 * (_h1_per_triangle(1) + 1) + _h1_per_triangle(1)
 
-    def spaces(self, mesh, order: int = 1, fixed: str = "x") -> Spaces:
+    def spaces(self, mesh, order: int = 1, fixed: str = "x", axis: bool = False) -> Spaces:
         import ngsolve as ng
 
-        return _triple(self, mesh, 1, ng.H1(mesh, order=1), bubble=True, fixed=fixed)
+        return _triple(self, mesh, 1, ng.H1(mesh, order=1), bubble=True, fixed=fixed, axis=axis)
 
 
 class TaylorHood(Element):
@@ -212,10 +216,10 @@ class TaylorHood(Element):
     def unknowns_per_triangle(self, order: int) -> float:
         return 2 * _h1_per_triangle(order) + _h1_per_triangle(order - 1)
 
-    def spaces(self, mesh, order: int = 2, fixed: str = "x") -> Spaces:
+    def spaces(self, mesh, order: int = 2, fixed: str = "x", axis: bool = False) -> Spaces:
         import ngsolve as ng
 
-        return _triple(self, mesh, order, ng.H1(mesh, order=order - 1), fixed=fixed)
+        return _triple(self, mesh, order, ng.H1(mesh, order=order - 1), fixed=fixed, axis=axis)
 
 
 def _p3_multiplier_refusal(element: Element, order: int, curved: bool) -> str | None:
@@ -264,10 +268,10 @@ class CrouzeixRaviart(Element):
     def unknowns_per_triangle(self, order: int) -> float:
         return 2 * (_h1_per_triangle(2) + 1) + 3
 
-    def spaces(self, mesh, order: int = 2, fixed: str = "x") -> Spaces:
+    def spaces(self, mesh, order: int = 2, fixed: str = "x", axis: bool = False) -> Spaces:
         import ngsolve as ng
 
-        return _triple(self, mesh, 2, ng.L2(mesh, order=1), bubble=True, fixed=fixed)
+        return _triple(self, mesh, 2, ng.L2(mesh, order=1), bubble=True, fixed=fixed, axis=axis)
 
 
 class ScottVogelius(Element):
@@ -307,10 +311,10 @@ class ScottVogelius(Element):
         v_dofs = 1.5 + (k - 1) * 4.5 + 3 * (k - 1) * (k - 2) / 2
         return 2 * v_dofs + 3 * k * (k + 1) / 2
 
-    def spaces(self, mesh, order: int = 2, fixed: str = "x") -> Spaces:
+    def spaces(self, mesh, order: int = 2, fixed: str = "x", axis: bool = False) -> Spaces:
         import ngsolve as ng
 
-        return _triple(self, mesh, order, _global(ng.L2(mesh, order=order - 1)), fixed=fixed)
+        return _triple(self, mesh, order, _global(ng.L2(mesh, order=order - 1)), fixed=fixed, axis=axis)
 
 
 #: The elements by name (``numerics.element``).
@@ -365,7 +369,8 @@ def constraint_dofs(sp: Spaces, domain):
 
     free = ng.BitArray(sp.X.FreeDofs())
     M = domain.boundary.M
-    corners = _mult_dofs(sp, [domain.vertex_of[0], domain.vertex_of[M]])
+    # The ends of the mesh's Γ1 (A0 and AM; the tip A_M/2 and AM of a body of revolution, where v2 = 0 holds already).
+    corners = _mult_dofs(sp, [domain.vertex_of[domain.first], domain.vertex_of[M]])
     for d in corners:
         free.Clear(int(d))
     ties = multiplier_ties(sp, domain, corners) if len(domain.inserted) else None

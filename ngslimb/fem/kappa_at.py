@@ -27,8 +27,8 @@ class KappaSource:
 
     name = ""
 
-    def cf(self, domain, curve, nodal_gf, kappa: np.ndarray | None = None):
-        """κ on Γ1 of `domain` as a CoefficientFunction.
+    def cf(self, domain, curve, nodal_gf, kappa: np.ndarray | None = None, symmetry=None):
+        """κ on Γ1 of `domain` as a CoefficientFunction (the total curvature of a body of revolution).
 
         Parameters
         ----------
@@ -39,6 +39,8 @@ class KappaSource:
             A P1 function on Γ1 of this mesh, for nodal values (reused per mesh).
         kappa : ndarray, shape (M + 1,), optional
             Nodal values to use instead of the curve's (always taken at the nodes).
+        symmetry : Symmetry, optional
+            The body (``ngslimb.model.symmetry``); default planar: κ is the outline's.
         """
         raise NotImplementedError
 
@@ -51,8 +53,11 @@ class AtNodes(KappaSource):
 
     name = "nodes"
 
-    def cf(self, domain, curve, nodal_gf, kappa=None):
-        nodal_gf.vec.FV().NumPy()[:] = domain.chord_interpolant(curve.kappa if kappa is None else kappa)
+    def cf(self, domain, curve, nodal_gf, kappa=None, symmetry=None):
+        k = curve.kappa if kappa is None else kappa
+        if symmetry is not None:
+            k = symmetry.kappa(k, domain.boundary.points, curve.normal)
+        nodal_gf.vec.FV().NumPy()[:] = domain.chord_interpolant(k)
         return nodal_gf
 
 
@@ -61,11 +66,14 @@ class AtQuadrature(KappaSource):
 
     name = "quadrature"
 
-    def cf(self, domain, curve, nodal_gf, kappa=None):
-        if kappa is not None:
-            return AtNodes().cf(domain, curve, nodal_gf, kappa)
+    def cf(self, domain, curve, nodal_gf, kappa=None, symmetry=None):
+        import ngsolve as ng
 
-        return chord_polynomial_cf(domain, chord_polynomials(domain.boundary.points, curve))
+        if kappa is not None:
+            return AtNodes().cf(domain, curve, nodal_gf, kappa, symmetry)
+        cf = chord_polynomial_cf(domain, chord_polynomials(domain.boundary.points, curve))
+        # The azimuthal curvature ν_y / y of a body of revolution, with the mesh's normal.
+        return cf if symmetry is None else symmetry.kappa_cf(cf, ng.specialcf.normal(2))
 
 
 #: κ sources by name (``numerics.kappa_at``).

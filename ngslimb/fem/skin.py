@@ -47,8 +47,8 @@ class Skin:
     name = ""
     multiplier = True
 
-    def volume(self, mu, v, w):
-        """The viscous part of a(v, w) in Ω (an integrand)."""
+    def volume(self, mu, v, w, symmetry):
+        """The viscous part of a(v, w) in Ω (an integrand, before the `symmetry`'s weight)."""
         raise NotImplementedError
 
     def body(self, mu, grad_S):
@@ -59,8 +59,8 @@ class Skin:
         """The growth's pressure on Γ1 in the term ∫Γ1 (·)(w·ν) ds of ℓ, or None."""
         return None
 
-    def volume_growth(self, L, w, mu, S) -> None:
-        """Add the growth's other terms of ℓ(w) to the LinearForm `L`."""
+    def volume_growth(self, L, w, mu, S, symmetry) -> None:
+        """Add the growth's other terms of ℓ(w) to the LinearForm `L` (weighted by the `symmetry`)."""
 
     def __repr__(self) -> str:
         return f"<skin {self.name}>"
@@ -77,10 +77,10 @@ class Paper(Skin):
 
     name = "paper"
 
-    def volume(self, mu, v, w):
-        import ngsolve as ng
-
-        return mu * _curl(v) * _curl(w) + mu * ng.div(v) * ng.div(w)
+    def volume(self, mu, v, w, symmetry):
+        # In a body of revolution the curl is the azimuthal vorticity (the same expression)
+        # and the divergence gains v2/y (``ngslimb.model.symmetry``).
+        return mu * _curl(v) * _curl(w) + mu * symmetry.div(v) * symmetry.div(w)
 
     def body(self, mu, grad_S):
         return None if grad_S is None else mu / 3 * grad_S  # (24), in Ω
@@ -95,10 +95,12 @@ class FreeSurface(Skin):
     name = "free-surface"
     multiplier = False
 
-    def volume(self, mu, v, w):
+    def volume(self, mu, v, w, symmetry):
         import ngsolve as ng
 
-        return 2 * mu * ng.InnerProduct(ng.Sym(ng.Grad(v)), ng.Sym(ng.Grad(w)))
+        eps = ng.InnerProduct(ng.Sym(ng.Grad(v)), ng.Sym(ng.Grad(w)))
+        hoop = symmetry.hoop(v, w)  # ε_θθ(v) ε_θθ(w) of a body of revolution
+        return 2 * mu * (eps if hoop is None else eps + hoop)
 
     def anchor(self, domain) -> int:
         """The mesh vertex on Γ2 nearest its midpoint, where v2 = 0 fixes the free slide along the axis."""
@@ -110,11 +112,12 @@ class FreeSurface(Skin):
         on_axis = np.flatnonzero(np.abs(X[:, 0]) <= 1e-12 * max(1.0, np.abs(X).max()))
         return int(on_axis[np.argmin(np.abs(X[on_axis, 1] - y_mid))])
 
-    def volume_growth(self, L, w, mu, S):
+    def volume_growth(self, L, w, mu, S, symmetry):
         import ngsolve as ng
 
         if not (isinstance(S, (int, float)) and S == 0):
-            L += 2 / 3 * mu * S * ng.div(w) * ng.dx  # the −(2/3)μ(∇·v) I of σ, with ∇·v = S
+            # the −(2/3)μ(∇·v) I of σ, with ∇·v = S
+            L += symmetry.weigh(2 / 3 * mu * S * symmetry.div(w)) * ng.dx
 
 
 #: Skin conditions by name (``numerics.skin``).

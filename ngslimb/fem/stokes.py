@@ -20,6 +20,7 @@ import numpy as np
 from ..errors import ParameterError, SolverError
 from ..mesh.domain import MeshedDomain
 from ..model.physics import Physics
+from ..model.symmetry import symmetry_of
 from .body_wall import BODY_WALLS
 from .element import ELEMENTS, Spaces, constraint_dofs
 from .inverse import Blocks, linear_solver
@@ -72,13 +73,18 @@ class StokesSolution:
         """v_h at mesh vertices, shape (k, 2); default: at A0…AM, shape (M + 1, 2).
 
         Vertex values are read from the dof vector (the P1 part; bubbles and higher
-        hierarchical shape functions vanish at vertices), with no point search.
+        hierarchical shape functions vanish at vertices), with no point search. For a body
+        of revolution the points of the mirror half get their twin's velocity mirrored.
         """
+        mirror = vertices is None and self.domain.first > 0
         if vertices is None:
             vertices = self.domain.vertex_of
         u = self.velocity.vec.FV().NumPy()
         n = self.spaces.V.ndof // 2  # VectorH1 stacks its two scalar components
-        return np.c_[u[vertices], u[n + vertices]]
+        V = np.c_[u[vertices], u[n + vertices]]
+        if mirror:  # the mirror half of a body of revolution moves as the mirror image of its twin
+            V[self.domain.mirrored, 1] *= -1.0
+        return V
 
     def normal_velocity(self, normal: np.ndarray | None = None) -> np.ndarray:
         """v_h(A_i)·ν_i, shape (M + 1,); ν defaults to the normals of the run's representation (27)."""
@@ -109,6 +115,10 @@ class StokesSolver:
         "semi-implicit" (Bänsch: needs the step size, ``solve(..., dt=)``).
     skin : str
         Key of ``skins.SKINS``: "paper" (default, (8)–(9)) or "free-surface" (σν = −γκν).
+    symmetry : str
+        Key of ``ngslimb.model.symmetry.SYMMETRIES``: "planar" (default, the paper's) or
+        "axisymmetric" (a body of revolution: every integral weighted by r = y, v2 = 0 on
+        the axis, κ the total curvature; the domain's mesh is its meridian half).
     condense : bool or None
         Eliminate the element-interior dofs (MINI's bubbles) before the factorisation
         (static condensation); the same solution to round-off. None (default): the
@@ -123,7 +133,7 @@ class StokesSolver:
 
     def __init__(self, physics: Physics, element: str = "mini", order: int | None = None, inverse="umfpack",
                  kappa_at: str = "nodes", surface_tension: str = "explicit", condense: bool | None = None,
-                 skin: str = "paper"):
+                 skin: str = "paper", symmetry: str = "planar"):
         if not isinstance(physics, Physics):
             raise ParameterError(f"physics must be a Physics, got {type(physics).__name__}")
         self.physics = physics
@@ -134,6 +144,10 @@ class StokesSolver:
         self.tension = TENSION.lookup(surface_tension)
         self.skin = SKINS.lookup(skin)
         self.wall = BODY_WALLS.lookup(physics.body_wall)
+        self.symmetry = symmetry_of(symmetry)
+        reason = self.symmetry.refuses(tension=self.tension.name, skin=self.skin.name)
+        if reason:
+            raise ParameterError(reason)
         reason = self.wall.refuses(physics.base_rate)
         if reason:
             raise ParameterError(reason)
@@ -174,12 +188,13 @@ class StokesSolver:
         def cross(u):  # u × ν = u1 ν2 − u2 ν1, so c(w, λ) = μ ∫ (w × ν) λ  (23)
             return u[0] * nu[1] - u[1] * nu[0]
 
+        sym = self.symmetry  # the weight r = y and the divergence of a body of revolution
         a = ng.BilinearForm(sp.X, symmetric=False, condense=condense)
         # (21) in curl–div form, which makes p = γκ natural on Γ1 (or the skin's own form,
         # ngslimb.fem.skin); (22) twice for symmetry.
-        a += (self.skin.volume(mu, v, w) - ng.div(w) * p - ng.div(v) * q) * ng.dx
+        a += sym.weigh(self.skin.volume(mu, v, w, sym) - sym.div(w) * p - sym.div(v) * q) * ng.dx
         if self.skin.multiplier:
-            a += mu * (cross(w) * om + cross(v) * lam) * ng.ds("gamma1")
+            a += sym.weigh(mu * (cross(w) * om + cross(v) * lam)) * ng.ds("gamma1")
         self.tension.bilinear(a, sp, self.physics, self._dt)
         return a
 
@@ -197,16 +212,17 @@ class StokesSolver:
         growth = self.skin.body(mu, ph.grad_S())
         if growth is not None:
             body = growth if body is None else body + growth
+        sym = self.symmetry
         if body is not None:
-            L += body * w * ng.dx  # (24), volume part
+            L += sym.weigh(body * w) * ng.dx  # (24), volume part
         skin = self.tension.normal_pressure(ph, kappa_cf, s_gf)
         # (24) on Γ1: the growth term and the skin's pressure γκ in one integrand.
         g = self.skin.boundary_growth(mu, S)
         if g is not None or skin is not None:
-            L += (-skin if g is None else g if skin is None else g - skin) * (w * nu) * ng.ds("gamma1")
-        self.skin.volume_growth(L, w, mu, S)
+            L += sym.weigh((-skin if g is None else g if skin is None else g - skin) * (w * nu)) * ng.ds("gamma1")
+        self.skin.volume_growth(L, w, mu, S, sym)
         self.tension.linear(L, sp, ph, kappa_cf, s_gf)  # (24), the rest of a surface-tension treatment
-        L += -S * q * ng.dx  # (25)
+        L += sym.weigh(-S * q) * ng.dx  # (25)
         return L
 
     # -- one solve -------------------------------------------------------------------
@@ -258,7 +274,8 @@ class StokesSolver:
             c["inv"] = None
         if curve is None:
             curve = domain.boundary.curve(domain.curve)
-        kappa_cf = self.kappa.cf(domain, curve, c["kappa"], kappa) if self.tension.needs_kappa else None
+        kappa_cf = (self.kappa.cf(domain, curve, c["kappa"], kappa, self.symmetry) if self.tension.needs_kappa
+                    else None)
         t1 = _time.perf_counter()
         s_gf = self._arc_length(c, domain)
         # The linear form is kept with the mesh while its data are the same objects (κ's
@@ -301,7 +318,7 @@ class StokesSolver:
         if reason:
             raise ParameterError(reason)
         mesh = domain.mesh
-        sp = self.element.spaces(mesh, self.order, fixed=self.wall.fixed)
+        sp = self.element.spaces(mesh, self.order, fixed=self.wall.fixed, axis=self.symmetry.weighted)
         # Static condensation of the element-interior dofs (MINI's bubbles, the
         # interior dofs of P3): the same solution to round-off, a smaller factorisation.
         a = self._bilinear(sp, self.condense)
@@ -311,8 +328,10 @@ class StokesSolver:
                 free.Clear(int(d))
             ties = None
             # Without v·τ = 0 a slide along the axis (v = (0, c)) is free: v2 = 0 at the
-            # middle of Γ2, where the bud meets the body, fixes it.
-            free.Clear(int(sp.V.ndof // 2 + self.skin.anchor(domain)))
+            # middle of Γ2, where the bud meets the body, fixes it (a body of revolution
+            # has v2 = 0 on its axis already).
+            if not self.symmetry.weighted:
+                free.Clear(int(sp.V.ndof // 2 + self.skin.anchor(domain)))
         if self.condense:
             free &= sp.X.FreeDofs(coupling=True)
         K = ng.H1(mesh, order=1, definedon=mesh.Boundaries("gamma1"))
@@ -388,7 +407,7 @@ class StokesSolver:
             rows.append(r.start + np.flatnonzero(free[r.start:r.stop]))
         p, q = sp.Q.TnT()
         mass = ng.BilinearForm(sp.Q)
-        mass += 1 / self.physics.mu_cf() * p * q * ng.dx
+        mass += self.symmetry.weigh(1 / self.physics.mu_cf() * p * q) * ng.dx
         mass.Assemble()
         Mp = self._csr(mass)
         local = rows[1] - sp.X.Range(1).start

@@ -24,6 +24,7 @@ import numpy as np
 
 from ..curve.boundary import Boundary
 from ..errors import MeshingError, ParameterError
+from ..model.symmetry import symmetry_of
 from .curved import Geometry, geometry_of, set_deformation
 
 __all__ = ["MeshSettings", "MeshedDomain", "SPLITS", "SPLIT_CHILDREN", "mesh_domain", "check_mesh_size",
@@ -97,6 +98,10 @@ class MeshSettings:
     split : str or None
         A refinement of every mesh (a key of :data:`SPLITS`, e.g. "alfeld" for
         Scott–Vogelius), after the checks of Netgen's mesh; None (default): none.
+    symmetry : str
+        The body the outline is a section of (``ngslimb.model.symmetry``): "planar"
+        meshes Ω whole; "axisymmetric" its half y ≥ 0, with the axis as a third
+        boundary ``"axis"``.
     passes : int
         Netgen's optimisation passes over a new 2D mesh (``optsteps2d``; 3, its own
         default, gives the paper's meshes). Fewer make meshing faster and the triangles
@@ -115,6 +120,7 @@ class MeshSettings:
     time_limit: float | None = None
     split: str | None = None
     passes: int = 3
+    symmetry: str = "planar"
 
     def __post_init__(self):
         n = self.n_axis
@@ -130,6 +136,7 @@ class MeshSettings:
         k = self.passes
         if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= k <= 10:
             raise ParameterError(f"numerics.mesh_passes must be an integer from 0 to 10, got {k!r}")
+        symmetry_of(self.symmetry)  # checks the name
         if self.split is not None and self.split not in SPLITS:
             raise ParameterError(f"unknown mesh split {self.split!r} (known: {', '.join(SPLITS)})")
 
@@ -155,11 +162,13 @@ class MeshedDomain:
     Attributes
     ----------
     mesh : ngsolve.Mesh
-        The triangulation, boundaries ``"gamma1"`` and ``"gamma2"``.
+        The triangulation, boundaries ``"gamma1"`` and ``"gamma2"`` (and ``"axis"``
+        for a body of revolution).
     boundary : Boundary
         The points it was built from.
     vertex_of : ndarray of int, shape (M + 1,)
-        Mesh vertex number of A_i.
+        Mesh vertex number of A_i; for a point left out of the mesh (i < `first`, the
+        mirror half of a body of revolution) the vertex of its mirror image A_{M−i}.
     inserted : ndarray of int, shape (k,)
         Mesh vertices on Γ1 that Netgen added inside chords (empty by default).
     inserted_chord : ndarray of int, shape (k,)
@@ -185,6 +194,9 @@ class MeshedDomain:
     displacement : ndarray or None
         This state's values of `deformation`, when the GridFunction is shared with
         later states (a moved mesh); see :meth:`in_place`.
+    first : int
+        The first point on the mesh's Γ1: 0, or M/2 for a body of revolution, whose
+        mesh holds A_{M/2} … AM (``ngslimb.model.symmetry``).
     """
 
     mesh: object
@@ -200,6 +212,17 @@ class MeshedDomain:
     coordinates: np.ndarray = None
     curve: str = "spline"
     displacement: np.ndarray = None
+    first: int = 0
+
+    @property
+    def meshed(self) -> slice:
+        """The points A_first … AM that are vertices of the mesh."""
+        return slice(self.first, None)
+
+    @property
+    def mirrored(self) -> np.ndarray:
+        """The points that are not (the mirror half, whose vertex is their mirror image's), shape (first,)."""
+        return np.arange(self.first)
 
     def vertex_coordinates(self) -> np.ndarray:
         """Vertex positions of this state, shape (nv, 2)."""
@@ -276,7 +299,7 @@ class MeshedDomain:
         """
         values = np.asarray(values, dtype=float)
         out = np.zeros((self.nv,) + values.shape[1:])
-        out[self.vertex_of] = values
+        out[self.vertex_of[self.first:]] = values[self.first:]
         if len(self.inserted):
             i, s = self.inserted_chord, self.inserted_s
             if values.ndim > 1:
@@ -306,6 +329,8 @@ class MeshedDomain:
             i, s, x = self.inserted_chord, self.inserted_s, v[self.inserted]
             np.add.at(out, i, (1 - s) * x)
             np.add.at(out, i + 1, s * x)
+        M = len(out) - 1
+        out[self.mirrored] = out[M - self.mirrored]  # the mirror half: its mirror image's values
         return out
 
 
@@ -331,29 +356,29 @@ def triangle_quality(X: np.ndarray, tri: np.ndarray) -> tuple[np.ndarray, np.nda
     return np.arcsin(sin_min), 0.5 * area2
 
 
-def _axis_points(b: Boundary, n_axis: int) -> np.ndarray:
-    """Interior points of Γ2, from the top end down, shape (n_axis − 1, 2)."""
-    yb, yt = b.points[0, 1], b.points[-1, 1]
-    y = yt + (yb - yt) * np.arange(1, n_axis) / n_axis
-    return np.c_[np.zeros_like(y), y]
-
-
-def _spline_geometry(boundary: Boundary, n_axis: int, C, bent):
-    """Netgen's geometry: a segment per chord (``spline3`` where bent), `n_axis` lines on Γ2."""
+def _spline_geometry(boundary: Boundary, n_axis: int, C, bent, symmetry="planar"):
+    """Netgen's geometry: a segment per chord of the meshed Γ1 (``spline3`` where bent), then the
+    pieces that close it (Γ2 in `n_axis` lines; and the axis for a body of revolution)."""
     from netgen.geom2d import SplineGeometry
 
+    sym = symmetry_of(symmetry)
     P, M = boundary.points, boundary.M
+    f = sym.first(M)
+    verts, names = [], []  # the closing pieces' vertices from AM round to A_f, and each edge's name
+    for name, X in sym.closing(P, n_axis):
+        verts.extend(X[1:] if verts else X)
+        names.extend([name] * (len(X) - 1))
     geo = SplineGeometry()
-    pts = np.vstack([P, _axis_points(boundary, n_axis)])
-    ids = [geo.AppendPoint(float(x), float(y)) for x, y in pts]
-    # Control points after all vertices, so that Netgen still numbers A0…AM first.
-    ctrl = {i: geo.AppendPoint(float(C[i, 0]), float(C[i, 1])) for i in np.flatnonzero(bent)}
-    for i in range(M):
+    # Netgen numbers the mesh vertices as the points were appended: A_f … AM first, then the
+    # closing pieces' vertices; the control points of bent chords (not vertices) come last.
+    ids = {i: geo.AppendPoint(float(x), float(y)) for i, (x, y) in enumerate(P[f:], start=f)}
+    chain = [ids[M]] + [geo.AppendPoint(float(x), float(y)) for x, y in verts[1:-1]] + [ids[f]]
+    ctrl = {i: geo.AppendPoint(float(C[i, 0]), float(C[i, 1])) for i in np.flatnonzero(bent) if i >= f}
+    for i in range(f, M):
         seg = ["spline3", ids[i], ctrl[i], ids[i + 1]] if bent[i] else ["line", ids[i], ids[i + 1]]
         geo.Append(seg, bc="gamma1", leftdomain=1, rightdomain=0)
-    axis = [ids[M]] + ids[M + 1:] + [ids[0]]
-    for k in range(n_axis):
-        geo.Append(["line", axis[k], axis[k + 1]], bc="gamma2", leftdomain=1, rightdomain=0)
+    for a, b, name in zip(chain[:-1], chain[1:], names, strict=True):
+        geo.Append(["line", a, b], bc=name, leftdomain=1, rightdomain=0)
     return geo
 
 
@@ -408,21 +433,23 @@ def mesh_domain(boundary: Boundary, settings: MeshSettings | None = None, *, cur
     if geometry.curved and curve is None:
         curve = boundary.curve(settings.curve)
     C, bent = geometry.chords(boundary.points, curve)
+    first = symmetry_of(settings.symmetry).first(boundary.M)  # the mesh's Γ1 is A_first … AM
 
     t0 = time.perf_counter()
-    geo = _spline_geometry(boundary, settings.n_axis, C, bent)
+    geo = _spline_geometry(boundary, settings.n_axis, C, bent, settings.symmetry)
     t1 = time.perf_counter()
     params = dict(maxh=h, grading=settings.grading, optsteps2d=settings.passes, **geometry.mesher_options())
     if size_field is not None:
         params = {"mp": _local_sizes(params, h, *size_field)}
     ngmesh = _generate(geo, settings.time_limit or TIME_LIMIT, **params)
-    if size_field is None and settings.whole_chords and settings.maxh is None and _splits_chords(ngmesh, boundary.M):
+    whole = size_field is None and settings.whole_chords and settings.maxh is None
+    if whole and _splits_chords(ngmesh, boundary.M - first):
         ngmesh = _whole_chord_mesh(boundary, settings, C, bent, h, ngmesh)
     _check_triangles(ngmesh)
     if settings.split is not None:
         SPLITS[settings.split](ngmesh)
     mesh = ng.Mesh(ngmesh)
-    domain = _meshed_domain(mesh, ngmesh, boundary, geometry.order, bent, settings.curve)
+    domain = _meshed_domain(mesh, ngmesh, boundary, geometry.order, bent, settings.curve, first)
     deformation = geometry.finish(domain, curve)
     if deformation is not None:
         domain = replace(domain, deformation=deformation)
@@ -438,9 +465,9 @@ def _whole_chord_mesh(boundary, settings, C, bent, h, first):
     n_axis = settings.n_axis
     n_match = matched_n_axis(boundary, at_most=n_axis)
     for h_try, n_try in ((h, n_axis), (1.5 * h, n_axis), (h, n_match)):
-        geo = _spline_geometry(boundary, n_try, C, bent)
+        geo = _spline_geometry(boundary, n_try, C, bent, settings.symmetry)
         ngmesh = _generate(geo, limit, maxh=h_try, grading=1.0, curvaturesafety=0.01, optsteps2d=settings.passes)
-        if not _splits_chords(ngmesh, boundary.M):
+        if not _splits_chords(ngmesh, boundary.M - symmetry_of(settings.symmetry).first(boundary.M)):
             return ngmesh
     log.info("Netgen splits chords of Γ1 even with a free grading: the multiplier is tied on the split chords")
     return first
@@ -517,22 +544,28 @@ def _check_triangles(ngmesh) -> None:
         )
 
 
-def _meshed_domain(mesh, ngmesh, boundary: Boundary, geometry_order: int, bent, curve: str) -> MeshedDomain:
+def _meshed_domain(mesh, ngmesh, boundary: Boundary, geometry_order: int, bent, curve: str,
+                   first: int = 0) -> MeshedDomain:
     P = boundary.points
     M = boundary.M
+    U = P[first:]  # the points on the mesh's Γ1
+    n = len(U)
     coords = ngmesh.Coordinates()
     # Netgen numbers the geometry points first, in the order they were appended
     # (control points of curved chords are not mesh vertices).
-    if len(coords) > M and np.array_equal(coords[: M + 1, :2], P):
-        vertex_of = np.arange(M + 1)
+    if len(coords) > n and np.array_equal(coords[:n, :2], U):
+        meshed = np.arange(n)
     else:  # never seen, but cheap to handle: match by position
         from scipy.spatial import cKDTree
 
-        dist, vertex_of = cKDTree(coords[:, :2]).query(P)
+        dist, meshed = cKDTree(coords[:, :2]).query(U)
         if dist.max() > 1e-12 * (1 + np.abs(P).max()):
             raise MeshingError("mesh vertices do not contain the boundary points A_i")
+    vertex_of = np.empty(M + 1, dtype=meshed.dtype)
+    vertex_of[first:] = meshed
+    vertex_of[:first] = meshed[M - np.arange(first) - first]  # the mirror half: its mirror image's vertex
     seg = ngmesh.Elements1D().NumPy()
-    chord = seg["index"] - 1  # segment number: the first M are the chords of Γ1
+    chord = seg["index"] - 1 + first  # segment number: the first M − first are the chords A_first … AM
     on_g1 = chord < M
     # NGSolve numbers its boundary elements as Netgen's segments (checked in the tests).
     element_chord = np.where(on_g1, chord, -1)
@@ -542,8 +575,8 @@ def _meshed_domain(mesh, ngmesh, boundary: Boundary, geometry_order: int, bent, 
     ins_mask = ~known[nodes]
     inserted = nodes[ins_mask]
     inserted_chord = np.broadcast_to(chord[on_g1][:, None], nodes.shape)[ins_mask]
-    inserted, first = np.unique(inserted, return_index=True)
-    inserted_chord = inserted_chord[first]
+    inserted, first_seen = np.unique(inserted, return_index=True)
+    inserted_chord = inserted_chord[first_seen]
     if len(inserted):
         a, b = P[inserted_chord], P[inserted_chord + 1]
         d = b - a
@@ -552,4 +585,4 @@ def _meshed_domain(mesh, ngmesh, boundary: Boundary, geometry_order: int, bent, 
     else:
         s = np.zeros(0)
     return MeshedDomain(mesh, boundary, vertex_of, inserted, inserted_chord, s, element_chord, geometry_order,
-                        np.asarray(bent, dtype=bool), curve=curve)
+                        np.asarray(bent, dtype=bool), curve=curve, first=first)

@@ -8,7 +8,8 @@ and deformed to each new boundary, for a polygonal or a curved Γ1 alike:
   chord to the point of the new boundary representation that projects to s on the
   new chord (for the polygon: the point at s on the new chord). A0…AM go to the new
   points, vertices Netgen inserted in a chord keep their position s;
-* on the axis Γ2 points keep their relative position between the two ends;
+* on the axis Γ2 points keep their relative position between the two ends (and on
+  the symmetry axis of a body of revolution between the body wall and the tip);
 * inside, the displacement is the harmonic extension of the boundary one, in the
   continuous space of the geometry order k (a Laplacian on the reference mesh,
   factorised once per remesh, so a move is one sparse back-substitution per
@@ -38,6 +39,7 @@ import numpy as np
 
 from ..curve.boundary import Boundary
 from ..errors import ParameterError
+from ..model.symmetry import symmetry_of
 from .chord_functions import ChordData, chord_polynomials
 from .curved import curve_displacement, set_deformation
 from .domain import MeshedDomain, MeshSettings, mesh_domain, triangle_quality
@@ -50,7 +52,7 @@ log = logging.getLogger(__name__)
 class _Reference:
     """A freshly made mesh and what moving it needs, all computed once."""
 
-    def __init__(self, domain: MeshedDomain, min_angle: float | None):
+    def __init__(self, domain: MeshedDomain, min_angle: float | None, symmetry: str = "planar"):
         import ngsolve as ng
         import scipy.sparse as sps
         import scipy.sparse.linalg as spla
@@ -62,14 +64,22 @@ class _Reference:
         self.tri = domain.triangles()
         angle, self.area = triangle_quality(self.X0, self.tri)
         self.min_angle = np.radians(min_angle) if min_angle is not None else max(0.6 * angle.min(), np.radians(10.0))
-        # Vertices on Γ2 (x = 0), besides the corners, and their place between the ends.
+        # Vertices on the straight pieces that close Γ1 (Γ2; and the axis of a body of
+        # revolution), each with its piece and its place between the piece's ends.
+        self.symmetry = symmetry_of(symmetry)
         seg = mesh.ngmesh.Elements1D().NumPy()
-        g2 = np.unique(seg["nodes"][seg["index"] - 1 >= b.M, :2] - 1)
-        self.g2 = g2[np.abs(self.X0[g2, 0]) <= 1e-12 * (1 + np.abs(self.X0).max())]
-        yb, yt = b.points[0, 1], b.points[-1, 1]
-        self.g2_rel = (self.X0[self.g2, 1] - yb) / (yt - yb)
+        self.closing = np.unique(seg["nodes"][seg["index"] - 1 >= b.M - domain.first, :2] - 1)
+        ends = self._ends(b.points)
+        dist, rel = [], []
+        for a, e in ends:
+            d = e - a
+            t = (self.X0[self.closing] - a) @ d / (d @ d)
+            dist.append(np.linalg.norm(self.X0[self.closing] - (a + np.clip(t, 0, 1)[:, None] * d), axis=1))
+            rel.append(t)
+        self.piece = np.argmin(np.array(dist), axis=0)
+        self.rel = np.array(rel)[self.piece, np.arange(len(self.closing))]
         # The Laplacian of the scalar space of order k: K_II d_I = −K_IB d_B.
-        V = ng.H1(mesh, order=k, dirichlet="gamma1|gamma2")
+        V = ng.H1(mesh, order=k, dirichlet="gamma1|gamma2|axis")
         u, v = V.TnT()
         lap = ng.BilinearForm(V)
         lap += ng.grad(u) * ng.grad(v) * ng.dx
@@ -104,10 +114,9 @@ class _Reference:
         dom = self.domain
         P = boundary.points
         X = self.X0.copy()
-        yb, yt = P[0, 1], P[-1, 1]
-        X[self.g2, 0] = 0.0
-        X[self.g2, 1] = yb + self.g2_rel * (yt - yb)
-        X[dom.vertex_of] = P
+        a, e = (np.array(z) for z in zip(*self._ends(P), strict=True))
+        X[self.closing] = a[self.piece] + self.rel[:, None] * (e - a)[self.piece]
+        X[dom.vertex_of[dom.meshed]] = P[dom.meshed]
         if len(dom.inserted) and self.k == 1:
             i, s = dom.inserted_chord, dom.inserted_s[:, None]
             X[dom.inserted] = (1 - s) * P[i] + s * P[i + 1]
@@ -128,6 +137,10 @@ class _Reference:
             rhs = self.K_IB @ d[:, self.bnd].T
             d[:, self.interior] = -self.lu.solve(np.asfortranarray(rhs)).T
         return d
+
+    def _ends(self, P: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The ends of each straight piece that closes Γ1 (``Symmetry.closing``) for the points P."""
+        return [(X[0], X[-1]) for _, X in self.symmetry.closing(P, 1)]
 
     def degraded(self, X: np.ndarray, max_stretch: float) -> bool:
         """Whether the moved vertex positions X make a triangle too flat, inverted, or stretched."""
@@ -202,7 +215,7 @@ class MovingMesh:
         moved = None
         if not self._fresh and (self._ref is not None or self._new is not None):
             if self._ref is None:  # what moving needs, once the fresh mesh is first moved
-                self._ref, self._new = _Reference(self._new, self.min_angle), None
+                self._ref, self._new = _Reference(self._new, self.min_angle, self.settings.symmetry), None
             moved = self._move(boundary)
         if moved is not None:
             self.nmoves += 1

@@ -22,7 +22,7 @@ from ..errors import ParameterError
 __all__ = ["Units", "DIMENSIONS"]
 
 #: Dimension name → (power of length, power of time).
-DIMENSIONS = {"1": (0, 0), "length": (1, 0), "area": (2, 0), "time": (0, 1), "rate": (0, -1),
+DIMENSIONS = {"1": (0, 0), "length": (1, 0), "area": (2, 0), "volume": (3, 0), "time": (0, 1), "rate": (0, -1),
               "velocity": (1, -1), "diffusivity": (2, -1)}
 
 _SUPERSCRIPT = {2: "²", 3: "³"}

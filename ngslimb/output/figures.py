@@ -15,6 +15,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from ..errors import NgslimbError, ParameterError
+from ..model.symmetry import SYMMETRIES
 from ..scene.scene import Scene
 from ..scene.schema import FIGURES
 from ..simulation.state import solve_state
@@ -114,14 +115,14 @@ def _observed_png(path, history, curve="spline", states=None, **_):
     return _save(fig, path)
 
 
-def _area_png(path, history, diagnostics=None, **_):
+def _area_png(path, history, diagnostics=None, measure="area", **_):
     if diagnostics is None or not len(diagnostics.get("t", ())):
         log.info("no diagnostics: %s not drawn", path.name)
         return None
 
     fig, (ax,) = _figure()
     d = SimpleNamespace(t_all=diagnostics["t"], area=diagnostics["area"], area_expected=diagnostics["area_expected"])
-    plot_area(d, ax=ax)
+    plot_area(d, ax=ax, measure=measure)
     return _save(fig, path)
 
 
@@ -236,11 +237,12 @@ def write_figures(out_dir, history: dict, diagnostics: dict | None = None, scene
     states = _States(history, scene, solutions)
     # The run's own boundary representation, as everywhere it needs κ or ν.
     curve = scene.numerics["curvature"] if scene is not None else "spline"
+    measure = SYMMETRIES[scene.shape["symmetry"]].measure_name if scene is not None else "area"
     written = []
     for name in figures:
         try:
             path = _DRAW[name](out / f"{name}.png", history, diagnostics=diagnostics, states=states,
-                               velocity_times=velocity_times, curve=curve)
+                               velocity_times=velocity_times, curve=curve, measure=measure)
         # Any error at all: a figure is never worth losing the other files of a run for.
         except Exception as exc:  # noqa: BLE001
             log.warning("%s.png not written: %s: %s", name, type(exc).__name__, exc)

@@ -295,8 +295,8 @@ def plot_velocity(solution, ax=None, scale: float = 0.2):
     return ax
 
 
-def plot_area(result, ax=None):
-    """Draw the area |Ω_h| of each step and what mass balance predicts.
+def plot_area(result, ax=None, measure: str = "area"):
+    """Draw the area |Ω_h| of each step (the volume of a bud of revolution) and what mass balance predicts.
 
     For d|Ω|/dt = ∫Ω S dx (SPEC §1) the two curves coincide up to the time
     discretisation; for constant S both grow like |Ω(0)| e^{St}.
@@ -306,16 +306,19 @@ def plot_area(result, ax=None):
     result : Result
         Uses ``t_all``, ``area`` and ``area_expected`` (all (nsteps + 1,)).
     ax : matplotlib.axes.Axes, optional
+    measure : str
+        What |Ω| is: "area", or "volume" (``ngslimb.model.symmetry``).
 
     Returns
     -------
     matplotlib.axes.Axes
     """
     ax = _axes(ax)
-    ax.plot(result.t_all, result.area, "-", label="|Ω_h| (polygon)")
+    what = "polygon" if measure == "area" else "the polygon's volume of revolution"
+    ax.plot(result.t_all, result.area, "-", label=f"|Ω_h| ({what})")
     ax.plot(result.t_all, result.area_expected, "--", label="|Ω(0)| + ∫∫S dx dt")
     ax.set_xlabel("t")
-    ax.set_ylabel("area")
+    ax.set_ylabel(measure)
     ax.legend(loc="best")
     return ax
 

@@ -42,13 +42,16 @@ class ProgressBar(Observer):
     live : bool, optional
         Redraw one line (default: when `stream` is a terminal or a notebook), else
         write a line every 10 % or 30 s.
+    measure : str
+        What |Ω| is called: "area", or "volume" for a bud of revolution.
     """
 
     #: Seconds between lines when not live.
     every_seconds = 30.0
 
-    def __init__(self, t_end: float, stream=None, width: int = 30, live: bool | None = None):
+    def __init__(self, t_end: float, stream=None, width: int = 30, live: bool | None = None, measure: str = "area"):
         self.t_end = t_end
+        self.measure = measure
         self.stream = stream if stream is not None else sys.stderr
         self.width = width
         self.live = interactive(self.stream) if live is None else bool(live)
@@ -77,7 +80,7 @@ class ProgressBar(Observer):
         dt = "-" if self._dt is None else f"{self._dt:.2g}"
         nv = "-" if self._nv is None else self._nv
         line = (f"[{'#' * n}{'-' * (self.width - n)}] {100 * frac:5.1f}%  t = {f.t:.4g}  dt = {dt}  "
-                f"area = {f.area:.5g}  vertices = {nv}")
+                f"{self.measure} = {f.area:.5g}  vertices = {nv}")
         self.stream.write(f"\r{line}   " if self.live else f"{line}\n")
         self.stream.flush()
 

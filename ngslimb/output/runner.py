@@ -15,6 +15,7 @@ import math
 import sys
 from pathlib import Path
 
+from ..model.symmetry import SYMMETRIES
 from ..accuracy.driver import simulate
 from ..scene.builtin import as_scene
 from ..simulation.numerics import step_count
@@ -53,7 +54,7 @@ def attach(scene, out=None, *, progress=None, append: bool = False) -> list:
         obs.append(RunWriter(out, vtk_every=vtk_every, figures=o["figures"],
                              velocity_times=o["velocity_times"] or None, animation=o["animation"], append=append))
     if progress or progress is None and interactive(sys.stderr):
-        obs.append(ProgressBar(scene.numerics["t_end"]))
+        obs.append(ProgressBar(scene.numerics["t_end"], measure=SYMMETRIES[scene.shape["symmetry"]].measure_name))
     return obs
 
 

@@ -9,8 +9,11 @@ import json
 import math
 from pathlib import Path
 
+from ..curve.boundary import Boundary
+from ..model.symmetry import SYMMETRIES
 from ..simulation.result import Result
 from ..verify.exact import radial_error, semicircle_exact
+from ..verify.revolution import hemisphere_exact
 from ..verify.observed import compare
 from .boundaries import write_boundaries
 
@@ -34,7 +37,8 @@ def summary(res: Result) -> dict:
 
     Keys: scene, status, message, t_end (time reached), steps (the last step reached, from
     step 0), solves, wall_time_s, ms_per_step, endpoints [[x0, y0], [xM, yM]], area, area_expected,
-    area_balance_rel (|area − area_expected| / area), mesh {initial, final}
+    area_balance_rel (|area − area_expected| / area); for a bud of revolution volume, volume_expected,
+    volume_balance_rel instead, and area the meridian section's (its balance null); mesh {initial, final}
     {vertices, triangles}, timings_ms_per_step (per phase), M, dt; for a resumed run:
     resumed_from_step, and solves, wall_time_s, ms_per_step and timings_ms_per_step are of the
     steps after it, the ones this run took (``ngslimb run --resume`` adds whole_run: the same
@@ -71,8 +75,16 @@ def summary(res: Result) -> dict:
         out["resumed_from_step"] = int(res.first_step)
     shape, phys = res.scene.shape, res.scene.physics
     exact_case = all(isinstance(phys[k], float) for k in ("S", "gamma")) and phys["f"] == [0.0, 0.0]
+    symmetry = SYMMETRIES[shape["symmetry"]]
+    if symmetry.measure_name != "area":  # a body of revolution: |Ω| and its balance are the volume's
+        out[symmetry.measure_name] = out.pop("area")
+        for key in ("expected", "balance_rel"):
+            out[f"{symmetry.measure_name}_{key}"] = out.pop(f"area_{key}")
+        out["area"] = float(Boundary(P, validate=False).area)  # the meridian section's
+        out["area_expected"] = out["area_balance_rel"] = None
     if shape["kind"] == "semicircle" and exact_case:
-        R = float(semicircle_exact(out["t_end"], shape["R0"], phys["S"], phys["gamma"])["R"])
+        exact = semicircle_exact if symmetry.name == "planar" else hemisphere_exact
+        R = float(exact(out["t_end"], shape["R0"], phys["S"], phys["gamma"])["R"])
         out["radius_exact"] = R
         out["max_radial_error"] = radial_error(P, R)
     if getattr(res, "estimate", None) is not None:
@@ -95,14 +107,17 @@ def summary(res: Result) -> dict:
 
 
 def physical(res: Result, units) -> dict:
-    """The run's end in the named units: t_end, endpoints, area, base (the Γ2 chord's length), and the
-    constant data of known dimension (S and base_rate as rates, γ/μ as a velocity), with ``unit``: each one's unit."""
+    """The run's end in the named units: t_end, endpoints, area (volume for a bud of revolution), base (the Γ2
+    chord's length), and the constant data of known dimension (S and base_rate as rates, γ/μ as a velocity),
+    with ``unit``: each one's unit."""
     P = res.final_boundary
     L = units.factor("length")
     out = {"t_end": units.physical(res.t_all[-1], "time"),
            "endpoints": [[float(P[0, 0]) * L, float(P[0, 1]) * L], [float(P[-1, 0]) * L, float(P[-1, 1]) * L]],
-           "area": units.physical(res.area[-1], "area"), "base": float(P[-1, 1] - P[0, 1]) * L}
-    dims = {"t_end": "time", "endpoints": "length", "area": "area", "base": "length"}
+           "base": float(P[-1, 1] - P[0, 1]) * L}
+    m = SYMMETRIES[res.scene.shape["symmetry"]].measure_name  # |Ω|: "area", or "volume" for a bud of revolution
+    out[m] = units.physical(res.area[-1], m)
+    dims = {"t_end": "time", "endpoints": "length", m: m, "base": "length"}
     phys = res.scene.physics
     for key, value, dim in (("S", phys["S"], "rate"), ("base_rate", phys["base_rate"], "rate"),
                             ("gamma_over_mu", _ratio(phys["gamma"], phys["mu"]), "velocity")):

@@ -39,6 +39,24 @@ BUILTIN = {
         },
         numerics={"dt": 2e-3, "t_end": 0.4, "n_axis": 20},
     ),
+    # A bud of revolution (ngslimb.model.symmetry): the hemisphere grows by uniform dilation,
+    # R0 e^{St/3} (the semicircle's R0 e^{St/2} with a volume source; ngslimb.verify.revolution).
+    "hemisphere": dict(
+        shape={"kind": "semicircle", "M": 32, "R0": 1.0, "symmetry": "axisymmetric"},
+        physics={"mu": 1.0, "S": 2.0, "gamma": 1.0},
+        numerics={"dt": 5e-3, "t_end": 0.5, "n_axis": 20},
+    ),
+    # tip-growth as a bud of revolution: the growth near the tip (1, 0) and the weaker skin
+    # there, on the hemisphere.
+    "tip-growth-3d": dict(
+        shape={"kind": "semicircle", "M": 48, "R0": 1.0, "symmetry": "axisymmetric"},
+        physics={
+            "mu": 1.0,
+            "S": "0.4 + 4*exp(-((x-1)**2 + y**2)/0.15)",
+            "gamma": "1 - 0.6*exp(-((s-0.5)/0.15)**2)",
+        },
+        numerics={"dt": 2e-3, "t_end": 0.4, "n_axis": 20},
+    ),
     # Fields (ngslimb.fem.fields): an FGF-like signal fed through the skin at the tip (the AER,
     # a band around s = 0.5), diffusing and decaying (length sqrt(D/decay) ≈ 0.55), and
     # growth that saturates with it. Against uniform growth of the same total, the bud
@@ -65,6 +83,8 @@ DESCRIPTIONS = {
     "semicircle": "the expanding semicircle with its exact solution (paper §4.1: M = 32, dt = 0.005, 100 steps)",
     "three-bumps": "the paper's non-convex bud (48 points, S = 2, gamma = 0.5, 1800 steps of 1e-4)",
     "tip-growth": "growth concentrated at the tip and a weaker skin there (the AER), from a half disc",
+    "hemisphere": "a hemisphere growing as a bud of revolution (R0 e^{St/3}: a volume source), M = 32, 100 steps",
+    "tip-growth-3d": "tip-growth as a bud of revolution: growth and a weaker skin at the tip of a hemisphere",
     "aer-outgrowth": "an FGF-like field fed at the tip drives the growth S (fields: fgf)",
     "condensation": "the AER's growth and a stiff rod of cartilage carried by the tissue (fields: fgf, cartilage)",
 }

@@ -116,12 +116,15 @@ FIELD_MEANING = {
 SHAPE_MEANING = {
     "kind": "starting curve: semicircle, half-ellipse, three-bumps, perturbed-semicircle, points",
     "M": "number of chords of Γ1 (points: 0 keeps the file's)",
+    "symmetry": ("the body the outline is a section of: planar (the paper's) or axisymmetric (a body of "
+                 "revolution about the axis y = 0: the outline symmetric, M even, volumes for areas)"),
     "R0": "radius",
     "a": "semi-axis along x",
     "b": "semi-axis along y",
     "reading": "three-bumps arcs: out-in-out (the documented reading) or out-out-out",
     "amplitude": "relative amplitude ε of the radial wave",
-    "mode": "number of half-waves along Γ1",
+    "mode": "number of half-waves along Γ1 (legendre: the degree k of P_k)",
+    "profile": "the radial wave: cosine, cos(k(θ + π/2)), or legendre, P_k(cos θ) (a sphere's shape mode)",
     "file": "traced outline (CSV x, y per line, or NPZ), bottom end first, both ends on x = 0",
     "resample": "resample the outline to M chords of equal arc length",
     "align": ("move the outline rigidly so that its base chord (first point to last) lies on the axis x = 0, the "

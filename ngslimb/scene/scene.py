@@ -29,6 +29,7 @@ from ..fem.body_wall import BODY_WALLS
 from ..fem.fields import FieldSet
 from ..model.fieldspec import check_fields, normalised
 from ..model.physics import Physics, check_physics, resorption
+from ..model.symmetry import SYMMETRIES
 from ..model.units import Units
 from ..registry import did_you_mean
 from ..simulation.numerics import compose
@@ -152,7 +153,8 @@ class Scene:
         reason = BODY_WALLS.lookup(p["body_wall"]).refuses(p["base_rate"])
         if reason:
             raise ParameterError(reason)
-        object.__setattr__(self, "_numerics", compose(self.numerics, gamma_uses_s=info.gamma_uses_s))
+        object.__setattr__(self, "_numerics", compose(self.numerics, gamma_uses_s=info.gamma_uses_s,
+                                                      symmetry=self.shape["symmetry"], fields=bool(specs)))
         # numerics.estimate, preset and time_limit drive runs above the loop (ngslimb.accuracy): checked here.
         ESTIMATES.lookup(self.numerics["estimate"])
         PRESETS.lookup(self.numerics["preset"])
@@ -212,7 +214,7 @@ class Scene:
         if integrator is None and solver is None:
             return self._numerics
         return compose(self.numerics, gamma_uses_s=self._physics_info.gamma_uses_s, integrator=integrator,
-                       solver=solver)
+                       solver=solver, symmetry=self.shape["symmetry"], fields=bool(self._field_specs))
 
     # -- derived objects -------------------------------------------------------------
     def make_boundary(self) -> Boundary:
@@ -223,11 +225,16 @@ class Scene:
         """Γ1(0); a BoundaryError (a bad outline) becomes a ParameterError naming the key."""
         params = dict(self.shape)
         kind = params.pop("kind")
+        symmetry = SYMMETRIES.lookup(params.pop("symmetry"))
         try:
-            return _shape_boundary(kind, params)
+            b = _shape_boundary(kind, params)
         except BoundaryError as exc:
             # The outline's errors name its file already.
             raise ParameterError(f"{'shape.file' if kind == 'points' else 'shape'}: {exc}") from None
+        reason = symmetry.check(b.points)
+        if reason:
+            raise ParameterError(f"{'shape.file ' + params['file'] if kind == 'points' else 'shape'}: {reason}")
+        return symmetry.symmetrized(b)
 
     @property
     def warnings(self) -> list[str]:

@@ -105,7 +105,9 @@ def shape_schema(kind: str) -> dict:
     except KeyError:
         raise ParameterError(f"shape.kind must be one of {sorted(SHAPES)}, got {kind!r}"
                              + did_you_mean(kind, SHAPES)) from None
-    return {n: (type(p.default), p.default) for n, p in inspect.signature(make).parameters.items()}
+    keys = {n: (type(p.default), p.default) for n, p in inspect.signature(make).parameters.items()}
+    keys["symmetry"] = (str, "planar")  # every shape: the body it is a section of (ngslimb.model.symmetry)
+    return keys
 
 
 def _is_num(value) -> bool:

@@ -80,7 +80,8 @@ def valid(scene, values: dict) -> str | None:
             unknown = set(n) - set(scene.numerics)
             if unknown:
                 scene.with_values(values)  # names the key
-            compose(n, gamma_uses_s=scene.physics_info.gamma_uses_s)
+            compose(n, gamma_uses_s=scene.physics_info.gamma_uses_s, symmetry=scene.shape["symmetry"],
+                    fields=bool(scene.fields))
         else:
             scene.with_values(values)
     except ParameterError as exc:

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..curve.boundary import Boundary
+from ..model.symmetry import SYMMETRIES
 from .observers import COLUMNS, Checkpoint, Frame
 from .result import Result
 
@@ -33,10 +34,12 @@ class Start:
     area_expected: float
 
     @classmethod
-    def of(cls, scene, checkpoint: Checkpoint | None) -> "Start":
+    def of(cls, scene, checkpoint: Checkpoint | None, measure=None) -> "Start":
+        """The start of a run of `scene`; `measure(points)` is |Ω| (default the polygon's area)."""
         if checkpoint is None:
             b = scene.make_boundary()
-            return cls(b, 0, 0.0, b.area, b.area)
+            m = b.area if measure is None else measure(b.points)
+            return cls(b, 0, 0.0, m, m)
         return cls(Boundary(checkpoint.points), checkpoint.step, checkpoint.t, checkpoint.area0,
                    checkpoint.area_expected)
 
@@ -51,14 +54,18 @@ class History:
         Save the boundary every this many steps (and the last).
     curve : str
         The run's boundary representation, for the frames.
+    measure : callable, optional
+        ``measure(points)``: |Ω| of a state (default the polygon's area).
     """
 
-    def __init__(self, start: Start, save_every: int, curve: str = "spline"):
+    def __init__(self, start: Start, save_every: int, curve: str = "spline", measure=None):
         b0 = start.boundary
         self.start = start
+        # |Ω| of a state: the polygon's area, or the volume of a body of revolution (``ngslimb.model.symmetry``).
+        self.measure = SYMMETRIES["planar"].measure if measure is None else measure
         self.every = max(1, int(save_every))
         self.curve = curve
-        self.t_all, self.areas, self.expected = [start.t], [b0.area], [start.area_expected]
+        self.t_all, self.areas, self.expected = [start.t], [self.measure(b0.points)], [start.area_expected]
         self.rates, self.steps_h = [], []
         self.nv, self.ntri = [], []
         self.saved_t, self.saved_steps, self.saved_b = [start.t], [start.step], [b0.points]
@@ -99,7 +106,7 @@ class History:
     def step(self, n: int, t: float, boundary: Boundary, h: float, last: bool = False) -> None:
         """Step n (counted from 1) reached time t with `boundary`, after a step of size h."""
         self.t_all.append(t)
-        self.areas.append(boundary.area)
+        self.areas.append(self.measure(boundary.points))
         self.steps_h.append(h)
         if n % self.every == 0 or last:
             self._save(n, t, boundary)

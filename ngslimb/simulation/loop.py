@@ -103,7 +103,7 @@ class _Run:
         self.observers, self.callback, self.deadline = list(observers), callback, deadline
         self.res = Result(scene=scene, timings=dict.fromkeys(PHASES, 0.0), numerics=num.describe())
         self.physics = scene.make_physics()
-        start = Start.of(scene, resume)
+        start = Start.of(scene, resume, num.symmetry.measure)
         size = num.cost(start.boundary)
         log.info("about %.3g triangles, %.3g unknowns, %d solves per step", size["triangles"], size["unknowns"],
                  size["solves_per_step"])
@@ -116,7 +116,7 @@ class _Run:
         self.guards = tuple(g.fresh() for g in num.guards)  # this run's own (some remember earlier states)
         N = self.schedule.N
         every = scene.output["save_every"] or (1 if N is None else max(1, math.ceil(N / MAX_SAVED)))
-        self.history = History(start, every, num.curve)
+        self.history = History(start, every, num.curve, measure=num.symmetry.measure)
         # Point management's target spacing is Γ1(0)'s, also when resuming.
         self.manage = num.make_point_manager(start.boundary if resume is None else scene.make_boundary())
 
@@ -314,7 +314,7 @@ class _Run:
 
     def _constant_rate(self, b: Boundary) -> float | None:
         """∫Ω S = S |Ω_h| for a constant S, which needs no mesh; None otherwise."""
-        return self.physics.S * b.area if self.physics.S_is_constant else None
+        return self.physics.S * self.num.symmetry.measure(b.points) if self.physics.S_is_constant else None
 
     def _notify(self, frame: Frame) -> None:
         for ob in self.observers:

@@ -36,6 +36,7 @@ from ..mesh.curved import Geometry, geometry_of
 from ..mesh.domain import MeshSettings
 from ..mesh.mesh_size import MESH_SIZES
 from ..mesh.remesh import MESHERS
+from ..model.symmetry import Symmetry, symmetry_of
 from ..stepping.base import chord_limit
 from ..stepping.integrator import INTEGRATORS, get_integrator, integrator_options
 from ..stepping.motion import MOTIONS, Motion
@@ -82,6 +83,8 @@ class Numerics:
     dt, t_end : float
     mesh_size : registry entry of ``sizing.MESH_SIZES``
         How each new mesh is sized: uniformly, or graded by an estimate of the last solve.
+    symmetry : Symmetry
+        The body the outline is a section of (``shape.symmetry``, ``ngslimb.model.symmetry``).
     max_chord_change : float
         The largest change of a chord in one step, relative to its length (0: no
         limit); see ``Integrator.max_chord_change``.
@@ -108,6 +111,7 @@ class Numerics:
     max_chord_change: float = 0.5
     chord_turning: float = 0.0
     mesh_size: object = MESH_SIZES["uniform"]
+    symmetry: Symmetry = symmetry_of("planar")
 
     # -- what a run builds from them ----------------------------------------------------
     def make_sizing(self):
@@ -124,11 +128,13 @@ class Numerics:
         """The :class:`~ngslimb.fem.stokes.StokesSolver` of these numerics."""
 
         return StokesSolver(physics, element=self.element.name, order=self.order, inverse=self.solver,
-                            kappa_at=self.kappa.name, surface_tension=self.tension.name, skin=self.skin.name)
+                            kappa_at=self.kappa.name, surface_tension=self.tension.name, skin=self.skin.name,
+                            symmetry=self.symmetry.name)
 
     def make_point_manager(self, b_initial):
         """``manage(b) -> (b, changed)`` after each step, or None (see ``ngslimb.curve.redistribute``)."""
-        return point_manager(self.points, self.chord_band or [], self.curve, b_initial, self.chord_turning)
+        manage = point_manager(self.points, self.chord_band or [], self.curve, b_initial, self.chord_turning)
+        return self.symmetry.managed(manage, self.curve, self.points.spacing)
 
     def schedule(self, times=()) -> "Schedule":
         """The steps of a run: fixed (N steps ending exactly at t_end) or adaptive; with `times`
@@ -162,7 +168,8 @@ class Numerics:
                 + ("" if self.skin.name == "paper" else f", {self.skin.name} skin"))
 
 
-def compose(numerics: Mapping, *, gamma_uses_s: bool = False, integrator=None, solver=None) -> Numerics:
+def compose(numerics: Mapping, *, gamma_uses_s: bool = False, integrator=None, solver=None, symmetry="planar",
+            fields: bool = False) -> Numerics:
     """The :class:`Numerics` of a scene's numerics section, checked.
 
     Parameters
@@ -175,6 +182,10 @@ def compose(numerics: Mapping, *, gamma_uses_s: bool = False, integrator=None, s
         Overrides ``numerics.integrator`` (a class is used as it is).
     solver : str, LinearSolver or callable ``solver(K, b) -> x``, optional
         Overrides ``numerics.inverse`` (``ngslimb.fem.inverse.linear_solver``).
+    symmetry : str
+        ``shape.symmetry``: "planar" or "axisymmetric" (``ngslimb.model.symmetry``).
+    fields : bool
+        Whether the scene has fields (a body of revolution runs without).
 
     Raises
     ------
@@ -190,15 +201,18 @@ def compose(numerics: Mapping, *, gamma_uses_s: bool = False, integrator=None, s
     integ = get_integrator(n["integrator"] if integrator is None else integrator)
     tension = TENSION.lookup(n["surface_tension"])
     motion = MOTIONS.lookup(n["motion"])
+    sym = symmetry_of(symmetry)
     reasons = (element.refuses(order, curved), tension.refuses(integ, gamma_uses_s, _EULER_STEPPERS),
-               motion.refuses(curved))
+               motion.refuses(curved), sym.refuses(tension=tension.name, motion=motion.name, skin=n["skin"],
+                                                   remesh=n["remesh"], fields=fields))
     for reason in reasons:
         if reason:
             raise ParameterError(reason)
     geometry = geometry_of(element.geometry_order(order, curved))
     maxh = None if n["maxh"] == "auto" else n["maxh"]
     mesh = MeshSettings(n_axis=n["n_axis"], maxh=maxh, geometry_order=geometry.order, curve=n["curvature"],
-                        whole_chords=element.whole_chords, split=element.split, passes=n["mesh_passes"])
+                        whole_chords=element.whole_chords, split=element.split, passes=n["mesh_passes"],
+                        symmetry=sym.name)
     for key in ("dt", "t_end"):
         if not (isinstance(n[key], (int, float)) and math.isfinite(n[key]) and n[key] > 0):
             raise ParameterError(f"numerics.{key} must be positive, got {n[key]!r}")
@@ -215,6 +229,7 @@ def compose(numerics: Mapping, *, gamma_uses_s: bool = False, integrator=None, s
         guards=guards_for(n),
         dt=float(n["dt"]), t_end=float(n["t_end"]),
         max_chord_change=chord_limit(n["max_chord_change"]), mesh_size=MESH_SIZES.lookup(n["mesh_size"]),
+        symmetry=sym,
     )
 
 

@@ -67,6 +67,7 @@ class RightHandSide:
         self.physics = physics
         self.curve = numerics.curve
         self.motion = numerics.motion
+        self.symmetry = numerics.symmetry
         self.sizing, self.graded = numerics.make_sizing(), numerics.mesh_size.graded
         self.mesher = numerics.make_mesher(self.sizing)
         self.solver = numerics.make_solver(physics)
@@ -137,13 +138,14 @@ class RightHandSide:
         self.mesher.new_step()
 
     def growth_integral(self, boundary: Boundary, domain, t: float) -> float:
-        """∫Ω S dx: S |Ω_h| for a constant S, else a quadrature on the state's mesh."""
+        """∫Ω S dx: S |Ω_h| for a constant S, else a quadrature on the state's mesh (|Ω| and ∫ over the
+        body: a volume for a body of revolution, ``ngslimb.model.symmetry``)."""
         ph = self.physics
         if ph.S_is_constant:
-            return ph.S * boundary.area
+            return ph.S * self.symmetry.measure(boundary.points)
         import ngsolve
 
         ph.time.Set(t)
         if ph.fields_read:
             ph.bind(domain)
-        return float(ngsolve.Integrate(ph.S_cf(), domain.mesh))
+        return float(ngsolve.Integrate(self.symmetry.integral(ph.S_cf()), domain.mesh))

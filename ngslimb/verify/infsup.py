@@ -101,7 +101,7 @@ def infsup_constant(domain, element: str = "mini", order: int | None = None, *, 
         B = _csr(b.mat, None, fv)
         Mp = _csr(m.mat).tocsc()
         if constrained:
-            corners = set(domain.vertex_of[[0, -1]].tolist())  # no multiplier at A0, AM (SPEC §3)
+            corners = set(domain.vertex_of[[domain.first, -1]].tolist())  # no multiplier at A0, AM (SPEC §3)
             fl = np.array([d for d in _free(L) if d not in corners], dtype=np.int64)
             C = _csr(c.mat, fl, fv)
             K = sps.bmat([[A, C.T], [C, None]], format="csc")

@@ -15,12 +15,14 @@ UM_H = Units(length=100.0, length_unit="µm", time=12.0, time_unit="h")
 @pytest.mark.parametrize("dimension, factor, label", [
     ("1", 1.0, ""), ("length", 100.0, "µm"), ("area", 1e4, "µm²"), ("time", 12.0, "h"),
     ("rate", 1 / 12, "1/h"), ("velocity", 100 / 12, "µm/h"), ("diffusivity", 1e4 / 12, "µm²/h"),
+    ("volume", 1e6, "µm³"),
 ])
 def test_each_dimension_converts_and_is_named(dimension, factor, label):
     assert UM_H.factor(dimension) == pytest.approx(factor, rel=1e-15)
     assert UM_H.label(dimension) == label
     assert UM_H.physical(3.0, dimension) == pytest.approx(3.0 * factor, rel=1e-15)
-    assert set(DIMENSIONS) == {"1", "length", "area", "time", "rate", "velocity", "diffusivity"}
+    assert set(DIMENSIONS) == {"1", "length", "area", "volume", "time", "rate", "velocity",
+                               "diffusivity"}
 
 
 def test_the_models_own_units_are_not_named():

@@ -60,7 +60,7 @@ def test_a_template_switches_between_a_traced_outline_and_a_starting_curve(name,
     (tmp_path / "mine.toml").write_text(switched)
     sc = nl.Scene.from_toml(tmp_path / "mine.toml")
     if name == "my_bud":
-        assert sc.shape == {"kind": "semicircle", "M": 64, "R0": 1.0}
+        assert sc.shape == {"kind": "semicircle", "M": 64, "R0": 1.0, "symmetry": "planar"}
     else:
         assert sc.shape["kind"] == "points" and sc.shape["resample"] and sc.shape["file"].endswith("bud.csv")
         assert sc.make_boundary().M == sc.shape["M"] == 64 and sc.warnings == []

@@ -1,0 +1,95 @@
+"""Runs of a bud of revolution (``shape.symmetry = "axisymmetric"``) through the scene, the loop and the outputs."""
+
+import json
+
+import numpy as np
+import pytest
+
+import ngslimb as nl
+from ngslimb.errors import ParameterError
+from ngslimb.model.symmetry import SYMMETRIES
+from ngslimb.verify.revolution import hemisphere_exact
+
+pytest.importorskip("ngsolve")
+
+AXI = SYMMETRIES["axisymmetric"]
+QUIET = {"vtk": False, "figures": [], "animation": False}
+
+
+def _hemisphere(M=16, dt=0.05, t_end=0.2, **numerics):
+    return nl.scenes.Scene("hemi", shape={"kind": "semicircle", "M": M, "R0": 1.0, "symmetry": "axisymmetric"},
+                           physics={"mu": 1.0, "S": 2.0, "gamma": 1.0},
+                           numerics={"dt": dt, "t_end": t_end, "tol_rel": 0.0, **numerics}, output=QUIET)
+
+
+@pytest.mark.parametrize("remesh", ["every-step", "when-needed"])
+def test_forward_euler_grows_the_hemisphere_by_one_plus_s_dt_over_three_each_step(remesh):
+    """(27) with v·ν = S R/3: R_N = R0 (1 + SΔt/3)^N, up to the velocity's error (1e-5 at M = 16)."""
+    res = nl.simulate(_hemisphere(remesh=remesh))
+    assert res.status == "finished"
+    P = res.final_boundary
+    R = np.hypot(*P.T)
+    assert np.abs(R - (1 + 2 * 0.05 / 3) ** 4).max() < 2e-4
+    np.testing.assert_array_equal(P[::-1] * (1, -1), P)  # the outline stays symmetric to the last bit
+    # |Ω| is the volume of revolution of the polygon.
+    assert res.area[-1] == AXI.measure(P)
+
+
+def test_the_volume_follows_the_growth_integral():
+    res = nl.simulate(_hemisphere(dt=0.01, integrator="rk4"))  # area_expected: the trapezoidal rule in time
+    assert abs(res.area[-1] - res.area_expected[-1]) / res.area[-1] < 1e-4
+    R = np.hypot(*res.final_boundary.T)
+    assert np.abs(R - float(hemisphere_exact(0.2)["R"])).max() < 1e-4
+
+
+def test_the_moving_mesh_moves_the_axis_with_the_tip():
+    res = nl.simulate(_hemisphere(remesh="when-needed"))
+    assert res.meshes == 1  # a uniform dilation is a similarity: the first mesh moves all the way
+
+
+def test_the_summary_reports_the_volume_and_the_hemispheres_exact_radius(tmp_path):
+    from conftest import run_cli
+
+    code, res = run_cli(["hemisphere", "--set", "numerics.t_end=0.1", "--set", "numerics.dt=0.05",
+                         "--set", "shape.M=16", "--set", "output.vtk=false", "--set", "output.figures=[\"area\"]",
+                         "--set", "output.animation=false"], tmp_path)
+    assert code == 0
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["volume"] == pytest.approx(res.area[-1])
+    assert s["volume_balance_rel"] < 1e-3
+    assert s["area"] == pytest.approx(nl.curve.boundary.Boundary(res.final_boundary).area)
+    assert s["area_expected"] is None
+    assert s["radius_exact"] == pytest.approx(float(hemisphere_exact(0.1)["R"]))
+    assert s["max_radial_error"] < 1e-3
+    assert (tmp_path / "area.png").exists()
+
+
+@pytest.mark.parametrize("shape, word", [
+    ({"kind": "semicircle", "M": 15}, "even M"),
+    ({"kind": "three-bumps", "M": 48}, "symmetric about the axis"),
+])
+def test_an_outline_that_is_no_section_of_revolution_is_refused_up_front(shape, word):
+    with pytest.raises(ParameterError, match=word):
+        nl.scenes.Scene("bad", shape={**shape, "symmetry": "axisymmetric"}, physics={"S": 2.0})
+
+
+@pytest.mark.parametrize("numerics, word", [
+    ({"surface_tension": "semi-implicit"}, "surface_tension"),
+    ({"motion": "flux"}, "motion"),
+])
+def test_options_without_a_weighted_form_are_refused_with_the_reason(numerics, word):
+    with pytest.raises(ParameterError, match=word):
+        _hemisphere(**numerics)
+
+
+def test_the_free_surface_hemisphere_grows_as_the_paper_skins():
+    a = nl.simulate(_hemisphere(t_end=0.1)).final_boundary
+    b = nl.simulate(_hemisphere(t_end=0.1, skin="free-surface")).final_boundary
+    assert np.abs(a - b).max() < 1e-4
+
+
+def test_the_built_in_scenes_of_revolution_compose():
+    for name in ("hemisphere", "tip-growth-3d"):
+        sc = nl.scenes.load(name)
+        assert sc.shape["symmetry"] == "axisymmetric"
+        assert sc.compose().symmetry.name == "axisymmetric"
