@@ -20,9 +20,10 @@ is not interpolated from step to step.
        ∫ c¹ φ J¹ + Δt ∫ (D G¹⁻ᵀ∇c¹·G¹⁻ᵀ∇φ + λ c¹ φ) J¹ = ∫ c⁰ φ J⁰ + Δt ∫ P φ J¹ + Δt ∫_∂Ω g φ |G¹ τ| ds,
 
    the terms c φ lumped (vertex quadrature: exact for the totals, and no undershoot next
-   to a source band). The sum over i (the φ_i add up to 1) is the discrete balance
-   d/dt ∫ c = ∫ (P − λc) + ∫_∂Ω g exactly; the boundary moves with the tissue, so the
-   advective flux through Γ1 ((v·ν − V_n) c) is zero. D, λ, P are taken at the moved
+   to a source band; for a bud of revolution, every integral weighted by 2π r
+   (``ngslimb.model.symmetry``), the consistent mass, which keeps the totals exact). The
+   sum over i (the φ_i add up to 1) is the discrete balance d/dt ∫ c = ∫ (P − λc) + ∫_∂Ω g
+   exactly; the boundary moves with the tissue, so the advective flux through Γ1 ((v·ν − V_n) c) is zero. D, λ, P are taken at the moved
    positions and t^{n+1}; the fields they read at state n (reactions linearised:
    λ(cⁿ) c^{n+1}). A field of ``form = "material"`` (a property of the tissue, dc/dt = …
    along v, no dilution) has ∫ c⁰ φ J¹ on the right: with D = λ = P = 0 its vertex values
@@ -150,10 +151,12 @@ class FieldSet:
         Wall time spent in field steps and carry-overs.
     """
 
-    def __init__(self, specs, time=None):
+    def __init__(self, specs, time=None, symmetry=None):
         import ngsolve as ng
 
         self.specs = tuple(specs)
+        # The body (ngslimb.model.symmetry): a bud of revolution weights every integral by 2π r.
+        self.symmetry = symmetry
         self.names = tuple(s.name for s in self.specs)
         self.time = ng.Parameter(0.0) if time is None else time
         self.domain = None
@@ -230,20 +233,26 @@ class FieldSet:
         return values
 
     def _map(self, disp):
-        """Grad, det and the GridFunction of the map X ↦ X + disp from the fields' mesh (P1)."""
+        """Grad, det and the GridFunction of the map X ↦ X + disp from the fields' mesh (P1); the det
+        times the body's density at the moved point (2π r for a bud of revolution)."""
         import ngsolve as ng
 
         gd = ng.GridFunction(ng.VectorH1(self.domain.mesh, order=1))
         gd.vec.FV().NumPy()[:] = np.concatenate([disp[:, 0], disp[:, 1]])
         G = ng.Id(2) + ng.Grad(gd)
-        return gd, G, ng.Det(G)
+        return gd, G, self._weighted(ng.Det(G), ng.y + gd[1])
+
+    def _weighted(self, cf, y):
+        """`cf` times the body's density at height `y` (itself for a planar body)."""
+        rho = None if self.symmetry is None else self.symmetry.density(y)
+        return cf if rho is None else cf * rho
 
     def totals(self) -> dict:
         """∫Ω c dx of each species, over the fields' mesh in its present position."""
         import ngsolve as ng
 
         with self.domain.in_place():
-            J = self._map(self.disp)[2] if self._moved() else 1.0
+            J = self._map(self.disp)[2] if self._moved() else self._weighted(1.0, ng.y)
             return {k: float(ng.Integrate(gf * J, self.domain.mesh)) for k, gf in self.values.items()}
 
     # -- one step -------------------------------------------------------------------------------
@@ -289,7 +298,8 @@ class FieldSet:
             Fit = ng.Inv(G1).trans
             nu = ng.specialcf.normal(2)
             tau = ng.CoefficientFunction((-nu[1], nu[0]))
-            stretch = ng.Norm(G1 * tau)  # ds of the moved boundary over ds of the fields' mesh
+            # ds of the moved boundary over ds of the fields' mesh (times 2π r for a bud of revolution)
+            stretch = self._weighted(ng.Norm(G1 * tau), ng.y + gd[1])
             leaves = {"x": ng.x + gd[0], "y": ng.y + gd[1], "t": self.time, **self.values}
             s = self._arc_length(dom, Y + dt * vel)
             new, totals = {}, {}
@@ -316,7 +326,8 @@ class FieldSet:
         if b.M != self.domain.boundary.M:
             return True
         Y = self.positions()
-        drift = np.abs(Y[self.domain.vertex_of] - b.points).max() / b.chords.mean()
+        on = self.domain.meshed  # the points on the mesh (the meridian half of a bud of revolution)
+        drift = np.abs(Y[self.domain.vertex_of[on]] - b.points[on]).max() / b.chords.mean()
         angle, area = triangle_quality(Y, self.domain.triangles())
         return bool(drift > self.DRIFT or angle.min() < 0.5 * self._angle0 or area.min() <= 0)
 
@@ -335,6 +346,10 @@ class FieldSet:
         # The mass terms lumped (vertex quadrature, exact for the P1 totals ∫ c J): no
         # undershoot below zero next to a source band on a coarse mesh.
         lumped = ng.dx(intrules={ng.TRIG: ng.IntegrationRule([(0, 0), (1, 0), (0, 1)], [1 / 6] * 3)})
+        if self.symmetry is not None and self.symmetry.weighted:
+            # Weighted by 2π r the vertex rule is no longer exact for the totals ∫ c J (quadratic per
+            # triangle) and would break their balance: the consistent mass keeps it.
+            lumped = ng.dx
         a = ng.BilinearForm(fes, symmetric=True)
         a += (c * phi + dt * lam * c * phi) * J * lumped
         if not (isinstance(spec.D, float) and spec.D == 0.0):
@@ -368,6 +383,7 @@ class FieldSet:
     def _arc_length(self, dom, Y):
         """The normalised arc length s along Γ1 of the fields' mesh at positions Y (a P1 GridFunction)."""
         A = Y[dom.vertex_of]
+        A[dom.mirrored, 1] *= -1.0  # the mirror half of a bud of revolution
         arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(A, axis=0).T))])
         return self._gf(dom, dom.chord_interpolant(arc / arc[-1]))
 
@@ -413,11 +429,11 @@ class FieldSet:
         worst = 0.0
         values = {}
         with new_domain.in_place():
-            area = float(ng.Integrate(ng.CoefficientFunction(1.0), new_domain.mesh))
+            area = float(ng.Integrate(self._weighted(ng.CoefficientFunction(1.0), ng.y), new_domain.mesh))
             for name, vec in new.items():
                 vals, _ = transfer_p1(Y, tri, vec, Z)
                 g = self._gf(new_domain, vals)
-                m = float(ng.Integrate(g, new_domain.mesh))
+                m = float(ng.Integrate(self._weighted(g, ng.y), new_domain.mesh))
                 target = totals[name]
                 scale = max(abs(target), abs(m))
                 worst = max(worst, abs(m - target) / scale if scale > 0 else 0.0)

@@ -145,7 +145,7 @@ class StokesSolver:
         self.skin = SKINS.lookup(skin)
         self.wall = BODY_WALLS.lookup(physics.body_wall)
         self.symmetry = symmetry_of(symmetry)
-        reason = self.symmetry.refuses(tension=self.tension.name, skin=self.skin.name)
+        reason = self.symmetry.refuses(tension=self.tension.name)
         if reason:
             raise ParameterError(reason)
         reason = self.wall.refuses(physics.base_rate)

@@ -97,6 +97,10 @@ class Symmetry:
         """The integrand over the mesh whose integral is ∫Ω cf over the body (a volume for a body of revolution)."""
         return cf
 
+    def density(self, y):
+        """The body's measure per unit area of the section at height `y` (a CF): None (1) for a planar body."""
+        return None
+
     # -- the weak form (NGSolve CoefficientFunctions) ----------------------------------
     def weigh(self, cf):
         """The integrand `cf` times the measure's weight (1, or r = y)."""
@@ -121,8 +125,7 @@ class Symmetry:
         return kappa_cf
 
     # -- what it runs with -------------------------------------------------------------
-    def refuses(self, *, tension: str = "explicit", motion: str = "nodal", skin: str = "paper",
-                remesh: str = "every-step", fields: bool = False) -> str | None:
+    def refuses(self, *, tension: str = "explicit", motion: str = "nodal") -> str | None:
         """Why this body cannot run with these options (the values of their scene keys), or None."""
         return None
 
@@ -218,6 +221,9 @@ class Axisymmetric(Symmetry):
 
         return 2 * math.pi * ng.y * cf
 
+    def density(self, y):
+        return 2 * math.pi * y
+
     def weigh(self, cf):
         import ngsolve as ng
 
@@ -249,16 +255,13 @@ class Axisymmetric(Symmetry):
         # term ∫ γκ (w·ν) r ds leaves γ ν_y (w·ν): bounded up to the axis.
         return kappa_cf + normal_cf[1] / ng.y
 
-    def refuses(self, *, tension="explicit", motion="nodal", skin="paper", remesh="every-step", fields=False):
+    def refuses(self, *, tension="explicit", motion="nodal"):
         if tension != "explicit":
             return (f"shape.symmetry = \"axisymmetric\" runs with numerics.surface_tension = \"explicit\" only: "
                     f"the {tension} form is written for a planar Γ1 (its surface gradient lacks the azimuthal part)")
         if motion != "nodal":
             return (f"shape.symmetry = \"axisymmetric\" runs with numerics.motion = \"nodal\" only: the {motion} "
                     "motion balances the polygon's area, not the volume of revolution")
-        if fields:
-            return ("shape.symmetry = \"axisymmetric\" runs without [fields]: their transport on the tissue's mesh "
-                    "is not weighted by r")
         return None
 
 

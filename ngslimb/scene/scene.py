@@ -154,7 +154,7 @@ class Scene:
         if reason:
             raise ParameterError(reason)
         object.__setattr__(self, "_numerics", compose(self.numerics, gamma_uses_s=info.gamma_uses_s,
-                                                      symmetry=self.shape["symmetry"], fields=bool(specs)))
+                                                      symmetry=self.shape["symmetry"]))
         # numerics.estimate, preset and time_limit drive runs above the loop (ngslimb.accuracy): checked here.
         ESTIMATES.lookup(self.numerics["estimate"])
         PRESETS.lookup(self.numerics["preset"])
@@ -214,7 +214,7 @@ class Scene:
         if integrator is None and solver is None:
             return self._numerics
         return compose(self.numerics, gamma_uses_s=self._physics_info.gamma_uses_s, integrator=integrator,
-                       solver=solver, symmetry=self.shape["symmetry"], fields=bool(self._field_specs))
+                       solver=solver, symmetry=self.shape["symmetry"])
 
     # -- derived objects -------------------------------------------------------------
     def make_boundary(self) -> Boundary:
@@ -273,7 +273,7 @@ class Scene:
         """The run's :class:`~ngslimb.fem.fields.FieldSet` (None without fields), attached to `physics`."""
         if not self._field_specs:
             return None
-        fs = FieldSet(self._field_specs)
+        fs = FieldSet(self._field_specs, symmetry=SYMMETRIES[self.shape["symmetry"]])
         if physics is not None:
             physics.attach(fs)
         return fs

@@ -80,8 +80,7 @@ def valid(scene, values: dict) -> str | None:
             unknown = set(n) - set(scene.numerics)
             if unknown:
                 scene.with_values(values)  # names the key
-            compose(n, gamma_uses_s=scene.physics_info.gamma_uses_s, symmetry=scene.shape["symmetry"],
-                    fields=bool(scene.fields))
+            compose(n, gamma_uses_s=scene.physics_info.gamma_uses_s, symmetry=scene.shape["symmetry"])
         else:
             scene.with_values(values)
     except ParameterError as exc:

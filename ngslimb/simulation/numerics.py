@@ -168,8 +168,8 @@ class Numerics:
                 + ("" if self.skin.name == "paper" else f", {self.skin.name} skin"))
 
 
-def compose(numerics: Mapping, *, gamma_uses_s: bool = False, integrator=None, solver=None, symmetry="planar",
-            fields: bool = False) -> Numerics:
+def compose(numerics: Mapping, *, gamma_uses_s: bool = False, integrator=None, solver=None,
+            symmetry="planar") -> Numerics:
     """The :class:`Numerics` of a scene's numerics section, checked.
 
     Parameters
@@ -184,8 +184,6 @@ def compose(numerics: Mapping, *, gamma_uses_s: bool = False, integrator=None, s
         Overrides ``numerics.inverse`` (``ngslimb.fem.inverse.linear_solver``).
     symmetry : str
         ``shape.symmetry``: "planar" or "axisymmetric" (``ngslimb.model.symmetry``).
-    fields : bool
-        Whether the scene has fields (a body of revolution runs without).
 
     Raises
     ------
@@ -203,8 +201,7 @@ def compose(numerics: Mapping, *, gamma_uses_s: bool = False, integrator=None, s
     motion = MOTIONS.lookup(n["motion"])
     sym = symmetry_of(symmetry)
     reasons = (element.refuses(order, curved), tension.refuses(integ, gamma_uses_s, _EULER_STEPPERS),
-               motion.refuses(curved), sym.refuses(tension=tension.name, motion=motion.name, skin=n["skin"],
-                                                   remesh=n["remesh"], fields=fields))
+               motion.refuses(curved), sym.refuses(tension=tension.name, motion=motion.name))
     for reason in reasons:
         if reason:
             raise ParameterError(reason)

@@ -87,7 +87,6 @@ def test_the_meridian_is_closed_by_the_wall_and_the_axis():
 @pytest.mark.parametrize("options, word", [
     (dict(tension="semi-implicit"), "surface_tension"),
     (dict(motion="flux"), "motion"),
-    (dict(fields=True), "fields"),
 ])
 def test_a_body_of_revolution_refuses_what_has_no_weighted_form(options, word):
     assert word in AXI.refuses(**options)

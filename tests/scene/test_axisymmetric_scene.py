@@ -93,3 +93,25 @@ def test_the_built_in_scenes_of_revolution_compose():
         sc = nl.scenes.load(name)
         assert sc.shape["symmetry"] == "axisymmetric"
         assert sc.compose().symmetry.name == "axisymmetric"
+
+
+def test_a_field_fed_through_the_skin_gains_the_flux_times_the_surface_of_revolution():
+    """d/dt ∫ c dV = ∫Γ1 g dA: with g = 1 on a resting hemisphere, 0.1 × the polygon's lateral area."""
+    sc = nl.scenes.Scene("f", shape={"kind": "semicircle", "M": 16, "R0": 1.0, "symmetry": "axisymmetric"},
+                         physics={"mu": 1.0, "S": 0.0, "gamma": 1.0},
+                         numerics={"dt": 0.02, "t_end": 0.1, "tol_rel": 0.0},
+                         fields={"c": {"D": 1.0, "gamma1": {"flux": 1.0}}}, output=QUIET)
+    res = nl.simulate(sc)
+    U = res.final_boundary[8:]
+    lateral = np.pi * np.sum((U[:-1, 1] + U[1:, 1]) * np.linalg.norm(np.diff(U, axis=0), axis=1))
+    assert res.diagnostics["total_c"][-1] == pytest.approx(0.1 * lateral, rel=1e-6)
+    assert res.diagnostics["total_c"][-1] > 1.9 * 0.1 * np.pi  # a surface of revolution, not a curve's length π
+
+
+def test_the_aer_scene_runs_as_a_bud_of_revolution():
+    sc = nl.scenes.load("aer-outgrowth").with_values({"shape.symmetry": "axisymmetric", "numerics.t_end": 0.02,
+                                                       "numerics.dt": 0.01, "output.vtk": False,
+                                                       "output.figures": [], "output.animation": False})
+    res = nl.simulate(sc)
+    assert res.status == "finished"
+    assert res.diagnostics["total_fgf"][-1] > 0
