@@ -23,11 +23,11 @@ is not interpolated from step to step.
    to a source band; for a bud of revolution, every integral weighted by 2π r
    (``ngslimb.model.symmetry``), the consistent mass, which keeps the totals exact). The
    sum over i (the φ_i add up to 1) is the discrete balance d/dt ∫ c = ∫ (P − λc) + ∫_∂Ω g
-   exactly; the boundary moves with the tissue, so the advective flux through Γ1
-   ((v·ν − V_n) c) is zero. D, λ, P are taken at the moved positions and t^{n+1}; the fields they read at state n (reactions linearised:
-   λ(cⁿ) c^{n+1}). A field of ``form = "material"`` (a property of the tissue, dc/dt = …
-   along v, no dilution) has ∫ c⁰ φ J¹ on the right: with D = λ = P = 0 its vertex values
-   never change.
+   exactly; the boundary moves with the tissue, so the advective flux through Γ1 ((v·ν −
+   V_n) c) is zero. D, λ, P are taken at the moved positions and t^{n+1}; the fields they
+   read at state n (reactions linearised: λ(cⁿ) c^{n+1}). A field of ``form = "material"``
+   (a property of the tissue, dc/dt = … along v, no dilution) has ∫ c⁰ φ J¹ on the right:
+   with D = λ = P = 0 its vertex values never change.
 2. **The state's mesh.** The Stokes solve of a state reads the fields interpolated onto
    its mesh (:meth:`FieldSet.values_on`); that copy is never stepped, so the
    interpolation does not accumulate.
