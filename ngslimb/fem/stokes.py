@@ -195,7 +195,7 @@ class StokesSolver:
         a += sym.weigh(self.skin.volume(mu, v, w, sym) - sym.div(w) * p - sym.div(v) * q) * ng.dx
         if self.skin.multiplier:
             a += sym.weigh(mu * (cross(w) * om + cross(v) * lam)) * ng.ds("gamma1")
-        self.tension.bilinear(a, sp, self.physics, self._dt)
+        self.tension.bilinear(a, sp, self.physics, self._dt, sym)
         return a
 
     def _linear(self, sp: Spaces, kappa_cf, s_gf=None):
@@ -221,7 +221,7 @@ class StokesSolver:
         if g is not None or skin is not None:
             L += sym.weigh((-skin if g is None else g if skin is None else g - skin) * (w * nu)) * ng.ds("gamma1")
         self.skin.volume_growth(L, w, mu, S, sym)
-        self.tension.linear(L, sp, ph, kappa_cf, s_gf)  # (24), the rest of a surface-tension treatment
+        self.tension.linear(L, sp, ph, kappa_cf, s_gf, sym)  # (24), the rest of a surface-tension treatment
         L += sym.weigh(-S * q) * ng.dx  # (25)
         return L
 

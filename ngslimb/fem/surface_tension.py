@@ -10,7 +10,9 @@ weakly as the surface tension of the boundary at the new position x = xⁿ + Δt
 whose first term at xⁿ + Δt v adds γ Δt ∫Γ1 ∇Γv : ∇Γw ds to the matrix. The corner
 terms vanish for this geometry: at A0 and AM w1 = 0 (w ∈ W) and the tangent is
 horizontal (Γ1 meets the axis at a right angle, (13)); dropping them imposes (13)
-weakly on the polygon. Then ∇Γx = I − ν⊗ν and ∇Γx : ∇Γw = divΓ w. The curvature
+weakly on the polygon. On a surface of revolution (``ngslimb.model.symmetry``) every
+integral is weighted by r = y, divΓ w gains w2/y and ∇Γv : ∇Γw gains v2 w2 / y² (the
+azimuthal direction); the tip's corner term has r = 0. Then ∇Γx = I − ν⊗ν and ∇Γx : ∇Γw = divΓ w. The curvature
 comes from the (curved) mesh itself, so neither ``kappa_at`` nor the curve's κ
 enter. A solve is then a linearly implicit Euler step of size Δt: integrators that
 are built from such steps (``euler`` and the extrapolation schemes) take it.
@@ -48,7 +50,7 @@ class SurfaceTension:
         """
         return None
 
-    def bilinear(self, a, sp, physics, dt) -> None:
+    def bilinear(self, a, sp, physics, dt, symmetry) -> None:
         """Add the treatment's matrix terms to the BilinearForm `a` (`dt`: an ngsolve.Parameter)."""
 
     def normal_pressure(self, physics, kappa_cf, s_gf):
@@ -58,7 +60,7 @@ class SurfaceTension:
         """
         return None
 
-    def linear(self, L, sp, physics, kappa_cf, s_gf) -> None:
+    def linear(self, L, sp, physics, kappa_cf, s_gf, symmetry) -> None:
         """Add the treatment's other right-hand-side terms to the LinearForm `L`."""
 
     def __repr__(self) -> str:
@@ -91,23 +93,30 @@ class SemiImplicit(SurfaceTension):
                     f"losing their order: use one of {ok}")
         return None
 
-    def bilinear(self, a, sp, physics, dt):
+    def bilinear(self, a, sp, physics, dt, symmetry):
         import ngsolve as ng
 
         (v, _, _), (w, _, _) = sp.X.TnT()
-        a += physics.gamma_cf() * dt * ng.InnerProduct(ng.Grad(v).Trace(), ng.Grad(w).Trace()) * ng.ds("gamma1")
+        grads = ng.InnerProduct(ng.Grad(v).Trace(), ng.Grad(w).Trace())
+        hoop = symmetry.hoop(v, w)  # a surface of revolution: ∇Γv:∇Γw gains (v2/y)(w2/y)
+        grads = grads if hoop is None else grads + hoop
+        a += symmetry.weigh(physics.gamma_cf() * dt * grads) * ng.ds("gamma1")
 
-    def linear(self, L, sp, physics, kappa_cf, s_gf):
+    def linear(self, L, sp, physics, kappa_cf, s_gf, symmetry):
         import ngsolve as ng
 
         w = sp.X.TestFunction()[0]
         nu = ng.specialcf.normal(2)
         gamma = physics.gamma_cf()
-        L += -gamma * ng.Trace(ng.Grad(w).Trace()) * ng.ds("gamma1")  # −∫ γ ∇Γxⁿ : ∇Γw = −∫ γ divΓ w
+        div = ng.Trace(ng.Grad(w).Trace())
+        hoop = symmetry.azimuthal(w)  # divΓ w of a surface of revolution gains w2/y
+        div = div if hoop is None else div + hoop
+        L += symmetry.weigh(-gamma * div) * ng.ds("gamma1")  # −∫ γ ∇Γxⁿ : ∇Γw = −∫ γ divΓ w
         if not isinstance(gamma, (int, float)):
             gcf = ng.CoefficientFunction(gamma)
             grad_g = ng.CoefficientFunction((gcf.Diff(ng.x), gcf.Diff(ng.y)))
-            L += -(w * grad_g - (w * nu) * (grad_g * nu)) * ng.ds("gamma1")  # −∫ w·∇Γγ, the tangential part
+            # −∫ w·∇Γγ, the tangential part
+            L += symmetry.weigh(-(w * grad_g - (w * nu) * (grad_g * nu))) * ng.ds("gamma1")
 
 
 #: Surface-tension treatments by name (``numerics.surface_tension``).

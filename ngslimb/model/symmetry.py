@@ -106,15 +106,21 @@ class Symmetry:
         """The integrand `cf` times the measure's weight (1, or r = y)."""
         return cf
 
+    def azimuthal(self, v):
+        """The azimuthal strain ε_θθ = v2/y of a body of revolution, or None."""
+        return None
+
     def div(self, v):
         """∇·v of the body (the 2D divergence, plus v2/y for a body of revolution)."""
         import ngsolve as ng
 
-        return ng.div(v)
+        e = self.azimuthal(v)
+        return ng.div(v) if e is None else ng.div(v) + e
 
     def hoop(self, v, w):
-        """The azimuthal part of ε(v):ε(w), or None."""
-        return None
+        """The azimuthal part ε_θθ(v) ε_θθ(w) of ε(v):ε(w) (and of ∇Γv:∇Γw on Γ1), or None."""
+        ev, ew = self.azimuthal(v), self.azimuthal(w)
+        return None if ev is None else ev * ew
 
     def kappa(self, kappa: np.ndarray, points: np.ndarray, normal: np.ndarray) -> np.ndarray:
         """The curvature in p = γκ at the points from the outline's own κ and normals ν (shape (M + 1,))."""
@@ -229,15 +235,10 @@ class Axisymmetric(Symmetry):
 
         return cf * ng.y
 
-    def div(self, v):
+    def azimuthal(self, v):
         import ngsolve as ng
 
-        return ng.div(v) + v[1] / ng.y
-
-    def hoop(self, v, w):
-        import ngsolve as ng
-
-        return v[1] * w[1] / (ng.y * ng.y)
+        return v[1] / ng.y
 
     def kappa(self, kappa, points, normal):
         k = np.array(kappa, dtype=float)
@@ -256,9 +257,6 @@ class Axisymmetric(Symmetry):
         return kappa_cf + normal_cf[1] / ng.y
 
     def refuses(self, *, tension="explicit", motion="nodal"):
-        if tension != "explicit":
-            return (f"shape.symmetry = \"axisymmetric\" runs with numerics.surface_tension = \"explicit\" only: "
-                    f"the {tension} form is written for a planar Γ1 (its surface gradient lacks the azimuthal part)")
         if motion != "nodal":
             return (f"shape.symmetry = \"axisymmetric\" runs with numerics.motion = \"nodal\" only: the {motion} "
                     "motion balances the polygon's area, not the volume of revolution")

@@ -96,12 +96,23 @@ def test_a_planar_manufactured_solution_does_not_solve_the_weighted_problem():
     assert e > 1e-2
 
 
-@pytest.mark.parametrize("options, word", [
-    (dict(surface_tension="semi-implicit"), "surface_tension"),
-])
-def test_the_solver_refuses_what_it_has_no_weighted_form_for(options, word):
-    with pytest.raises(ParameterError, match=word):
-        StokesSolver(Physics(mu=1, S=2, gamma=1), symmetry="axisymmetric", **options)
+@pytest.mark.parametrize("skin", ["paper", "free-surface"])
+def test_the_semi_implicit_tension_of_a_surface_of_revolution_relaxes_the_l2_mode_at_its_rate(skin):
+    """Bänsch's form with the azimuthal terms: as Δt → 0 its rate is Lamb's, as the explicit one's."""
+    from ngslimb.verify.revolution import sphere_mode_rate
+
+    # ε = 1e-3: the two solves' meshes may differ, and the mesh's own curvature would make a smaller ε's
+    # difference quotient read that difference (the rates then sit O(ε) from Lamb's).
+    explicit = _mode_rate(64, 2, skin, eps=1e-3)
+    implicit = _mode_rate(64, 2, skin, eps=1e-3, surface_tension="semi-implicit", dt=1e-9)
+    exact = sphere_mode_rate(2, skin)
+    assert abs(implicit - exact) < 5e-3 * exact
+    assert abs(explicit - exact) < 5e-3 * exact
+
+
+def test_the_solver_refuses_a_bad_symmetry_by_name():
+    with pytest.raises(ParameterError, match="shape.symmetry"):
+        StokesSolver(Physics(mu=1, S=2, gamma=1), symmetry="spherical")
 
 
 def _mode_rate(M, ell, skin, eps=1e-6, **options):
@@ -110,6 +121,7 @@ def _mode_rate(M, ell, skin, eps=1e-6, **options):
 
     curve = options.pop("curvature", "quintic")
     geo = options.pop("geometry_order", 1)
+    dt = options.pop("dt", None)  # the step of a semi-implicit surface tension
     rates = []
     for e in (0.0, eps):
         b = SYMMETRIES["axisymmetric"].symmetrized(
@@ -117,7 +129,7 @@ def _mode_rate(M, ell, skin, eps=1e-6, **options):
         dom = mesh_domain(b, MeshSettings(symmetry="axisymmetric", geometry_order=geo, curve=curve,
                                           n_axis=max(4, round(20 * M / 32))))
         sol = StokesSolver(Physics(mu=1, S=0, gamma=1), skin=skin, symmetry="axisymmetric", **options).solve(
-            dom, curve=b.curve(curve))
+            dom, curve=b.curve(curve), dt=dt)
         rates.append(legendre_amplitude(b.points, sol.normal_velocity(b.curve(curve).normal), ell))
     return (rates[0] - rates[1]) / eps
 

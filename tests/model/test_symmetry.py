@@ -84,14 +84,10 @@ def test_the_meridian_is_closed_by_the_wall_and_the_axis():
     assert name == "gamma2" and len(line) == 21
 
 
-@pytest.mark.parametrize("options, word", [
-    (dict(tension="semi-implicit"), "surface_tension"),
-    (dict(motion="flux"), "motion"),
-])
-def test_a_body_of_revolution_refuses_what_has_no_weighted_form(options, word):
-    assert word in AXI.refuses(**options)
-    assert PLANAR.refuses(**options) is None
-    assert AXI.refuses() is None
+def test_a_body_of_revolution_refuses_the_flux_motion_with_the_reason():
+    assert "volume of revolution" in AXI.refuses(motion="flux")
+    assert PLANAR.refuses(motion="flux") is None
+    assert AXI.refuses(tension="semi-implicit") is None
 
 
 def test_an_unknown_symmetry_is_named():

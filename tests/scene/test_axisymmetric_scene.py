@@ -73,13 +73,20 @@ def test_an_outline_that_is_no_section_of_revolution_is_refused_up_front(shape, 
         nl.scenes.Scene("bad", shape={**shape, "symmetry": "axisymmetric"}, physics={"S": 2.0})
 
 
-@pytest.mark.parametrize("numerics, word", [
-    ({"surface_tension": "semi-implicit"}, "surface_tension"),
-    ({"motion": "flux"}, "motion"),
-])
-def test_options_without_a_weighted_form_are_refused_with_the_reason(numerics, word):
-    with pytest.raises(ParameterError, match=word):
-        _hemisphere(**numerics)
+def test_the_flux_motion_is_refused_with_the_reason():
+    with pytest.raises(ParameterError, match="numerics.motion"):
+        _hemisphere(motion="flux")
+
+
+def test_the_semi_implicit_hemisphere_converges_to_the_explicit_one():
+    """The mesh's own curvature (first order in space at the wall, where (13) holds weakly): the two runs'
+    distance falls at least linearly in h (measured 1.8e-3, 8.2e-4, 2.9e-4 at M = 16, 32, 64)."""
+    gap = []
+    for M in (16, 32):
+        a = nl.simulate(_hemisphere(M=M, t_end=0.1)).final_boundary
+        b = nl.simulate(_hemisphere(M=M, t_end=0.1, surface_tension="semi-implicit")).final_boundary
+        gap.append(np.abs(a - b).max())
+    assert gap[1] < 0.55 * gap[0] and gap[0] < 3e-3
 
 
 def test_the_free_surface_hemisphere_grows_as_the_paper_skins():
