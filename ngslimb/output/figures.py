@@ -22,8 +22,8 @@ from ..simulation.state import solve_state
 from ..verify.observed import SavedStates
 from .boundaries import read_boundaries, unpad
 from .diagnostics import CSV_NAME, read_diagnostics
-from .plotting import (animate_boundaries, in_units, plot_area, plot_boundaries, plot_mesh, plot_observed, plot_scalar,
-                       plot_velocity)
+from .plotting import (animate_boundaries, in_units, plot_area, plot_boundaries, plot_mesh, plot_observed,
+                       plot_revolution, plot_scalar, plot_velocity)
 
 __all__ = ["GIF_NAME", "write_figures", "redraw", "check_figures", "fields_figure"]
 
@@ -115,6 +115,14 @@ def _observed_png(path, history, curve="spline", states=None, **_):
     return _save(fig, path)
 
 
+def _revolution_png(path, history, curve="spline", states=None, **_):
+    scene = states.scene if states is not None else None
+    if scene is None or not SYMMETRIES[scene.shape["symmetry"]].weighted:
+        return None  # a planar bud: its outline is the whole of it
+    idx = _spread(len(history["t"]), 3)
+    return _save(plot_revolution(history, times=history["t"][idx], curve=curve), path)
+
+
 def _area_png(path, history, diagnostics=None, measure="area", **_):
     if diagnostics is None or not len(diagnostics.get("t", ())):
         log.info("no diagnostics: %s not drawn", path.name)
@@ -161,7 +169,7 @@ def _velocity_png(path, history, states=None, velocity_times=None, **_):
 
 
 _DRAW = {"boundary": _boundary_png, "mesh": _mesh_png, "velocity": _velocity_png, "area": _area_png,
-         "observed": _observed_png}
+         "observed": _observed_png, "revolution": _revolution_png}
 
 
 def fields_figure(path, history, frame, scene) -> Path:
@@ -230,6 +238,8 @@ def write_figures(out_dir, history: dict, diagnostics: dict | None = None, scene
     figures = check_figures(figures)
     if figures and "observed" not in figures and scene is not None and scene.observed() is not None:
         figures += ("observed",)  # a run given observations shows them
+    if figures and "revolution" not in figures and scene is not None and SYMMETRIES[scene.shape["symmetry"]].weighted:
+        figures += ("revolution",)  # a bud of revolution is shown as the body too
     history = {k: np.asarray(history[k]) for k in ("t", "step", "points")}
     if len(history["t"]) == 0:
         log.warning("no saved boundary in %s: no figures", out)

@@ -295,6 +295,55 @@ def plot_velocity(solution, ax=None, scale: float = 0.2):
     return ax
 
 
+def plot_revolution(result_or_arrays, times=None, fig=None, curve: str | None = "spline", n_theta: int = 48):
+    """Draw a bud of revolution (``shape.symmetry = "axisymmetric"``) as a surface, one 3D panel per time.
+
+    The meridian outline Γ1, upper half, turned about the axis y = 0 (the x axis), with
+    the section z = 0 drawn on it; the body wall is the plane x = 0.
+
+    Parameters
+    ----------
+    result_or_arrays : Result or dict
+        As for :func:`plot_boundaries`.
+    times : sequence of float, optional
+        Times to draw (the nearest saved states); default the first, middle and last.
+    fig : matplotlib.figure.Figure, optional
+        Where to draw (default a new Figure, no pyplot).
+    curve : str or None
+        The boundary representation the outline follows (None: the polygon).
+    n_theta : int
+        Azimuthal samples of the surface.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from matplotlib.figure import Figure
+
+    t, step, points = _history(result_or_arrays)
+    ks = _select(t, step, None, times)
+    fig = fig if fig is not None else Figure(figsize=(4.2 * len(ks), 4.2), layout="constrained")
+    theta = np.linspace(0.0, 2 * np.pi, n_theta + 1)
+    reach = max(float(np.nanmax(np.abs(points[k]))) for k in ks)
+    for j, k in enumerate(ks):
+        ax = fig.add_subplot(1, len(ks), j + 1, projection="3d")
+        P = points[k][np.isfinite(points[k][:, 0])]
+        line = _sampled(P, curve)
+        U = line[line[:, 1] >= 0]  # the upper half, tip to wall
+        X = np.repeat(U[:, :1], len(theta), axis=1)
+        Y = U[:, 1:] * np.cos(theta)[None, :]
+        Z = U[:, 1:] * np.sin(theta)[None, :]
+        ax.plot_surface(X, Y, Z, color="#9ecae1", alpha=0.55, linewidth=0.2, edgecolor="#3182bd", shade=True,
+                        rstride=max(1, len(U) // 16), cstride=max(1, n_theta // 24))
+        ax.plot(line[:, 0], line[:, 1], 0 * line[:, 0], color="k", lw=1.2)  # the meridian section z = 0
+        ax.set_xlim(0, reach), ax.set_ylim(-reach, reach), ax.set_zlim(-reach, reach)
+        ax.set_box_aspect((1, 2, 2))
+        ax.set_xlabel("x"), ax.set_ylabel("y"), ax.set_zlabel("z")
+        ax.view_init(elev=20, azim=-60)
+        ax.set_title(f"t = {t[k]:.4g}", fontsize=10)
+    return fig
+
+
 def plot_area(result, ax=None, measure: str = "area"):
     """Draw the area |Ω_h| of each step (the volume of a bud of revolution) and what mass balance predicts.
 

@@ -47,7 +47,9 @@ BUILTIN = {
         numerics={"dt": 5e-3, "t_end": 0.5, "n_axis": 20},
     ),
     # tip-growth as a bud of revolution: the growth near the tip (1, 0) and the weaker skin
-    # there, on the hemisphere.
+    # there, on the hemisphere. Δt half the planar one's: MINI leaves a small ripple at the tip
+    # (on the axis, where the weight r vanishes), which the wave guard reads as growing at
+    # 2e-3 (docs/results/axisymmetric.md).
     "tip-growth-3d": dict(
         shape={"kind": "semicircle", "M": 48, "R0": 1.0, "symmetry": "axisymmetric"},
         physics={
@@ -55,7 +57,7 @@ BUILTIN = {
             "S": "0.4 + 4*exp(-((x-1)**2 + y**2)/0.15)",
             "gamma": "1 - 0.6*exp(-((s-0.5)/0.15)**2)",
         },
-        numerics={"dt": 2e-3, "t_end": 0.4, "n_axis": 20},
+        numerics={"dt": 1e-3, "t_end": 0.4, "n_axis": 20},
     ),
     # Fields (ngslimb.fem.fields): an FGF-like signal fed through the skin at the tip (the AER,
     # a band around s = 0.5), diffusing and decaying (length sqrt(D/decay) ≈ 0.55), and

@@ -77,7 +77,7 @@ NUMERICS = {
 }
 
 
-FIGURES = ("boundary", "mesh", "velocity", "area", "observed")
+FIGURES = ("boundary", "mesh", "velocity", "area", "observed", "revolution")
 
 
 OUTPUT = {

@@ -61,7 +61,7 @@ def test_the_summary_reports_the_volume_and_the_hemispheres_exact_radius(tmp_pat
     assert s["area_expected"] is None
     assert s["radius_exact"] == pytest.approx(float(hemisphere_exact(0.1)["R"]))
     assert s["max_radial_error"] < 1e-3
-    assert (tmp_path / "area.png").exists()
+    assert (tmp_path / "area.png").exists() and (tmp_path / "revolution.png").exists()  # the body, drawn too
 
 
 @pytest.mark.parametrize("shape, word", [
