@@ -122,3 +122,21 @@ def test_the_aer_scene_runs_as_a_bud_of_revolution():
     res = nl.simulate(sc)
     assert res.status == "finished"
     assert res.diagnostics["total_fgf"][-1] > 0
+
+
+def test_a_stiff_rod_carried_by_the_tissue_runs_as_a_bud_of_revolution():
+    """A variable μ read from a material field: the curl–div form's extra terms, weighted."""
+    sc = nl.scenes.load("condensation").with_values({"shape.symmetry": "axisymmetric", "numerics.t_end": 0.02,
+                                                      "numerics.dt": 0.01, "output.vtk": False,
+                                                      "output.figures": [], "output.animation": False})
+    res = nl.simulate(sc)
+    assert res.status == "finished"
+    soft = nl.simulate(sc.with_values({"physics.mu": 1.0})).final_boundary
+    assert np.abs(res.final_boundary - soft).max() > 1e-7  # the rod changes the flow (9.4e-7 by t = 0.02)
+
+
+def test_a_sweep_runs_buds_of_revolution():
+    res = nl.sweep("hemisphere", {"shape.M": [8, 16]}, values={"numerics.t_end": 0.01, "numerics.tol_rel": 0.0},
+                   workers=0)
+    assert [r["status"] for r in res.rows] == ["finished", "finished"]
+    assert all(r["area"] > 0 for r in res.rows)
