@@ -11,7 +11,8 @@ Prints the tables of ``docs/results/axisymmetric.md``:
    κ at the quadrature points at M = 64;
 3. the hemisphere and the planar semicircle, the same numerics (M = 32, Euler, Δt = 5e-3 to
    t = 0.5): the end radius against its exact value and the cost of a step by phase;
-4. tip-growth as a planar bud and as a bud of revolution (Δt = 1e-3 to t = 0.4): the tip,
+4. the hemisphere's ms per step against its unknowns, M = 32 … 256, and the fitted exponent;
+5. tip-growth as a planar bud and as a bud of revolution (Δt = 1e-3 to t = 0.4): the tip,
    the base and the aspect ratio reached.
 
 Run ``python benchmarks/axisymmetric.py`` (about a minute).
@@ -115,6 +116,24 @@ def cost() -> str:
                            "vertices/triangles", "|Ω| at t = 0.5", "balance"], rows)
 
 
+def scaling() -> str:
+    """ms per step of the hemisphere against its unknowns (MINI, a mesh per step, 5 Euler steps)."""
+    rows, n, ms = [], [], []
+    for M in (32, 64, 128, 256):
+        sc = _scene("scaling", "axisymmetric").with_values({"shape.M": M, "numerics.n_axis": round(20 * M / 32),
+                                                            "numerics.dt": 1e-3, "numerics.t_end": 5e-3})
+        res = nl.simulate(sc)
+        s = summary(res)
+        t = s["timings_ms_per_step"]
+        m = s["mesh"]["final"]
+        unknowns = 3 * m["vertices"] + 2 * m["triangles"]  # MINI: v (P1 + bubble), p (P1); ω on Γ1 aside
+        n.append(unknowns), ms.append(res.ms_per_step)
+        rows.append([str(M), str(unknowns), f"{res.ms_per_step:.1f}", f"{t.get('geometry', 0) + t.get('meshing', 0):.1f}",
+                     f"{t.get('assembly', 0):.1f}", f"{t.get('solve', 0):.1f}"])
+    rows.append(["exponent", "", f"{fitted_order(n[1:], ms[1:]):.2f}", "", "", ""])
+    return markdown_table(["M", "unknowns", "ms per step", "meshing", "assembly", "solve"], rows)
+
+
 def tips() -> str:
     rows = []
     for name in ("tip-growth", "tip-growth-3d"):
@@ -132,7 +151,7 @@ def tips() -> str:
 
 def main() -> None:
     for title, table in (("manufactured solution", manufactured), ("sphere modes", modes), ("cost", cost),
-                         ("tip growth, 2D and 3D", tips)):
+                         ("scaling", scaling), ("tip growth, 2D and 3D", tips)):
         t0 = time.perf_counter()
         out = table()
         print(f"## {title} ({time.perf_counter() - t0:.1f} s)\n\n{out}\n", flush=True)
