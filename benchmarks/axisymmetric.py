@@ -128,8 +128,9 @@ def scaling() -> str:
         m = s["mesh"]["final"]
         unknowns = 3 * m["vertices"] + 2 * m["triangles"]  # MINI: v (P1 + bubble), p (P1); ω on Γ1 aside
         n.append(unknowns), ms.append(res.ms_per_step)
-        rows.append([str(M), str(unknowns), f"{res.ms_per_step:.1f}", f"{t.get('geometry', 0) + t.get('meshing', 0):.1f}",
-                     f"{t.get('assembly', 0):.1f}", f"{t.get('solve', 0):.1f}"])
+        meshing = t.get("geometry", 0) + t.get("meshing", 0)
+        rows.append([str(M), str(unknowns), f"{res.ms_per_step:.1f}", f"{meshing:.1f}", f"{t.get('assembly', 0):.1f}",
+                     f"{t.get('solve', 0):.1f}"])
     rows.append(["exponent", "", f"{fitted_order(n[1:], ms[1:]):.2f}", "", "", ""])
     return markdown_table(["M", "unknowns", "ms per step", "meshing", "assembly", "solve"], rows)
 
