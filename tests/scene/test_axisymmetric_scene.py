@@ -51,6 +51,7 @@ def test_the_summary_reports_the_volume_and_the_hemispheres_exact_radius(tmp_pat
     from conftest import run_cli
 
     code, res = run_cli(["hemisphere", "--set", "numerics.t_end=0.1", "--set", "numerics.dt=0.05",
+                         "--set", "numerics.tol_rel=0",
                          "--set", "shape.M=16", "--set", "output.vtk=false", "--set", "output.figures=[\"area\"]",
                          "--set", "output.animation=false"], tmp_path)
     assert code == 0
@@ -115,20 +116,21 @@ def test_a_field_fed_through_the_skin_gains_the_flux_times_the_surface_of_revolu
     assert res.diagnostics["total_c"][-1] > 1.9 * 0.1 * np.pi  # a surface of revolution, not a curve's length π
 
 
+def _of_revolution(name):
+    """A built-in planar scene as a bud of revolution, two steps of 0.01."""
+    return nl.scenes.load(name).with_values({"shape.symmetry": "axisymmetric", "numerics.t_end": 0.02,
+                                             "numerics.dt": 0.01, **{f"output.{k}": v for k, v in QUIET.items()}})
+
+
 def test_the_aer_scene_runs_as_a_bud_of_revolution():
-    sc = nl.scenes.load("aer-outgrowth").with_values({"shape.symmetry": "axisymmetric", "numerics.t_end": 0.02,
-                                                       "numerics.dt": 0.01, "output.vtk": False,
-                                                       "output.figures": [], "output.animation": False})
-    res = nl.simulate(sc)
+    res = nl.simulate(_of_revolution("aer-outgrowth"))
     assert res.status == "finished"
     assert res.diagnostics["total_fgf"][-1] > 0
 
 
 def test_a_stiff_rod_carried_by_the_tissue_runs_as_a_bud_of_revolution():
     """A variable μ read from a material field: the curl–div form's extra terms, weighted."""
-    sc = nl.scenes.load("condensation").with_values({"shape.symmetry": "axisymmetric", "numerics.t_end": 0.02,
-                                                      "numerics.dt": 0.01, "output.vtk": False,
-                                                      "output.figures": [], "output.animation": False})
+    sc = _of_revolution("condensation")
     res = nl.simulate(sc)
     assert res.status == "finished"
     soft = nl.simulate(sc.with_values({"physics.mu": 1.0})).final_boundary
