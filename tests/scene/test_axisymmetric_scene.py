@@ -57,11 +57,12 @@ def test_the_summary_reports_the_volume_and_the_hemispheres_exact_radius(tmp_pat
     assert code == 0
     s = json.loads((tmp_path / "summary.json").read_text())
     assert s["volume"] == pytest.approx(res.area[-1])
-    assert s["volume_balance_rel"] < 1e-3
+    assert s["volume_balance_rel"] < 1e-2  # forward Euler's O(Δt) at Δt = 0.05
     assert s["area"] == pytest.approx(nl.curve.boundary.Boundary(res.final_boundary).area)
     assert s["area_expected"] is None
     assert s["radius_exact"] == pytest.approx(float(hemisphere_exact(0.1)["R"]))
-    assert s["max_radial_error"] < 1e-3
+    euler = (1 + 2 * 0.05 / 3) ** 2  # two steps of forward Euler on the exact velocity
+    assert s["max_radial_error"] == pytest.approx(abs(euler - s["radius_exact"]), abs=1e-4)
     assert (tmp_path / "area.png").exists() and (tmp_path / "revolution.png").exists()  # the body, drawn too
 
 
