@@ -1,0 +1,204 @@
+"""A run of a 3D bud: the skin's vertices moved with the normal velocity, a new volume mesh every stage.
+
+The 3D form of the paper's motion (27): every vertex X_i of Γ1 moves with
+(v_h(X_i)·ν_i) ν_i, ν_i the surface's vertex normal, and the rim stays on the wall (its
+normals lie in the wall plane, ``ngslimb.curve.surface``). One right-hand side is one
+volume mesh (``ngslimb.mesh.volume``) and one Stokes solve (``ngslimb.fem.stokes3d``).
+The integrators are explicit Runge–Kutta schemes on the vertex positions, given as
+tables (``SURFACE_INTEGRATORS``: forward Euler, Heun's RK2, the classical RK4). After
+every step the tangential relaxation of ``Surface.smoothed`` keeps the triangles round
+(point management; the shape changes only at second order in the move).
+
+A run stops, keeping what it computed, at the first step that fails: a triangle that
+inverts, the surface touching itself, a vertex crossing the wall (the surface's
+validation), Netgen failing, a solution that is not finite. :func:`run_surface`
+returns a :class:`SurfaceRun`, plain data.
+"""
+
+from __future__ import annotations
+
+import logging
+import time as _time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..curve.surface import Surface
+from ..errors import NgslimbError, ParameterError
+from ..fem.stokes3d import Stokes3D
+from ..mesh.volume import mesh_volume
+from ..model.physics3d import Physics3D
+
+__all__ = ["SurfaceRun", "run_surface", "SURFACE_INTEGRATORS", "surface_velocity"]
+
+log = logging.getLogger(__name__)
+
+#: Explicit Runge–Kutta schemes as (c, A, b) tables.
+SURFACE_INTEGRATORS = {
+    "euler": ((0.0,), ((),), (1.0,)),
+    "rk2": ((0.0, 1.0), ((), (1.0,)), (0.5, 0.5)),  # Heun
+    "rk4": ((0.0, 0.5, 0.5, 1.0), ((), (0.5,), (0.0, 0.5), (0.0, 0.0, 1.0)), (1 / 6, 1 / 3, 1 / 3, 1 / 6)),
+}
+
+
+@dataclass(eq=False)
+class SurfaceRun:
+    """What a 3D run computed.
+
+    Attributes
+    ----------
+    status : str
+        "finished" or "failed".
+    message : str
+        Why it stopped (the step, the time and the reason for a failure).
+    t : ndarray, shape (K,)
+        The saved times.
+    surfaces : list of Surface
+        Γ1 at each saved time.
+    step_t : ndarray, shape (n + 1,)
+        The time after each step (0 first).
+    volume : ndarray, shape (n + 1,)
+        |Ω| after each step.
+    volume_expected : ndarray, shape (n + 1,)
+        |Ω(0)| + ∫∫ S dV dt with the integrator's own weights (equal to `volume` in the continuum).
+    timings : dict
+        Seconds per phase over the run: "wall", "meshing", "spaces", "assembly", "solve", "motion".
+    ndof : list of int
+        Unknowns of each solve.
+    nsolves : int
+    last_solution : Stokes3DSolution or None
+        The last solve (for a VTU of the volume solution).
+    """
+
+    status: str
+    message: str
+    t: np.ndarray
+    surfaces: list
+    step_t: np.ndarray
+    volume: np.ndarray
+    volume_expected: np.ndarray
+    timings: dict = field(default_factory=dict)
+    ndof: list = field(default_factory=list)
+    nsolves: int = 0
+    last_solution: object = None
+
+    @property
+    def nsteps(self) -> int:
+        """Steps taken."""
+        return len(self.step_t) - 1
+
+    @property
+    def volume_balance_rel(self) -> np.ndarray:
+        """(|Ω| − expected) / |Ω| after each step."""
+        return (self.volume - self.volume_expected) / self.volume
+
+
+def surface_velocity(solution, surface: Surface) -> np.ndarray:
+    """The vertices' velocity (v_h·ν) ν of (27), shape (N, 3); the rim's in the wall plane."""
+    nu = surface.vertex_normals
+    V = solution.normal_velocity(nu)[:, None] * nu
+    V[surface.rim, 0] = 0.0
+    return V
+
+
+def run_surface(surface: Surface, physics: Physics3D, dt: float, t_end: float, integrator: str = "euler",
+                element: str = "mini", skin: str = "free-surface", smoothing: int = 2, save_every: int = 1,
+                maxh: float | None = None, surface_tension: str = "explicit",
+                max_steps: int = 100_000) -> SurfaceRun:
+    """Grow the bud from `surface` to `t_end` in fixed steps `dt`.
+
+    Parameters
+    ----------
+    surface : Surface
+        Γ1(0).
+    physics : Physics3D
+    dt, t_end : float
+        The step and the final time (the last step is shortened to end on `t_end`).
+    integrator : str
+        A key of ``SURFACE_INTEGRATORS``: "euler", "rk2" or "rk4".
+    element, skin, surface_tension : str
+        As ``Stokes3D``.
+    smoothing : int
+        Sweeps of the tangential relaxation after each step (0: none).
+    save_every : int
+        Keep the surface every this many steps (and the last).
+    maxh : float, optional
+        The volume mesh's interior size (default: ``mesh_volume``'s).
+
+    Returns
+    -------
+    SurfaceRun
+
+    Raises
+    ------
+    ParameterError
+        For bad parameters (the failures of the run itself are its status).
+    """
+    if integrator not in SURFACE_INTEGRATORS:
+        raise ParameterError(f"unknown integrator {integrator!r} (3D runs: {', '.join(SURFACE_INTEGRATORS)})")
+    for name, value in (("dt", dt), ("t_end", t_end)):
+        if not np.isfinite(value) or value <= 0:
+            raise ParameterError(f"{name} must be positive, got {value!r}")
+    if int(save_every) < 1:
+        raise ParameterError(f"save_every must be >= 1, got {save_every!r}")
+    if not isinstance(surface, Surface):
+        raise ParameterError(f"surface must be a Surface, got {type(surface).__name__}")
+    surface.validate()
+    solver = Stokes3D(physics, element=element, skin=skin, surface_tension=surface_tension)
+    c, A, b = SURFACE_INTEGRATORS[integrator]
+    timings = dict.fromkeys(("wall", "meshing", "spaces", "assembly", "solve", "motion"), 0.0)
+    ndof: list[int] = []
+    last = [None]
+
+    def rhs(t, s, h):
+        vm = mesh_volume(s, maxh=maxh)
+        sol = solver.solve(vm, t, dt=h)
+        for k, v in (*vm.timings.items(), *sol.timings.items()):
+            timings[k] += v
+        ndof.append(sol.ndof)
+        last[0] = sol
+        return surface_velocity(sol, s), solver.source_integral(vm, t)
+
+    t = 0.0
+    times, volumes, expected = [0.0], [surface.volume], [surface.volume]
+    saved_t, saved = [0.0], [surface]
+    status, message = "finished", f"reached t = {t_end:g}"
+    step = 0
+    while t < t_end * (1 - 1e-12) and step < max_steps:
+        h = min(dt, t_end - t)
+        try:
+            K, Q = [], []
+            for i in range(len(c)):
+                X = surface.vertices + h * sum(a * k for a, k in zip(A[i], K, strict=False)) if i else surface.vertices
+                stage = surface if i == 0 else surface.with_vertices(X)
+                k, q = rhs(t + c[i] * h, stage, h)
+                K.append(k)
+                Q.append(q)
+            t_m = _time.perf_counter()
+            new = surface.moved(h * sum(bi * k for bi, k in zip(b, K, strict=True)))
+            if smoothing:
+                new = new.smoothed(iterations=smoothing)
+                new.validate()
+            timings["motion"] += _time.perf_counter() - t_m
+        except NgslimbError as exc:
+            status = "failed"
+            message = f"step {step + 1} at t = {t:.6g} failed: {exc}"
+            log.warning("%s", message)
+            break
+        surface = new
+        t += h
+        step += 1
+        times.append(t)
+        volumes.append(surface.volume)
+        expected.append(expected[-1] + h * sum(bi * q for bi, q in zip(b, Q, strict=True)))
+        if step % int(save_every) == 0 or t >= t_end * (1 - 1e-12):
+            saved_t.append(t)
+            saved.append(surface)
+        log.info("3D step %d: t = %.4g, volume = %.6g, %d unknowns", step, t, volumes[-1], ndof[-1])
+    if status == "finished" and t < t_end * (1 - 1e-12):
+        status, message = "failed", f"stopped after max_steps = {max_steps} at t = {t:.6g}"
+    if saved_t[-1] != t:
+        saved_t.append(t)
+        saved.append(surface)
+    return SurfaceRun(status, message, np.array(saved_t), saved, np.array(times), np.array(volumes),
+                      np.array(expected), timings, ndof, len(ndof), last[0])
