@@ -456,7 +456,9 @@ class Surface:
         P = self.vertices[self.triangles]
         d = P[:, :, axis] - value
         segments = []
-        for t in np.flatnonzero((d.min(axis=1) < 0) & (d.max(axis=1) > 0)):
+        # A vertex on the plane counts as above it, so that a plane through vertices (the
+        # hemisphere's z = 0) is cut once, along the edges of the triangles below it.
+        for t in np.flatnonzero((d.min(axis=1) < 0) & (d.max(axis=1) >= 0)):
             pts = []
             for k in range(3):
                 a, b = d[t, k], d[t, (k + 1) % 3]
