@@ -62,8 +62,11 @@ def plot_surface(surface: Surface, values: np.ndarray | None = None, ax=None, cm
     return ax
 
 
-def plot_meridian(surfaces, times=None, ax=None, axis: int = 2):
+def plot_meridian(surfaces, times=None, ax=None, axis: int = 2, mirror: bool = False):
     """The surfaces cut by the plane X[axis] = 0 (default z = 0), drawn in the other two coordinates.
+
+    With `mirror`, the last section is drawn again mirrored in the x axis (dashed): where
+    the two differ the bud has lost its symmetry of revolution.
 
     Returns
     -------
@@ -80,6 +83,9 @@ def plot_meridian(surfaces, times=None, ax=None, axis: int = 2):
         seg = s.section(axis)[:, :, keep]
         label = None if times is None else f"t = {times[i]:.3g}"
         ax.add_collection(LineCollection(seg, colors=[cmap(i / max(1, len(surfaces) - 1))], label=label))
+    if mirror and surfaces:
+        seg = surfaces[-1].section(axis)[:, :, keep] * (1.0, -1.0)
+        ax.add_collection(LineCollection(seg, colors="k", linestyles="--", lw=0.8, label="last, mirrored"))
     ax.axvline(0.0, color="0.5", lw=0.8)
     ax.autoscale()
     ax.set_aspect("equal")
@@ -90,9 +96,11 @@ def plot_meridian(surfaces, times=None, ax=None, axis: int = 2):
     return ax
 
 
-def bud_figure(run: SurfaceRun, path, values=None, label: str | None = None, n_panels: int = 3, dpi: int = 120):
-    """A PNG of a run: Γ1 at `n_panels` saved times coloured by `values` (a function Surface → (N,)), and the
-    meridian sections z = 0 and y = 0 of all of them. Returns the path."""
+def bud_figure(run: SurfaceRun, path, values=None, label: str | None = None, n_panels: int = 3, dpi: int = 120,
+               azim: float = 60.0):
+    """A PNG of a run: Γ1 at `n_panels` saved times coloured by `values` (a function Surface → (N,)), seen
+    from the azimuth `azim`, and the meridian sections z = 0 and y = 0 of all of them, the last one also
+    mirrored (:func:`plot_meridian`). Returns the path."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -108,11 +116,13 @@ def bud_figure(run: SurfaceRun, path, values=None, label: str | None = None, n_p
         plot_surface(run.surfaces[k], data[j], ax=ax, vmin=lo, vmax=hi,
                      label=label if j == len(idx) - 1 else None)
         ax.set_title(f"t = {run.t[k]:.3g}")
-        ax.view_init(elev=20, azim=-60)
+        ax.view_init(elev=20, azim=azim)
     chosen = [run.surfaces[k] for k in idx]
     times = run.t[idx]
-    plot_meridian(chosen, times, ax=fig.add_subplot(1, len(idx) + 2, len(idx) + 1), axis=2).set_title("z = 0")
-    plot_meridian(chosen, times, ax=fig.add_subplot(1, len(idx) + 2, len(idx) + 2), axis=1).set_title("y = 0")
+    plot_meridian(chosen, times, ax=fig.add_subplot(1, len(idx) + 2, len(idx) + 1), axis=2,
+                  mirror=True).set_title("z = 0")
+    plot_meridian(chosen, times, ax=fig.add_subplot(1, len(idx) + 2, len(idx) + 2), axis=1,
+                  mirror=True).set_title("y = 0")
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=dpi)
