@@ -35,15 +35,19 @@ def test_every_integrator_takes_a_step(integrator):
     assert run.volume[-1] > run.volume[0] and set(run.timings) >= {"meshing", "assembly", "solve"}
 
 
-def test_a_nonuniform_gamma_grows_the_bud_asymmetrically():
+@pytest.mark.parametrize("skin, lean", [("paper", 1e-3), ("free-surface", 1e-4)])
+def test_a_nonuniform_gamma_grows_the_bud_asymmetrically(skin, lean):
     # γ is low around the line (y, z) = (0.5, 0): the skin there pulls less and the bud leans to +y;
-    # γ is even in z, so it does not lean in z.
-    run = run_surface(Surface.hemisphere(level=4), Physics3D(S=1.0, gamma=GAMMA), dt=0.1, t_end=0.5, smoothing=2)
+    # γ is even in z, so it does not lean in z. The free surface also slides towards high γ (the
+    # tangential force w·∇Γγ), which carries tissue away from the slack side: it leans far less.
+    run = run_surface(Surface.hemisphere(level=4), Physics3D(S=1.0, gamma=GAMMA), dt=0.1, t_end=0.5, smoothing=2,
+                      skin=skin)
     assert run.status == "finished", run.message
     s = run.surfaces[-1]
     c = (s.vertex_areas[:, None] * s.vertices).sum(axis=0) / s.area
-    # Measured: the skin's centroid at y = 2.6e-4 at t = 0.5 (z: 3e-6, the mesh's round-off asymmetry).
-    assert c[1] > 1e-4 and abs(c[2]) < 0.05 * c[1], c
+    # Measured, the skin's centroid at t = 0.5: paper y = 5.2e-3 (z: -5e-5), free surface y = 2.6e-4 (z: 3e-6;
+    # z is the mesh's round-off asymmetry).
+    assert c[1] > lean and abs(c[2]) < 0.05 * c[1], c
 
 
 def test_a_failing_step_stops_the_run_keeping_what_it_computed():
