@@ -51,7 +51,7 @@ import numpy as np
 from ..errors import ParameterError, SolverError
 from ..mesh.volume import VolumeMesh
 from ..model.physics3d import Physics3D
-from ..registry import Registry
+from ..registry import did_you_mean
 from .threads import quiet_profiler, single_blas_thread
 
 __all__ = ["Stokes3D", "Stokes3DSolution", "SKINS_3D", "ELEMENTS_3D"]
@@ -109,8 +109,8 @@ class TaylorHood3D(_Element3D):
         return ng.VectorH1(mesh, order=2, dirichletx="gamma2"), ng.H1(mesh, order=1)
 
 
-#: The 3D elements by name.
-ELEMENTS_3D = Registry("numerics.element (3D)", [Mini3D(), TaylorHood3D()])
+#: The 3D elements by name (not yet a scene key: plain tables, not registries).
+ELEMENTS_3D = {e.name: e for e in (Mini3D(), TaylorHood3D())}
 
 
 class _Skin3D:
@@ -137,7 +137,15 @@ class Paper3D(_Skin3D):
 
 
 #: The skin conditions in 3D by name.
-SKINS_3D = Registry("numerics.skin (3D)", [Paper3D(), FreeSurface3D()])
+SKINS_3D = {s.name: s for s in (Paper3D(), FreeSurface3D())}
+
+
+def _lookup(table: dict, name: str, what: str):
+    """table[name], or a ParameterError naming the choices and the closest."""
+    if name in table:
+        return table[name]
+    raise ParameterError(f"unknown 3D {what} {name!r}{did_you_mean(str(name), table)} (choices: "
+                         f"{', '.join(table)})")
 
 #: The surface-tension treatments in 3D.
 TENSIONS_3D = ("explicit", "semi-implicit")
@@ -217,8 +225,8 @@ class Stokes3D:
         if not isinstance(physics, Physics3D):
             raise ParameterError(f"physics must be a Physics3D, got {type(physics).__name__}")
         self.physics = physics
-        self.element = ELEMENTS_3D.lookup(element)
-        self.skin = SKINS_3D.lookup(skin)
+        self.element = _lookup(ELEMENTS_3D, element, "element")
+        self.skin = _lookup(SKINS_3D, skin, "skin")
         if surface_tension not in TENSIONS_3D:
             raise ParameterError(f"numerics.surface_tension (3D) must be one of {TENSIONS_3D}, got {surface_tension!r}")
         self.implicit = surface_tension == "semi-implicit"
