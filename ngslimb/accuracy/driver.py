@@ -23,9 +23,11 @@ import time
 
 from ..curve.boundary import Boundary
 from ..errors import ParameterError
+from ..model.symmetry import SYMMETRIES
 from ..simulation.loop import simulate_once
 from ..simulation.observers import Checkpoint, Observer
 from ..simulation.result import Result
+from ..simulation.surface_scene import simulate_surface
 from .estimate import ESTIMATES
 from .preset import AUTO
 from .tol import run_to_tolerance, tolerance_of
@@ -71,6 +73,8 @@ def simulate(scene, *, integrator=None, solver=None, callback=None, observers=()
     wall0 = time.perf_counter()
     if numerics:
         scene = scene.replace(**numerics)
+    if SYMMETRIES[scene.shape["symmetry"]].solid:
+        return _in_three_dimensions(scene, observers, resume, wall0)
     tol = tolerance_of(scene)
     limit = scene.numerics["time_limit"]
     deadline = wall0 + limit if limit > 0 else None
@@ -94,6 +98,16 @@ def simulate(scene, *, integrator=None, solver=None, callback=None, observers=()
         return _finished(run_to_tolerance(scene, tol, one, deadline=deadline), observers, wall0)
     return _finished(_estimated(scene, integrator, solver, callback, [_Unfinished(ob) for ob in observers], resume,
                                 estimate_above, deadline), observers, wall0)
+
+
+def _in_three_dimensions(scene, observers, resume, wall0: float):
+    """A bud in three dimensions (``shape.symmetry = "none"``): its run (``ngslimb.simulation.surface_scene``),
+    shown to the observers at its start and its end (a 3D run has no frames)."""
+    if resume is not None:
+        raise ParameterError("a bud in three dimensions does not resume from a checkpoint")
+    for ob in observers:
+        ob.start(scene, None)
+    return _finished(simulate_surface(scene), observers, wall0)
 
 
 def _estimated(scene, integrator, solver, callback, observers, resume, estimate_above, deadline) -> Result:

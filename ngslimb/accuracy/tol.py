@@ -125,6 +125,8 @@ def tolerance_of(scene) -> float:
     """
     n = scene.numerics
     tol, rel = n["tol"], n["tol_rel"]
+    if rel == AUTO and SYMMETRIES[scene.shape["symmetry"]].solid:
+        rel = 0.0  # a bud in three dimensions has no companions to estimate by: it runs as written
     if rel == AUTO:
         rel = 0.0 if tol > 0 else tolerance_rel(scene)
     for key, v in (("tol", tol), ("tol_rel", rel)):

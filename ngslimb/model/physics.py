@@ -71,7 +71,7 @@ def _check_datum(name: str, value, variables: tuple[str, ...], **checks) -> froz
     return frozenset()
 
 
-def resorption(S, points, t_values, fields: tuple = ()) -> str | None:
+def resorption(S, points, t_values, fields: tuple = (), coordinates: tuple = ("x", "y")) -> str | None:
     """Where a formula S is negative (tissue resorbed) on Ω(0) and its boundary, at the times `t_values`:
     a line saying how negative and where, or None (a number, a formula reading fields, or S ≥ 0 there).
 
@@ -82,7 +82,7 @@ def resorption(S, points, t_values, fields: tuple = ()) -> str | None:
     """
     if not isinstance(S, str):
         return None
-    formula = check_formula(S, ("x", "y", "t") + tuple(fields), name="physics.S")
+    formula = check_formula(S, tuple(coordinates) + ("t",) + tuple(fields), name="physics.S")
     if formula.is_constant or not formula.names_used <= {"x", "y", "t"}:
         return None
     P = np.asarray(points, dtype=float)
@@ -118,12 +118,13 @@ def _inside(P: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return inside
 
 
-def check_physics(mu, S, gamma, f, fields: tuple = ()) -> PhysicsInfo:
+def check_physics(mu, S, gamma, f, fields: tuple = (), coordinates: tuple = ("x", "y")) -> PhysicsInfo:
     """Check a scene's physics section (numbers and formulas) without building anything.
 
     μ > 0; S ≥ 0 and γ > 0 where they are numbers (or formulas without variables);
     every formula compiles (``ngslimb.model.expressions``) and may read the names in `fields`
-    (the run's field names). NGSolve is not imported.
+    (the run's field names). NGSolve is not imported. `coordinates`: the space's, ``("x",
+    "y", "z")`` for a bud in three dimensions (whose γ has no arc length s).
 
     Raises
     ------
@@ -131,12 +132,14 @@ def check_physics(mu, S, gamma, f, fields: tuple = ()) -> PhysicsInfo:
         Naming ``physics.mu``, ``physics.S``, ``physics.gamma`` or ``physics.f[i]``.
     """
     fields = tuple(fields)
-    used = _check_datum("physics.mu", mu, ("x", "y", "t") + fields, positive=True)
-    used_S = _check_datum("physics.S", S, ("x", "y", "t") + fields, nonnegative=True)
-    used_gamma = _check_datum("physics.gamma", gamma, ("x", "y", "t", "s") + fields, positive=True)
+    space = tuple(coordinates) + ("t",)
+    arc = ("s",) if "z" not in coordinates else ()
+    used = _check_datum("physics.mu", mu, space + fields, positive=True)
+    used_S = _check_datum("physics.S", S, space + fields, nonnegative=True)
+    used_gamma = _check_datum("physics.gamma", gamma, space + arc + fields, positive=True)
     used = used | used_S | used_gamma
     for i, c in enumerate(f):
-        used = used | _check_datum(f"physics.f[{i}]", c, ("x", "y", "t") + fields)
+        used = used | _check_datum(f"physics.f[{i}]", c, space + fields)
     return PhysicsInfo(S_is_constant=not used_S, gamma_uses_s="s" in used_gamma,
                        fields_read=frozenset(used) & frozenset(fields))
 

@@ -56,6 +56,8 @@ class Symmetry:
     name = ""
     measure_name = "area"
     weighted = False
+    solid = False  # solved in three dimensions (``ngslimb.simulation.surface_scene``)
+    coordinates = ("x", "y")  # what its formulas may read
 
     # -- geometry (numpy) ------------------------------------------------------------
     def check(self, points: np.ndarray) -> str | None:
@@ -270,8 +272,22 @@ class Axisymmetric(Symmetry):
         return None
 
 
+class Solid(Axisymmetric):
+    """No symmetry: the bud in three dimensions (``ngslimb.simulation.surface_scene``).
+
+    The outline is the meridian section of the starting body, as for a body of
+    revolution (symmetric, M even); it is turned into a triangulated skin Γ1
+    (``ngslimb.curve.surface.revolve``) and the run solves in 3D, with formulas in x, y,
+    z and t, where a γ or an S that is not symmetric about the axis breaks the symmetry.
+    """
+
+    name = "none"
+    solid = True
+    coordinates = ("x", "y", "z")
+
+
 #: The bodies an outline can be the section of (``shape.symmetry``).
-SYMMETRIES = Registry("shape.symmetry", [Planar(), Axisymmetric()])
+SYMMETRIES = Registry("shape.symmetry", [Planar(), Axisymmetric(), Solid()])
 
 
 def symmetry_of(spec) -> Symmetry:

@@ -67,4 +67,6 @@ class Checkpointer(Observer):
                                         f.field_snapshot), self.path)
 
     def finish(self, result) -> None:
+        if getattr(result, "checkpoint", None) is None:
+            return  # a run without a state to resume (a bud in three dimensions)
         write_checkpoint(result.checkpoint, self.path)

@@ -12,10 +12,12 @@ from pathlib import Path
 from ..curve.boundary import Boundary
 from ..model.symmetry import SYMMETRIES
 from ..simulation.result import Result
+from ..simulation.surface_run import SurfaceRun
 from ..verify.exact import radial_error, semicircle_exact
 from ..verify.revolution import hemisphere_exact
 from ..verify.observed import compare
 from .boundaries import write_boundaries
+from .surface_output import surface_summary
 
 __all__ = ["summary", "write_summary", "save"]
 
@@ -50,6 +52,8 @@ def summary(res: Result) -> dict:
     (``Units.to_json``) and physical (:func:`physical`: the same results in the named units); with
     ``output.observed``: observed (:func:`observed`: the run's distance from each observed outline).
     """
+    if isinstance(res, SurfaceRun):
+        return surface_summary(res)  # a bud in three dimensions
     P = res.final_boundary
     area, expected = float(res.area[-1]), float(res.area_expected[-1])
     steps = max(res.steps_run, 1)

@@ -45,6 +45,7 @@ from ..scene.schema import FIGURES
 from ..simulation.history import stack_boundaries
 from ..simulation.observers import COLUMNS, Observer
 from ..simulation.state import solve_state
+from ..simulation.surface_run import SurfaceRun
 from .boundaries import merge_boundaries, read_boundaries, write_history
 from .checkpoint import write_checkpoint
 from .diagnostics import (
@@ -58,6 +59,7 @@ from .diagnostics import (
 )
 from .figures import check_figures, fields_figure, write_figures
 from .summary import save, summary
+from .surface_output import write_surface_run
 from .vtk import PVDIndex, read_pvd, write_solution_vtu
 
 __all__ = ["RunWriter", "save_result", "write_scene", "clear_run", "RUN_FILES"]
@@ -278,6 +280,10 @@ class RunWriter(Observer):
         if self._csv is not None:
             self._csv.close()
             self._csv = None
+        if isinstance(result, SurfaceRun):  # a bud in three dimensions: its own files
+            write_scene(result, self.out_dir)
+            write_surface_run(result, self.out_dir, vtk=bool(self.vtk_every), figures=bool(self.figures))
+            return
         write_scene(result, self.out_dir)
         if result.scene is not getattr(self, "_scene", result.scene) and not self.append:
             # The result is not the run whose states came last (numerics.tol's best run, at its time limit):

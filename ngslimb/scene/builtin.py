@@ -59,6 +59,14 @@ BUILTIN = {
         },
         numerics={"dt": 1e-3, "t_end": 0.4, "n_axis": 20},
     ),
+    # A bud in three dimensions (shape.symmetry = "none", ngslimb.simulation.surface_scene): the
+    # hemisphere turned into a triangulated skin, a slack patch of skin off the axis (at y = 0.5),
+    # so that the bud leans: the paper's §6 question of a surface tension that is not uniform.
+    "lopsided-3d": dict(
+        shape={"kind": "semicircle", "M": 16, "R0": 1.0, "symmetry": "none"},
+        physics={"mu": 1.0, "S": 1.0, "gamma": "1 - 0.6*exp(-((y - 0.5)**2 + z**2)/0.1)"},
+        numerics={"dt": 0.02, "t_end": 0.2, "skin": "paper"},
+    ),
     # Fields (ngslimb.fem.fields): an FGF-like signal fed through the skin at the tip (the AER,
     # a band around s = 0.5), diffusing and decaying (length sqrt(D/decay) ≈ 0.55), and
     # growth that saturates with it. Against uniform growth of the same total, the bud
@@ -87,6 +95,7 @@ DESCRIPTIONS = {
     "tip-growth": "growth concentrated at the tip and a weaker skin there (the AER), from a half disc",
     "hemisphere": "a hemisphere growing as a bud of revolution (R0 e^{St/3}: a volume source), M = 32, 100 steps",
     "tip-growth-3d": "tip-growth as a bud of revolution: growth and a weaker skin at the tip of a hemisphere",
+    "lopsided-3d": "a hemisphere in three dimensions with a slack patch of skin off its axis: the bud leans",
     "aer-outgrowth": "an FGF-like field fed at the tip drives the growth S (fields: fgf)",
     "condensation": "the AER's growth and a stiff rod of cartilage carried by the tissue (fields: fgf, cartilage)",
 }

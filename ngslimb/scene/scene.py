@@ -33,6 +33,7 @@ from ..model.symmetry import SYMMETRIES
 from ..model.units import Units
 from ..registry import did_you_mean
 from ..simulation.numerics import compose
+from ..simulation.surface_scene import check as check_surface_scene
 from .schema import AUTO, FIGURES, SECTIONS, coerce, shape_schema, toml_value
 
 __all__ = ["Scene", "files_relative_to"]
@@ -148,11 +149,14 @@ class Scene:
         object.__setattr__(self, "fields", normalised(dict(self.fields)))
         object.__setattr__(self, "_field_specs", specs)
         p = self.physics
-        info = check_physics(p["mu"], p["S"], p["gamma"], p["f"], tuple(s.name for s in specs))
+        info = check_physics(p["mu"], p["S"], p["gamma"], p["f"], tuple(s.name for s in specs),
+                             coordinates=SYMMETRIES[self.shape["symmetry"]].coordinates)
         object.__setattr__(self, "_physics_info", info)
         reason = BODY_WALLS.lookup(p["body_wall"]).refuses(p["base_rate"])
         if reason:
             raise ParameterError(reason)
+        if SYMMETRIES[self.shape["symmetry"]].solid:
+            check_surface_scene(self)  # what a run in three dimensions cannot take, refused up front
         object.__setattr__(self, "_numerics", compose(self.numerics, gamma_uses_s=info.gamma_uses_s,
                                                       symmetry=self.shape["symmetry"]))
         # numerics.estimate, preset and time_limit drive runs above the loop (ngslimb.accuracy): checked here.
@@ -243,7 +247,8 @@ class Scene:
         key = f"shape.file {self.shape['file']}" if kind == "points" else f"shape.kind {kind}"
         out = [f"scene {self.name}: {key}: {w}" for w in right_angle_warnings(self._boundary)]
         negative = resorption(self.physics["S"], self._boundary.points, (0.0, self.numerics["t_end"]),
-                              tuple(f.name for f in self._field_specs))
+                              tuple(f.name for f in self._field_specs),
+                              coordinates=SYMMETRIES[self.shape["symmetry"]].coordinates)
         return out + ([f"scene {self.name}: {negative}"] if negative else [])
 
     @property

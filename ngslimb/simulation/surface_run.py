@@ -68,6 +68,10 @@ class SurfaceRun:
     nsolves : int
     last_solution : Stokes3DSolution or None
         The last solve (for a VTU of the volume solution).
+    scene : Scene or None
+        The scene it ran (``ngslimb.simulation.surface_scene``), if any.
+    wall_time : float
+        Seconds of the whole run.
     """
 
     status: str
@@ -81,11 +85,35 @@ class SurfaceRun:
     ndof: list = field(default_factory=list)
     nsolves: int = 0
     last_solution: object = None
+    scene: object = None
+    wall_time: float = 0.0
+    interrupted = False  # a 3D run is not interrupted by the user halfway (as a Result can be)
+    tolerance = estimate = None  # nor run to a tolerance, nor estimated
+
+    @property
+    def diagnostics(self) -> dict:
+        """The per-step columns of ``diagnostics.csv``: step, t, volume, volume_expected."""
+        return {"step": np.arange(len(self.step_t)), "t": self.step_t, "volume": self.volume,
+                "volume_expected": self.volume_expected}
 
     @property
     def nsteps(self) -> int:
         """Steps taken."""
         return len(self.step_t) - 1
+
+    @property
+    def success(self) -> bool:
+        """Whether the run reached its end."""
+        return self.status == "finished"
+
+    @property
+    def ms_per_step(self) -> float:
+        """Milliseconds of wall time per step."""
+        return 1e3 * self.timings.get("wall", 0.0) / max(self.nsteps, 1)
+
+    def __repr__(self) -> str:
+        name = getattr(self.scene, "name", "3D")
+        return f"SurfaceRun({name!r}, status={self.status!r}, steps={self.nsteps}, t={self.step_t[-1]:.4g})"
 
     @property
     def volume_balance_rel(self) -> np.ndarray:
@@ -159,6 +187,7 @@ def run_surface(surface: Surface, physics: Physics3D, dt: float, t_end: float, i
         last[0] = sol
         return surface_velocity(sol, s), solver.source_integral(vm, t)
 
+    wall0 = _time.perf_counter()
     t = 0.0
     times, volumes, expected = [0.0], [surface.volume], [surface.volume]
     saved_t, saved = [0.0], [surface]
@@ -200,5 +229,6 @@ def run_surface(surface: Surface, physics: Physics3D, dt: float, t_end: float, i
     if saved_t[-1] != t:
         saved_t.append(t)
         saved.append(surface)
+    timings["wall"] = _time.perf_counter() - wall0
     return SurfaceRun(status, message, np.array(saved_t), saved, np.array(times), np.array(volumes),
                       np.array(expected), timings, ndof, len(ndof), last[0])
