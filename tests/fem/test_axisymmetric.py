@@ -5,6 +5,7 @@ import pytest
 
 import ngslimb as nl
 from ngslimb.errors import ParameterError
+from ngslimb.fem.element import ELEMENTS
 from ngslimb.fem.stokes import StokesSolver
 from ngslimb.mesh.domain import MeshSettings, mesh_domain
 from ngslimb.model.physics import Physics
@@ -17,8 +18,9 @@ ng = pytest.importorskip("ngsolve")
 
 def _solve(M, element="mini", order=None, skin="paper", physics=None, geometry_order=1, n_axis=None):
     b = nl.shapes.semicircle(M=M)
-    settings = MeshSettings(symmetry="axisymmetric", geometry_order=geometry_order,
-                            n_axis=n_axis or max(4, round(20 * M / 32)))
+    el = ELEMENTS[element]
+    settings = MeshSettings(symmetry="axisymmetric", geometry_order=geometry_order, split=el.split,
+                            whole_chords=el.whole_chords, n_axis=n_axis or max(4, round(20 * M / 32)))
     dom = mesh_domain(b, settings)
     ph = physics or Physics(mu=1, S=2, gamma=1)
     return StokesSolver(ph, element=element, order=order, skin=skin, symmetry="axisymmetric").solve(dom)
@@ -37,14 +39,17 @@ def test_the_mesh_is_the_meridian_half_with_the_axis_as_a_third_boundary():
     assert np.all(dom.element_chord[dom.element_chord >= 0] >= 8)
 
 
-@pytest.mark.parametrize("element, order, geo, skin", [
-    ("mini", None, 1, "paper"), ("taylor-hood", 2, 2, "paper"), ("mini", None, 1, "free-surface"),
+@pytest.mark.parametrize("element, order, geo, skin, bound", [
+    ("mini", None, 1, "paper", 2e-5), ("taylor-hood", 2, 2, "paper", 2e-5), ("mini", None, 1, "free-surface", 2e-5),
+    # measured 1.6e-5, 2.0e-5, 3.5e-5 (P3 on the curved mesh at M = 32: its κ from the spline at the nodes)
+    ("crouzeix-raviart", 2, 2, "paper", 2e-5), ("scott-vogelius", 2, 2, "free-surface", 3e-5),
+    ("taylor-hood", 3, 3, "paper", 5e-5),
 ])
-def test_a_hemisphere_grows_by_uniform_dilation(element, order, geo, skin):
-    """v = (S/3)(x, y): v·ν = S R/3 on Γ1, and the mirror half moves as the mirror image."""
+def test_a_hemisphere_grows_by_uniform_dilation(element, order, geo, skin, bound):
+    """v = (S/3)(x, y): v·ν = S R/3 on Γ1 for every element, and the mirror half moves as the mirror image."""
     sol = _solve(32, element, order, skin, geometry_order=geo)
     vn = sol.normal_velocity()
-    assert np.abs(vn - hemisphere_exact(0.0, 1.0, 2.0)["vn"]).max() < 2e-5
+    assert np.abs(vn - hemisphere_exact(0.0, 1.0, 2.0)["vn"]).max() < bound
     V = sol.vertex_velocity()
     np.testing.assert_array_equal(V[::-1] * (1, -1), V)  # the velocity of the mirror half is mirrored
     assert V[16, 1] == 0.0  # the tip stays on the axis
