@@ -22,6 +22,7 @@ from ..simulation.state import solve_state
 from ..verify.observed import SavedStates
 from .boundaries import read_boundaries, unpad
 from .diagnostics import CSV_NAME, read_diagnostics
+from .surface_output import redraw_surface
 from .plotting import (animate_boundaries, in_units, plot_area, plot_boundaries, plot_mesh, plot_observed,
                        plot_revolution, plot_scalar, plot_velocity)
 
@@ -312,6 +313,8 @@ def redraw(out_dir, scene=None, *, figures=FIGURES, velocity_times=None, animati
     npz = out / "boundaries.npz"
     if not npz.exists():
         raise ParameterError(f"no {npz}: not a run's output folder")
+    if (out / "surfaces.npz").exists():  # a bud in three dimensions
+        return redraw_surface(out)
     history = read_boundaries(npz)
     diag = read_diagnostics(out / CSV_NAME) if (out / CSV_NAME).exists() else None
     if scene is None:

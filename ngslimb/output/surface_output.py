@@ -25,14 +25,16 @@ import json
 import logging
 import math
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
+from ..curve.surface import Surface
 from ..simulation.surface_run import SurfaceRun
 from .boundaries import write_history
 from .surface_figures import bud_figure, write_surface_history, write_volume_vtu
 
-__all__ = ["surface_summary", "write_surface_run", "meridian"]
+__all__ = ["surface_summary", "write_surface_run", "redraw_surface", "meridian"]
 
 log = logging.getLogger(__name__)
 
@@ -140,3 +142,15 @@ def write_surface_run(res: SurfaceRun, out_dir, *, vtk: bool = True, figures: bo
     except Exception as exc:  # noqa: BLE001 -- a figure is never worth the run's other files
         log.warning("a 3D output was not written: %s: %s", type(exc).__name__, exc)
     return written
+
+
+def redraw_surface(out_dir) -> list[Path]:
+    """``surface.png`` again from a 3D run's ``surfaces.npz`` (``ngslimb plot DIR``); [] without one."""
+    out = Path(out_dir)
+    path = out / "surfaces.npz"
+    if not path.exists():
+        return []
+    with np.load(path) as f:
+        T = f["triangles"]
+        history = SimpleNamespace(t=f["t"], surfaces=[Surface(X, T, validate=False) for X in f["vertices"]])
+    return [bud_figure(history, out / "surface.png", values=lambda s: s.vertices[:, 0], label="x")]

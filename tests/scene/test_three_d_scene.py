@@ -38,6 +38,10 @@ def test_ngslimb_run_writes_a_3d_runs_files(tmp_path):
         assert (tmp_path / name).exists(), name
     meshio = pytest.importorskip("meshio")
     assert "velocity" in meshio.read(tmp_path / "solution.vtu").point_data
+    (tmp_path / "surface.png").unlink()
+    from ngslimb import cli
+
+    assert cli.main(["plot", str(tmp_path), "--quiet"]) == 0 and (tmp_path / "surface.png").exists()  # drawn again
 
 
 def test_a_slack_patch_of_skin_off_the_axis_makes_the_bud_lean():
