@@ -448,6 +448,32 @@ class Surface:
         X[rim, 0] = 0.0
         return Surface(X, T, validate=False)
 
+    def roughness(self) -> tuple[float, int]:
+        """The grid-scale roughness of the skin and the vertex where it is largest.
+
+        e_i = (mean of X_i's neighbours − X_i)·ν_i / h_i, h_i the mean length of its edges, is
+        the turning at X_i (about κ h / 4 on a smooth surface); its part that its neighbours
+        do not share, |e_i − mean_j e_j| over the interior vertices, cancels a smooth
+        curvature and keeps a wave from vertex to vertex (radians per edge, as the planar
+        saw-tooth of ``ngslimb.simulation.guards.saw_tooth``).
+        """
+        import scipy.sparse as sps
+
+        X, E = self.vertices, self.edges
+        n = len(X)
+        A = sps.coo_matrix((np.ones(2 * len(E)), (np.r_[E[:, 0], E[:, 1]], np.r_[E[:, 1], E[:, 0]])),
+                           shape=(n, n)).tocsr()
+        deg = np.asarray(A.sum(axis=1)).ravel()
+        L = np.linalg.norm(X[E[:, 0]] - X[E[:, 1]], axis=1)
+        h = np.bincount(E[:, 0], L, n) + np.bincount(E[:, 1], L, n)
+        h = h / np.maximum(deg, 1)
+        e = np.einsum("ij,ij->i", A @ X / deg[:, None] - X, self.vertex_normals) / h
+        inner = self.interior
+        r = np.zeros(n)
+        r[inner] = np.abs(e[inner] - (A @ e)[inner] / deg[inner])
+        k = int(np.argmax(r))
+        return float(r[k]), k
+
     def section(self, axis: int = 2, value: float = 0.0) -> np.ndarray:
         """The surface cut by the plane X[axis] = value: the segments, shape (k, 2, 3).
 

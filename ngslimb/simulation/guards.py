@@ -122,12 +122,24 @@ class GridWave(Guard):
         self._M = None
 
     def fresh(self) -> "GridWave":
-        return GridWave(self.window, self.growth, self.floor, self.steady)
+        return type(self)(self.window, self.growth, self.floor, self.steady)
 
-    def check(self, boundary: Boundary, stepper=None) -> str | None:
-        if boundary.M != self._M:  # new points (refined, coarsened): a new history
-            self._hist, self._M = [], boundary.M
+    def measure(self, boundary) -> tuple[float, str]:
+        """The wave's amplitude (radians per chord) and where it is largest."""
         w, i = saw_tooth(boundary.points)
+        return w, f"A_{i}"
+
+    what = "Γ1"
+
+    def size(self, boundary) -> int:
+        """How many points the state has (another number starts a new history)."""
+        return len(boundary.points)
+
+    def check(self, boundary, stepper=None) -> str | None:
+        n = self.size(boundary)
+        if n != self._M:  # new points (refined, coarsened): a new history
+            self._hist, self._M = [], n
+        w, where = self.measure(boundary)
         h = self._hist
         h.append(w)
         del h[: max(0, len(h) - self.window - 1)]
@@ -143,9 +155,10 @@ class GridWave(Guard):
             return None
         dt = getattr(stepper, "last_dt", None)
         at = f"Δt = {dt:.3g} is" if dt else "the step is"
-        return (f"a grid-scale wave of Γ1 is growing (saw-tooth {h[0]:.2g} → {h[-1]:.2g} rad per chord over the "
-                f"last {self.window} steps, largest near A_{i}): {at} above the explicit stability limit; take a "
-                "smaller numerics.dt, an adaptive integrator, or numerics.surface_tension = \"semi-implicit\"")
+        return (f"a grid-scale wave of {self.what} is growing (saw-tooth {h[0]:.2g} → {h[-1]:.2g} rad per chord "
+                f"over the last {self.window} steps, largest near {where}): {at} above the explicit stability "
+                "limit; take a smaller numerics.dt, an adaptive integrator, or numerics.surface_tension = "
+                "\"semi-implicit\"")
 
 
 class Unresolved(Guard):

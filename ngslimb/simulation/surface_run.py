@@ -28,6 +28,7 @@ from ..errors import NgslimbError, ParameterError
 from ..fem.stokes3d import Stokes3D
 from ..mesh.volume import mesh_volume
 from ..model.physics3d import Physics3D
+from .guards import GridWave
 
 __all__ = ["SurfaceRun", "run_surface", "SURFACE_INTEGRATORS", "surface_velocity"]
 
@@ -121,6 +122,21 @@ class SurfaceRun:
         return (self.volume - self.volume_expected) / self.volume
 
 
+class SkinWave(GridWave):
+    """The planar guard's grid-scale wave (``guards.GridWave``: growing at every one of the last steps,
+    by 3 in all, at a steady rate), measured on the skin by ``Surface.roughness``."""
+
+    what = "the skin Γ1"
+
+    def size(self, surface) -> int:
+        return len(surface.vertices)
+
+    def measure(self, surface) -> tuple[float, str]:
+        w, k = surface.roughness()
+        x, y, z = surface.vertices[k]
+        return w, f"vertex {k} at ({x:.3g}, {y:.3g}, {z:.3g})"
+
+
 def surface_velocity(solution, surface: Surface) -> np.ndarray:
     """The vertices' velocity (v_h·ν) ν of (27), shape (N, 3); the rim's in the wall plane."""
     nu = surface.vertex_normals
@@ -132,7 +148,7 @@ def surface_velocity(solution, surface: Surface) -> np.ndarray:
 def run_surface(surface: Surface, physics: Physics3D, dt: float, t_end: float, integrator: str = "euler",
                 element: str = "mini", skin: str = "free-surface", smoothing: int = 2, save_every: int = 1,
                 maxh: float | None = None, surface_tension: str = "explicit",
-                max_steps: int = 100_000) -> SurfaceRun:
+                max_steps: int = 100_000, wave_check: bool = True) -> SurfaceRun:
     """Grow the bud from `surface` to `t_end` in fixed steps `dt`.
 
     Parameters
@@ -152,6 +168,9 @@ def run_surface(surface: Surface, physics: Physics3D, dt: float, t_end: float, i
         Keep the surface every this many steps (and the last).
     maxh : float, optional
         The volume mesh's interior size (default: ``mesh_volume``'s).
+    wave_check : bool
+        Stop the run when a grid-scale wave of the skin grows (:class:`SkinWave`): a step above
+        the explicit stability limit.
 
     Returns
     -------
@@ -187,6 +206,7 @@ def run_surface(surface: Surface, physics: Physics3D, dt: float, t_end: float, i
         last[0] = sol
         return surface_velocity(sol, s), solver.source_integral(vm, t)
 
+    wave = SkinWave() if wave_check else None
     wall0 = _time.perf_counter()
     t = 0.0
     times, volumes, expected = [0.0], [surface.volume], [surface.volume]
@@ -217,6 +237,7 @@ def run_surface(surface: Surface, physics: Physics3D, dt: float, t_end: float, i
         surface = new
         t += h
         step += 1
+        unstable = None if wave is None else wave.check(surface)
         times.append(t)
         volumes.append(surface.volume)
         expected.append(expected[-1] + h * sum(bi * q for bi, q in zip(b, Q, strict=True)))
@@ -224,6 +245,10 @@ def run_surface(surface: Surface, physics: Physics3D, dt: float, t_end: float, i
             saved_t.append(t)
             saved.append(surface)
         log.info("3D step %d: t = %.4g, volume = %.6g, %d unknowns", step, t, volumes[-1], ndof[-1])
+        if unstable:
+            status, message = "failed", f"step {step}, t = {t:.6g}: {unstable}"
+            log.warning("%s", message)
+            break
     if status == "finished" and t < t_end * (1 - 1e-12):
         status, message = "failed", f"stopped after max_steps = {max_steps} at t = {t:.6g}"
     if saved_t[-1] != t:

@@ -9,7 +9,8 @@ grows it with ``ngslimb.simulation.surface_run``. The keys a 3D run reads:
 - ``numerics.element`` ("mini", "taylor-hood" of order 2), ``numerics.skin``,
   ``numerics.surface_tension``, ``numerics.integrator`` ("euler", "rk4"),
   ``numerics.dt``, ``numerics.t_end``, ``numerics.maxh`` (the tetrahedra's size; "auto":
-  1.5 × the skin's mean edge);
+  1.5 × the skin's mean edge), ``numerics.wave_check`` (a growing grid-scale wave of the
+  skin stops the run);
 - ``output.save_every``.
 
 A key the 3D run has no counterpart for, set away from its default, is refused up front
@@ -91,7 +92,7 @@ def simulate_surface(scene) -> SurfaceRun:
     res = run_surface(skin_of(scene), physics_of(scene), dt=n["dt"], t_end=n["t_end"],
                       integrator=INTEGRATORS_3D[n["integrator"]], element=n["element"], skin=n["skin"],
                       surface_tension=n["surface_tension"], save_every=max(1, scene.output["save_every"]),
-                      maxh=None if n["maxh"] == "auto" else n["maxh"])
+                      maxh=None if n["maxh"] == "auto" else n["maxh"], wave_check=bool(n["wave_check"]))
     res.scene = scene
     res.wall_time = time.perf_counter() - t0
     return res
