@@ -13,8 +13,9 @@ The files of a planar run, where they have a meaning in 3D:
   scripts reading a planar run read it; ``surfaces.npz``: the skins themselves
   (``ngslimb.output.surface_figures.write_surface_history``);
 - ``diagnostics.csv``: ``step``, ``t``, ``volume``, ``volume_expected`` per step;
-- ``solution.vtu``: the last solve's velocity and pressure on its tetrahedra (with
-  ``output.vtk``);
+- ``skin.pvd`` and ``vtk/skin_NNNNNN.vtu``: the saved skins with their vertices' velocity
+  and normal velocity, the series ParaView opens, and ``solution.vtu``: the last state's
+  velocity and pressure on its tetrahedra (with ``output.vtk``);
 - ``surface.png``: the skin at three times coloured by x, and its sections z = 0 and
   y = 0 (with figures asked for).
 """
@@ -33,8 +34,9 @@ from ..curve.surface import Surface
 from ..simulation.surface_run import SurfaceRun
 from .boundaries import write_history
 from .surface_figures import bud_figure, write_surface_history, write_volume_vtu
+from .vtk import write_pvd, write_vtu
 
-__all__ = ["surface_summary", "write_surface_run", "redraw_surface", "meridian"]
+__all__ = ["surface_summary", "write_surface_run", "write_skin_series", "redraw_surface", "meridian"]
 
 log = logging.getLogger(__name__)
 
@@ -107,6 +109,28 @@ def surface_summary(res: SurfaceRun) -> dict:
     }
 
 
+def _saved_steps(res: SurfaceRun) -> np.ndarray:
+    """The step number of each saved skin."""
+    return np.searchsorted(res.step_t, res.t - 1e-12 * max(1.0, float(res.step_t[-1]))).astype(int)
+
+
+def write_skin_series(res: SurfaceRun, out_dir) -> Path:
+    """``vtk/skin_NNNNNN.vtu`` for each saved skin (its vertices' velocity and normal velocity, where
+    solved) and ``skin.pvd``, the series ParaView opens; returns the .pvd."""
+    out = Path(out_dir)
+    (out / "vtk").mkdir(exist_ok=True)
+    entries = []
+    for s, t, step, V in zip(res.surfaces, res.t, _saved_steps(res), res.velocities or [None] * len(res.t),
+                             strict=True):
+        data = {}
+        if V is not None:
+            data = {"velocity": V, "normal_velocity": np.einsum("ij,ij->i", V, s.vertex_normals)}
+        rel = f"vtk/skin_{int(step):06d}.vtu"
+        write_vtu(out / rel, s.vertices, s.triangles, point_data=data, time=float(t))
+        entries.append((float(t), rel))
+    return write_pvd(out / "skin.pvd", entries)
+
+
 def _meridians(res: SurfaceRun) -> dict:
     """The sections z = 0 of the saved skins as a planar boundary history (``boundaries.npz``)."""
     lines = [meridian(s) for s in res.surfaces]
@@ -114,8 +138,7 @@ def _meridians(res: SurfaceRun) -> dict:
     points = np.full((len(lines), n, 2), np.nan)
     for k, p in enumerate(lines):
         points[k, : len(p)] = p
-    steps = np.searchsorted(res.step_t, res.t - 1e-12 * max(1.0, float(res.step_t[-1])))
-    return {"t": np.asarray(res.t), "step": steps.astype(int), "points": points,
+    return {"t": np.asarray(res.t), "step": _saved_steps(res), "points": points,
             "npoints": np.array([len(p) for p in lines])}
 
 
@@ -135,6 +158,8 @@ def write_surface_run(res: SurfaceRun, out_dir, *, vtk: bool = True, figures: bo
     (out / "diagnostics.csv").write_text("\n".join(rows) + "\n")
     written.append(out / "diagnostics.csv")
     try:
+        if vtk:
+            written.append(write_skin_series(res, out))
         if vtk and res.last_solution is not None:
             written.append(write_volume_vtu(res.last_solution, out / "solution.vtu", time=float(res.step_t[-1])))
         if figures:

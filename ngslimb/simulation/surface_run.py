@@ -68,11 +68,14 @@ class SurfaceRun:
         Unknowns of each solve.
     nsolves : int
     last_solution : Stokes3DSolution or None
-        The last solve (for a VTU of the volume solution).
+        The last solve (for a VTU of the volume solution): on the last state of a finished run.
     scene : Scene or None
         The scene it ran (``ngslimb.simulation.surface_scene``), if any.
     wall_time : float
         Seconds of the whole run.
+    velocities : list of ndarray or None
+        The vertices' velocity (v·ν)ν of each saved skin, shape (N, 3); None where not solved (the
+        last state of a failed run).
     """
 
     status: str
@@ -88,6 +91,7 @@ class SurfaceRun:
     last_solution: object = None
     scene: object = None
     wall_time: float = 0.0
+    velocities: list = field(default_factory=list)
     interrupted = False  # a 3D run is not interrupted by the user halfway (as a Result can be)
     tolerance = estimate = None  # nor run to a tolerance, nor estimated
 
@@ -211,6 +215,7 @@ def run_surface(surface: Surface, physics: Physics3D, dt: float, t_end: float, i
     t = 0.0
     times, volumes, expected = [0.0], [surface.volume], [surface.volume]
     saved_t, saved = [0.0], [surface]
+    velocities = {}  # id of a saved skin -> its vertices' velocity (the first stage of the step from it)
     status, message = "finished", f"reached t = {t_end:g}"
     step = 0
     while t < t_end * (1 - 1e-12) and step < max_steps:
@@ -223,6 +228,8 @@ def run_surface(surface: Surface, physics: Physics3D, dt: float, t_end: float, i
                 k, q = rhs(t + c[i] * h, stage, h)
                 K.append(k)
                 Q.append(q)
+                if i == 0 and surface is saved[-1]:
+                    velocities[id(surface)] = k
             t_m = _time.perf_counter()
             new = surface.moved(h * sum(bi * k for bi, k in zip(b, K, strict=True)))
             if smoothing:
@@ -254,6 +261,13 @@ def run_surface(surface: Surface, physics: Physics3D, dt: float, t_end: float, i
     if saved_t[-1] != t:
         saved_t.append(t)
         saved.append(surface)
+    if status == "finished":
+        # One solve more, on the last state: its velocity (the last frame's) and the volume solution of it.
+        try:
+            velocities[id(surface)] = rhs(t, surface, dt)[0]
+        except NgslimbError as exc:
+            log.warning("the last state could not be solved for its velocity: %s", exc)
     timings["wall"] = _time.perf_counter() - wall0
     return SurfaceRun(status, message, np.array(saved_t), saved, np.array(times), np.array(volumes),
-                      np.array(expected), timings, ndof, len(ndof), last[0])
+                      np.array(expected), timings, ndof, len(ndof), last[0],
+                      velocities=[velocities.get(id(s)) for s in saved])

@@ -38,6 +38,10 @@ def test_ngslimb_run_writes_a_3d_runs_files(tmp_path):
         assert (tmp_path / name).exists(), name
     meshio = pytest.importorskip("meshio")
     assert "velocity" in meshio.read(tmp_path / "solution.vtu").point_data
+    series = nl.output.vtk.read_pvd(tmp_path / "skin.pvd")
+    assert [t for t, _ in series] == pytest.approx(list(b["t"]))
+    skin = meshio.read(tmp_path / series[-1][1])
+    assert skin.points.shape[1] == 3 and np.isfinite(skin.point_data["normal_velocity"]).all()
     (tmp_path / "surface.png").unlink()
     from ngslimb import cli
 

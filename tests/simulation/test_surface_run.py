@@ -31,7 +31,8 @@ def test_uniform_growth_follows_eulers_exact_radius(skin):
 @pytest.mark.parametrize("integrator", sorted(SURFACE_INTEGRATORS))
 def test_every_integrator_takes_a_step(integrator):
     run = run_surface(Surface.hemisphere(level=3), Physics3D(S=1.0), dt=0.05, t_end=0.05, integrator=integrator)
-    assert run.status == "finished" and run.nsolves == len(SURFACE_INTEGRATORS[integrator][2])
+    # one solve per stage, and one on the last state (its velocity, its volume solution)
+    assert run.status == "finished" and run.nsolves == len(SURFACE_INTEGRATORS[integrator][2]) + 1
     assert run.volume[-1] > run.volume[0] and set(run.timings) >= {"meshing", "assembly", "solve"}
 
 
