@@ -63,7 +63,8 @@ class SurfaceRun:
     volume_expected : ndarray, shape (n + 1,)
         |Ω(0)| + ∫∫ S dV dt with the integrator's own weights (equal to `volume` in the continuum).
     timings : dict
-        Seconds per phase over the run: "wall", "meshing", "spaces", "assembly", "solve", "motion".
+        Seconds per phase over the run: "wall" (the body wall's disc), "meshing", "spaces", "assembly",
+        "solve", "motion"; and "total", the whole run.
     ndof : list of int
         Unknowns of each solve.
     nsolves : int
@@ -114,7 +115,7 @@ class SurfaceRun:
     @property
     def ms_per_step(self) -> float:
         """Milliseconds of wall time per step."""
-        return 1e3 * self.timings.get("wall", 0.0) / max(self.nsteps, 1)
+        return 1e3 * self.timings.get("total", 0.0) / max(self.nsteps, 1)
 
     def __repr__(self) -> str:
         name = getattr(self.scene, "name", "3D")
@@ -267,7 +268,7 @@ def run_surface(surface: Surface, physics: Physics3D, dt: float, t_end: float, i
             velocities[id(surface)] = rhs(t, surface, dt)[0]
         except NgslimbError as exc:
             log.warning("the last state could not be solved for its velocity: %s", exc)
-    timings["wall"] = _time.perf_counter() - wall0
+    timings["total"] = _time.perf_counter() - wall0  # ("wall" is the body wall's disc, ngslimb.mesh.volume)
     return SurfaceRun(status, message, np.array(saved_t), saved, np.array(times), np.array(volumes),
                       np.array(expected), timings, ndof, len(ndof), last[0],
                       velocities=[velocities.get(id(s)) for s in saved])
