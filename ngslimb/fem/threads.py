@@ -18,38 +18,67 @@ __all__ = ["single_blas_thread", "quiet_profiler"]
 
 _LIBS = None
 
+# The thread-count functions of an OpenBLAS, by the prefixes of its builds: NGSolve's own,
+# and the scipy-openblas that numpy and scipy wheels bundle (64-bit integers in numpy's).
+_SYMBOLS = [("openblas_get_num_threads", "openblas_set_num_threads"),
+            ("scipy_openblas_get_num_threads64_", "scipy_openblas_set_num_threads64_"),
+            ("scipy_openblas_get_num_threads", "scipy_openblas_set_num_threads")]
+
+
+def _thread_controls(path: str):
+    """(get, set) of the OpenBLAS at `path`, or None."""
+    try:
+        lib = ctypes.CDLL(path)
+    except OSError:
+        return None
+    for get, set_ in _SYMBOLS:
+        if hasattr(lib, get) and hasattr(lib, set_):
+            getattr(lib, get).restype = ctypes.c_int
+            return getattr(lib, get), getattr(lib, set_)
+    return None
+
 
 def _openblas_libs() -> list:
-    """The OpenBLAS libraries NGSolve loaded (empty if it uses another BLAS)."""
+    """(get, set) thread-count functions of the OpenBLAS libraries loaded: NGSolve's, numpy's and scipy's.
+
+    numpy's matters to the iterative solvers (``ngslimb.fem.krylov``): their Gram–Schmidt
+    products of the basis run on its BLAS, two threads by default, which on a shared machine
+    made GMRES 2–3 times slower (measured at M = 256: 1.1 s of 2.3 in GMRES itself).
+    """
     global _LIBS
     if _LIBS is None:
-        _LIBS = []
+        import glob
+
+        paths = []
         try:
             import ngsolve_openblas
 
-            for path in ngsolve_openblas.get_libraries():
-                if "openblas" in os.path.basename(path):
-                    lib = ctypes.CDLL(path)
-                    lib.openblas_get_num_threads.restype = ctypes.c_int
-                    _LIBS.append(lib)
-        except (ImportError, OSError, AttributeError):
+            paths += [p for p in ngsolve_openblas.get_libraries() if "openblas" in os.path.basename(p)]
+        except (ImportError, AttributeError):
             pass
+        for module in ("numpy", "scipy"):
+            try:
+                root = os.path.dirname(os.path.dirname(__import__(module).__file__))
+            except (ImportError, AttributeError, TypeError):
+                continue
+            paths += sorted(glob.glob(os.path.join(root, f"{module}.libs", "libscipy_openblas*.so*")))
+        _LIBS = [c for c in map(_thread_controls, paths) if c is not None]
     return _LIBS
 
 
 @contextlib.contextmanager
 def single_blas_thread():
     """Run the block with one OpenBLAS thread, then restore the previous number."""
-    saved = [(lib, lib.openblas_get_num_threads()) for lib in _openblas_libs()]
-    for lib, n in saved:
+    saved = [(set_, get()) for get, set_ in _openblas_libs()]
+    for set_, n in saved:
         if n != 1:
-            lib.openblas_set_num_threads(1)
+            set_(1)
     try:
         yield
     finally:
-        for lib, n in saved:
+        for set_, n in saved:
             if n != 1:
-                lib.openblas_set_num_threads(n)
+                set_(n)
 
 
 _QUIET = False
