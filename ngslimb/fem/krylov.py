@@ -1,0 +1,87 @@
+"""Right-preconditioned GMRES on numpy vectors (for ``numerics.inverse = "amg-gmres"``).
+
+Right preconditioning, K P⁻¹ y = b with x = P⁻¹ y, makes the residual GMRES minimises
+the true one, ‖b − K x‖, whatever the preconditioner (left preconditioning, and
+MINRES, measure it in the preconditioner's norm, in which ρ on the multiplier weighs
+its rows by 1e3/h² against the others: measured, a MINRES stopped at 1e−10 there left
+a relative error of 1e−5). The Arnoldi basis is orthogonalised by classical Gram–Schmidt
+twice (matrix–vector products of the basis, not one inner product at a time).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["gmres"]
+
+
+def gmres(matvec, precondition, b: np.ndarray, rtol: float, maxiter: int, restart: int = 60):
+    """x with ‖b − K x‖ ≤ rtol ‖b‖ (K x = matvec(x)), from x = 0.
+
+    Parameters
+    ----------
+    matvec, precondition : callable, ndarray (n,) -> ndarray (n,)
+        K x, and an approximation of K⁻¹ r (a fixed linear map).
+    b : ndarray, shape (n,)
+    rtol : float
+    maxiter : int
+        Iterations in all (a preconditioner application and a product with K each).
+    restart : int
+        Basis vectors kept before a restart (memory: restart × n floats).
+
+    Returns
+    -------
+    x : ndarray, shape (n,)
+    iterations : int
+    converged : bool
+        Whether the true relative residual reached `rtol`.
+    """
+    n = len(b)
+    x = np.zeros(n)
+    bnorm = np.sqrt((b * b).sum())
+    if bnorm == 0:
+        return x, 0, True
+    m = max(1, min(restart, maxiter))
+    V = np.empty((m + 1, n))
+    H = np.zeros((m + 1, m))
+    iterations = 0
+    r = b.copy()
+    while iterations < maxiter:
+        beta = np.sqrt((r * r).sum())
+        if beta <= rtol * bnorm:
+            return x, iterations, True
+        V[0] = r / beta
+        g = np.zeros(m + 1)
+        g[0] = beta
+        cs, sn = np.zeros(m), np.zeros(m)
+        H[:] = 0.0
+        k = 0
+        while k < m and iterations < maxiter:
+            w = matvec(precondition(V[k]))
+            iterations += 1
+            h = V[:k + 1] @ w
+            w -= h @ V[:k + 1]
+            h2 = V[:k + 1] @ w  # the second pass: the lost orthogonality restored
+            w -= h2 @ V[:k + 1]
+            H[:k + 1, k] = h + h2
+            H[k + 1, k] = np.sqrt((w * w).sum())
+            breakdown = H[k + 1, k] == 0  # the solution lies in the basis already
+            if not breakdown:
+                V[k + 1] = w / H[k + 1, k]
+            for i in range(k):  # the earlier rotations, on the new column
+                t = cs[i] * H[i, k] + sn[i] * H[i + 1, k]
+                H[i + 1, k] = -sn[i] * H[i, k] + cs[i] * H[i + 1, k]
+                H[i, k] = t
+            den = np.hypot(H[k, k], H[k + 1, k])
+            cs[k], sn[k] = H[k, k] / den, H[k + 1, k] / den
+            H[k, k], H[k + 1, k] = den, 0.0
+            g[k + 1] = -sn[k] * g[k]
+            g[k] *= cs[k]
+            k += 1
+            if breakdown or abs(g[k]) <= rtol * bnorm:
+                break
+        y = np.linalg.solve(np.triu(H[:k, :k]), g[:k])
+        x += precondition(y @ V[:k])
+        r = b - matvec(x)
+    beta = np.sqrt((r * r).sum())
+    return x, iterations, bool(beta <= rtol * bnorm)
