@@ -4,7 +4,9 @@
 refactorises it when only the values change (a moved mesh); ``"superlu"`` is scipy's
 SuperLU on the same system; ``"schur-cg"`` eliminates the velocities and solves for
 the pressure and the multiplier by preconditioned conjugate gradients (`SchurCG`: a
-factorisation of the velocity block only, for large systems). Any callable ``solver(K, b) -> x`` with K a
+factorisation of the velocity block only, for large systems); ``"amg-gmres"`` factorises
+nothing but a multigrid's coarsest level (`AmgGmres`: GMRES on the whole system with a
+smoothed aggregation V-cycle for the velocities, ``ngslimb.fem.amg``). Any callable ``solver(K, b) -> x`` with K a
 ``scipy.sparse.csc_matrix`` and b an ndarray can be passed instead (scikit-fem's
 ``solver=``): the system then goes through scipy. NGSolve's ``sparsecholesky``
 breaks down on this indefinite system (NaN) and pardiso is absent from the pip
@@ -19,14 +21,15 @@ fixed with the mesh (``ngslimb.fem.tied``) and ``LinearSolver.refactorisable`` f
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..errors import ParameterError, SolverError
 from ..registry import Registry
 
-__all__ = ["LinearSolver", "Umfpack", "SuperLU", "SchurCG", "Blocks", "CallableSolver", "SOLVERS", "linear_solver"]
+__all__ = ["LinearSolver", "Umfpack", "SuperLU", "SchurCG", "AmgGmres", "Blocks", "CallableSolver", "SOLVERS",
+           "linear_solver"]
 
 
 #: SuperLU's threshold for keeping a diagonal pivot (``LinearSolver.solve_csc``).
@@ -167,12 +170,57 @@ class Blocks:
         bubbles are condensed).
     mass : scipy.sparse.csc_matrix
         ∫ p q / μ on the free pressure dofs, in the order of `p`.
+    node : ndarray of int, shape (len(u),), optional
+        The velocity dof (0 … V.ndof/2 − 1) each row of `u` is a component of: the rows
+        of one node are the two components of one vertex value or edge mode.
+    modes : ndarray, shape (len(u), 4), optional
+        The translations (1, 0) and (0, 1), the rotation (−y, x) and the dilation (x, y)
+        interpolated in the velocity space, on the rows of `u`: fields of small energy
+        per unit size for the velocity block, which a multigrid's coarse spaces must hold.
+    kept : dict
+        What a block solver keeps with the mesh (the aggregates of its multigrid).
     """
 
     u: np.ndarray
     p: np.ndarray
     lam: np.ndarray
     mass: object
+    node: np.ndarray | None = None
+    modes: np.ndarray | None = None
+    kept: dict = field(default_factory=dict, compare=False, repr=False)
+
+
+def _augmented(K, b, blocks: Blocks, rho: float, name: str):
+    """The blocks of K with the augmented Lagrangian: A_ρ = A + r CᵀC, f_ρ = f + r Cᵀ g_λ.
+
+    Returns A_ρ, G (the pressure and multiplier rows on the velocities), D (minus their
+    block on themselves), f_ρ, g and r = `rho` ‖A‖₁ / ‖C‖₁² (0 without a multiplier).
+
+    Raises
+    ------
+    SolverError
+        If the multiplier rows couple to the pressure or to themselves (the augmented
+        Lagrangian would change the solution).
+    """
+    import scipy.sparse as sps
+    import scipy.sparse.linalg as spla
+
+    K = sps.csr_matrix(K)
+    u, lam = blocks.u, blocks.lam
+    pl = np.concatenate([blocks.p, lam])
+    Kr = K[pl]
+    A, G, D = K[u][:, u], Kr[:, u], -Kr[:, pl]
+    C = G[len(blocks.p):]
+    if len(lam) and abs(D[len(blocks.p):]).max() > 0:
+        raise SolverError(f"{name}: the multiplier rows couple to the pressure or the multiplier, "
+                          "so the augmented Lagrangian would change the solution")
+    f, g = b[u], b[pl]
+    r = 0.0
+    if C.nnz:
+        r = rho * spla.norm(A, 1) / spla.norm(C, 1) ** 2
+        A = A + r * (C.T @ C)
+        f = f + r * (C.T @ b[lam])
+    return sps.csr_matrix(A), sps.csr_matrix(G), sps.csr_matrix(D), f, g, r
 
 
 class SchurCG(LinearSolver):
@@ -225,21 +273,9 @@ class SchurCG(LinearSolver):
         import scipy.sparse as sps
         import scipy.sparse.linalg as spla
 
-        K = sps.csr_matrix(K)
-        u, lam = blocks.u, blocks.lam
-        pl = np.concatenate([blocks.p, lam])
-        Kr = K[pl]
-        A, G, D = K[u][:, u], Kr[:, u], -Kr[:, pl]
-        C = G[len(blocks.p):]
-        if len(lam) and abs(D[len(blocks.p):]).max() > 0:
-            raise SolverError("schur-cg: the multiplier rows couple to the pressure or the multiplier, "
-                              "so the augmented Lagrangian would change the solution")
-        f, g = b[u], b[pl]
-        r = 0.0
-        if C.nnz:
-            r = self.rho * spla.norm(A, 1) / spla.norm(C, 1) ** 2
-            A = A + r * (C.T @ C)
-            f = f + r * (C.T @ b[lam])
+        A, G, D, f, g, r = _augmented(K, b, blocks, self.rho, self.name)
+        u = blocks.u
+        pl = np.concatenate([blocks.p, blocks.lam])
         # A_ρ is symmetric positive definite: a symmetric ordering and no pivoting.
         lu = spla.splu(sps.csc_matrix(A), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                        options={"SymmetricMode": True})
@@ -273,6 +309,170 @@ class SchurCG(LinearSolver):
         return x, count[0]
 
 
+class AmgGmres(LinearSolver):
+    """GMRES on the whole system, preconditioned by multigrid: no factorisation of the velocity block.
+
+    The system, with the augmented Lagrangian of :class:`SchurCG` (A_ρ = A + ρ CᵀC,
+    f_ρ = f + ρ Cᵀ g_λ: the solution unchanged), is K_ρ = [[A_ρ, Gᵀ], [G, −D]]. GMRES
+    runs on it preconditioned from the right by the block upper triangle
+
+        P = [[Â, Gᵀ], [0, −Ŝ]],   Â⁻¹ = a V-cycle of smoothed aggregation on A_ρ,
+                                  Ŝ⁻¹ = diag(M_p⁻¹ by Chebyshev steps, ρ I),
+
+    M_p the 1/μ-weighted pressure mass matrix (to which the pressure's Schur complement
+    is spectrally equivalent for an inf-sup stable pair; a few Chebyshev steps on its
+    Jacobi-scaled form, whose spectrum lies in [1/2, 2] for P1, stand for its inverse)
+    and ρ I for the multiplier's (C A_ρ⁻¹ Cᵀ → I/ρ as ρ grows). The multigrid
+    (``ngslimb.fem.amg``) is built from A_ρ itself, so whatever the solver assembles
+    carries over, with the near-kernel modes of `Blocks` and the nodes grouping the two
+    components of a velocity dof. Measured on the perturbed semicircle (MINI) at
+    M = 64, 128, 256: 49–53 iterations with the four modes; MINRES with the block
+    diagonal took 83–86 (and the lumped pressure mass in place of the Chebyshev
+    steps 142–157).
+
+    The solve stops on the true residual, ‖b − K x‖ ≤ rtol ‖b‖ (right preconditioning).
+    With split chords (tied multipliers) the solver uses the direct path of
+    :class:`LinearSolver` (``solve_csc``, SuperLU), as "schur-cg" does.
+
+    Parameters
+    ----------
+    rtol : float
+        Relative residual (1e-11: the solution agrees with a direct solve to about 1e-10).
+    maxiter : int
+        GMRES iterations at most (each a V-cycle and a product with K).
+    restart : int
+        Basis vectors GMRES keeps (its memory: restart × the unknowns).
+    rho : float
+        ρ relative to ‖A‖₁ / ‖C‖₁², as in :class:`SchurCG`.
+    modes : int
+        How many of the near-kernel modes of `Blocks` the coarse spaces hold: 2 (the
+        translations) or 4 (with the rotation and the dilation).
+    theta : float
+        Strength threshold of the aggregation.
+    pressure_steps : int
+        Chebyshev steps on the pressure mass matrix.
+    smoothing_steps : int
+        Chebyshev steps of the multigrid before and after each coarse correction.
+    coarse_size : int
+        Unknowns of the multigrid's coarsest level, which is factorised (a few hundred).
+
+    Raises
+    ------
+    ParameterError
+        If a parameter is out of its range.
+    """
+
+    name = "amg-gmres"
+    blocks = True
+
+    def __init__(self, rtol: float = 1e-12, maxiter: int = 300, restart: int = 60, rho: float = 1e3,
+                 modes: int = 4, theta: float = 0.08, pressure_steps: int = 3, smoothing_steps: int = 2,
+                 coarse_size: int = 400):
+        def check(ok, what, value):
+            if not ok:
+                raise ParameterError(f"{self.name}: {what}, got {value!r}")
+
+        def integer(v):
+            return isinstance(v, (int, np.integer)) and not isinstance(v, bool)
+
+        check(isinstance(rtol, (int, float)) and 0 < rtol < 1, "rtol must lie in (0, 1)", rtol)
+        check(integer(maxiter) and maxiter >= 1, "maxiter must be an integer ≥ 1", maxiter)
+        check(integer(restart) and restart >= 1, "restart must be an integer ≥ 1", restart)
+        check(isinstance(rho, (int, float)) and rho > 0, "rho must be positive", rho)
+        check(modes in (2, 4) and integer(modes), "modes must be 2 or 4", modes)
+        check(isinstance(theta, (int, float)) and 0 <= theta < 1, "theta must lie in [0, 1)", theta)
+        check(integer(pressure_steps) and pressure_steps >= 1, "pressure_steps must be an integer ≥ 1",
+              pressure_steps)
+        self.rtol, self.maxiter, self.restart, self.rho = float(rtol), int(maxiter), int(restart), float(rho)
+        check(integer(smoothing_steps) and smoothing_steps >= 1, "smoothing_steps must be an integer ≥ 1",
+              smoothing_steps)
+        self.modes, self.theta, self.pressure_steps = int(modes), float(theta), int(pressure_steps)
+        check(integer(coarse_size) and coarse_size >= 1, "coarse_size must be an integer ≥ 1", coarse_size)
+        self.smoothing_steps, self.coarse_size = int(smoothing_steps), int(coarse_size)
+
+    def solve_blocks(self, K, b, blocks: Blocks) -> tuple[np.ndarray, int]:
+        """x with K x = b (zero on the rows not in `blocks`) and the number of GMRES iterations.
+
+        Raises
+        ------
+        SolverError
+            If GMRES does not reach `rtol` in `maxiter` iterations, or the multiplier rows
+            couple to the pressure or to themselves.
+        """
+        import scipy.sparse as sps
+
+        from .amg import SmoothedAggregation, largest_eigenvalue, chebyshev
+        from .krylov import gmres
+
+        if blocks.node is None or blocks.modes is None:
+            raise SolverError(f"{self.name}: the blocks carry no velocity nodes and modes")
+        n_total = K.shape[0]
+        A, G, D, f, g, r = _augmented(K, b, blocks, self.rho, self.name)
+        del K
+        amg = SmoothedAggregation(A, blocks.node, blocks.modes[:, :self.modes], theta=self.theta,
+                                  degree=self.smoothing_steps, coarse_size=self.coarse_size,
+                                  aggregates=blocks.kept.get("aggregates"),
+                                  patches=_patches(G[len(blocks.p):], blocks.node))
+        blocks.kept["aggregates"] = amg.aggregates  # the mesh's pattern: reused on its next solves
+        mass = sps.csr_matrix(blocks.mass)
+        jacobi = 1 / mass.diagonal()
+        high = 1.1 * largest_eigenvalue(mass, sps.diags(jacobi))
+        n_u, n_p = len(blocks.u), len(blocks.p)
+        GT = G.T.tocsr()
+
+        def matvec(x):
+            y = x[n_u:]
+            return np.concatenate([A @ x[:n_u] + GT @ y, G @ x[:n_u] - D @ y])
+
+        def precondition(res):
+            out = np.empty_like(res)
+            out[n_u:n_u + n_p] = -chebyshev(mass, jacobi, res[n_u:n_u + n_p], np.zeros(n_p), high / 4, high,
+                                            self.pressure_steps)
+            out[n_u + n_p:] = -r * res[n_u + n_p:]
+            out[:n_u] = amg(res[:n_u] - GT @ out[n_u:])
+            return out
+
+        # GMRES on S K S (S b), S diagonal: the residual weighed by the diagonals of what the
+        # preconditioner stands for (A_ρ, M_p, I/ρ), so that no block's rows drown the others'
+        # (unscaled, the multiplier rows, of size μh, were left 1e3 times less accurate).
+        S = np.concatenate([1 / np.sqrt(A.diagonal()), np.sqrt(jacobi), np.full(len(blocks.lam), np.sqrt(r))])
+
+        def scaled_matvec(z):
+            return S * matvec(S * z)
+
+        def scaled_precondition(z):
+            return precondition(z / S) / S
+
+        z, iterations, converged = gmres(scaled_matvec, scaled_precondition, S * np.concatenate([f, g]), self.rtol,
+                                         self.maxiter, self.restart)
+        y = S * z
+        if not converged or not np.all(np.isfinite(y)):
+            raise SolverError(f"{self.name}: GMRES did not converge to rtol = {self.rtol:g} in {iterations} "
+                              "iterations")
+        x = np.zeros(n_total)
+        x[blocks.u] = y[:n_u]
+        x[np.concatenate([blocks.p, blocks.lam])] = y[n_u:]
+        return x, iterations
+
+    def __repr__(self) -> str:
+        return f"<linear solver {self.name} rtol={self.rtol:g} maxiter={self.maxiter}>"
+
+
+def _patches(C, node: np.ndarray) -> list:
+    """The velocity unknowns of each multiplier row of C (its chords' nodes, both components), one array each."""
+    import scipy.sparse as sps
+
+    C = sps.csr_matrix(C)
+    order = np.argsort(node, kind="stable")
+    start = np.searchsorted(node[order], np.arange(node.max() + 2))
+    patches = []
+    for i in range(C.shape[0]):
+        nodes = np.unique(node[C.indices[C.indptr[i]:C.indptr[i + 1]]])
+        if len(nodes):
+            patches.append(np.sort(np.concatenate([order[start[k]:start[k + 1]] for k in nodes])))
+    return patches
+
+
 class CallableSolver(LinearSolver):
     """A user's ``solver(K, b) -> x`` (K: scipy.sparse.csc_matrix, b: ndarray)."""
 
@@ -286,8 +486,8 @@ class CallableSolver(LinearSolver):
         return self.fn(K, b)
 
 
-#: Direct solvers by name (``numerics.inverse``).
-SOLVERS = Registry("numerics.inverse", [Umfpack(), SuperLU(), SchurCG()])
+#: Linear solvers by name (``numerics.inverse``).
+SOLVERS = Registry("numerics.inverse", [Umfpack(), SuperLU(), SchurCG(), AmgGmres()])
 
 
 def linear_solver(spec) -> LinearSolver:

@@ -392,9 +392,29 @@ class StokesSolver:
         mass.Assemble()
         Mp = self._csr(mass)
         local = rows[1] - sp.X.Range(1).start
-        blocks = Blocks(u=rows[0], p=rows[1], lam=rows[2], mass=Mp[local][:, local].tocsc())
+        node, modes = self._velocity_modes(sp, rows[0])
+        blocks = Blocks(u=rows[0], p=rows[1], lam=rows[2], mass=Mp[local][:, local].tocsc(), node=node, modes=modes)
         c["blocks"] = (version, blocks)
         return blocks
+
+    @staticmethod
+    def _velocity_modes(sp: Spaces, rows: np.ndarray):
+        """The node of each velocity row of X and the near-kernel modes there (`linsolve.Blocks`).
+
+        VectorH1 stacks its two scalar components, so row i of V is component i // (V.ndof/2)
+        of the scalar dof i % (V.ndof/2). The modes are interpolated, so they hold in any basis
+        (hierarchical edge modes get the zero a linear field has there).
+        """
+        import ngsolve as ng
+
+        local = rows - sp.X.Range(0).start
+        node = np.unique(local % (sp.V.ndof // 2), return_inverse=True)[1]
+        gf = ng.GridFunction(sp.V)
+        modes = np.empty((len(rows), 4))
+        for k, cf in enumerate([(1, 0), (0, 1), (-ng.y, ng.x), (ng.x, ng.y)]):
+            gf.Set(ng.CoefficientFunction(cf))
+            modes[:, k] = gf.vec.FV().NumPy()[local]
+        return node, modes
 
     def _scipy_solve(self, a, F, c: dict) -> np.ndarray:
         """Solve Eᵀ K E y = Eᵀ F, u = E y: E keeps the free dofs and writes the tied ones through masters.
