@@ -159,23 +159,26 @@ def patch_inverse(A, node: np.ndarray, nnode: int, patches):
     """An additive Schwarz D⁻¹ (scipy CSR): Σ over `patches` of the inverse of A's block on each, node blocks elsewhere.
 
     `patches` are arrays of unknowns (they may overlap); an unknown in no patch is
-    smoothed by its node's block (:func:`node_blocks_inverse`).
+    smoothed by its node's block (:func:`node_blocks_inverse`). The blocks are gathered
+    from A's sorted (row, column) keys and inverted in batches of equal size.
     """
     import scipy.sparse as sps
 
     n = A.shape[0]
+    A = sps.csr_matrix(A)
+    A.sort_indices()
+    keys = np.repeat(np.arange(n, dtype=np.int64), np.diff(A.indptr)) * n + A.indices
     covered = np.zeros(n, dtype=bool)
-    for dofs in patches:
-        covered[dofs] = True
-    inside = np.flatnonzero(covered)
-    local = np.full(n, -1)
-    local[inside] = np.arange(len(inside))
-    sub = sps.csr_matrix(A)[inside][:, inside]  # the patches' rows only, then each patch from them
     rows, cols, vals = [], [], []
-    for dofs in patches:
-        block = sub[local[dofs]][:, local[dofs]].toarray()
-        rows.append(np.repeat(dofs, len(dofs)))
-        cols.append(np.tile(dofs, len(dofs)))
+    for m in sorted({len(p) for p in patches}):
+        dofs = np.array([p for p in patches if len(p) == m], dtype=np.int64)  # (count, m)
+        covered[dofs.ravel()] = True
+        r = np.repeat(dofs, m, axis=1).ravel()
+        c = np.tile(dofs, (1, m)).ravel()
+        at = np.minimum(np.searchsorted(keys, r * n + c), len(keys) - 1)
+        block = np.where(keys[at] == r * n + c, A.data[at], 0.0).reshape(len(dofs), m, m)
+        rows.append(r)
+        cols.append(c)
         vals.append(np.linalg.inv(block).ravel())
     D = node_blocks_inverse(A, node, nnode).tocoo()
     off = ~covered[D.row]

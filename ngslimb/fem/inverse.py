@@ -21,6 +21,8 @@ fixed with the mesh (``ngslimb.fem.tied``) and ``LinearSolver.refactorisable`` f
 
 from __future__ import annotations
 
+import logging
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -31,6 +33,8 @@ from ..registry import Registry
 __all__ = ["LinearSolver", "Umfpack", "SuperLU", "SchurCG", "AmgGmres", "Blocks", "CallableSolver", "SOLVERS",
            "linear_solver"]
 
+
+log = logging.getLogger(__name__)
 
 #: SuperLU's threshold for keeping a diagonal pivot (``LinearSolver.solve_csc``).
 PIVOT_THRESHOLD = 0.01
@@ -406,13 +410,15 @@ class AmgGmres(LinearSolver):
 
         if blocks.node is None or blocks.modes is None:
             raise SolverError(f"{self.name}: the blocks carry no velocity nodes and modes")
+        t0 = time.perf_counter()
         n_total = K.shape[0]
         A, G, D, f, g, r = _augmented(K, b, blocks, self.rho, self.name)
         del K
+        if "patches" not in blocks.kept:  # the multiplier rows' pattern: the mesh's
+            blocks.kept["patches"] = _patches(G[len(blocks.p):], blocks.node)
         amg = SmoothedAggregation(A, blocks.node, blocks.modes[:, :self.modes], theta=self.theta,
                                   degree=self.smoothing_steps, coarse_size=self.coarse_size,
-                                  aggregates=blocks.kept.get("aggregates"),
-                                  patches=_patches(G[len(blocks.p):], blocks.node))
+                                  aggregates=blocks.kept.get("aggregates"), patches=blocks.kept["patches"])
         blocks.kept["aggregates"] = amg.aggregates  # the mesh's pattern: reused on its next solves
         mass = sps.csr_matrix(blocks.mass)
         jacobi = 1 / mass.diagonal()
@@ -443,12 +449,19 @@ class AmgGmres(LinearSolver):
         def scaled_precondition(z):
             return precondition(z / S) / S
 
+        t1 = time.perf_counter()
+        # The last solution on this mesh (a moved mesh keeps its dofs) starts the next solve.
+        start = blocks.kept.get("x")
         z, iterations, converged = gmres(scaled_matvec, scaled_precondition, S * np.concatenate([f, g]), self.rtol,
-                                         self.maxiter, self.restart)
+                                         self.maxiter, self.restart,
+                                         None if start is None or len(start) != len(S) else start / S)
+        log.debug("%s: setup %.3f s (levels %s), GMRES %.3f s", self.name, t1 - t0, amg.sizes,
+                  time.perf_counter() - t1)
         y = S * z
         if not converged or not np.all(np.isfinite(y)):
             raise SolverError(f"{self.name}: GMRES did not converge to rtol = {self.rtol:g} in {iterations} "
                               "iterations")
+        blocks.kept["x"] = y
         x = np.zeros(n_total)
         x[blocks.u] = y[:n_u]
         x[np.concatenate([blocks.p, blocks.lam])] = y[n_u:]

@@ -5,7 +5,8 @@ the true one, ‖b − K x‖, whatever the preconditioner (left preconditioning
 MINRES, measure it in the preconditioner's norm, in which ρ on the multiplier weighs
 its rows by 1e3/h² against the others: measured, a MINRES stopped at 1e−10 there left
 a relative error of 1e−5). The Arnoldi basis is orthogonalised by classical Gram–Schmidt
-twice (matrix–vector products of the basis, not one inner product at a time).
+(matrix–vector products of the basis, not one inner product at a time), a second time
+where a vector lost more than 30 % of its norm to the first.
 """
 
 from __future__ import annotations
@@ -15,8 +16,8 @@ import numpy as np
 __all__ = ["gmres"]
 
 
-def gmres(matvec, precondition, b: np.ndarray, rtol: float, maxiter: int, restart: int = 60):
-    """x with ‖b − K x‖ ≤ rtol ‖b‖ (K x = matvec(x)), from x = 0.
+def gmres(matvec, precondition, b: np.ndarray, rtol: float, maxiter: int, restart: int = 60, x0=None):
+    """x with ‖b − K x‖ ≤ rtol ‖b‖ (K x = matvec(x)), from `x0` (default 0).
 
     Parameters
     ----------
@@ -28,6 +29,8 @@ def gmres(matvec, precondition, b: np.ndarray, rtol: float, maxiter: int, restar
         Iterations in all (a preconditioner application and a product with K each).
     restart : int
         Basis vectors kept before a restart (memory: restart × n floats).
+    x0 : ndarray, shape (n,), optional
+        The start.
 
     Returns
     -------
@@ -37,15 +40,15 @@ def gmres(matvec, precondition, b: np.ndarray, rtol: float, maxiter: int, restar
         Whether the true relative residual reached `rtol`.
     """
     n = len(b)
-    x = np.zeros(n)
     bnorm = np.sqrt((b * b).sum())
     if bnorm == 0:
-        return x, 0, True
+        return np.zeros(n), 0, True
+    x = np.zeros(n) if x0 is None else np.array(x0, dtype=float)
     m = max(1, min(restart, maxiter))
     V = np.empty((m + 1, n))
     H = np.zeros((m + 1, m))
     iterations = 0
-    r = b.copy()
+    r = b.copy() if x0 is None else b - matvec(x)
     while iterations < maxiter:
         beta = np.sqrt((r * r).sum())
         if beta <= rtol * bnorm:
@@ -59,12 +62,17 @@ def gmres(matvec, precondition, b: np.ndarray, rtol: float, maxiter: int, restar
         while k < m and iterations < maxiter:
             w = matvec(precondition(V[k]))
             iterations += 1
+            before = np.sqrt((w * w).sum())
             h = V[:k + 1] @ w
             w -= h @ V[:k + 1]
-            h2 = V[:k + 1] @ w  # the second pass: the lost orthogonality restored
-            w -= h2 @ V[:k + 1]
-            H[:k + 1, k] = h + h2
-            H[k + 1, k] = np.sqrt((w * w).sum())
+            after = np.sqrt((w * w).sum())
+            if after < 0.7 * before:  # cancellation (Daniel–Gragg–Kaufman–Stewart): a second pass
+                h2 = V[:k + 1] @ w
+                w -= h2 @ V[:k + 1]
+                h += h2
+                after = np.sqrt((w * w).sum())
+            H[:k + 1, k] = h
+            H[k + 1, k] = after
             breakdown = H[k + 1, k] == 0  # the solution lies in the basis already
             if not breakdown:
                 V[k + 1] = w / H[k + 1, k]

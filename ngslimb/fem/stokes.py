@@ -402,18 +402,22 @@ class StokesSolver:
         """The node of each velocity row of X and the near-kernel modes there (`linsolve.Blocks`).
 
         VectorH1 stacks its two scalar components, so row i of V is component i // (V.ndof/2)
-        of the scalar dof i % (V.ndof/2). The modes are interpolated, so they hold in any basis
-        (hierarchical edge modes get the zero a linear field has there).
+        of the scalar dof i % (V.ndof/2). NGSolve's H1 numbers the vertex dofs first and its
+        higher-order functions (edge modes, bubbles) vanish at the vertices, so a linear field
+        is its vertex values and zero elsewhere: the modes need no interpolation (``Set`` of
+        the four fields took 1 s at M = 256).
         """
-        import ngsolve as ng
-
         local = rows - sp.X.Range(0).start
-        node = np.unique(local % (sp.V.ndof // 2), return_inverse=True)[1]
-        gf = ng.GridFunction(sp.V)
-        modes = np.empty((len(rows), 4))
-        for k, cf in enumerate([(1, 0), (0, 1), (-ng.y, ng.x), (ng.x, ng.y)]):
-            gf.Set(ng.CoefficientFunction(cf))
-            modes[:, k] = gf.vec.FV().NumPy()[local]
+        half = sp.V.ndof // 2
+        scalar, comp = local % half, local // half
+        node = np.unique(scalar, return_inverse=True)[1]
+        X = np.asarray(sp.V.mesh.ngmesh.Coordinates(), dtype=float)[:, :2]
+        vertex = scalar < len(X)
+        x, y = np.zeros(len(rows)), np.zeros(len(rows))
+        x[vertex], y[vertex] = X[scalar[vertex], 0], X[scalar[vertex], 1]
+        one = vertex.astype(float)
+        # (1, 0), (0, 1), the rotation (−y, x) and the dilation (x, y), component by component
+        modes = np.where((comp == 0)[:, None], np.c_[one, 0 * one, -y, x], np.c_[0 * one, one, x, y])
         return node, modes
 
     def _scipy_solve(self, a, F, c: dict) -> np.ndarray:

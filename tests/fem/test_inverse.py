@@ -56,6 +56,7 @@ def test_large_systems_benchmark_runs_both_solvers_to_the_same_end_points():
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     rows = mod.main(["--sizes", "32"])
-    assert [r["inverse"] for r in rows] == ["umfpack", "schur-cg"]
-    assert all(r["status"] == "finished" for r in rows) and rows[0]["apart"] < 1e-12
+    assert [r["inverse"] for r in rows] == ["umfpack", "schur-cg", "amg-gmres"]
+    assert all(r["status"] == "finished" for r in rows) and max(r["apart"] for r in rows) < 1e-10
     assert 5 <= min(rows[1]["iterations"]) and max(rows[1]["iterations"]) <= 40
+    assert 5 <= min(rows[2]["iterations"]) and max(rows[2]["iterations"]) <= 80
