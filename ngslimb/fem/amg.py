@@ -286,8 +286,8 @@ class SmoothedAggregation:
             self.aggregates.append(agg)
             # ω = 4/3 over the bound: the damping of smoothed aggregation
             P = sps.csr_matrix(T - (4 / 3 / level["high"]) * (Dinv @ (A @ T)))
-            level["P"], level["R"] = P, P.T.tocsr()
-            A = sps.csr_matrix(level["R"] @ A @ P)
+            level["P"] = P
+            A = sps.csr_matrix(P.T @ (A @ P))  # Pᵀ (A P): the narrower product first
             node, nnode = coarse_node, nagg
         self._coarse = spla.splu(sps.csc_matrix(self.levels[-1]["A"]))
 
@@ -307,5 +307,5 @@ class SmoothedAggregation:
         A, Dinv, high = lev["A"], lev["Dinv"], lev["high"]
         # Chebyshev on [high / 30, high]: the upper part of the spectrum, left to the coarse grid below
         x = chebyshev(A, Dinv, b, np.zeros_like(b), high / 30, high, self.degree)
-        x = x + lev["P"] @ self._cycle(depth + 1, lev["R"] @ (b - A @ x))
+        x = x + lev["P"] @ self._cycle(depth + 1, lev["P"].T @ (b - A @ x))  # Pᵀ as a view: no copy kept
         return chebyshev(A, Dinv, b, x, high / 30, high, self.degree)

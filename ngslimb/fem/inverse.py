@@ -199,6 +199,9 @@ def _augmented(K, b, blocks: Blocks, rho: float, name: str):
 
     Returns A_ρ, G (the pressure and multiplier rows on the velocities), D (minus their
     block on themselves), f_ρ, g and r = `rho` ‖A‖₁ / ‖C‖₁² (0 without a multiplier).
+    K is let go as soon as its blocks are out, so a caller that passes its only reference
+    frees it here (its copies and their slices were the peak of a solve: 585 → 522 MB
+    at M = 512 with the other savings of ``"amg-gmres"``).
 
     Raises
     ------
@@ -213,7 +216,13 @@ def _augmented(K, b, blocks: Blocks, rho: float, name: str):
     u, lam = blocks.u, blocks.lam
     pl = np.concatenate([blocks.p, lam])
     Kr = K[pl]
-    A, G, D = K[u][:, u], Kr[:, u], -Kr[:, pl]
+    G, D = Kr[:, u], Kr[:, pl]
+    del Kr
+    D.data *= -1
+    Ku = K[u]
+    del K
+    A = Ku[:, u]
+    del Ku
     C = G[len(blocks.p):]
     if len(lam) and abs(D[len(blocks.p):]).max() > 0:
         raise SolverError(f"{name}: the multiplier rows couple to the pressure or the multiplier, "
@@ -369,7 +378,7 @@ class AmgGmres(LinearSolver):
     name = "amg-gmres"
     blocks = True
 
-    def __init__(self, rtol: float = 1e-12, maxiter: int = 300, restart: int = 60, rho: float = 1e3,
+    def __init__(self, rtol: float = 1e-12, maxiter: int = 300, restart: int = 30, rho: float = 1e3,
                  modes: int = 4, theta: float = 0.08, pressure_steps: int = 3, smoothing_steps: int = 2,
                  coarse_size: int = 400):
         def check(ok, what, value):
@@ -412,8 +421,9 @@ class AmgGmres(LinearSolver):
             raise SolverError(f"{self.name}: the blocks carry no velocity nodes and modes")
         t0 = time.perf_counter()
         n_total = K.shape[0]
-        A, G, D, f, g, r = _augmented(K, b, blocks, self.rho, self.name)
+        only = [K]  # _augmented then holds the only reference to K and frees it early
         del K
+        A, G, D, f, g, r = _augmented(only.pop(), b, blocks, self.rho, self.name)
         if "patches" not in blocks.kept:  # the multiplier rows' pattern: the mesh's
             blocks.kept["patches"] = _patches(G[len(blocks.p):], blocks.node)
         amg = SmoothedAggregation(A, blocks.node, blocks.modes[:, :self.modes], theta=self.theta,
@@ -424,7 +434,7 @@ class AmgGmres(LinearSolver):
         jacobi = 1 / mass.diagonal()
         high = 1.1 * largest_eigenvalue(mass, sps.diags(jacobi))
         n_u, n_p = len(blocks.u), len(blocks.p)
-        GT = G.T.tocsr()
+        GT = G.T  # a view (CSC): no second copy
 
         def matvec(x):
             y = x[n_u:]

@@ -97,9 +97,10 @@ class StokesSolver:
         Key of ``elements.ELEMENTS``: "mini" (default, the paper's) or "taylor-hood".
     order : int or None
         Velocity order (Taylor–Hood: 2 or 3); None or 0 for the element's default.
-    inverse : str or callable
-        Direct solver: a key of ``linsolve.SOLVERS`` ("umfpack", default; "superlu"),
-        or a callable ``solver(K, b) -> x`` on scipy matrices.
+    inverse : str, LinearSolver or callable
+        Linear solver: a key of ``linsolve.SOLVERS`` ("umfpack", default; "superlu",
+        "schur-cg", "amg-gmres"), an entry such as ``AmgGmres(rtol=1e-10)``, or a
+        callable ``solver(K, b) -> x`` on scipy matrices.
     kappa_at : str
         Key of ``kappa.KAPPA``: "nodes" (default, the paper's P1 interpolant of κ_i
         along the chords) or "quadrature" (the representation's κ at every quadrature
@@ -145,7 +146,7 @@ class StokesSolver:
 
         self._dt = ng.Parameter(1.0)  # Δt of an implicit surface tension, set per solve
         self._cache = None
-        self.iterations = 0  # of the last solve by an iterative solver (``"schur-cg"``)
+        self.iterations = 0  # of the last solve by an iterative solver (``"schur-cg"``, ``"amg-gmres"``)
 
     @property
     def inverse(self) -> str:

@@ -82,8 +82,9 @@ MEANING = {
                                  "length (a fold starting): a fixed step fails naming the Δt that would do, an "
                                  "adaptive one is shortened to it; 0: off",
     "numerics.min_gap": "stop when two parts of Γ1 come closer than this many chord lengths (a cut forming); 0: off",
-    "numerics.inverse": "linear solver: umfpack or superlu (direct), or schur-cg (the velocity block factorised, "
-                        "CG on the pressure and the multiplier: less memory on large meshes)",
+    "numerics.inverse": "linear solver: umfpack or superlu (direct), schur-cg (the velocity block factorised, "
+                        "CG on the pressure and the multiplier: less memory on large meshes), or amg-gmres "
+                        "(GMRES with a multigrid for the velocities: no factorisation but a coarse level's)",
     "output.save_every": "boundaries.npz cadence in steps; 0: every step, thinned to 2000 saved states",
     "output.vtk": "write the ParaView series (solution.pvd, vtk/*.vtu)",
     "output.vtk_every": "steps between .vtu snapshots; 0: about 20 over the run",
