@@ -39,14 +39,15 @@ def _strong_graph(A, node: np.ndarray, nnode: int, theta: float):
     """The node graph (scipy CSR, no diagonal) of the strong couplings of A."""
     import scipy.sparse as sps
 
-    Ac = A.tocoo()
-    S = sps.csr_matrix((Ac.data ** 2, (node[Ac.row], node[Ac.col])), shape=(nnode, nnode))
-    S.sum_duplicates()
-    S.data = np.sqrt(S.data)  # the Frobenius norm of each node block
+    # The Frobenius norms of the node blocks, Nᵀ (A∘A) N with N the unknowns' incidence on
+    # the nodes: products of sparse matrices, lighter than A in coordinates with its node pairs.
+    N = sps.csr_matrix((np.ones(len(node)), (np.arange(len(node)), node)), shape=(len(node), nnode))
+    S = sps.csr_matrix(N.T @ (sps.csr_matrix(A).multiply(A) @ N))
+    S.data = np.sqrt(S.data)
     d = S.diagonal()
-    Sc = S.tocoo()
-    keep = (Sc.row != Sc.col) & (Sc.data >= theta * np.sqrt(d[Sc.row] * d[Sc.col]))
-    return sps.csr_matrix((np.ones(int(keep.sum())), (Sc.row[keep], Sc.col[keep])), shape=(nnode, nnode))
+    rows = np.repeat(np.arange(nnode), np.diff(S.indptr))
+    keep = (rows != S.indices) & (S.data >= theta * np.sqrt(d[rows] * d[S.indices]))
+    return sps.csr_matrix((np.ones(int(keep.sum())), (rows[keep], S.indices[keep])), shape=(nnode, nnode))
 
 
 def _aggregate(G) -> tuple[np.ndarray, int]:
@@ -284,9 +285,12 @@ class SmoothedAggregation:
             if T.shape[1] > 0.8 * A.shape[0]:  # no longer coarsening: factorise this level
                 break
             self.aggregates.append(agg)
-            # ω = 4/3 over the bound: the damping of smoothed aggregation
-            P = sps.csr_matrix(T - (4 / 3 / level["high"]) * (Dinv @ (A @ T)))
-            level["P"] = P
+            # P = T − ω D⁻¹A T, ω = 4/3 over the bound (the damping of smoothed aggregation),
+            # one temporary at a time: these products were the peak of the setup
+            DAT = Dinv @ (A @ T)
+            DAT.data *= -4 / 3 / level["high"]
+            P = level["P"] = sps.csr_matrix(T + DAT)
+            del DAT, T
             A = sps.csr_matrix(P.T @ (A @ P))  # Pᵀ (A P): the narrower product first
             node, nnode = coarse_node, nagg
         self._coarse = spla.splu(sps.csc_matrix(self.levels[-1]["A"]))

@@ -378,7 +378,7 @@ class AmgGmres(LinearSolver):
     name = "amg-gmres"
     blocks = True
 
-    def __init__(self, rtol: float = 1e-12, maxiter: int = 300, restart: int = 30, rho: float = 1e3,
+    def __init__(self, rtol: float = 1e-12, maxiter: int = 300, restart: int = 20, rho: float = 1e3,
                  modes: int = 4, theta: float = 0.08, pressure_steps: int = 3, smoothing_steps: int = 2,
                  coarse_size: int = 400):
         def check(ok, what, value):
