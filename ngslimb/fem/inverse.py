@@ -338,19 +338,29 @@ class AmgGmres(LinearSolver):
     and ρ I for the multiplier's (C A_ρ⁻¹ Cᵀ → I/ρ as ρ grows). The multigrid
     (``ngslimb.fem.amg``) is built from A_ρ itself, so whatever the solver assembles
     carries over, with the near-kernel modes of `Blocks` and the nodes grouping the two
-    components of a velocity dof. Measured on the perturbed semicircle (MINI) at
-    M = 64, 128, 256: 49–53 iterations with the four modes; MINRES with the block
-    diagonal took 83–86 (and the lumped pressure mass in place of the Chebyshev
-    steps 142–157).
+    components of a velocity dof; on its finest level the velocity unknowns of each
+    multiplier row are smoothed together (patches). Measured on the growing perturbed
+    semicircle (``benchmarks/large_systems.py``) at M = 64…512: 41–49 iterations with
+    MINI, 54–60 with Taylor–Hood P2 (at M = 24…192 on one Stokes problem, from zero:
+    MINI 41–47, P2 49–58). Chosen by measurement (MINI, M = 64…256): MINRES with the block
+    diagonal took 83–106 iterations for GMRES's 43–53, the lumped pressure mass in
+    place of the Chebyshev steps 142–157 MINRES iterations, and NGSolve's ``h1amg`` on a
+    form standing for A_ρ (the viscous form with a tangential penalty on Γ1) 73–97
+    conjugate-gradient iterations on A_ρ alone, growing, against 17–22 here: no local
+    form stands for ρ CᵀC.
 
-    The solve stops on the true residual, ‖b − K x‖ ≤ rtol ‖b‖ (right preconditioning).
-    With split chords (tied multipliers) the solver uses the direct path of
-    :class:`LinearSolver` (``solve_csc``, SuperLU), as "schur-cg" does.
+    The solve stops on the true residual, scaled by the diagonals of A_ρ, M_p and I/ρ
+    (‖S(b − K x)‖ ≤ rtol ‖S b‖; right preconditioning), and starts from the last solution
+    on the same mesh (a moved mesh keeps its dofs). With split chords (tied multipliers)
+    the solver uses the direct path of :class:`LinearSolver` (``solve_csc``, SuperLU), as
+    "schur-cg" does.
 
     Parameters
     ----------
     rtol : float
-        Relative residual (1e-11: the solution agrees with a direct solve to about 1e-10).
+        Relative (scaled) residual. 1e-12: the velocity agrees with a direct solve to
+        about 1e-12, the pressure 1e-10, the multiplier (held weakly by the augmented
+        Lagrangian) 1e-9, relative to their largest values.
     maxiter : int
         GMRES iterations at most (each a V-cycle and a product with K).
     restart : int
