@@ -29,6 +29,8 @@ import numpy as np
 
 from ..errors import ParameterError, SolverError
 from ..registry import Registry
+from .amg import SmoothedAggregation, chebyshev, largest_eigenvalue
+from .krylov import gmres
 
 __all__ = ["LinearSolver", "Umfpack", "SuperLU", "SchurCG", "AmgGmres", "Blocks", "CallableSolver", "SOLVERS",
            "linear_solver"]
@@ -423,9 +425,6 @@ class AmgGmres(LinearSolver):
             couple to the pressure or to themselves.
         """
         import scipy.sparse as sps
-
-        from .amg import SmoothedAggregation, largest_eigenvalue, chebyshev
-        from .krylov import gmres
 
         if blocks.node is None or blocks.modes is None:
             raise SolverError(f"{self.name}: the blocks carry no velocity nodes and modes")
