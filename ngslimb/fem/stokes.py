@@ -412,7 +412,7 @@ class StokesSolver:
         half = sp.V.ndof // 2
         scalar, comp = local % half, local // half
         node = np.unique(scalar, return_inverse=True)[1]
-        X = np.asarray(sp.V.mesh.ngmesh.Coordinates(), dtype=float)[:, :2]
+        X = np.asarray(sp.V.mesh.ngmesh.Coordinates(), dtype=float)[:sp.V.mesh.nv, :2]
         vertex = scalar < len(X)
         x, y = np.zeros(len(rows)), np.zeros(len(rows))
         x[vertex], y[vertex] = X[scalar[vertex], 0], X[scalar[vertex], 1]
