@@ -103,9 +103,10 @@ class StokesSolver:
         Key of ``elements.ELEMENTS``: "mini" (default, the paper's) or "taylor-hood".
     order : int or None
         Velocity order (Taylor–Hood: 2 or 3); None or 0 for the element's default.
-    inverse : str or callable
-        Direct solver: a key of ``linsolve.SOLVERS`` ("umfpack", default; "superlu"),
-        or a callable ``solver(K, b) -> x`` on scipy matrices.
+    inverse : str, LinearSolver or callable
+        Linear solver: a key of ``linsolve.SOLVERS`` ("umfpack", default; "superlu",
+        "schur-cg", "amg-gmres"), an entry such as ``AmgGmres(rtol=1e-10)``, or a
+        callable ``solver(K, b) -> x`` on scipy matrices.
     kappa_at : str
         Key of ``kappa.KAPPA``: "nodes" (default, the paper's P1 interpolant of κ_i
         along the chords) or "quadrature" (the representation's κ at every quadrature
@@ -159,7 +160,7 @@ class StokesSolver:
 
         self._dt = ng.Parameter(1.0)  # Δt of an implicit surface tension, set per solve
         self._cache = None
-        self.iterations = 0  # of the last solve by an iterative solver (``"schur-cg"``)
+        self.iterations = 0  # of the last solve by an iterative solver (``"schur-cg"``, ``"amg-gmres"``)
 
     @property
     def inverse(self) -> str:
@@ -411,9 +412,33 @@ class StokesSolver:
         mass.Assemble()
         Mp = self._csr(mass)
         local = rows[1] - sp.X.Range(1).start
-        blocks = Blocks(u=rows[0], p=rows[1], lam=rows[2], mass=Mp[local][:, local].tocsc())
+        node, modes = self._velocity_modes(sp, rows[0])
+        blocks = Blocks(u=rows[0], p=rows[1], lam=rows[2], mass=Mp[local][:, local].tocsc(), node=node, modes=modes)
         c["blocks"] = (version, blocks)
         return blocks
+
+    @staticmethod
+    def _velocity_modes(sp: Spaces, rows: np.ndarray):
+        """The node of each velocity row of X and the near-kernel modes there (`linsolve.Blocks`).
+
+        VectorH1 stacks its two scalar components, so row i of V is component i // (V.ndof/2)
+        of the scalar dof i % (V.ndof/2). NGSolve's H1 numbers the vertex dofs first and its
+        higher-order functions (edge modes, bubbles) vanish at the vertices, so a linear field
+        is its vertex values and zero elsewhere: the modes need no interpolation (``Set`` of
+        the four fields took 1 s at M = 256).
+        """
+        local = rows - sp.X.Range(0).start
+        half = sp.V.ndof // 2
+        scalar, comp = local % half, local // half
+        node = np.unique(scalar, return_inverse=True)[1]
+        X = np.asarray(sp.V.mesh.ngmesh.Coordinates(), dtype=float)[:sp.V.mesh.nv, :2]
+        vertex = scalar < len(X)
+        x, y = np.zeros(len(rows)), np.zeros(len(rows))
+        x[vertex], y[vertex] = X[scalar[vertex], 0], X[scalar[vertex], 1]
+        one = vertex.astype(float)
+        # (1, 0), (0, 1), the rotation (−y, x) and the dilation (x, y), component by component
+        modes = np.where((comp == 0)[:, None], np.c_[one, 0 * one, -y, x], np.c_[0 * one, one, x, y])
+        return node, modes
 
     def _scipy_solve(self, a, F, c: dict) -> np.ndarray:
         """Solve Eᵀ K E y = Eᵀ F, u = E y: E keeps the free dofs and writes the tied ones through masters.
