@@ -159,3 +159,19 @@ def test_taylor_hood_on_the_curved_hemisphere_gets_the_l2_rate_to_1e_4(skin):
     exact = sphere_mode_rate(2, skin)
     rate = _mode_rate(64, 2, skin, element="taylor-hood", order=2, geometry_order=2, kappa_at="quadrature")
     assert abs(rate - exact) < 1e-4 * exact
+
+
+def test_the_iterative_solver_serves_the_weighted_problem():
+    """amg-gmres (the pressure mass weighted by r too) agrees with UMFPACK; its iterations stay flat."""
+    mms = meridian_mms()
+    ph = Physics(mu=1, S=mms["S"], gamma=1, f=mms["f"])
+    its = []
+    for M in (64, 128):
+        b = nl.shapes.semicircle(M=M)
+        dom = mesh_domain(b, MeshSettings(symmetry="axisymmetric", n_axis=round(20 * M / 32)))
+        direct = StokesSolver(ph, symmetry="axisymmetric").solve(dom).gfu.vec.FV().NumPy()
+        s = StokesSolver(ph, symmetry="axisymmetric", inverse="amg-gmres")
+        x = s.solve(dom).gfu.vec.FV().NumPy()
+        assert np.abs(x - direct).max() < 1e-8 * np.abs(direct).max()
+        its.append(s.iterations)
+    assert its[1] <= 1.25 * its[0]  # measured 42 and 45
