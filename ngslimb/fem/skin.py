@@ -21,7 +21,10 @@ For a circle of radius R perturbed by ε cos(nθ) (S = 0), the linear decay rate
 (n − 1)γ/(2μR) with the paper's skin and nγ/(2μR) with the free surface (stream
 function ψ = (A rⁿ + B rⁿ⁺²) sin nθ; the paper's v_θ = 0 or the free surface's
 σ_rθ = 0 fixes A/B, the normal condition B, and v_r(R) the rate): a sliding skin
-smooths a bump faster, most for the long waves (n = 2: twice as fast). With a variable
+smooths a bump faster, most for the long waves (n = 2: twice as fast). For a sphere (a bud of
+revolution, ``shape.symmetry = "axisymmetric"``) the rates of P_l(cos θ) are
+l(l − 1)(l + 2)/((l + 1)(2l + 3)) and l(l + 2)(2l + 1)/(2(2l² + 4l + 3)) times γ/(μR)
+(``ngslimb.verify.revolution.sphere_mode_rate``: 8/21 and 20/19 for l = 2). With a variable
 μ the symmetric-gradient form is the weak form of −∇·(2μ ε(v)) itself, where the
 curl–div form adds ω (∂μ/∂y, −∂μ/∂x) − (∇·v)∇μ (``StokesSolver._bilinear``).
 """
