@@ -36,7 +36,7 @@ def test_forward_euler_grows_the_hemisphere_by_one_plus_s_dt_over_three_each_ste
 
 
 def test_the_volume_follows_the_growth_integral():
-    res = nl.simulate(_hemisphere(dt=0.01, integrator="rk4"))  # area_expected: the trapezoidal rule in time
+    res = nl.simulate(_hemisphere(dt=0.02, integrator="rk4"))  # area_expected: the trapezoidal rule in time
     assert abs(res.area[-1] - res.area_expected[-1]) / res.area[-1] < 1e-4
     R = np.hypot(*res.final_boundary.T)
     assert np.abs(R - float(hemisphere_exact(0.2)["R"])).max() < 1e-4

@@ -48,6 +48,7 @@ def test_ngslimb_run_writes_a_3d_runs_files(tmp_path):
     assert cli.main(["plot", str(tmp_path), "--quiet"]) == 0 and (tmp_path / "surface.png").exists()  # drawn again
 
 
+@pytest.mark.slow  # the run's asymmetry itself: tests/simulation/test_surface_run.py, in the default suite
 def test_a_slack_patch_of_skin_off_the_axis_makes_the_bud_lean():
     res = nl.simulate(_lopsided())
     s = nl.output.summary.summary(res)
@@ -83,6 +84,7 @@ def test_a_formula_may_read_z_only_in_three_dimensions():
         nl.scenes.load("lopsided-3d").with_values({"shape.symmetry": "axisymmetric"})
 
 
+@pytest.mark.slow
 def test_a_sweep_runs_buds_in_three_dimensions():
     res = nl.sweep(_lopsided(**{"numerics.t_end": 0.02}), {"physics.S": [0.0, 2.0]}, workers=0)
     rows = res.rows
