@@ -153,7 +153,7 @@ def surface_velocity(solution, surface: Surface) -> np.ndarray:
 def run_surface(surface: Surface, physics: Physics3D, dt: float, t_end: float, integrator: str = "euler",
                 element: str = "mini", skin: str = "free-surface", smoothing: int = 2, save_every: int = 1,
                 maxh: float | None = None, surface_tension: str = "explicit",
-                max_steps: int = 100_000, wave_check: bool = True) -> SurfaceRun:
+                max_steps: int = 100_000, wave_check: bool = True, curved: bool = False) -> SurfaceRun:
     """Grow the bud from `surface` to `t_end` in fixed steps `dt`.
 
     Parameters
@@ -176,6 +176,9 @@ def run_surface(surface: Surface, physics: Physics3D, dt: float, t_end: float, i
     wave_check : bool
         Stop the run when a grid-scale wave of the skin grows (:class:`SkinWave`): a step above
         the explicit stability limit.
+    curved : bool
+        Bend each volume mesh's skin through the vertex normals (``ngslimb.mesh.volume.curve_skin``):
+        what Taylor–Hood P2 needs.
 
     Returns
     -------
@@ -198,12 +201,12 @@ def run_surface(surface: Surface, physics: Physics3D, dt: float, t_end: float, i
     surface.validate()
     solver = Stokes3D(physics, element=element, skin=skin, surface_tension=surface_tension)
     c, A, b = SURFACE_INTEGRATORS[integrator]
-    timings = dict.fromkeys(("wall", "meshing", "spaces", "assembly", "solve", "motion"), 0.0)
+    timings = dict.fromkeys(("wall", "meshing", "curving", "spaces", "assembly", "solve", "motion"), 0.0)
     ndof: list[int] = []
     last = [None]
 
     def rhs(t, s, h):
-        vm = mesh_volume(s, maxh=maxh)
+        vm = mesh_volume(s, maxh=maxh, curved=curved)
         sol = solver.solve(vm, t, dt=h)
         for k, v in (*vm.timings.items(), *sol.timings.items()):
             timings[k] += v

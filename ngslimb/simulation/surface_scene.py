@@ -10,7 +10,8 @@ grows it with ``ngslimb.simulation.surface_run``. The keys a 3D run reads:
   ``numerics.surface_tension``, ``numerics.integrator`` ("euler", "rk4"),
   ``numerics.dt``, ``numerics.t_end``, ``numerics.maxh`` (the tetrahedra's size; "auto":
   1.5 × the skin's mean edge), ``numerics.wave_check`` (a growing grid-scale wave of the
-  skin stops the run);
+  skin stops the run), ``numerics.curved`` (the skin's edges bent through its vertex normals,
+  ``ngslimb.mesh.volume.curve_skin``: what Taylor–Hood P2 needs);
 - ``output.save_every``.
 
 A key the 3D run has no counterpart for, set away from its default, is refused up front
@@ -33,7 +34,6 @@ INTEGRATORS_3D = {"euler": "euler", "rk4": "rk4"}
 
 # Keys with no 3D counterpart: the values a 3D run accepts, and why the others cannot be.
 _ONLY = {
-    "numerics.curved": ((False,), "the skin is the triangulated surface itself"),
     "numerics.kappa_at": (("nodes",), "the surface tension comes from the skin's own geometry (Bänsch's form)"),
     "numerics.redistribute": (("none",), "the skin's vertices are relaxed tangentially after every step instead"),
     "numerics.motion": (("nodal",), "the vertices move with (v·ν)ν"),
@@ -92,7 +92,8 @@ def simulate_surface(scene) -> SurfaceRun:
     res = run_surface(skin_of(scene), physics_of(scene), dt=n["dt"], t_end=n["t_end"],
                       integrator=INTEGRATORS_3D[n["integrator"]], element=n["element"], skin=n["skin"],
                       surface_tension=n["surface_tension"], save_every=max(1, scene.output["save_every"]),
-                      maxh=None if n["maxh"] == "auto" else n["maxh"], wave_check=bool(n["wave_check"]))
+                      maxh=None if n["maxh"] == "auto" else n["maxh"], wave_check=bool(n["wave_check"]),
+                      curved=bool(n["curved"]))
     res.scene = scene
     res.wall_time = time.perf_counter() - t0
     return res

@@ -62,7 +62,7 @@ def test_a_slack_patch_of_skin_off_the_axis_makes_the_bud_lean():
 
 
 @pytest.mark.parametrize("values, word", [
-    ({"numerics.curved": True}, "numerics.curved"),
+    ({"numerics.kappa_at": "quadrature"}, "numerics.kappa_at"),
     ({"numerics.tol": 1e-3}, "numerics.tol"),
     ({"numerics.integrator": "rk45"}, "numerics.integrator"),
     ({"physics.body_wall": "attached"}, "physics.body_wall"),
