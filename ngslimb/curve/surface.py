@@ -401,6 +401,67 @@ class Surface:
         X[self.rim, 0] = 0.0
         return Surface(X, self.triangles, validate=validate)
 
+    def refined(self, max_edge: float) -> Surface:
+        """The surface with every edge longer than `max_edge` split at its middle (point management).
+
+        The new vertex is the midpoint of the cubic Hermite curve between the edge's ends
+        and their vertex normals, (a + b)/2 + (−((b − a)·n_a) n_a + ((b − a)·n_b) n_b)/8 (a
+        circle's sagitta to leading order), so the skin keeps its shape to third order; a
+        rim edge's stays on the wall (the rim's normals lie in it). A triangle with one,
+        two or three split edges becomes two, three (its quadrilateral cut along the shorter
+        diagonal) or four triangles, oriented as it was. Itself where no edge is so long.
+        """
+        X, T, nrm = self.vertices, self.triangles, self.vertex_normals
+        E = self.edges
+        L = np.linalg.norm(X[E[:, 1]] - X[E[:, 0]], axis=1)
+        long = np.flatnonzero(L > max_edge)
+        if not len(long):
+            return self
+        a, b = X[E[long, 0]], X[E[long, 1]]
+        na, nb = nrm[E[long, 0]], nrm[E[long, 1]]
+        ch = b - a
+        mid = 0.5 * (a + b) + (-np.einsum("ij,ij->i", ch, na)[:, None] * na
+                               + np.einsum("ij,ij->i", ch, nb)[:, None] * nb) / 8
+        new_of = {tuple(e): len(X) + k for k, e in enumerate(E[long].tolist())}
+        V = np.vstack([X, mid])
+
+        def m(i, j):
+            return new_of.get((i, j) if i < j else (j, i))
+
+        out = []
+        for t in T.tolist():
+            marks = [m(t[k], t[(k + 1) % 3]) for k in range(3)]
+            n = sum(x is not None for x in marks)
+            if n == 0:
+                out.append(t)
+                continue
+            # Rotate so that the first edge (t0, t1) is split, and with two, the third (t2, t0) is not.
+            for r in range(3):
+                tt = t[r:] + t[:r]
+                mm = marks[r:] + marks[:r]
+                if mm[0] is not None and (n != 2 or mm[2] is None):
+                    break
+            p, q, s = tt
+            if n == 1:
+                out += [[p, mm[0], s], [mm[0], q, s]]
+            elif n == 2:
+                out.append([mm[0], q, mm[1]])
+                if np.linalg.norm(V[p] - V[mm[1]]) <= np.linalg.norm(V[mm[0]] - V[s]):
+                    out += [[p, mm[0], mm[1]], [p, mm[1], s]]
+                else:
+                    out += [[p, mm[0], s], [mm[0], mm[1], s]]
+            else:
+                out += [[p, mm[0], mm[2]], [mm[0], q, mm[1]], [mm[2], mm[1], s], [mm[0], mm[1], mm[2]]]
+        on_wall = np.array([*self.rim.tolist(), *(v for k, v in new_of.items() if k in self._rim_edges)], dtype=int)
+        V[on_wall, 0] = 0.0
+        return Surface(V, np.array(out, dtype=np.int64))
+
+    @cached_property
+    def _rim_edges(self) -> set:
+        """The rim's edges as (a, b) pairs with a < b."""
+        r = self.rim
+        return {(min(i, j), max(i, j)) for i, j in zip(r.tolist(), np.roll(r, -1).tolist(), strict=True)}
+
     def smoothed(self, iterations: int = 3, relax: float = 0.5) -> Surface:
         """Tangential area-equalising relaxation: the triangles made rounder, the shape kept to second order.
 

@@ -131,11 +131,21 @@ def bud_figure(run: SurfaceRun, path, values=None, label: str | None = None, n_p
 
 
 def write_surface_history(run: SurfaceRun, path) -> Path:
-    """A run's history as an npz: ``t`` (K,), ``vertices`` (K, N, 3), ``triangles`` (T, 3), ``volume``,
-    ``volume_expected``, ``step_t``."""
+    """A run's history as an npz: ``t`` (K,), ``vertices`` (K, N, 3) and ``triangles`` (K, T, 3) padded
+    with NaN and −1 where point management added vertices later, ``nvertices`` and ``ntriangles`` (K,),
+    ``volume``, ``volume_expected``, ``step_t``."""
     path = Path(path)
-    np.savez_compressed(path, t=run.t, vertices=np.array([s.vertices for s in run.surfaces]),
-                        triangles=run.surfaces[0].triangles, volume=run.volume,
+    K = len(run.surfaces)
+    N = max(len(s.vertices) for s in run.surfaces)
+    T = max(len(s.triangles) for s in run.surfaces)
+    V = np.full((K, N, 3), np.nan)
+    F = np.full((K, T, 3), -1, dtype=np.int64)
+    for k, s in enumerate(run.surfaces):
+        V[k, : len(s.vertices)] = s.vertices
+        F[k, : len(s.triangles)] = s.triangles
+    np.savez_compressed(path, t=run.t, vertices=V, triangles=F,
+                        nvertices=np.array([len(s.vertices) for s in run.surfaces]),
+                        ntriangles=np.array([len(s.triangles) for s in run.surfaces]), volume=run.volume,
                         volume_expected=run.volume_expected, step_t=run.step_t)
     return path
 

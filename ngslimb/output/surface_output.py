@@ -176,6 +176,7 @@ def redraw_surface(out_dir) -> list[Path]:
     if not path.exists():
         return []
     with np.load(path) as f:
-        T = f["triangles"]
-        history = SimpleNamespace(t=f["t"], surfaces=[Surface(X, T, validate=False) for X in f["vertices"]])
+        skins = [Surface(X[:nv], T[:nt], validate=False)
+                 for X, T, nv, nt in zip(f["vertices"], f["triangles"], f["nvertices"], f["ntriangles"], strict=True)]
+        history = SimpleNamespace(t=f["t"], surfaces=skins)
     return [bud_figure(history, out / "surface.png", values=lambda s: s.vertices[:, 0], label="x")]

@@ -153,7 +153,8 @@ def surface_velocity(solution, surface: Surface) -> np.ndarray:
 def run_surface(surface: Surface, physics: Physics3D, dt: float, t_end: float, integrator: str = "euler",
                 element: str = "mini", skin: str = "free-surface", smoothing: int = 2, save_every: int = 1,
                 maxh: float | None = None, surface_tension: str = "explicit",
-                max_steps: int = 100_000, wave_check: bool = True, curved: bool = False) -> SurfaceRun:
+                max_steps: int = 100_000, wave_check: bool = True, curved: bool = False,
+                refine: float | None = 1.6) -> SurfaceRun:
     """Grow the bud from `surface` to `t_end` in fixed steps `dt`.
 
     Parameters
@@ -179,6 +180,10 @@ def run_surface(surface: Surface, physics: Physics3D, dt: float, t_end: float, i
     curved : bool
         Bend each volume mesh's skin through the vertex normals (``ngslimb.mesh.volume.curve_skin``):
         what Taylor–Hood P2 needs.
+    refine : float or None
+        After a step, split the skin's edges longer than this many times Γ1(0)'s mean edge
+        (``Surface.refined``; the planar ``chord_band``'s upper end): where the bud elongates
+        the skin gets more vertices instead of longer triangles. None: the vertices stay.
 
     Returns
     -------
@@ -215,6 +220,9 @@ def run_surface(surface: Surface, physics: Physics3D, dt: float, t_end: float, i
         return surface_velocity(sol, s), solver.source_integral(vm, t)
 
     wave = SkinWave() if wave_check else None
+    if refine is not None and not (np.isfinite(refine) and refine > 1):
+        raise ParameterError(f"refine must be a factor > 1 of the mean edge (or None), got {refine!r}")
+    h0 = surface.h
     wall0 = _time.perf_counter()
     t = 0.0
     times, volumes, expected = [0.0], [surface.volume], [surface.volume]
@@ -239,6 +247,13 @@ def run_surface(surface: Surface, physics: Physics3D, dt: float, t_end: float, i
             if smoothing:
                 new = new.smoothed(iterations=smoothing)
                 new.validate()
+            if refine is not None:
+                finer = new.refined(refine * h0)
+                if finer is not new:
+                    log.info("3D step %d: %d skin edges above %.3g split", step + 1, len(finer.vertices)
+                             - len(new.vertices), refine * h0)
+                    new = finer.smoothed(iterations=max(1, smoothing)) if smoothing else finer
+                    new.validate()
             timings["motion"] += _time.perf_counter() - t_m
         except NgslimbError as exc:
             status = "failed"

@@ -105,3 +105,19 @@ def test_a_self_intersection_is_found():
     both = np.vstack([X, Y])
     assert triangle_intersections(both, np.vstack([T, T + len(X)]))
     assert not triangle_intersections(X, T)
+
+
+def test_refined_splits_the_long_edges_on_the_surface_through_the_normals():
+    s = Surface.hemisphere(level=4)
+    fine = s.refined(0.0)  # every edge split: level 8's vertices, placed on Hermite curves
+    assert len(fine.triangles) == 4 * len(s.triangles) and len(fine.rim) == 2 * len(s.rim)
+    assert np.abs(fine.vertices[fine.rim, 0]).max() == 0.0
+    # The new vertices lie near the sphere (the midpoints' sagitta), far nearer than the chords' midpoints.
+    r = np.linalg.norm(fine.vertices, axis=1)
+    assert np.abs(r - 1).max() < 0.02 < np.abs(np.linalg.norm(0.5 * (s.vertices[s.edges[:, 0]]
+                                                                   + s.vertices[s.edges[:, 1]]), axis=1) - 1).max()
+    assert abs(fine.volume - 2 * np.pi / 3) < 0.35 * abs(s.volume - 2 * np.pi / 3)
+    L = np.linalg.norm(np.diff(s.vertices[s.edges], axis=1)[:, 0], axis=1)
+    some = s.refined(0.99 * L.max())
+    assert len(s.vertices) < len(some.vertices) < len(fine.vertices)
+    assert s.refined(2 * L.max()) is s  # nothing that long: the same surface

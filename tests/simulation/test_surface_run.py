@@ -5,10 +5,13 @@ computed."""
 import numpy as np
 import pytest
 
+import ngslimb as nl
+
 from ngslimb.curve.surface import Surface
 from ngslimb.errors import ParameterError
 from ngslimb.model.physics3d import Physics3D
 from ngslimb.simulation.surface_run import SURFACE_INTEGRATORS, run_surface
+from ngslimb.simulation.surface_scene import physics_of, skin_of
 
 GAMMA = "1 - 0.6*exp(-((y - 0.5)**2 + z**2)/0.1)"
 
@@ -67,3 +70,17 @@ def test_bad_parameters_are_refused():
         run_surface(s, Physics3D(), dt=0.1, t_end=1.0, integrator="rk9")
     with pytest.raises(ParameterError, match="dt"):
         run_surface(s, Physics3D(), dt=-0.1, t_end=1.0)
+
+
+@pytest.mark.slow
+def test_an_elongating_bud_gets_more_skin_vertices_where_its_edges_stretch():
+    """Point management in 3D: edges above 1.25 × Γ1(0)'s mean are split; the triangles stay round."""
+    sc = nl.scenes.Scene("tip", shape={"kind": "semicircle", "M": 12, "R0": 1.0, "symmetry": "none"},
+                         physics={"mu": 1.0, "S": "0.2 + 16*exp(-((x-1)**2 + y**2 + z**2)/0.05)", "gamma": 1.0},
+                         numerics={"dt": 0.05, "t_end": 0.3, "skin": "free-surface"})
+    run = run_surface(skin_of(sc), physics_of(sc), dt=0.05, t_end=0.3, skin="free-surface", refine=1.25)
+    first, last = run.surfaces[0], run.surfaces[-1]
+    assert run.status == "finished" and len(last.vertices) > len(first.vertices)  # measured 104 -> 126
+    E = last.edges
+    assert np.linalg.norm(last.vertices[E[:, 1]] - last.vertices[E[:, 0]], axis=1).max() <= 1.25 * first.h * 1.0001
+    assert last.quality().min() > 0.6 and last.vertices[:, 0].max() > 1.3  # measured 0.75 and 1.35
