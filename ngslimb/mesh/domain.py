@@ -501,8 +501,12 @@ def check_mesh_size(boundary: Boundary, maxh: float) -> None:
         )
 
 
-def _generate(geo, time_limit: float, **params):
-    """geo.GenerateMesh(**params), stopped after `time_limit` seconds."""
+def within_time_limit(make, time_limit: float, what: str = "meshing", failed: str = "to mesh the domain"):
+    """``make()`` (a Netgen call that releases the GIL), stopped after `time_limit` seconds.
+
+    Netgen's own terminate flag is set from a timer thread. MeshingError: "Netgen did not
+    finish `what` within …" when stopped, "Netgen failed `failed`: …" for Netgen's own error.
+    """
     import threading
 
     from netgen.libngpy import _meshing
@@ -511,18 +515,23 @@ def _generate(geo, time_limit: float, **params):
     timer.daemon = True
     timer.start()
     try:
-        ngmesh = geo.GenerateMesh(**params)
+        out = make()
         error = None
     except Exception as exc:  # Netgen raises bare NgExceptions with its own text
-        ngmesh, error = None, exc
+        out, error = None, exc
     finally:
         timer.cancel()
     if _meshing._GetTerminate():
         _meshing._SetTerminate(False)  # or every later mesh would stop at once
-        raise MeshingError(f"Netgen did not finish meshing within {time_limit:g} s and was stopped")
+        raise MeshingError(f"Netgen did not finish {what} within {time_limit:g} s and was stopped")
     if error is not None:
-        raise MeshingError(f"Netgen failed to mesh the domain: {error}")
-    return ngmesh
+        raise MeshingError(f"Netgen failed {failed}: {error}")
+    return out
+
+
+def _generate(geo, time_limit: float, **params):
+    """geo.GenerateMesh(**params), stopped after `time_limit` seconds."""
+    return within_time_limit(lambda: geo.GenerateMesh(**params), time_limit)
 
 
 def _check_triangles(ngmesh) -> None:

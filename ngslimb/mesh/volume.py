@@ -14,7 +14,6 @@ the surface is validated first: Netgen may hang or crash on a self-intersecting 
 
 from __future__ import annotations
 
-import threading
 import time as _time
 from dataclasses import dataclass, field
 
@@ -22,7 +21,7 @@ import numpy as np
 
 from ..curve.surface import Surface
 from ..errors import MeshingError, ParameterError
-from .domain import TIME_LIMIT
+from .domain import TIME_LIMIT, within_time_limit
 
 __all__ = ["VolumeMesh", "mesh_volume", "wall_disc"]
 
@@ -164,24 +163,10 @@ def wall_disc(loop_yz: np.ndarray, h: float | None = None) -> tuple[np.ndarray, 
 
 def _generate_volume(ngmesh, time_limit: float, **params) -> None:
     """ngmesh.GenerateVolumeMesh(**params), stopped after `time_limit` seconds."""
-    from netgen.libngpy import _meshing
     from netgen.meshing import MeshingParameters
 
-    timer = threading.Timer(time_limit, _meshing._SetTerminate, args=(True,))
-    timer.daemon = True
-    timer.start()
-    try:
-        ngmesh.GenerateVolumeMesh(MeshingParameters(**params))
-        error = None
-    except Exception as exc:  # Netgen raises bare NgExceptions with its own text
-        error = exc
-    finally:
-        timer.cancel()
-    if _meshing._GetTerminate():
-        _meshing._SetTerminate(False)  # or every later mesh would stop at once
-        raise MeshingError(f"Netgen did not finish the volume mesh within {time_limit:g} s and was stopped")
-    if error is not None:
-        raise MeshingError(f"Netgen failed to mesh the volume: {error}")
+    within_time_limit(lambda: ngmesh.GenerateVolumeMesh(MeshingParameters(**params)), time_limit,
+                      "the volume mesh", "to mesh the volume")
 
 
 def curve_skin(vm: VolumeMesh):

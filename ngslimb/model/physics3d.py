@@ -18,6 +18,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from .expressions import Expression, compile_expression
+from .physics import _number
 
 __all__ = ["Physics3D", "VARIABLES_3D"]
 
@@ -38,14 +39,7 @@ def _datum(name: str, value, time, positive: bool = False, nonnegative: bool = F
         return value
     if not isinstance(value, Real) or isinstance(value, bool):
         raise ParameterError(f"{name} must be a number or a formula in x, y, z, t, got {value!r}")
-    value = float(value)
-    if not np.isfinite(value):
-        raise ParameterError(f"{name} must be finite, got {value!r}")
-    if positive and value <= 0:
-        raise ParameterError(f"{name} must be positive, got {value!r}")
-    if nonnegative and value < 0:
-        raise ParameterError(f"{name} must be >= 0, got {value!r}")
-    return value
+    return _number(name, value, positive=positive, nonnegative=nonnegative)  # the planar data's checks
 
 
 @dataclass(frozen=True, eq=False)
