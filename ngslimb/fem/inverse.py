@@ -238,6 +238,14 @@ def _augmented(K, b, blocks: Blocks, rho: float, name: str):
     return sps.csr_matrix(A), sps.csr_matrix(G), sps.csr_matrix(D), f, g, r
 
 
+def _scattered(n: int, blocks: Blocks, velocity: np.ndarray, rest: np.ndarray) -> np.ndarray:
+    """The solution vector of size n from its velocity rows and its pressure and multiplier rows (zero elsewhere)."""
+    x = np.zeros(n)
+    x[blocks.u] = velocity
+    x[np.concatenate([blocks.p, blocks.lam])] = rest
+    return x
+
+
 class SchurCG(LinearSolver):
     """Velocities eliminated; CG on the pressure–multiplier Schur complement (large systems).
 
@@ -288,9 +296,8 @@ class SchurCG(LinearSolver):
         import scipy.sparse as sps
         import scipy.sparse.linalg as spla
 
+        n_total = K.shape[0]
         A, G, D, f, g, r = _augmented(K, b, blocks, self.rho, self.name)
-        u = blocks.u
-        pl = np.concatenate([blocks.p, blocks.lam])
         # A_ρ is symmetric positive definite: a symmetric ordering and no pivoting.
         lu = spla.splu(sps.csc_matrix(A), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                        options={"SymmetricMode": True})
@@ -306,7 +313,7 @@ class SchurCG(LinearSolver):
             out[n_p:] = r * y[n_p:]
             return out
 
-        n = len(pl)
+        n = len(blocks.p) + len(blocks.lam)
         count = [0]
 
         def counted(_):
@@ -318,10 +325,7 @@ class SchurCG(LinearSolver):
         if info != 0 or not np.all(np.isfinite(y)):
             raise SolverError(f"schur-cg: the conjugate gradients did not converge to rtol = {self.rtol:g} "
                               f"in {count[0]} iterations")
-        x = np.zeros(K.shape[0])
-        x[u] = lu.solve(f - G.T @ y)
-        x[pl] = y
-        return x, count[0]
+        return _scattered(n_total, blocks, lu.solve(f - G.T @ y), y), count[0]
 
 
 class AmgGmres(LinearSolver):
@@ -424,8 +428,6 @@ class AmgGmres(LinearSolver):
             If GMRES does not reach `rtol` in `maxiter` iterations, or the multiplier rows
             couple to the pressure or to themselves.
         """
-        import scipy.sparse as sps
-
         if blocks.node is None or blocks.modes is None:
             raise SolverError(f"{self.name}: the blocks carry no velocity nodes and modes")
         t0 = time.perf_counter()
@@ -433,12 +435,38 @@ class AmgGmres(LinearSolver):
         only = [K]  # _augmented then holds the only reference to K and frees it early
         del K
         A, G, D, f, g, r = _augmented(only.pop(), b, blocks, self.rho, self.name)
+        amg = self._multigrid(A, G, blocks)
+        matvec, precondition, S = self._operators(A, G, D, r, amg, blocks)
+        t1 = time.perf_counter()
+        # The last solution on this mesh (a moved mesh keeps its dofs) starts the next solve.
+        start = blocks.kept.get("x")
+        z, iterations, converged = gmres(matvec, precondition, S * np.concatenate([f, g]), self.rtol,
+                                         self.maxiter, self.restart,
+                                         None if start is None or len(start) != len(S) else start / S)
+        log.debug("%s: setup %.3f s (levels %s), GMRES %.3f s", self.name, t1 - t0, amg.sizes,
+                  time.perf_counter() - t1)
+        y = S * z
+        if not converged or not np.all(np.isfinite(y)):
+            raise SolverError(f"{self.name}: GMRES did not converge to rtol = {self.rtol:g} in {iterations} "
+                              "iterations")
+        blocks.kept["x"] = y
+        n_u = len(blocks.u)
+        return _scattered(n_total, blocks, y[:n_u], y[n_u:]), iterations
+
+    def _multigrid(self, A, G, blocks: Blocks) -> SmoothedAggregation:
+        """The V-cycle on A_ρ; the multiplier rows' patches and the aggregates kept with the mesh's blocks."""
         if "patches" not in blocks.kept:  # the multiplier rows' pattern: the mesh's
             blocks.kept["patches"] = _patches(G[len(blocks.p):], blocks.node)
         amg = SmoothedAggregation(A, blocks.node, blocks.modes[:, :self.modes], theta=self.theta,
                                   degree=self.smoothing_steps, coarse_size=self.coarse_size,
                                   aggregates=blocks.kept.get("aggregates"), patches=blocks.kept["patches"])
         blocks.kept["aggregates"] = amg.aggregates  # the mesh's pattern: reused on its next solves
+        return amg
+
+    def _operators(self, A, G, D, r: float, amg, blocks: Blocks):
+        """The scaled system S K_ρ S, its scaled preconditioner S⁻¹ P⁻¹ S⁻¹ (both as functions) and S."""
+        import scipy.sparse as sps
+
         mass = sps.csr_matrix(blocks.mass)
         jacobi = 1 / mass.diagonal()
         high = 1.1 * largest_eigenvalue(mass, sps.diags(jacobi))
@@ -468,23 +496,7 @@ class AmgGmres(LinearSolver):
         def scaled_precondition(z):
             return precondition(z / S) / S
 
-        t1 = time.perf_counter()
-        # The last solution on this mesh (a moved mesh keeps its dofs) starts the next solve.
-        start = blocks.kept.get("x")
-        z, iterations, converged = gmres(scaled_matvec, scaled_precondition, S * np.concatenate([f, g]), self.rtol,
-                                         self.maxiter, self.restart,
-                                         None if start is None or len(start) != len(S) else start / S)
-        log.debug("%s: setup %.3f s (levels %s), GMRES %.3f s", self.name, t1 - t0, amg.sizes,
-                  time.perf_counter() - t1)
-        y = S * z
-        if not converged or not np.all(np.isfinite(y)):
-            raise SolverError(f"{self.name}: GMRES did not converge to rtol = {self.rtol:g} in {iterations} "
-                              "iterations")
-        blocks.kept["x"] = y
-        x = np.zeros(n_total)
-        x[blocks.u] = y[:n_u]
-        x[np.concatenate([blocks.p, blocks.lam])] = y[n_u:]
-        return x, iterations
+        return scaled_matvec, scaled_precondition, S
 
     def __repr__(self) -> str:
         return f"<linear solver {self.name} rtol={self.rtol:g} maxiter={self.maxiter}>"
