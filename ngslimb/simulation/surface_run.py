@@ -194,18 +194,10 @@ def run_surface(surface: Surface, physics: Physics3D, dt: float, t_end: float, i
     ParameterError
         For bad parameters (the failures of the run itself are its status).
     """
-    if integrator not in SURFACE_INTEGRATORS:
-        raise ParameterError(f"unknown integrator {integrator!r} (3D runs: {', '.join(SURFACE_INTEGRATORS)})")
-    for name, value in (("dt", dt), ("t_end", t_end)):
-        if not np.isfinite(value) or value <= 0:
-            raise ParameterError(f"{name} must be positive, got {value!r}")
-    if int(save_every) < 1:
-        raise ParameterError(f"save_every must be >= 1, got {save_every!r}")
-    if not isinstance(surface, Surface):
-        raise ParameterError(f"surface must be a Surface, got {type(surface).__name__}")
-    surface.validate()
+    _check_options(surface, integrator, dt, t_end, save_every, refine)
     solver = Stokes3D(physics, element=element, skin=skin, surface_tension=surface_tension)
-    c, A, b = SURFACE_INTEGRATORS[integrator]
+    tableau = SURFACE_INTEGRATORS[integrator]
+    b = tableau[2]
     timings = dict.fromkeys(("wall", "meshing", "curving", "spaces", "assembly", "solve", "motion"), 0.0)
     ndof: list[int] = []
     last = [None]
@@ -220,9 +212,7 @@ def run_surface(surface: Surface, physics: Physics3D, dt: float, t_end: float, i
         return surface_velocity(sol, s), solver.source_integral(vm, t)
 
     wave = SkinWave() if wave_check else None
-    if refine is not None and not (np.isfinite(refine) and refine > 1):
-        raise ParameterError(f"refine must be a factor > 1 of the mean edge (or None), got {refine!r}")
-    h0 = surface.h
+    max_edge = None if refine is None else refine * surface.h
     wall0 = _time.perf_counter()
     t = 0.0
     times, volumes, expected = [0.0], [surface.volume], [surface.volume]
@@ -233,27 +223,12 @@ def run_surface(surface: Surface, physics: Physics3D, dt: float, t_end: float, i
     while t < t_end * (1 - 1e-12) and step < max_steps:
         h = min(dt, t_end - t)
         try:
-            K, Q = [], []
-            for i in range(len(c)):
-                X = surface.vertices + h * sum(a * k for a, k in zip(A[i], K, strict=False)) if i else surface.vertices
-                stage = surface if i == 0 else surface.with_vertices(X)
-                k, q = rhs(t + c[i] * h, stage, h)
-                K.append(k)
-                Q.append(q)
-                if i == 0 and surface is saved[-1]:
-                    velocities[id(surface)] = k
+            # A saved skin's velocity is its step's first stage (kept even if a later stage fails).
+            keep = velocities.__setitem__ if surface is saved[-1] else None
+            K, Q = _stages(rhs, tableau, surface, t, h, keep)
             t_m = _time.perf_counter()
-            new = surface.moved(h * sum(bi * k for bi, k in zip(b, K, strict=True)))
-            if smoothing:
-                new = new.smoothed(iterations=smoothing)
-                new.validate()
-            if refine is not None:
-                finer = new.refined(refine * h0)
-                if finer is not new:
-                    log.info("3D step %d: %d skin edges above %.3g split", step + 1, len(finer.vertices)
-                             - len(new.vertices), refine * h0)
-                    new = finer.smoothed(iterations=max(1, smoothing)) if smoothing else finer
-                    new.validate()
+            new = _managed(surface.moved(h * sum(bi * k for bi, k in zip(b, K, strict=True))), smoothing,
+                           max_edge, step + 1)
             timings["motion"] += _time.perf_counter() - t_m
         except NgslimbError as exc:
             status = "failed"
@@ -290,3 +265,52 @@ def run_surface(surface: Surface, physics: Physics3D, dt: float, t_end: float, i
     return SurfaceRun(status, message, np.array(saved_t), saved, np.array(times), np.array(volumes),
                       np.array(expected), timings, ndof, len(ndof), last[0],
                       velocities=[velocities.get(id(s)) for s in saved])
+
+
+def _check_options(surface, integrator: str, dt: float, t_end: float, save_every: int, refine) -> None:
+    """ParameterError for a run's bad options (what the run itself meets is its status)."""
+    if integrator not in SURFACE_INTEGRATORS:
+        raise ParameterError(f"unknown integrator {integrator!r} (3D runs: {', '.join(SURFACE_INTEGRATORS)})")
+    for name, value in (("dt", dt), ("t_end", t_end)):
+        if not np.isfinite(value) or value <= 0:
+            raise ParameterError(f"{name} must be positive, got {value!r}")
+    if int(save_every) < 1:
+        raise ParameterError(f"save_every must be >= 1, got {save_every!r}")
+    if refine is not None and not (np.isfinite(refine) and refine > 1):
+        raise ParameterError(f"refine must be a factor > 1 of the mean edge (or None), got {refine!r}")
+    if not isinstance(surface, Surface):
+        raise ParameterError(f"surface must be a Surface, got {type(surface).__name__}")
+    surface.validate()
+
+
+def _stages(rhs, tableau, surface: Surface, t: float, h: float, keep=None) -> tuple[list, list]:
+    """The stages of one explicit Runge–Kutta step from `surface`: the vertex velocities K and the growth
+    integrals Q, each stage on the skin moved by the earlier ones; ``keep(id(surface), K[0])`` as soon as
+    the first is known, if given."""
+    c, A, _ = tableau
+    K, Q = [], []
+    for i in range(len(c)):
+        stage = surface if i == 0 else surface.with_vertices(
+            surface.vertices + h * sum(a * k for a, k in zip(A[i], K, strict=False)))
+        k, q = rhs(t + c[i] * h, stage, h)
+        K.append(k)
+        Q.append(q)
+        if i == 0 and keep is not None:
+            keep(id(surface), k)
+    return K, Q
+
+
+def _managed(new: Surface, smoothing: int, max_edge: float | None, step: int) -> Surface:
+    """Point management after a step: the tangential relaxation, then the long edges split (relaxed again)."""
+    if smoothing:
+        new = new.smoothed(iterations=smoothing)
+        new.validate()
+    if max_edge is None:
+        return new
+    finer = new.refined(max_edge)
+    if finer is new:
+        return new
+    log.info("3D step %d: %d skin edges above %.3g split", step, len(finer.vertices) - len(new.vertices), max_edge)
+    new = finer.smoothed(iterations=max(1, smoothing)) if smoothing else finer
+    new.validate()
+    return new
