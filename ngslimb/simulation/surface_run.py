@@ -195,36 +195,23 @@ def run_surface(surface: Surface, physics: Physics3D, dt: float, t_end: float, i
         For bad parameters (the failures of the run itself are its status).
     """
     _check_options(surface, integrator, dt, t_end, save_every, refine)
-    solver = Stokes3D(physics, element=element, skin=skin, surface_tension=surface_tension)
+    rhs = _Solves(Stokes3D(physics, element=element, skin=skin, surface_tension=surface_tension), maxh, curved)
+    timings, ndof = rhs.timings, rhs.ndof
     tableau = SURFACE_INTEGRATORS[integrator]
     b = tableau[2]
-    timings = dict.fromkeys(("wall", "meshing", "curving", "spaces", "assembly", "solve", "motion"), 0.0)
-    ndof: list[int] = []
-    last = [None]
-
-    def rhs(t, s, h):
-        vm = mesh_volume(s, maxh=maxh, curved=curved)
-        sol = solver.solve(vm, t, dt=h)
-        for k, v in (*vm.timings.items(), *sol.timings.items()):
-            timings[k] += v
-        ndof.append(sol.ndof)
-        last[0] = sol
-        return surface_velocity(sol, s), solver.source_integral(vm, t)
 
     wave = SkinWave() if wave_check else None
     max_edge = None if refine is None else refine * surface.h
     wall0 = _time.perf_counter()
     t = 0.0
-    times, volumes, expected = [0.0], [surface.volume], [surface.volume]
-    saved_t, saved = [0.0], [surface]
-    velocities = {}  # id of a saved skin -> its vertices' velocity (the first stage of the step from it)
+    rec = _Record(surface)
     status, message = "finished", f"reached t = {t_end:g}"
     step = 0
     while t < t_end * (1 - 1e-12) and step < max_steps:
         h = min(dt, t_end - t)
         try:
             # A saved skin's velocity is its step's first stage (kept even if a later stage fails).
-            keep = velocities.__setitem__ if surface is saved[-1] else None
+            keep = rec.velocities.__setitem__ if surface is rec.saved[-1] else None
             K, Q = _stages(rhs, tableau, surface, t, h, keep)
             t_m = _time.perf_counter()
             new = _managed(surface.moved(h * sum(bi * k for bi, k in zip(b, K, strict=True))), smoothing,
@@ -239,32 +226,70 @@ def run_surface(surface: Surface, physics: Physics3D, dt: float, t_end: float, i
         t += h
         step += 1
         unstable = None if wave is None else wave.check(surface)
-        times.append(t)
-        volumes.append(surface.volume)
-        expected.append(expected[-1] + h * sum(bi * q for bi, q in zip(b, Q, strict=True)))
-        if step % int(save_every) == 0 or t >= t_end * (1 - 1e-12):
-            saved_t.append(t)
-            saved.append(surface)
-        log.info("3D step %d: t = %.4g, volume = %.6g, %d unknowns", step, t, volumes[-1], ndof[-1])
+        rec.step(t, surface, h * sum(bi * q for bi, q in zip(b, Q, strict=True)),
+                 save=step % int(save_every) == 0 or t >= t_end * (1 - 1e-12))
+        log.info("3D step %d: t = %.4g, volume = %.6g, %d unknowns", step, t, surface.volume, ndof[-1])
         if unstable:
             status, message = "failed", f"step {step}, t = {t:.6g}: {unstable}"
             log.warning("%s", message)
             break
     if status == "finished" and t < t_end * (1 - 1e-12):
         status, message = "failed", f"stopped after max_steps = {max_steps} at t = {t:.6g}"
-    if saved_t[-1] != t:
-        saved_t.append(t)
-        saved.append(surface)
+    rec.keep(t, surface)
     if status == "finished":
         # One solve more, on the last state: its velocity (the last frame's) and the volume solution of it.
         try:
-            velocities[id(surface)] = rhs(t, surface, dt)[0]
+            rec.velocities[id(surface)] = rhs(t, surface, dt)[0]
         except NgslimbError as exc:
             log.warning("the last state could not be solved for its velocity: %s", exc)
     timings["total"] = _time.perf_counter() - wall0  # ("wall" is the body wall's disc, ngslimb.mesh.volume)
-    return SurfaceRun(status, message, np.array(saved_t), saved, np.array(times), np.array(volumes),
-                      np.array(expected), timings, ndof, len(ndof), last[0],
-                      velocities=[velocities.get(id(s)) for s in saved])
+    return SurfaceRun(status, message, np.array(rec.saved_t), rec.saved, np.array(rec.times), np.array(rec.volumes),
+                      np.array(rec.expected), timings, ndof, len(ndof), rhs.last,
+                      velocities=[rec.velocities.get(id(s)) for s in rec.saved])
+
+
+class _Solves:
+    """The right-hand side of a 3D run: ``(velocities, ∫ S dV)`` of a skin, from a new volume mesh and one
+    solve; it adds up the phases' seconds and keeps every solve's unknowns and the last solution."""
+
+    def __init__(self, solver: Stokes3D, maxh: float | None, curved: bool):
+        self.solver, self.maxh, self.curved = solver, maxh, curved
+        self.timings = dict.fromkeys(("wall", "meshing", "curving", "spaces", "assembly", "solve", "motion"), 0.0)
+        self.ndof: list[int] = []
+        self.last = None
+
+    def __call__(self, t: float, s: Surface, h: float):
+        vm = mesh_volume(s, maxh=self.maxh, curved=self.curved)
+        sol = self.solver.solve(vm, t, dt=h)
+        for k, v in (*vm.timings.items(), *sol.timings.items()):
+            self.timings[k] += v
+        self.ndof.append(sol.ndof)
+        self.last = sol
+        return surface_velocity(sol, s), self.solver.source_integral(vm, t)
+
+
+class _Record:
+    """What a run keeps of its states: per step the time, |Ω| and the expected |Ω|; the saved skins
+    and the velocities solved on them."""
+
+    def __init__(self, surface: Surface):
+        self.times, self.volumes, self.expected = [0.0], [surface.volume], [surface.volume]
+        self.saved_t, self.saved = [0.0], [surface]
+        self.velocities = {}  # id of a saved skin -> its vertices' velocity
+
+    def step(self, t: float, surface: Surface, growth: float, save: bool) -> None:
+        """A step reached `t` with `surface`, the volume growing by `growth` (its ∫∫ S dV dt)."""
+        self.times.append(t)
+        self.volumes.append(surface.volume)
+        self.expected.append(self.expected[-1] + growth)
+        if save:
+            self.keep(t, surface)
+
+    def keep(self, t: float, surface: Surface) -> None:
+        """Save the state at `t` (once)."""
+        if self.saved_t[-1] != t:
+            self.saved_t.append(t)
+            self.saved.append(surface)
 
 
 def _check_options(surface, integrator: str, dt: float, t_end: float, save_every: int, refine) -> None:
