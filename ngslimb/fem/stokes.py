@@ -30,13 +30,29 @@ from .surface_tension import TENSION
 from .threads import quiet_profiler, single_blas_thread
 from .tied import TiedSystem
 
-__all__ = ["StokesSolver", "StokesSolution"]
+__all__ = ["StokesSolver", "StokesSolution", "CompoundSolution"]
 
 log = logging.getLogger(__name__)
 
 
+class CompoundSolution:
+    """The parts of a solution's compound GridFunction ``gfu``: velocity first, then pressure."""
+
+    gfu: object
+
+    @property
+    def velocity(self):
+        """v_h, a vector GridFunction."""
+        return self.gfu.components[0]
+
+    @property
+    def pressure(self):
+        """p_h."""
+        return self.gfu.components[1]
+
+
 @dataclass(eq=False)
-class StokesSolution:
+class StokesSolution(CompoundSolution):
     """A solution (v_h, p_h, ω_h) on one mesh.
 
     Attributes
@@ -53,16 +69,6 @@ class StokesSolution:
     spaces: Spaces
     gfu: object
     timings: dict = field(default_factory=dict)
-
-    @property
-    def velocity(self):
-        """v_h, a vector GridFunction."""
-        return self.gfu.components[0]
-
-    @property
-    def pressure(self):
-        """p_h."""
-        return self.gfu.components[1]
 
     @property
     def omega(self):

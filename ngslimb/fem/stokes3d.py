@@ -52,6 +52,7 @@ from ..errors import ParameterError, SolverError
 from ..mesh.volume import VolumeMesh
 from ..model.physics3d import Physics3D
 from ..registry import did_you_mean
+from .stokes import CompoundSolution
 from .threads import quiet_profiler, single_blas_thread
 
 __all__ = ["Stokes3D", "Stokes3DSolution", "SKINS_3D", "ELEMENTS_3D"]
@@ -152,7 +153,7 @@ TENSIONS_3D = ("explicit", "semi-implicit")
 
 
 @dataclass(eq=False)
-class Stokes3DSolution:
+class Stokes3DSolution(CompoundSolution):
     """A solution (v_h, p_h) on one volume mesh.
 
     Attributes
@@ -171,16 +172,6 @@ class Stokes3DSolution:
     ndof: int
     ndof_total: int
     timings: dict = field(default_factory=dict)
-
-    @property
-    def velocity(self):
-        """v_h, a vector GridFunction."""
-        return self.gfu.components[0]
-
-    @property
-    def pressure(self):
-        """p_h."""
-        return self.gfu.components[1]
 
     def vertex_velocity(self) -> np.ndarray:
         """v_h at the surface's vertices, shape (N, 3), from the vertex dofs (no point search).

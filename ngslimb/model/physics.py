@@ -144,6 +144,17 @@ def check_physics(mu, S, gamma, f, fields: tuple = (), coordinates: tuple = ("x"
                        fields_read=frozenset(used) & frozenset(fields))
 
 
+def _components(f, n: int, where: str = "") -> list:
+    """The n components of ``physics.f`` as a list; ParameterError naming the key otherwise."""
+    try:
+        comps = list(f)
+    except TypeError:
+        comps = None
+    if comps is None or len(comps) != n:
+        raise ParameterError(f"physics.f must have {('two', 'three')[n - 2]} components{where}, got {f!r}")
+    return comps
+
+
 def _is_cf(value) -> bool:
     import ngsolve
 
@@ -234,12 +245,7 @@ class Physics:
             self, "gamma", _datum("physics.gamma", self.gamma, ("x", "y", "t", "s"), self.time, fl, positive=True)
         )
         if not _is_cf(self.f):
-            try:
-                comps = list(self.f)
-            except TypeError:
-                raise ParameterError(f"physics.f must have two components, got {self.f!r}") from None
-            if len(comps) != 2:
-                raise ParameterError(f"physics.f must have two components, got {self.f!r}")
+            comps = _components(self.f, 2)
             f = tuple(_datum(f"physics.f[{i}]", c, ("x", "y", "t"), self.time, fl) for i, c in enumerate(comps))
             object.__setattr__(self, "f", f)
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from .expressions import Expression, compile_expression
-from .physics import _number
+from .physics import _components, _number
 
 __all__ = ["Physics3D", "VARIABLES_3D"]
 
@@ -81,12 +81,7 @@ class Physics3D:
         object.__setattr__(self, "mu", _datum("physics.mu", self.mu, self.time, positive=True))
         object.__setattr__(self, "S", _datum("physics.S", self.S, self.time, nonnegative=True))
         object.__setattr__(self, "gamma", _datum("physics.gamma", self.gamma, self.time, positive=True))
-        try:
-            comps = list(self.f)
-        except TypeError:
-            raise ParameterError(f"physics.f must have three components in 3D, got {self.f!r}") from None
-        if len(comps) != 3:
-            raise ParameterError(f"physics.f must have three components in 3D, got {self.f!r}")
+        comps = _components(self.f, 3, " in 3D")
         object.__setattr__(self, "f", tuple(_datum(f"physics.f[{i}]", c, self.time) for i, c in enumerate(comps)))
 
     # -- what kind of data ------------------------------------------------------------
