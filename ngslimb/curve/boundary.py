@@ -18,10 +18,28 @@ from ..errors import BoundaryError
 from .curvature import make_curve
 from .spline import BoundarySpline
 
-__all__ = ["Boundary", "Gap", "segment_intersections"]
+__all__ = ["Boundary", "Gap", "segment_intersections", "mirror_gap", "mirrored"]
 
 # Relative tolerance (of the boundary's length) for "on the axis" and "repeated point".
 _REL_TOL = 1e-10
+
+
+def mirror_gap(points) -> tuple[float, int]:
+    """How far an outline is from its mirror image in the axis y = 0 (A_{M−i} against A_i, the outline of a
+    body of revolution): the largest distance and the point where it is."""
+    P = np.asarray(points, dtype=float)
+    d = np.abs(P[::-1] * (1.0, -1.0) - P).max(axis=1)
+    k = int(np.argmax(d))
+    return float(d[k]), k
+
+
+def mirrored(points) -> np.ndarray:
+    """The outline made its own mirror image in y = 0: the mean of each pair A_i, A_{M−i} mirrored, the
+    middle point (the tip, M even) put on the axis."""
+    P = np.asarray(points, dtype=float)
+    Q = 0.5 * (P + P[::-1] * (1.0, -1.0))
+    Q[(len(P) - 1) // 2, 1] = 0.0
+    return Q
 
 
 def _close_pairs(A: np.ndarray, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

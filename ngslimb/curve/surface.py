@@ -26,6 +26,7 @@ from functools import cached_property
 import numpy as np
 
 from ..errors import BoundaryError, ParameterError
+from .boundary import mirror_gap, mirrored
 
 __all__ = ["Surface", "revolve", "triangle_intersections"]
 
@@ -600,13 +601,12 @@ def revolve(points_2d, n: int | None = None) -> Surface:
     if M % 2:
         raise BoundaryError(f"an outline of revolution needs an even M (the tip A_M/2 on the axis), got M = {M}")
     scale = float(np.abs(P).max())
-    gap = np.abs(P[::-1] * (1.0, -1.0) - P).max()
+    gap = mirror_gap(P)[0]
     if gap > 1e-9 * scale:
         raise BoundaryError(f"the outline is not symmetric about the axis y = 0 (off by {gap:.3g})")
     if abs(P[0, 0]) > 1e-9 * scale or abs(P[-1, 0]) > 1e-9 * scale:
         raise BoundaryError("the outline's ends A0, AM must lie on the wall x = 0")
-    U = 0.5 * (P[M // 2:] + P[M // 2::-1] * (1.0, -1.0))  # the meridian, exactly symmetric
-    U[0, 1] = 0.0
+    U = mirrored(P)[M // 2:]  # the meridian, exactly symmetric
     U[-1, 0] = 0.0
     if np.any(U[1:, 1] <= 0):
         raise BoundaryError("the meridian A_M/2 … A_M must stay above the axis (ρ = y > 0) after its tip")

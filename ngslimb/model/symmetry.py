@@ -33,7 +33,7 @@ import math
 
 import numpy as np
 
-from ..curve.boundary import Boundary
+from ..curve.boundary import Boundary, mirror_gap, mirrored
 from ..curve.placement import redistribute
 from ..errors import ParameterError
 from ..registry import Registry
@@ -161,9 +161,8 @@ class Axisymmetric(Symmetry):
             return (f"shape.symmetry = \"axisymmetric\" needs an even M (the tip A_M/2 on the axis y = 0), got "
                     f"M = {M}")
         scale = max(float(np.abs(P).max()), 1e-300)
-        gap = np.abs(P[::-1] * (1.0, -1.0) - P).max()
+        gap, k = mirror_gap(P)
         if gap > 1e-9 * scale:
-            k = int(np.argmax(np.abs(P[::-1] * (1.0, -1.0) - P).max(axis=1)))
             return (f"shape.symmetry = \"axisymmetric\" needs an outline symmetric about the axis y = 0 "
                     f"(A_(M-i) the mirror image of A_i): A{k} = ({P[k, 0]:.6g}, {P[k, 1]:.6g}) is {gap:.3g} "
                     f"from the mirror image of A{M - k}")
@@ -177,12 +176,11 @@ class Axisymmetric(Symmetry):
         which is symmetric only to round-off, and an odd number of points has no tip: it is
         placed anew with one more point first.
         """
-        P = np.array(boundary.points, dtype=float)
+        P = boundary.points
         M = len(P) - 1
         if M % 2:
             raise ParameterError(f"an axisymmetric outline needs an even M, got M = {M}")
-        Q = 0.5 * (P + P[::-1] * (1.0, -1.0))
-        Q[M // 2, 1] = 0.0
+        Q = mirrored(P)
         if np.array_equal(Q, P):
             return boundary
         return Boundary(Q, validate=False)
